@@ -1,0 +1,18 @@
+"""The paper's blocks as python-control systems (see :mod:`smtrack_blocks.contract`)."""
+
+from .filter import lowpass_filter
+from .plant import point_mass_plant
+from .potential import distance, potential_gradient
+from .pursuers import kinematic_law, kinematic_pursuer
+from .smc import smc_law
+from .surface import sliding_surface
+from .switching import switching_block
+from .targets import (constant_velocity_target, function_target, paper_target,
+                      random_target, sinusoidal_target)
+
+__all__ = [
+    "lowpass_filter", "point_mass_plant", "distance", "potential_gradient",
+    "kinematic_law", "kinematic_pursuer", "smc_law", "sliding_surface",
+    "switching_block", "constant_velocity_target", "function_target",
+    "paper_target", "random_target", "sinusoidal_target",
+]

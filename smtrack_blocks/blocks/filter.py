@@ -1,0 +1,72 @@
+"""Low-pass filter of the switching term: ``mu z' = -z + beta switch(grad)``.
+
+With ``switch=None`` the block is the plain first-order lag
+``mu z' = -z + w`` whose input ``w`` can come from
+:func:`~smtrack_blocks.blocks.switching_block`.
+"""
+
+from __future__ import annotations
+
+from ..contract import BlockDefinition, BlockSystem, ParamSpec, vector_labels
+from ..switching import kind_code, switch
+from ._common import check_dimension
+
+LINEAR = -1
+
+
+def filter_update(t, x, u, p):
+    """``p = [kind, mu, beta, eta, phi]``; kind -1 means a linear input."""
+    kind = int(p[0])
+    if kind == LINEAR:
+        drive = u
+    else:
+        drive = p[2] * switch(u, kind, p[3], p[4])
+    return (drive - x) / p[1]
+
+
+def filter_output(t, x, u, p):
+    return x.copy()
+
+
+def lowpass_filter(n: int = 2, mu: float = 0.5, beta: float = 2.0,
+                   switch="sign", filter_eta: float = 10.0,
+                   filter_phi: float = 0.1, name: str = "filter"):
+    """First-order filter extracting the equivalent of beta*sign(grad J).
+
+    Parameters
+    ----------
+    n : int
+        Dimension.
+    mu : float
+        Time constant (param ``mu``, > 0).
+    beta : float
+        Gain of the switched input (param ``beta``); unused when
+        ``switch=None``.
+    switch : {'sign', 'tanh', 'saturation'} or None
+        Switching applied to the input ``grad``; None takes an already
+        switched input ``w``.
+    filter_eta, filter_phi : float
+        Slope / boundary layer when ``switch`` is 'tanh' / 'saturation'.
+    name : str
+        System name.
+
+    Notes
+    -----
+    States and outputs ``z[i]``; no feed-through.
+    """
+    n = check_dimension(n)
+    kind = LINEAR if switch is None else kind_code(switch)
+    definition = BlockDefinition(
+        kind="lowpass_filter", update=filter_update, output=filter_output,
+        inputs=vector_labels("w" if kind == LINEAR else "grad", n),
+        outputs=vector_labels("z", n), states=vector_labels("z", n),
+        params=(ParamSpec("mu", (), mu, rule="positive",
+                          doc="filter time constant"),
+                ParamSpec("beta", (), beta, rule="positive",
+                          doc="switching gain"),
+                ParamSpec("filter_eta", (), filter_eta, rule="positive",
+                          doc="tanh slope of the filter input"),
+                ParamSpec("filter_phi", (), filter_phi, rule="positive",
+                          doc="boundary layer of the filter input")),
+        config=(float(kind),), feedthrough=False)
+    return BlockSystem(definition, name=name)

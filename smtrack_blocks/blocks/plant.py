@@ -1,0 +1,81 @@
+"""Point-mass pursuer plant ``M x'' + f_p^k(x, x') + f_p^u(t) = u``.
+
+The known part is linear damping ``f_p^k = c x'``; the unknown bounded part
+is a per-axis sinusoid ``f_p^u,i(t) = a_i sin(w_i t + phi_i)`` (the paper's
+``sin(0.2 t)`` by default).  The mass is scalar or diagonal.
+
+States and outputs ``xp[i]``, ``vp[i]`` (no feed-through); input ``u[i]``.
+Params ``mass``, ``damping``, ``disturbance_amplitude``,
+``disturbance_frequency``, ``disturbance_phase`` (each scalar or shape (n,)).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..contract import BlockDefinition, BlockSystem, ParamSpec, vector_labels
+from ._common import check_dimension
+
+
+def disturbance(t, p):
+    """Unknown force ``a sin(w t + phi)``; ``p = [n, M, c, a, w, phi]``."""
+    n = int(p[0])
+    a = p[1 + 2 * n:1 + 3 * n]
+    w = p[1 + 3 * n:1 + 4 * n]
+    phase = p[1 + 4 * n:1 + 5 * n]
+    return a * np.sin(w * t + phase)
+
+
+def plant_update(t, x, u, p):
+    n = int(p[0])
+    mass = p[1:1 + n]
+    damping = p[1 + n:1 + 2 * n]
+    v = x[n:2 * n]
+    dx = np.empty(2 * n)
+    dx[:n] = v
+    dx[n:] = (u - damping * v - disturbance(t, p)) / mass
+    return dx
+
+
+def plant_output(t, x, u, p):
+    return x.copy()
+
+
+def point_mass_plant(n: int = 2, mass=1.0, damping=0.0,
+                     disturbance_amplitude=1.0, disturbance_frequency=0.2,
+                     disturbance_phase=0.0, name: str = "plant"):
+    """Point-mass plant block (equation (9) with diagonal M).
+
+    Parameters
+    ----------
+    n : int
+        Dimension.
+    mass : float or array_like (n,)
+        Diagonal of M (> 0).
+    damping : float or array_like (n,)
+        Known linear damping c (>= 0).
+    disturbance_amplitude, disturbance_frequency, disturbance_phase :
+        float or array_like (n,)
+        The unknown force ``a sin(w t + phi)`` per axis.
+    name : str
+        System name.
+    """
+    n = check_dimension(n)
+    definition = BlockDefinition(
+        kind="point_mass_plant", update=plant_update, output=plant_output,
+        inputs=vector_labels("u", n),
+        outputs=vector_labels("xp", n) + vector_labels("vp", n),
+        states=vector_labels("xp", n) + vector_labels("vp", n),
+        params=(
+            ParamSpec("mass", (n,), mass, rule="positive", doc="mass diagonal"),
+            ParamSpec("damping", (n,), damping, rule="nonnegative",
+                      doc="known linear damping"),
+            ParamSpec("disturbance_amplitude", (n,), disturbance_amplitude,
+                      doc="unknown force amplitude"),
+            ParamSpec("disturbance_frequency", (n,), disturbance_frequency,
+                      doc="unknown force angular frequency"),
+            ParamSpec("disturbance_phase", (n,), disturbance_phase,
+                      doc="unknown force phase"),
+        ),
+        config=(float(n),), feedthrough=False)
+    return BlockSystem(definition, name=name)

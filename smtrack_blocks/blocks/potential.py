@@ -1,0 +1,99 @@
+"""Potential-gradient and distance blocks.
+
+``potential_gradient`` evaluates the formula stated in
+:mod:`smtrack_blocks.potentials`: the quadratic potential (4) plus Gaussian
+obstacles ``A exp(-||x_p - c||^2 / (2 sigma^2))``.  Inputs ``xp[i]``,
+``xt[i]``; outputs ``grad[i]`` (the gradient with respect to x_p) and ``J``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import potentials
+from ..contract import BlockDefinition, BlockSystem, ParamSpec, vector_labels
+from ._common import check_dimension
+
+
+def gradient_output(t, x, u, p):
+    """``p = [n, m, centres (m*n), magnitudes (m), spreads (m)]``."""
+    n = int(p[0])
+    m = int(p[1])
+    xp = u[:n]
+    xt = u[n:2 * n]
+    centres = p[2:2 + m * n].reshape((m, n))
+    magnitudes = p[2 + m * n:2 + m * n + m]
+    spreads = p[2 + m * n + m:2 + m * n + 2 * m]
+    y = np.empty(n + 1)
+    y[:n] = potentials.potential_gradient(xp, xt, centres, magnitudes, spreads)
+    y[n] = potentials.potential(xp, xt, centres, magnitudes, spreads)
+    return y
+
+
+def distance_output(t, x, u, p):
+    """Euclidean distance between the two halves of ``u``."""
+    n = u.shape[0] // 2
+    d = u[:n] - u[n:]
+    y = np.empty(1)
+    y[0] = np.sqrt(np.dot(d, d))
+    return y
+
+
+def potential_gradient(n: int = 2, obstacles=(), name: str = "potential"):
+    """Block computing grad_{x_p} J and J for the attraction plus obstacles.
+
+    Parameters
+    ----------
+    n : int
+        Dimension.
+    obstacles : sequence of (centre, magnitude, spread)
+        Gaussian obstacles; centre has length n, magnitude >= 0, spread > 0.
+        They become the params ``obstacle_centres`` (m, n),
+        ``obstacle_magnitudes`` (m,) and ``obstacle_spreads`` (m,).
+    name : str
+        System name.
+    """
+    n = check_dimension(n)
+    centres, magnitudes, spreads = [], [], []
+    for k, obstacle in enumerate(obstacles):
+        try:
+            centre, magnitude, spread = obstacle
+        except (TypeError, ValueError):
+            raise ValueError(f"obstacle {k} = {obstacle!r} must be "
+                             f"(centre, magnitude, spread)") from None
+        centre = np.asarray(centre, float).reshape(-1)
+        if centre.shape != (n,):
+            raise ValueError(f"obstacle {k} centre {centre.tolist()} has length "
+                             f"{centre.size}; dimension n = {n}")
+        centres.append(centre)
+        magnitudes.append(float(magnitude))
+        spreads.append(float(spread))
+    m = len(centres)
+    definition = BlockDefinition(
+        kind="potential_gradient",
+        update=None,
+        output=gradient_output,
+        inputs=vector_labels("xp", n) + vector_labels("xt", n),
+        outputs=vector_labels("grad", n) + ("J",),
+        params=(
+            ParamSpec("obstacle_centres", (m, n),
+                      np.array(centres).reshape(m, n), doc="obstacle centres"),
+            ParamSpec("obstacle_magnitudes", (m,), np.array(magnitudes),
+                      rule="nonnegative", doc="obstacle magnitudes A"),
+            ParamSpec("obstacle_spreads", (m,), np.array(spreads),
+                      rule="positive", doc="obstacle spreads sigma"),
+        ),
+        config=(float(n), float(m)),
+        feedthrough=True,
+    )
+    return BlockSystem(definition, name=name)
+
+
+def distance(n: int = 2, name: str = "distance") -> BlockSystem:
+    """Static block: inputs ``xp[i]``, ``xt[i]``; output ``distance``."""
+    n = check_dimension(n)
+    definition = BlockDefinition(
+        kind="distance", update=None, output=distance_output,
+        inputs=vector_labels("xp", n) + vector_labels("xt", n),
+        outputs=("distance",), config=(float(n),), feedthrough=True)
+    return BlockSystem(definition, name=name)

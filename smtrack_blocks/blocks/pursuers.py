@@ -1,0 +1,79 @@
+"""Kinematic pursuers: laws (7) and (8).
+
+(7): ``x_p' = -alpha grad J - beta sign(grad J)`` (target position known);
+(8): ``x_p' = -beta sign(grad J)`` (only the sign of grad J known).
+
+``kinematic_pursuer`` integrates the law (state and output ``xp[i]``, input
+``grad[i]``, no feed-through); ``kinematic_law`` is the same law as a static
+block (output ``u[i]``, the commanded velocity), so a loop can report it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..contract import BlockDefinition, BlockSystem, ParamSpec, vector_labels
+from ._common import check_dimension
+
+LAWS = (7, 8)
+
+
+def kinematic_velocity(t, x, u, p):
+    """``p = [law, alpha, beta]``; ``u`` is grad J."""
+    if int(p[0]) == 7:
+        return -p[1] * u - p[2] * np.sign(u)
+    return -p[2] * np.sign(u)
+
+
+def pursuer_output(t, x, u, p):
+    return x.copy()
+
+
+def _check_law(law):
+    if law not in LAWS:
+        raise ValueError(f"parameter 'law' = {law!r} must be 7 or 8 "
+                         f"(the paper's kinematic laws)")
+    return int(law)
+
+
+def _params(alpha, beta):
+    return (ParamSpec("alpha", (), alpha, rule="positive", doc="potential gain"),
+            ParamSpec("beta", (), beta, rule="positive", doc="switching gain"))
+
+
+def kinematic_pursuer(n: int = 2, law: int = 7, alpha: float = 0.01,
+                      beta: float = 2.0, name: str = "pursuer"):
+    """Pursuer moving by law (7) or (8).
+
+    Parameters
+    ----------
+    n : int
+        Dimension.
+    law : {7, 8}
+        The paper's law.  For (8) the theory asks beta > gamma_t, e.g.
+        ``beta = alpha + gamma_t``.
+    alpha, beta : float
+        Params ``alpha`` and ``beta`` (both > 0; (8) ignores alpha).
+    name : str
+        System name.
+    """
+    n = check_dimension(n)
+    definition = BlockDefinition(
+        kind="kinematic_pursuer", update=kinematic_velocity,
+        output=pursuer_output, inputs=vector_labels("grad", n),
+        outputs=vector_labels("xp", n), states=vector_labels("xp", n),
+        params=_params(alpha, beta), config=(float(_check_law(law)),),
+        feedthrough=False)
+    return BlockSystem(definition, name=name)
+
+
+def kinematic_law(n: int = 2, law: int = 7, alpha: float = 0.01,
+                  beta: float = 2.0, name: str = "law"):
+    """Static block ``u = law(grad)``: the commanded velocity of (7) or (8)."""
+    n = check_dimension(n)
+    definition = BlockDefinition(
+        kind="kinematic_law", update=None, output=kinematic_velocity,
+        inputs=vector_labels("grad", n), outputs=vector_labels("u", n),
+        params=_params(alpha, beta), config=(float(_check_law(law)),),
+        feedthrough=True)
+    return BlockSystem(definition, name=name)

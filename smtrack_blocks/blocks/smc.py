@@ -1,0 +1,139 @@
+"""Sliding-mode control law (14): ``u = -u0 switch(s) + f_p^k``.
+
+The gain u0 is either fixed (param ``u0``) or computed on line from the
+bounds: J-bar by (12) or (13), J-bar_s = 2 beta / mu by (15), the mass bounds,
+the disturbance bound and epsilon (see :func:`smtrack_blocks.gains.switching_gain`).
+The known part ``f_p^k`` is linear damping ``damping_known * v`` (zero by
+default, as in the paper's examples).
+
+Inputs ``s[i]``, ``vp[i]``, ``grad[i]``; outputs ``u[i]`` and ``u0``.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+
+from .. import gains
+from ..contract import BlockDefinition, BlockSystem, ParamSpec, vector_labels
+from ..switching import kind_code, switch
+from ._common import check_dimension
+
+FIXED, JBAR_12, JBAR_13 = 0, 1, 2
+_U0_MODES = {"fixed": FIXED, "12": JBAR_12, "13": JBAR_13}
+_RULES = {"conservative": gains.CONSERVATIVE, "paper": gains.PAPER}
+
+
+def smc_gain(s, v, grad, p):
+    """u0 for the packed params ``p`` (see :func:`smc_output`)."""
+    mode = int(p[2])
+    if mode == FIXED:
+        return p[4]
+    alpha, beta, gamma_t, mu = p[11], p[12], p[13], p[14]
+    if mode == JBAR_12:
+        jbar = gains.jbar_velocity(alpha, np.sqrt(np.dot(v, v)), gamma_t)
+    else:
+        jbar = gains.jbar_distance(alpha, beta, gamma_t,
+                                   np.sqrt(np.dot(grad, grad)),
+                                   np.sqrt(np.dot(s, s)))
+    return gains.switching_gain(p[7], p[8], p[9], jbar, gains.jbar_s(beta, mu),
+                                p[10], int(p[3]))
+
+
+def smc_output(t, x, u, p):
+    """``p = [n, kind, u0_mode, rule, u0, eta, phi, mass_min, mass_max,
+    fbar, eps, alpha, beta, gamma_t, mu, damping_known (n)]``."""
+    n = int(p[0])
+    s = u[:n]
+    v = u[n:2 * n]
+    grad = u[2 * n:3 * n]
+    u0 = smc_gain(s, v, grad, p)
+    y = np.empty(n + 1)
+    y[:n] = -u0 * switch(s, int(p[1]), p[5], p[6]) + p[15:15 + n] * v
+    y[n] = u0
+    return y
+
+
+def _check_bounds(values, owner):
+    lo, hi = float(values["mass_min"][0]), float(values["mass_max"][0])
+    if lo > hi:
+        raise ValueError(f"{owner}: mass bounds mass_min = {lo} > mass_max = "
+                         f"{hi}; they must satisfy mass_min <= mass_max")
+    beta, gamma = float(values["beta"][0]), float(values["gamma_t"][0])
+    if beta < gamma:
+        warnings.warn(
+            f"{owner}: beta = {beta} < gamma_t = {gamma}; the theory needs "
+            f"beta >= gamma_t (law (7), Assumption 1), tracking is not "
+            f"guaranteed", stacklevel=4)
+
+
+def smc_law(n: int = 2, u0="13", switch="tanh", eta: float = 10.0,
+            phi: float = 0.1, gain_rule: str = "conservative",
+            mass_min: float = 0.5, mass_max: float = 1.5, fbar: float = 1.0,
+            eps: float = 1.0, alpha: float = 0.01, beta: float = 2.0,
+            gamma_t: float = 2.0, mu: float = 0.5, damping_known=0.0,
+            name: str = "smc") -> BlockSystem:
+    """Sliding-mode law block.
+
+    Parameters
+    ----------
+    n : int
+        Dimension.
+    u0 : float or {'12', '13'}
+        A number fixes the gain (param ``u0``); '12' or '13' computes it on
+        line with J-bar from (12) (pursuer speed) or (13) (distance and
+        ``||s||``).
+    switch : {'sign', 'tanh', 'saturation'}
+        Switching function of s (param ``eta`` / ``phi`` for its shape).
+    gain_rule : {'conservative', 'paper'}
+        Whether the disturbance bound is divided by M_ (conservative,
+        default) or by M^ (the paper's expression).
+    mass_min, mass_max, fbar, eps, alpha, beta, gamma_t, mu : float
+        Bounds and controller constants (params of the same names).
+    damping_known : float or array_like
+        Known linear damping c of ``f_p^k = c v`` (param ``damping_known``).
+    name : str
+        System name.
+    """
+    n = check_dimension(n)
+    if isinstance(u0, str):
+        if u0 not in ("12", "13"):
+            raise ValueError(f"parameter 'u0' = {u0!r} must be a number or "
+                             f"one of '12', '13' (the J-bar bound used)")
+        mode, u0_value = _U0_MODES[u0], 0.0
+    else:
+        mode, u0_value = FIXED, u0
+    if gain_rule not in _RULES:
+        raise ValueError(f"parameter 'gain_rule' = {gain_rule!r} must be "
+                         f"'conservative' or 'paper'")
+    definition = BlockDefinition(
+        kind="smc_law", update=None, output=smc_output,
+        inputs=vector_labels("s", n) + vector_labels("vp", n)
+        + vector_labels("grad", n),
+        outputs=vector_labels("u", n) + ("u0",),
+        params=(
+            ParamSpec("u0", (), u0_value, rule="nonnegative", doc="fixed gain"),
+            ParamSpec("eta", (), eta, rule="positive", doc="tanh slope"),
+            ParamSpec("phi", (), phi, rule="positive", doc="boundary layer"),
+            ParamSpec("mass_min", (), mass_min, rule="positive",
+                      doc="lower mass bound"),
+            ParamSpec("mass_max", (), mass_max, rule="positive",
+                      doc="upper mass bound"),
+            ParamSpec("fbar", (), fbar, rule="nonnegative",
+                      doc="disturbance bound"),
+            ParamSpec("eps", (), eps, rule="positive", doc="reaching margin"),
+            ParamSpec("alpha", (), alpha, rule="positive",
+                      doc="potential gain"),
+            ParamSpec("beta", (), beta, rule="positive", doc="switching gain"),
+            ParamSpec("gamma_t", (), gamma_t, rule="nonnegative",
+                      doc="target speed bound"),
+            ParamSpec("mu", (), mu, rule="positive",
+                      doc="filter time constant"),
+            ParamSpec("damping_known", (n,), damping_known,
+                      doc="known damping"),
+        ),
+        config=(float(n), float(kind_code(switch)), float(mode),
+                float(_RULES[gain_rule])),
+        feedthrough=True, check=_check_bounds)
+    return BlockSystem(definition, name=name)

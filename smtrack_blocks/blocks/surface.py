@@ -1,0 +1,57 @@
+"""Sliding surfaces: ``s_new = v + alpha grad + z`` and the ideal s of (10)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..contract import BlockDefinition, BlockSystem, ParamSpec, vector_labels
+from ._common import check_dimension
+
+FILTERED, IDEAL = 0, 1
+
+
+def surface_output(t, x, u, p):
+    """``p = [n, mode, alpha, beta]``; inputs v, grad (, z when filtered)."""
+    n = int(p[0])
+    v = u[:n]
+    grad = u[n:2 * n]
+    if int(p[1]) == FILTERED:
+        return v + p[2] * grad + u[2 * n:3 * n]
+    return v + p[2] * grad + p[3] * np.sign(grad)
+
+
+def sliding_surface(n: int = 2, alpha: float = 0.01, beta: float = 2.0,
+                    ideal: bool = False, name: str = "surface"):
+    """Sliding surface block.
+
+    Parameters
+    ----------
+    n : int
+        Dimension.
+    alpha, beta : float
+        Params ``alpha`` (> 0) and ``beta`` (> 0; used by the ideal surface).
+    ideal : bool
+        False: the implementable ``s_new = v + alpha grad + z`` (inputs
+        ``vp``, ``grad``, ``z``); True: (10), ``s = v + alpha grad + beta
+        sign(grad)`` (inputs ``vp``, ``grad``).
+    name : str
+        System name.
+
+    Notes
+    -----
+    Output ``s[i]``, feed-through.
+    """
+    n = check_dimension(n)
+    inputs = vector_labels("vp", n) + vector_labels("grad", n)
+    if not ideal:
+        inputs += vector_labels("z", n)
+    definition = BlockDefinition(
+        kind="sliding_surface", update=None, output=surface_output,
+        inputs=inputs, outputs=vector_labels("s", n),
+        params=(ParamSpec("alpha", (), alpha, rule="positive",
+                          doc="potential gain"),
+                ParamSpec("beta", (), beta, rule="positive",
+                          doc="switching gain")),
+        config=(float(n), float(IDEAL if ideal else FILTERED)),
+        feedthrough=True)
+    return BlockSystem(definition, name=name)

@@ -1,0 +1,58 @@
+"""Switching block: ``w = gain * switch(v)`` elementwise.
+
+``switch`` is sign (sign(0) = 0), tanh(eta v) or the saturation
+clip(v / phi, -1, 1); see :mod:`smtrack_blocks.switching`.
+"""
+
+from __future__ import annotations
+
+from ..contract import BlockDefinition, BlockSystem, ParamSpec, vector_labels
+from ..switching import kind_code, switch
+from ._common import check_dimension
+
+
+def switching_output(t, x, u, p):
+    """``p = [kind, gain, eta, phi]``."""
+    return p[1] * switch(u, int(p[0]), p[2], p[3])
+
+
+def switching_block(n: int = 2, kind="sign", gain: float = 1.0,
+                    eta: float = 10.0, phi: float = 0.1, input: str = "v",
+                    output: str = "w", param_names=None,
+                    name: str = "switch") -> BlockSystem:
+    """Elementwise switching with a gain.
+
+    Parameters
+    ----------
+    n : int
+        Dimension.
+    kind : {'sign', 'tanh', 'saturation'}
+        Switching function.
+    gain, eta, phi : float
+        Gain, tanh slope and boundary-layer width (params ``gain``, ``eta``,
+        ``phi`` unless renamed).
+    input, output : str
+        Base names of the input and output signals.
+    param_names : dict, optional
+        Renames parameters, e.g. ``{'gain': 'beta'}`` so that a global
+        ``params={'beta': ...}`` reaches this block.
+    name : str
+        System name.
+    """
+    n = check_dimension(n)
+    names = {"gain": "gain", "eta": "eta", "phi": "phi"}
+    unknown = set(param_names or {}) - set(names)
+    if unknown:
+        raise ValueError(f"param_names: unknown parameter(s) {sorted(unknown)}; "
+                         f"renamable are {sorted(names)}")
+    names.update(param_names or {})
+    definition = BlockDefinition(
+        kind="switching", update=None, output=switching_output,
+        inputs=vector_labels(input, n), outputs=vector_labels(output, n),
+        params=(ParamSpec(names["gain"], (), gain, doc="switching gain"),
+                ParamSpec(names["eta"], (), eta, rule="positive",
+                          doc="tanh slope"),
+                ParamSpec(names["phi"], (), phi, rule="positive",
+                          doc="boundary-layer width")),
+        config=(float(kind_code(kind)),), feedthrough=True)
+    return BlockSystem(definition, name=name)

@@ -1,0 +1,271 @@
+"""The block contract: one definition per block, two faces.
+
+A block is defined once by a :class:`BlockDefinition`: plain functions
+``update(t, x, u, p)`` and ``output(t, x, u, p)`` written in the numpy subset
+that numba compiles, the block's signal names, its parameters and whether its
+output feeds the input straight through.  ``p`` is a flat float64 array: the
+block's structural constants (``config``) first, then every parameter
+flattened in declaration order.
+
+From that definition come
+
+* :class:`BlockSystem`, the python-control face: a
+  :class:`control.NonlinearIOSystem` whose ``params`` dictionary holds the
+  defaults and is overridden by ``input_output_response(..., params=...)``;
+* the compiled face (see :mod:`smtrack_blocks.compiled`), which fuses the same
+  functions into one kernel.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable, Mapping, Sequence
+
+import control as ct
+import numpy as np
+
+__all__ = [
+    "ParamSpec",
+    "BlockDefinition",
+    "BlockSystem",
+    "vector_labels",
+    "ParameterError",
+]
+
+
+class ParameterError(ValueError):
+    """A block parameter broke its rule (the message names it)."""
+
+
+def vector_labels(base: str, n: int) -> tuple[str, ...]:
+    """Indexed signal labels ``base[0] ... base[n-1]`` (``base`` if n == 0)."""
+    return tuple(f"{base}[{i}]" for i in range(n))
+
+
+_RULES: dict[str, tuple[Callable[[np.ndarray], bool], str]] = {
+    "finite": (lambda v: bool(np.all(np.isfinite(v))), "be finite"),
+    "positive": (lambda v: bool(np.all(np.isfinite(v)) and np.all(v > 0)),
+                 "be finite and > 0"),
+    "nonnegative": (lambda v: bool(np.all(np.isfinite(v)) and np.all(v >= 0)),
+                    "be finite and >= 0"),
+}
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    """One block parameter.
+
+    Parameters
+    ----------
+    name : str
+        Key in the system's ``params`` dictionary.  Names are global inside
+        a ``ct.interconnect`` (python-control passes every key to every
+        subsystem), so blocks that share a name (``alpha``, ``beta``) share
+        the value on purpose.
+    shape : tuple of int
+        Shape of the packed value; a scalar given for a vector parameter is
+        broadcast.
+    default : array_like
+        Default value.
+    rule : {'finite', 'positive', 'nonnegative'}
+        Condition the value must satisfy; checked before a simulation.
+    doc : str
+        One-line meaning, used in error messages and docs.
+    """
+
+    name: str
+    shape: tuple[int, ...]
+    default: object
+    rule: str = "finite"
+    doc: str = ""
+
+    @property
+    def size(self) -> int:
+        return int(math.prod(self.shape))
+
+    def coerce(self, value, owner: str) -> np.ndarray:
+        """Return ``value`` as a flat float array, or raise naming the rule."""
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise TypeError(
+                f"{owner}: parameter {self.name!r} = {value!r} must be a "
+                f"number or array of numbers") from None
+        if arr.shape != self.shape:
+            try:
+                arr = np.broadcast_to(arr, self.shape)
+            except ValueError:
+                raise ParameterError(
+                    f"{owner}: parameter {self.name!r} has shape {arr.shape}; "
+                    f"it must be a scalar or have shape {self.shape}") from None
+        check, words = _RULES[self.rule]
+        if not check(arr):
+            raise ParameterError(
+                f"{owner}: parameter {self.name!r} = {np.asarray(value)!r} "
+                f"must {words}")
+        return np.ascontiguousarray(arr, dtype=float).reshape(-1)
+
+
+@dataclass(frozen=True)
+class BlockDefinition:
+    """Everything the two faces of a block are generated from.
+
+    Parameters
+    ----------
+    kind : str
+        Short block type name (used as default system name).
+    update : callable or None
+        ``update(t, x, u, p) -> dx/dt`` (or ``x[k+1]`` for sampled blocks);
+        None for static blocks.
+    output : callable
+        ``output(t, x, u, p) -> y``.  Pure, safe at zero inputs.
+    inputs, outputs, states : tuple of str
+        Signal labels, e.g. ``('grad[0]', 'grad[1]')``.
+    params : tuple of ParamSpec
+        Parameters, packed after ``config`` in this order.
+    config : tuple of float
+        Structural constants fixed at construction (dimension, switching kind,
+        obstacle count, ...), packed first.
+    feedthrough : bool
+        Whether ``output`` depends on ``u`` (orders evaluation).
+    compilable : bool
+        False when the functions call back into Python (user callables).
+    check : callable, optional
+        ``check(values, owner)``, given the coerced flat values, for rules that involve several parameters
+        (``mass_min <= mass_max``); raises or warns.
+    extra : mapping
+        Block-specific metadata (for example a target's speed bound).
+    """
+
+    kind: str
+    update: Callable | None
+    output: Callable
+    inputs: tuple[str, ...]
+    outputs: tuple[str, ...]
+    states: tuple[str, ...] = ()
+    params: tuple[ParamSpec, ...] = ()
+    config: tuple[float, ...] = ()
+    feedthrough: bool = False
+    compilable: bool = True
+    check: Callable[[Mapping, str], None] | None = None
+    extra: Mapping = field(default_factory=dict)
+
+    @property
+    def param_names(self) -> tuple[str, ...]:
+        return tuple(spec.name for spec in self.params)
+
+    def defaults(self) -> dict:
+        """The parameter defaults, as given to ``params`` of the system."""
+        return {spec.name: np.array(spec.default, dtype=float)
+                if np.ndim(spec.default) else float(spec.default)
+                for spec in self.params}
+
+    def offsets(self) -> dict[str, slice]:
+        """Where each parameter sits in the packed array."""
+        out, start = {}, len(self.config)
+        for spec in self.params:
+            out[spec.name] = slice(start, start + spec.size)
+            start += spec.size
+        return out
+
+    def pack(self, values: Mapping, owner: str | None = None) -> np.ndarray:
+        """Pack ``config`` and the parameters into one float64 array.
+
+        ``values`` may hold keys of other blocks (python-control passes the
+        whole dictionary to every subsystem); they are ignored here.
+        """
+        owner = owner or self.kind
+        parts = [np.asarray(self.config, dtype=float)]
+        resolved = {}
+        for spec in self.params:
+            value = spec.coerce(values.get(spec.name, spec.default), owner)
+            resolved[spec.name] = value
+            parts.append(value)
+        if self.check is not None:
+            self.check(resolved, owner)
+        return np.concatenate(parts)
+
+
+class BlockSystem(ct.NonlinearIOSystem):
+    """python-control face of a :class:`BlockDefinition`.
+
+    A :class:`control.NonlinearIOSystem` with the definition's signal names
+    and parameter defaults.  The parameter dictionary is packed into the
+    kernel's flat array once per simulation (when python-control calls
+    ``_update_params``), not on every right-hand-side evaluation.
+
+    Parameters
+    ----------
+    definition : BlockDefinition
+        The block.
+    name : str, optional
+        System name (default: the definition's kind).
+    params : dict, optional
+        Overrides of the parameter defaults.
+    dt : None, 0 or float, optional
+        0 (continuous) unless the definition is a sampled block.
+    """
+
+    def __init__(self, definition: BlockDefinition, name: str | None = None,
+                 params: Mapping | None = None, dt=0):
+        self.definition = definition
+        defaults = definition.defaults()
+        unknown = set(params or {}) - set(defaults)
+        if unknown:
+            raise TypeError(
+                f"{definition.kind}: unknown parameter(s) {sorted(unknown)}; "
+                f"this block has {sorted(defaults)}")
+        defaults.update(params or {})
+        name = name or definition.kind
+        # Validate at construction so a bad value fails before any run.
+        self._packed = definition.pack(defaults, owner=name)
+        update, output = definition.update, definition.output
+
+        def updfcn(t, x, u, params):
+            return update(t, np.asarray(x, float), np.asarray(u, float),
+                          definition.pack(params, owner=name))
+
+        def outfcn(t, x, u, params):
+            return output(t, np.asarray(x, float), np.asarray(u, float),
+                          definition.pack(params, owner=name))
+
+        super().__init__(
+            updfcn if update is not None else None, outfcn,
+            params=defaults, name=name, inputs=list(definition.inputs),
+            outputs=list(definition.outputs),
+            states=list(definition.states) if definition.states else None,
+            dt=dt)
+
+    # python-control calls _update_params once per simulation with the
+    # merged dictionary; packing here keeps _rhs/_out free of dict work.
+    def _update_params(self, params):
+        super()._update_params(params)
+        self._packed = self.definition.pack(self._current_params,
+                                            owner=self.name)
+
+    def _rhs(self, t, x, u):
+        return np.asarray(self.definition.update(t, x, u, self._packed),
+                          dtype=float).reshape(-1)
+
+    def _out(self, t, x, u):
+        return np.asarray(self.definition.output(t, x, u, self._packed),
+                          dtype=float).reshape(-1)
+
+    @property
+    def packed_params(self) -> np.ndarray:
+        """The packed parameter array of the current (or default) params."""
+        return self._packed.copy()
+
+    def __repr__(self):
+        return (f"<BlockSystem {self.name} ({self.definition.kind}): "
+                f"{list(self.input_labels)} -> {list(self.output_labels)}>")
+
+
+def check_names(names: Sequence[str], what: str) -> None:
+    """Raise if ``names`` has duplicates (interconnect needs unique names)."""
+    seen = set()
+    for name in names:
+        if name in seen:
+            raise ValueError(f"{what}: duplicate name {name!r}")
+        seen.add(name)

@@ -1,0 +1,69 @@
+"""Switching functions of the sliding-mode laws.
+
+All functions act elementwise and are written in the numpy subset numba
+compiles, so blocks can call them from their kernel functions.  The kind is
+an integer code so that it can live in a block's packed parameter array.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["SIGN", "TANH", "SATURATION", "KINDS", "kind_code", "switch",
+           "sign"]
+
+SIGN = 0
+TANH = 1
+SATURATION = 2
+KINDS = {"sign": SIGN, "tanh": TANH, "saturation": SATURATION, "sat": SATURATION}
+
+
+def kind_code(kind) -> int:
+    """Integer code of a switching kind given by name or code.
+
+    Raises
+    ------
+    ValueError
+        If ``kind`` is not one of ``'sign'``, ``'tanh'``, ``'saturation'``.
+    """
+    if isinstance(kind, str):
+        try:
+            return KINDS[kind.lower()]
+        except KeyError:
+            pass
+    elif kind in (SIGN, TANH, SATURATION):
+        return int(kind)
+    raise ValueError(
+        f"switching kind {kind!r} is not one of 'sign', 'tanh', 'saturation'")
+
+
+def sign(y):
+    """Signum with sign(0) = 0, elementwise (the paper's definition)."""
+    return np.sign(y)
+
+
+def switch(y, kind, eta, phi):
+    """Elementwise switching function.
+
+    Parameters
+    ----------
+    y : ndarray
+        Argument.
+    kind : int
+        ``SIGN``: sign(y) with sign(0) = 0; ``TANH``: tanh(eta * y);
+        ``SATURATION``: clip(y / phi, -1, 1) (boundary layer of width phi).
+    eta : float
+        Slope of tanh at zero (used by ``TANH`` only).
+    phi : float
+        Boundary-layer width (used by ``SATURATION`` only).
+
+    Returns
+    -------
+    ndarray
+        Values in [-1, 1].
+    """
+    if kind == SIGN:
+        return np.sign(y)
+    if kind == TANH:
+        return np.tanh(eta * y)
+    return np.minimum(np.maximum(y / phi, -1.0), 1.0)
