@@ -1,0 +1,212 @@
+"""Simulation of blocks, loops and scenarios with converged defaults.
+
+:func:`simulate` runs python-control's ``input_output_response`` (engine
+``'python-control'``) or the fused kernel of :mod:`smtrack_blocks.compiled`
+(engine ``'compiled'``) and returns a :class:`control.TimeResponseData`.
+
+Why the defaults are what they are
+----------------------------------
+The paper's laws switch: ``sign`` in (7), (8) and at the filter input.  An
+adaptive solver (scipy's default RK45) takes steps as long as its error
+estimate allows, and on a switching right-hand side the estimate is fooled:
+on the Fig. 1 set-up it settles on a steady-state distance of ~0.40, about a
+hundred times the converged band.  A fixed step bounds the chattering band by
+the step itself (``~beta h`` per axis), so the default is classical RK4 with
+a fixed step ``dt = 1e-3`` s, evaluated on the step grid.  The convergence
+study in the tests halves ``dt`` and checks which figures stay put (the
+smooth tanh loops) and which shrink with ``dt`` (sign chattering, whose
+converged value is zero).
+"""
+
+from __future__ import annotations
+
+import numbers
+import time
+from typing import Mapping
+
+import control as ct
+import numpy as np
+
+from . import solvers
+
+__all__ = ["simulate", "DEFAULT_DT", "DEFAULT_METHOD", "time_grid",
+           "check_params", "check_initial_state"]
+
+DEFAULT_DT = 1e-3
+DEFAULT_METHOD = "rk4"
+ENGINES = ("python-control", "compiled")
+
+
+def time_grid(horizon: float, dt: float, t0: float = 0.0) -> np.ndarray:
+    """Step grid ``t0, t0 + dt, ..., t0 + horizon`` (horizon a multiple of dt)."""
+    if not (np.isfinite(horizon) and horizon > 0):
+        raise ValueError(f"parameter 'horizon' = {horizon!r} must be finite "
+                         f"and > 0")
+    if not (np.isfinite(dt) and dt > 0):
+        raise ValueError(f"parameter 'dt' = {dt!r} must be finite and > 0")
+    steps = int(round(horizon / dt))
+    if steps < 1 or abs(steps * dt - horizon) > 1e-9 * max(1.0, horizon):
+        raise ValueError(f"parameter 'horizon' = {horizon} must be a whole "
+                         f"number of steps dt = {dt}")
+    return t0 + dt * np.arange(steps + 1)
+
+
+def _known_params(sys) -> set[str]:
+    names = set(getattr(sys, "params", {}) or {})
+    for sub in getattr(sys, "syslist", []):
+        names |= _known_params(sub)
+    return names
+
+
+def check_params(sys, params: Mapping | None) -> dict:
+    """Reject parameter names that no block of ``sys`` has.
+
+    python-control passes the whole dictionary to every subsystem and
+    silently ignores a misspelt key; here it is an error.
+    """
+    params = dict(params or {})
+    unknown = set(params) - _known_params(sys)
+    if unknown:
+        raise ValueError(
+            f"params: no block of {sys.name!r} has parameter(s) "
+            f"{sorted(unknown)}; known are {sorted(_known_params(sys))}")
+    return params
+
+
+def check_initial_state(sys, x0) -> np.ndarray:
+    """Initial state as a finite vector of length ``sys.nstates``."""
+    if x0 is None:
+        return np.zeros(sys.nstates)
+    arr = np.asarray(x0, dtype=float)
+    if arr.ndim == 0:
+        arr = np.full(sys.nstates, float(arr))
+    arr = arr.reshape(-1)
+    if arr.shape[0] != sys.nstates:
+        raise ValueError(
+            f"initial_state has length {arr.shape[0]}; system {sys.name!r} "
+            f"has {sys.nstates} states {list(sys.state_labels)}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"initial_state = {arr.tolist()} must be finite "
+                         f"(no NaN or inf)")
+    return arr
+
+
+def _check_method(method: str) -> str:
+    if not isinstance(method, str):
+        raise TypeError(f"parameter 'method' = {method!r} must be a string")
+    return method
+
+
+def simulate(system, timepts=None, initial_state=None, params=None, *,
+             engine: str = "python-control", method: str | None = None,
+             dt: float | None = None, rtol: float | None = None,
+             atol: float | None = None, max_step: float | None = None,
+             inputs=0.0) -> ct.TimeResponseData:
+    """Simulate a system or a paper scenario with converged defaults.
+
+    Parameters
+    ----------
+    system : control.InputOutputSystem or Scenario
+        A block, a loop, any python-control system, or a
+        :class:`~smtrack_blocks.scenarios.Scenario` (which supplies the
+        time grid, initial state and parameters).
+    timepts : array_like or float, optional
+        Time points, or a horizon in seconds (then the step grid is used).
+        Default: the scenario's horizon.  For fixed-step methods the points
+        must lie on the step grid.
+    initial_state : array_like, optional
+        Initial state (see :func:`~smtrack_blocks.loops.initial_state`).
+    params : dict, optional
+        Parameter overrides; every key must belong to some block.
+    engine : {'python-control', 'compiled'}
+        ``'python-control'``: ``control.input_output_response``.
+        ``'compiled'``: the fused numba kernel (extra ``fast``).
+    method : str, optional
+        ``'rk4'`` (default), ``'heun'``, ``'euler'`` (fixed step ``dt``), or
+        an adaptive ``solve_ivp`` method name (``'RK45'``, ``'LSODA'``, ...)
+        used with ``rtol``, ``atol``, ``max_step``.
+    dt : float, optional
+        Fixed step (default 1e-3 s, or the scenario's).
+    rtol, atol, max_step : float, optional
+        Tolerances of an adaptive method.
+    inputs : array_like
+        External inputs (the loops have none).
+
+    Returns
+    -------
+    control.TimeResponseData
+        With ``states``, ``params`` and an extra attribute ``solver``: a dict
+        of the engine, method, step/tolerances and wall time.
+    """
+    from .scenarios import Scenario  # late import: scenarios builds loops
+
+    if engine not in ENGINES:
+        raise ValueError(f"parameter 'engine' = {engine!r} must be one of "
+                         f"{list(ENGINES)}")
+    merged = {}
+    if isinstance(system, Scenario):
+        scenario = system
+        system = scenario.build()
+        merged.update(scenario.params)
+        if timepts is None:
+            timepts = scenario.horizon
+        if initial_state is None:
+            initial_state = scenario.initial_state(system)
+        dt = scenario.dt if dt is None else dt
+    elif not isinstance(system, ct.InputOutputSystem):
+        raise TypeError(f"parameter 'system' = {system!r} must be a "
+                        f"python-control system or a Scenario")
+    merged.update(params or {})
+    params = check_params(system, merged)
+    x0 = check_initial_state(system, initial_state)
+    method = _check_method(method or DEFAULT_METHOD)
+    fixed = method.lower() in solvers.METHODS
+    dt = DEFAULT_DT if dt is None else dt
+    if fixed and not (isinstance(dt, numbers.Real) and np.isfinite(dt)
+                      and dt > 0):
+        raise ValueError(f"parameter 'dt' = {dt!r} must be finite and > 0")
+    if timepts is None:
+        raise ValueError("parameter 'timepts' is required for a system "
+                         "(a horizon in seconds or an array of times)")
+    if np.ndim(timepts) == 0:
+        T = time_grid(float(timepts), dt) if fixed else np.linspace(
+            0.0, float(timepts), int(round(float(timepts) / dt)) + 1)
+    else:
+        T = np.asarray(timepts, dtype=float)
+        if T.ndim != 1 or T.size < 2 or not np.all(np.diff(T) > 0):
+            raise ValueError("parameter 'timepts' must be increasing with at "
+                             "least two points")
+        if fixed:
+            k = (T - T[0]) / dt
+            if np.max(np.abs(k - np.round(k))) > 1e-6:
+                raise ValueError(
+                    f"parameter 'timepts' must lie on the step grid of "
+                    f"dt = {dt} for fixed-step method {method!r}")
+
+    settings = {"engine": engine, "method": method}
+    if fixed:
+        settings["dt"] = float(dt)
+    else:
+        settings.update(rtol=rtol, atol=atol, max_step=max_step)
+
+    start = time.perf_counter()
+    if engine == "compiled":
+        from .compiled import simulate_compiled
+        response = simulate_compiled(
+            system, T, x0, params, method=method.lower() if fixed else method,
+            dt=dt, rtol=rtol, atol=atol, max_step=max_step)
+    else:
+        if fixed:
+            ivp_method = solvers.METHODS[method.lower()]
+            ivp_kwargs = {"first_step": float(dt)}
+        else:
+            ivp_method = method
+            ivp_kwargs = {k: v for k, v in (("rtol", rtol), ("atol", atol),
+                                            ("max_step", max_step))
+                          if v is not None}
+        response = ct.input_output_response(
+            system, T, inputs, x0, params=params, return_states=True,
+            solve_ivp_method=ivp_method, solve_ivp_kwargs=ivp_kwargs)
+    settings["wall_seconds"] = time.perf_counter() - start
+    response.solver = settings
+    return response
