@@ -27,7 +27,7 @@ from typing import Mapping
 import control as ct
 import numpy as np
 
-from . import solvers
+from . import diagram, solvers
 
 __all__ = ["simulate", "DEFAULT_DT", "DEFAULT_METHOD", "time_grid",
            "check_params", "check_initial_state"]
@@ -91,6 +91,17 @@ def check_initial_state(sys, x0) -> np.ndarray:
     return arr
 
 
+def _one_sweep(system):
+    """The interconnection evaluated in feed-through order (same answers)."""
+    if isinstance(system, ct.InterconnectedSystem) and not isinstance(
+            system, diagram.OrderedInterconnect):
+        try:
+            return diagram.ordered(system)
+        except diagram.AlgebraicLoopError:
+            return system   # python-control's own sweep reports the loop
+    return system
+
+
 def _check_method(method: str) -> str:
     if not isinstance(method, str):
         raise TypeError(f"parameter 'method' = {method!r} must be a string")
@@ -119,7 +130,9 @@ def simulate(system, timepts=None, initial_state=None, params=None, *,
     params : dict, optional
         Parameter overrides; every key must belong to some block.
     engine : {'python-control', 'compiled'}
-        ``'python-control'``: ``control.input_output_response``.
+        ``'python-control'``: ``control.input_output_response`` (an
+        interconnection is evaluated in feed-through order, see
+        :mod:`smtrack_blocks.diagram`: same answers, 2-3x fewer calls).
         ``'compiled'``: the fused numba kernel (extra ``fast``).
     method : str, optional
         ``'rk4'`` (default), ``'heun'``, ``'euler'`` (fixed step ``dt``), or
@@ -205,7 +218,7 @@ def simulate(system, timepts=None, initial_state=None, params=None, *,
                                             ("max_step", max_step))
                           if v is not None}
         response = ct.input_output_response(
-            system, T, inputs, x0, params=params, return_states=True,
+            _one_sweep(system), T, inputs, x0, params=params, return_states=True,
             solve_ivp_method=ivp_method, solve_ivp_kwargs=ivp_kwargs)
     settings["wall_seconds"] = time.perf_counter() - start
     response.solver = settings
