@@ -201,10 +201,14 @@ def dynamic_loop(n: int = 2, alpha: float = 0.01, beta: float = 2.0,
 
 def _check_target(target, n: int) -> None:
     labels = list(getattr(target, "output_labels", []))
-    if labels[:n] != list(vector_labels("xt", n)):
+    # Exactly n position outputs: a longer target (xt[0..m-1], m > n) would
+    # otherwise pass and fail later inside ct.interconnect with no names.
+    n_xt = sum(1 for label in labels if label.startswith("xt["))
+    if labels[:n] != list(vector_labels("xt", n)) or n_xt != n:
         raise ValueError(
             f"target {getattr(target, 'name', target)!r} must output "
-            f"xt[0..{n - 1}] first (dimension n = {n}); it outputs {labels}")
+            f"exactly xt[0..{n - 1}], first (dimension n = {n}); it outputs "
+            f"{labels}")
 
 
 def _check_plant(plant, sig: Mapping[str, str], n: int) -> None:
@@ -246,10 +250,13 @@ def initial_state(sys, **values) -> np.ndarray:
             for key in (f"{sub.name}__{base}", base):
                 if key in values:
                     vec = np.atleast_1d(np.asarray(values[key], float))
-                    if index >= vec.size:
+                    size = sum(1 for lab in sub.state_labels
+                               if lab.split("[")[0] == base)
+                    if vec.size != size:
                         raise ValueError(
-                            f"initial value {key!r} = {vec.tolist()} is too "
-                            f"short for state {sub.name}.{label}")
+                            f"initial value {key!r} = {vec.tolist()} has "
+                            f"length {vec.size}; state {sub.name}.{base} has "
+                            f"{size} component(s)")
                     x0[offset + i] = vec[index]
                     used.add(key)
                     break
