@@ -191,9 +191,11 @@ def simulate(system, timepts=None, initial_state=None, params=None, *,
                              "least two points")
         if fixed:
             k = (T - T[0]) / dt
-            if np.max(np.abs(k - np.round(k))) > 1e-6:
+            off = np.abs(k - np.round(k)) > 1e-6
+            if np.any(off):
                 raise ValueError(
-                    f"parameter 'timepts' must lie on the step grid of "
+                    f"parameter 'timepts' has {float(T[off][0])!r} off the step "
+                    f"grid; timepts must lie on the step grid of "
                     f"dt = {dt} for fixed-step method {method!r}")
 
     settings = {"engine": engine, "method": method}
