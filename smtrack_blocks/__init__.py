@@ -10,6 +10,6 @@ from .contract import BlockDefinition, BlockSystem, ParamSpec
 from .loops import dynamic_loop, initial_state, kinematic_loop
 
 __version__ = "0.1.0"
-from . import metrics, scenarios, solvers
+from . import metrics, reproduce, scenarios, solvers
 from .scenarios import Scenario
 from .simulate import simulate
