@@ -1,0 +1,258 @@
+"""``sweep``: a grid or seeded random draws over block parameters."""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import numbers
+import warnings
+from typing import Callable, Mapping
+
+import numpy as np
+import pandas as pd
+
+from .. import scenarios as _scenarios
+from . import execute
+from .params import ParameterInfo
+from .space import RUN_ID, check_space, run_table
+from .store import SweepStore, read_csv, to_jsonable
+
+__all__ = ["sweep", "run_sweep_table", "DEFAULT_CHUNK_SIZE"]
+
+# Big enough that the batch kernel's prange keeps both cores busy and the
+# per-chunk Python work (task, CSV) stays small; small enough for progress
+# and for little loss on an interruption.
+DEFAULT_CHUNK_SIZE = 64
+
+
+def _scenario(scenario) -> "_scenarios.Scenario":
+    if isinstance(scenario, _scenarios.Scenario):
+        return scenario
+    if isinstance(scenario, str):
+        return _scenarios.get(scenario)
+    raise ValueError(f"parameter 'scenario' = {scenario!r} must be a Scenario "
+                     f"or one of {sorted(_scenarios.SCENARIOS)}")
+
+
+def _positive(name: str, value) -> float:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not (
+            np.isfinite(value) and value > 0):
+        raise ValueError(f"parameter {name!r} = {value!r} must be a finite "
+                         f"number > 0")
+    return float(value)
+
+
+def _settings(scenario, horizon, method, dt, window, delta, s_tol) -> dict:
+    horizon = _positive("horizon", scenario.horizon if horizon is None
+                        else horizon)
+    dt = _positive("dt", scenario.dt if dt is None else dt)
+    window = _positive("window", scenario.window if window is None
+                       else window)
+    if window > horizon:
+        raise ValueError(f"parameter 'window' = {window} must be <= horizon "
+                         f"= {horizon}")
+    if not isinstance(method, str):
+        raise ValueError(f"parameter 'method' = {method!r} must be a string")
+    return {"timepts": horizon, "method": method, "dt": dt, "window": window,
+            "delta": _positive("delta", delta),
+            "s_tol": _positive("s_tol", s_tol)}
+
+
+def _check_chunk_size(chunk_size) -> int:
+    if isinstance(chunk_size, bool) or not isinstance(
+            chunk_size, numbers.Integral) or chunk_size < 1:
+        raise ValueError(f"parameter 'chunk_size' = {chunk_size!r} must be "
+                         f"an integer >= 1")
+    return int(chunk_size)
+
+
+def _check_scheduler(scheduler) -> None:
+    if scheduler is None or scheduler == "synchronous":
+        return
+    if isinstance(scheduler, str):
+        if "://" not in scheduler:
+            raise ValueError(f"parameter 'scheduler' = {scheduler!r} must be "
+                             f"None, 'synchronous' or an address like "
+                             f"'tcp://host:8786'")
+        return
+    try:
+        from distributed import Client
+    except ImportError:  # pragma: no cover - dask is an optional extra
+        Client = ()
+    if not isinstance(scheduler, Client):
+        raise ValueError(f"parameter 'scheduler' = {scheduler!r} must be "
+                         f"None, 'synchronous', a scheduler address or a "
+                         f"distributed.Client")
+
+
+def _table_hash(table: pd.DataFrame) -> str:
+    hashed = pd.util.hash_pandas_object(table, index=False).to_numpy()
+    return hashlib.sha256(hashed.tobytes()).hexdigest()
+
+
+def run_sweep_table(scenario, table: pd.DataFrame, info: ParameterInfo,
+                    spec: Mapping, settings: Mapping, *, scheduler=None,
+                    out=None, chunk_size: int = DEFAULT_CHUNK_SIZE,
+                    progress: bool = True, runner: Callable | None = None,
+                    s0_norm: bool = False, desc: str = "sweep"
+                    ) -> pd.DataFrame:
+    """Run every row of ``table`` (validated), chunked, saved, resumable.
+
+    The shared back end of :func:`sweep` and
+    :func:`~smtrack_blocks.sweep.robustness`; see :func:`sweep` for the
+    parameters.  ``spec`` identifies the sweep for resuming.
+    """
+    from tqdm.auto import tqdm
+
+    columns = [c for c in table.columns if c != RUN_ID]
+    run_ids = table[RUN_ID].to_numpy()
+    bounds = range(0, len(table), chunk_size)
+    expected = {k: run_ids[start:start + chunk_size]
+                for k, start in enumerate(bounds)}
+    runner_id = execute.runner_name(runner or execute.default_runner())
+    full_spec = {**spec, "scenario": to_jsonable(dataclasses.asdict(scenario)),
+                 "settings": dict(settings), "chunk_size": chunk_size,
+                 "runner": runner_id, "s0_norm": s0_norm,
+                 "runs_total": len(table), "table_sha256": _table_hash(table)}
+    store = SweepStore(out) if out is not None else None
+    finished: dict[int, pd.DataFrame] = {}
+    if store is not None:
+        store.open(full_spec)
+        finished = store.done(expected)
+        table.to_csv(store.parts / "runs.csv", index=False)
+
+    records = table[columns].to_dict("records")
+    tasks = []
+    for k, ids in expected.items():
+        if k in finished:
+            continue
+        start = k * chunk_size
+        tasks.append(execute.ChunkTask(
+            chunk=k, run_ids=ids,
+            params=[info.overrides(r, columns)
+                    for r in records[start:start + len(ids)]],
+            scenario=scenario, settings=dict(settings), runner=runner,
+            s0_norm=s0_norm))
+
+    bar = tqdm(total=len(table), initial=sum(len(f) for f in finished.values()),
+               unit="run", desc=desc, disable=not progress)
+    client, owned = None, False
+    try:
+        if tasks and scheduler not in (None, "synchronous"):
+            client, owned = execute.connect(scheduler)
+            stream = execute.iter_distributed(tasks, client,
+                                              full_spec["table_sha256"])
+        else:
+            stream = execute.iter_local(tasks)
+        for k, result in stream:
+            if store is not None:
+                store.save_chunk(k, result)
+            finished[k] = result
+            bar.update(len(result))
+    finally:
+        bar.close()
+        if owned:
+            client.close()
+
+    results = pd.concat([finished[k] for k in sorted(finished)],
+                        ignore_index=True)
+    frame = table.merge(results, on=RUN_ID, how="left", validate="one_to_one")
+    if store is not None:
+        store.save_table(frame)
+        frame = read_csv(store.csv)  # same values whether fresh or resumed
+    return frame
+
+
+def sweep(scenario, grid: Mapping | None = None,
+          samples: Mapping | None = None, runs: int | None = None,
+          seed: int = 0, scheduler=None, out=None,
+          chunk_size: int = DEFAULT_CHUNK_SIZE, progress: bool = True, *,
+          horizon: float | None = None, method: str = "rk4",
+          dt: float | None = None, window: float | None = None,
+          delta: float = 0.1, s_tol: float = 1e-2,
+          runner: Callable | None = None) -> pd.DataFrame:
+    """Sweep block parameters of a paper scenario on the compiled engine.
+
+    Parameters
+    ----------
+    scenario : Scenario or str
+        A :class:`~smtrack_blocks.scenarios.Scenario` or its key
+        (``'fig3'`` ...); its ``params`` are the base of every run.
+    grid : dict of str to list of float, optional
+        Full factorial grid, ``{'mu': [0.1, 0.5], 'eta': [5, 10, 20]}``.
+    samples : dict of str to distribution, optional
+        Seeded random draws, ``{'mass': (0.5, 1.5)}`` (uniform) or
+        ``('loguniform', lo, hi)`` / ``('choice', [...])``; see
+        :mod:`smtrack_blocks.sweep.space`.  With a grid, every grid point
+        gets the same ``runs`` draws.
+    runs : int, optional
+        Number of draws (per grid point); required with ``samples``.
+    seed : int
+        Seed of the draws; draw ``r`` depends on ``(seed, r)`` only.
+    scheduler : None, 'synchronous', str or distributed.Client
+        None/'synchronous': in this process (dask's synchronous scheduler,
+        chunk after chunk; the batch kernel itself uses all cores).  An
+        address ``'tcp://host:8786'`` or a ``distributed.Client``: chunks
+        run on the cluster's workers and are gathered as they complete.
+    out : str or path-like, optional
+        Result CSV; chunks are saved in ``out + '.parts/'`` as they finish
+        and a sweep started again with the same ``out`` (and the same
+        arguments) computes only the missing chunks.  See
+        :mod:`smtrack_blocks.sweep.store`.
+    chunk_size : int
+        Runs per task.
+    progress : bool
+        tqdm progress bar (terminal or Jupyter).
+    horizon, dt, window : float, optional
+        Simulated time, fixed step and steady-state window (default: the
+        scenario's).
+    method : str
+        Fixed-step integrator of the batch engine (``'rk4'``).
+    delta, s_tol : float
+        Capture radius and ``||s||`` tolerance of the metrics.
+    runner : callable, optional
+        Batch runner with the signature of
+        ``smtrack_blocks.compiled.simulate_batch`` (the default); it must be
+        importable on the workers when a cluster runs the sweep.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per run, ordered by ``run_id``: ``run_id``, the swept
+        parameters, the metrics (``final_distance``,
+        ``steady_state_max_distance``, ``steady_state_mean_distance``,
+        ``capture_time``, ``reaching_time``, ``switch_rate``, ``s_rms``,
+        ``control_energy``) and ``success``.
+
+    Raises
+    ------
+    ValueError
+        Before any run, for an unknown parameter name, an empty grid, a
+        non-finite or rule-breaking value, ``low > high``, ``runs < 1``, a
+        bad scheduler, or an ``out`` that holds a different sweep.
+
+    Examples
+    --------
+    >>> table = sweep('fig3', grid={'mu': [0.1, 0.5], 'eta': [5, 20]},
+    ...               horizon=30.0)                        # doctest: +SKIP
+    >>> table = sweep('fig3', samples={'mass': (0.5, 1.5)}, runs=200,
+    ...               seed=1, scheduler='tcp://10.0.0.5:8786',
+    ...               out='mass.csv')                      # doctest: +SKIP
+    """
+    scenario = _scenario(scenario)
+    settings = _settings(scenario, horizon, method, dt, window, delta, s_tol)
+    chunk_size = _check_chunk_size(chunk_size)
+    _check_scheduler(scheduler)
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="Unused output")
+        system = scenario.build()
+    info = ParameterInfo(system, scenario.params)
+    grid, dists, runs, seed = check_space(info, grid, samples, runs, seed)
+    table = run_table(grid, dists, runs, seed)
+    spec = {"kind": "sweep", "grid": grid,
+            "samples": {k: d.to_json() for k, d in dists.items()},
+            "runs": runs, "seed": seed}
+    return run_sweep_table(scenario, table, info, spec, settings,
+                           scheduler=scheduler, out=out,
+                           chunk_size=chunk_size, progress=progress,
+                           runner=runner, desc=f"sweep {scenario.key}")

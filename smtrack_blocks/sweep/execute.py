@@ -1,0 +1,178 @@
+"""Running chunks of a sweep: the task, and the two ways to schedule it.
+
+A chunk is a plain, picklable :class:`ChunkTask`; :func:`run_chunk` runs it
+wherever it lands (this process or a Dask worker), building the scenario's
+loop once per process.  Scheduling is Dask's: in-process with dask's
+synchronous scheduler (the default; the batch kernel already uses every
+core), or ``distributed.Client.submit`` / ``as_completed`` on a cluster,
+which also reschedules the chunks of a worker that dies.
+"""
+
+from __future__ import annotations
+
+import json
+import warnings
+from dataclasses import dataclass, field
+from typing import Callable, Iterator, Mapping, Sequence
+
+import numpy as np
+import pandas as pd
+
+from .space import RUN_ID
+
+__all__ = ["ChunkTask", "run_chunk", "iter_local", "iter_distributed",
+           "default_runner", "runner_name"]
+
+# One loop (and compiled kernel) per process and scenario: workers run many
+# chunks of the same sweep.
+_PREPARED: dict[str, tuple] = {}
+
+
+def default_runner() -> Callable:
+    """The compiled batch engine, ``smtrack_blocks.compiled.simulate_batch``."""
+    try:
+        from ..compiled import simulate_batch
+    except ImportError as exc:
+        raise ImportError(
+            "sweep needs the compiled engine smtrack_blocks.compiled."
+            "simulate_batch (extra 'fast': numba); pass runner= to use "
+            f"another batch runner ({exc})") from exc
+    return simulate_batch
+
+
+def runner_name(runner: Callable) -> str:
+    """A stable name of a runner, saved in the sweep spec."""
+    return getattr(runner, "sweep_name", None) or (
+        f"{getattr(runner, '__module__', '?')}."
+        f"{getattr(runner, '__qualname__', type(runner).__name__)}")
+
+
+def _prepare(scenario, runner: Callable):
+    from ..scenarios import Scenario
+    key = json.dumps([runner_name(runner), repr(scenario)])
+    if key not in _PREPARED:
+        with warnings.catch_warnings():
+            # python-control notes unused outputs (target.vt) of every loop.
+            warnings.filterwarnings("ignore", message="Unused output")
+            system = scenario.build()
+        compiled = system
+        if runner_name(runner).startswith("smtrack_blocks.compiled."):
+            try:
+                from ..compiled import compile as compile_system
+                compiled = compile_system(system)
+            except ImportError:
+                pass
+        x0 = scenario.initial_state(system)
+        assert isinstance(scenario, Scenario)
+        _PREPARED[key] = (system, compiled, x0)
+    return _PREPARED[key]
+
+
+@dataclass
+class ChunkTask:
+    """Everything a worker needs for one chunk.
+
+    Parameters
+    ----------
+    chunk : int
+        Chunk index.
+    run_ids : ndarray of int
+        Run ids of the chunk, in order.
+    params : list of dict
+        python-control ``params`` overrides, one per run.
+    scenario : Scenario
+        The set-up (built on the worker).
+    settings : dict
+        ``timepts``, ``method``, ``dt``, ``window``, ``delta``, ``s_tol``
+        passed to the runner.
+    runner : callable or None
+        Batch runner with the signature of ``simulate_batch``; None for
+        the compiled engine (resolved on the worker).
+    s0_norm : bool
+        Also report ``||s(0)||`` of each run (for the reaching-time bound).
+    """
+
+    chunk: int
+    run_ids: np.ndarray
+    params: list
+    scenario: object
+    settings: Mapping
+    runner: Callable | None = None
+    s0_norm: bool = False
+    extra: dict = field(default_factory=dict)
+
+
+def _s0_norm(system, x0: np.ndarray, params: Mapping) -> float:
+    labels = list(system.output_labels)
+    rows = [i for i, lab in enumerate(labels) if lab.startswith("s[")]
+    y = system.output(0.0, x0, np.zeros(system.ninputs), params=params)
+    return float(np.linalg.norm(np.asarray(y)[rows]))
+
+
+def run_chunk(task: ChunkTask) -> pd.DataFrame:
+    """Run one chunk: ``run_id``, the runner's metrics and ``success``."""
+    runner = task.runner or default_runner()
+    system, compiled, x0 = _prepare(task.scenario, runner)
+    n = len(task.run_ids)
+    result = runner(compiled, params=list(task.params),
+                    initial_states=np.tile(x0, (n, 1)), **task.settings)
+    result = pd.DataFrame(result).reset_index(drop=True)
+    if len(result) != n:
+        raise RuntimeError(f"runner {runner_name(runner)} returned "
+                           f"{len(result)} rows for a chunk of {n} runs")
+    result.insert(0, RUN_ID, np.asarray(task.run_ids, dtype=np.int64))
+    if task.s0_norm:
+        result["s0_norm"] = [_s0_norm(system, x0, p) for p in task.params]
+    return result
+
+
+def iter_local(tasks: Sequence[ChunkTask]) -> Iterator[tuple[int, pd.DataFrame]]:
+    """Run chunks in this process, one at a time, with dask's synchronous
+    scheduler; yields ``(chunk, result)`` as each finishes."""
+    import dask
+
+    for task in tasks:
+        result = dask.delayed(run_chunk, pure=False)(task).compute(
+            scheduler="synchronous")
+        yield task.chunk, result
+
+
+def connect(scheduler):
+    """``(client, owned)`` for an address or a ``distributed.Client``."""
+    from distributed import Client
+
+    if isinstance(scheduler, Client):
+        return scheduler, False
+    if isinstance(scheduler, str):
+        return Client(scheduler, set_as_default=False), True
+    raise ValueError(f"parameter 'scheduler' = {scheduler!r} must be None "
+                     f"(in-process), 'synchronous', a scheduler address "
+                     f"'tcp://host:port' or a distributed.Client")
+
+
+def iter_distributed(tasks: Sequence[ChunkTask], client, token: str
+                     ) -> Iterator[tuple[int, pd.DataFrame]]:
+    """Submit every chunk to the cluster; yield results as they complete.
+
+    A chunk whose worker dies is recomputed by the scheduler on another
+    worker (``distributed.scheduler.allowed-failures`` deaths per task).  If
+    the caller stops iterating (error, interrupt), unfinished chunks are
+    cancelled.
+    """
+    import uuid
+
+    from distributed import as_completed
+
+    # Keys name the sweep and chunk (readable on the dashboard); the uuid
+    # keeps a resumed sweep clear of futures a cancelled one left behind.
+    tag = f"smtrack-sweep-{token[:12]}-{uuid.uuid4().hex[:8]}"
+    futures = {client.submit(run_chunk, task, key=f"{tag}-chunk-{task.chunk}",
+                             pure=False): task.chunk
+               for task in tasks}
+    try:
+        for future in as_completed(futures):
+            yield futures[future], future.result()
+    finally:
+        pending = [f for f in futures if not f.done()]
+        if pending:
+            client.cancel(pending)
