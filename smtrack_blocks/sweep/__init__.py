@@ -10,3 +10,6 @@ from .core import DEFAULT_CHUNK_SIZE, sweep
 from .space import Distribution, run_rng
 
 __all__ = ["sweep", "Distribution", "run_rng", "DEFAULT_CHUNK_SIZE"]
+from .robustness import RobustnessResult, plot_robustness, robustness
+
+__all__ += ["robustness", "RobustnessResult", "plot_robustness"]

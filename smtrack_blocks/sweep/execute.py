@@ -10,6 +10,7 @@ which also reschedules the chunks of a worker that dies.
 
 from __future__ import annotations
 
+import functools
 import json
 import warnings
 from dataclasses import dataclass, field
@@ -42,6 +43,10 @@ def default_runner() -> Callable:
 
 def runner_name(runner: Callable) -> str:
     """A stable name of a runner, saved in the sweep spec."""
+    if isinstance(runner, functools.partial):
+        args = ", ".join([*map(repr, runner.args), *(
+            f"{k}={v!r}" for k, v in sorted(runner.keywords.items()))])
+        return f"{runner_name(runner.func)}({args})"
     return getattr(runner, "sweep_name", None) or (
         f"{getattr(runner, '__module__', '?')}."
         f"{getattr(runner, '__qualname__', type(runner).__name__)}")
