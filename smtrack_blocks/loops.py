@@ -79,6 +79,7 @@ def kinematic_loop(n: int = 2, law: int = 7, alpha: float = 0.01,
     beta = check_positive("beta", beta)
     target = blocks.paper_target(n) if target is None else target
     _check_target(target, n)
+    xt = f"{target.name}.xt"
     _warn_speed(beta, getattr(target, "speed_bound", 0.0), f"law ({law})")
     potential = blocks.potential_gradient(n, obstacles)
     pursuer = blocks.kinematic_pursuer(n, law, alpha, beta)
@@ -87,15 +88,15 @@ def kinematic_loop(n: int = 2, law: int = 7, alpha: float = 0.01,
     return ct.interconnect(
         [target, potential, pursuer, command, dist],
         connections=[
-            ["potential.xp", "pursuer.xp"], ["potential.xt", "target.xt"],
+            ["potential.xp", "pursuer.xp"], ["potential.xt", xt],
             ["pursuer.grad", "potential.grad"], ["law.grad", "potential.grad"],
-            ["distance.xp", "pursuer.xp"], ["distance.xt", "target.xt"],
+            ["distance.xp", "pursuer.xp"], ["distance.xt", xt],
         ],
         inplist=[],
-        outlist=["pursuer.xp", "target.xt", "distance.distance",
+        outlist=["pursuer.xp", xt, "distance.distance",
                  "potential.grad", "potential.J", "potential.grad", "law.u"],
         outputs=_labels(n, "xp", "xt", "distance", "grad", "J", "s", "u"),
-        name=name)
+        ignore_outputs=_spare_outputs(target), name=name)
 
 
 def dynamic_loop(n: int = 2, alpha: float = 0.01, beta: float = 2.0,
@@ -150,6 +151,7 @@ def dynamic_loop(n: int = 2, alpha: float = 0.01, beta: float = 2.0,
     eta = check_positive("eta", eta)
     target = blocks.paper_target(n) if target is None else target
     _check_target(target, n)
+    xt = f"{target.name}.xt"
     if gamma_t is None:
         gamma_t = float(getattr(target, "speed_bound", 0.0))
     _warn_speed(beta, gamma_t, "law (7), which the surface enforces")
@@ -180,7 +182,7 @@ def dynamic_loop(n: int = 2, alpha: float = 0.01, beta: float = 2.0,
     return ct.interconnect(
         [target, plant, potential, lowpass, surface, ideal, law, dist],
         connections=[
-            ["potential.xp", xp], ["potential.xt", "target.xt"],
+            ["potential.xp", xp], ["potential.xt", xt],
             ["filter.grad", "potential.grad"],
             ["surface.vp", vp], ["surface.grad", "potential.grad"],
             ["surface.z", "filter.z"],
@@ -188,15 +190,22 @@ def dynamic_loop(n: int = 2, alpha: float = 0.01, beta: float = 2.0,
             ["smc.s", "surface.s"], ["smc.vp", vp],
             ["smc.grad", "potential.grad"],
             [f"{pname}.{sig['u']}", "smc.u"],
-            ["distance.xp", xp], ["distance.xt", "target.xt"],
+            ["distance.xp", xp], ["distance.xt", xt],
         ],
         inplist=[],
-        outlist=[xp, "target.xt", "distance.distance", "potential.grad",
+        outlist=[xp, xt, "distance.distance", "potential.grad",
                  "potential.J", "surface.s", "smc.u", "filter.z", vp,
                  "ideal.s", "smc.u0"],
         outputs=_labels(n, "xp", "xt", "distance", "grad", "J", "s", "u", "z",
                         "vp", "s_ideal", "u0"),
-        name=name)
+        ignore_outputs=_spare_outputs(target), name=name)
+
+
+def _spare_outputs(target) -> list[str]:
+    """Target outputs the loop does not use (its velocity), named so that
+    python-control does not warn about them."""
+    return [f"{target.name}.{label}" for label in target.output_labels
+            if not label.startswith("xt[")]
 
 
 def _check_target(target, n: int) -> None:
