@@ -54,7 +54,11 @@ def _atomic_write_csv(frame: pd.DataFrame, path: Path) -> None:
 
 
 def read_csv(path) -> pd.DataFrame:
-    """Read a sweep CSV with floats exactly as written."""
+    """Read a sweep CSV (pandas >= 3 parses floats round-trip exactly;
+    older pandas needs ``float_precision='round_trip'``)."""
+    major = int(pd.__version__.split(".")[0])
+    if major >= 3:
+        return pd.read_csv(path)
     return pd.read_csv(path, float_precision="round_trip")
 
 
