@@ -1,0 +1,164 @@
+"""``smtrack sweep`` and ``smtrack robustness``.
+
+Examples
+--------
+::
+
+    smtrack sweep fig3 --grid mu=0.1,0.2,0.5 --grid eta=5,10,20 --out mu_eta.csv
+    smtrack sweep fig3 --sample mass=0.5:1.5 --sample eta=log:1:100 \\
+        --samples 1000 --seed 1 --scheduler tcp://10.0.0.5:8786 --out mc.csv
+    smtrack robustness --scenario fig3 --runs 500 --seed 0 --out robust.csv
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+from pathlib import Path
+
+import dask  # noqa: F401  (the 'dist' extra: smtrack's cli reports it missing)
+
+__all__ = ["add_sweep_commands", "parse_grid", "parse_sample"]
+
+
+def _split(option: str, text: str) -> tuple[str, str]:
+    name, sep, value = text.partition("=")
+    if not sep or not name.strip() or not value.strip():
+        raise ValueError(f"{option} {text!r} must look like name=value")
+    return name.strip(), value.strip()
+
+
+def _float(option: str, name: str, text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise ValueError(f"{option} {name}: {text!r} is not a number") from None
+
+
+def parse_grid(items) -> dict | None:
+    """``['mu=0.1,0.5', 'eta=5,10']`` -> ``{'mu': [0.1, 0.5], 'eta': [...]}``."""
+    if not items:
+        return None
+    grid = {}
+    for item in items:
+        name, values = _split("--grid", item)
+        grid[name] = [_float("--grid", name, v) for v in values.split(",")
+                      if v.strip()]
+    return grid
+
+
+def parse_sample(items) -> dict | None:
+    """``name=low:high`` (uniform), ``name=log:low:high`` (loguniform) or
+    ``name=choice:v1,v2,...``."""
+    if not items:
+        return None
+    samples = {}
+    for item in items:
+        name, spec = _split("--sample", item)
+        parts = spec.split(":")
+        if parts[0] == "choice" and len(parts) == 2:
+            samples[name] = ("choice", [_float("--sample", name, v)
+                                        for v in parts[1].split(",")])
+        elif parts[0] == "log" and len(parts) == 3:
+            samples[name] = ("loguniform", _float("--sample", name, parts[1]),
+                             _float("--sample", name, parts[2]))
+        elif len(parts) == 2:
+            samples[name] = (_float("--sample", name, parts[0]),
+                             _float("--sample", name, parts[1]))
+        else:
+            raise ValueError(f"--sample {item!r} must be name=low:high, "
+                             f"name=log:low:high or name=choice:v1,v2")
+    return samples
+
+
+def _runner(text: str | None):
+    if text is None:
+        return None
+    module, sep, function = text.partition(":")
+    if not sep:
+        raise ValueError(f"--runner {text!r} must be module:function")
+    return getattr(importlib.import_module(module), function)
+
+
+def _common(cmd: argparse.ArgumentParser) -> None:
+    cmd.add_argument("--seed", type=int, default=0, help="seed (default 0)")
+    cmd.add_argument("--scheduler", default=None,
+                     help="Dask scheduler address tcp://host:port (default: "
+                          "in this process)")
+    cmd.add_argument("--chunk-size", type=int, default=None,
+                     help="runs per task (default 64)")
+    cmd.add_argument("--horizon", type=float, default=None,
+                     help="simulated seconds (default: the scenario's)")
+    cmd.add_argument("--dt", type=float, default=None,
+                     help="fixed step (default: the scenario's)")
+    cmd.add_argument("--no-progress", action="store_true",
+                     help="no progress bar")
+    cmd.add_argument("--runner", default=None, help=argparse.SUPPRESS)
+
+
+def _options(args) -> dict:
+    from .core import DEFAULT_CHUNK_SIZE
+    return dict(seed=args.seed, scheduler=args.scheduler,
+                chunk_size=args.chunk_size or DEFAULT_CHUNK_SIZE,
+                progress=not args.no_progress, horizon=args.horizon,
+                dt=args.dt, runner=_runner(args.runner))
+
+
+def _sweep(args) -> int:
+    from .core import sweep
+    table = sweep(args.scenario, grid=parse_grid(args.grid),
+                  samples=parse_sample(args.sample), runs=args.samples,
+                  out=args.out, **_options(args))
+    ok = int(table["success"].sum())
+    print(f"{len(table)} runs ({ok} successful) written to {args.out}")
+    return 0
+
+
+def _robustness(args) -> int:
+    import matplotlib
+    matplotlib.use("Agg")
+    from .robustness import robustness
+    result = robustness(args.scenario, runs=args.runs, out=args.out,
+                        **_options(args))
+    png = Path(args.out).with_suffix(".png")
+    result.plot().savefig(png, dpi=120)
+    s = result.summary
+    print(f"{s['runs']} runs of {s['scenario']}: {s['reached']} reached "
+          f"s_new = 0 by t_max, {s['within_bound']} within bound (16) = "
+          f"{s['tracking_bound']:g}, {s['both']} both; steady-state distance "
+          f"median {s['median']:.4g}, 95% {s['p95']:.4g}, max {s['max']:.4g}")
+    print(f"wrote {args.out} and {png}")
+    return 0
+
+
+def add_sweep_commands(subparsers) -> None:
+    """Register ``sweep`` and ``robustness`` on ``smtrack``'s subparsers."""
+    cmd = subparsers.add_parser(
+        "sweep", help="grid or seeded random sweep over block parameters",
+        description="Sweep block parameters of a paper scenario on the "
+                    "compiled engine; CSV at --out, resumable.")
+    cmd.add_argument("scenario", help="fig1, fig3, fig5, fig7 or alpha10")
+    cmd.add_argument("--grid", action="append", metavar="NAME=V1,V2,...",
+                     help="grid values (repeatable; full factorial)")
+    cmd.add_argument("--sample", action="append", metavar="NAME=LOW:HIGH",
+                     help="random draws: LOW:HIGH uniform, log:LOW:HIGH, "
+                          "choice:V1,V2 (repeatable)")
+    cmd.add_argument("--samples", type=int, default=None, metavar="N",
+                     help="number of random draws (per grid point)")
+    cmd.add_argument("--out", default="smtrack-sweep.csv",
+                     help="result CSV (chunks in OUT.parts/; default "
+                          "smtrack-sweep.csv)")
+    _common(cmd)
+    cmd.set_defaults(func=_sweep)
+
+    rob = subparsers.add_parser(
+        "robustness", help="Monte Carlo of the uncertain plant",
+        description="Mass, disturbance and target motion drawn within the "
+                    "controller's bounds; counts runs reaching s_new = 0 by "
+                    "t_max and staying within bound (16); CSV and histogram.")
+    rob.add_argument("--scenario", default="fig3", help="default fig3")
+    rob.add_argument("--runs", type=int, default=200, help="default 200")
+    rob.add_argument("--out", default="smtrack-robustness.csv",
+                     help="result CSV; the histogram goes next to it as .png")
+    _common(rob)
+    rob.set_defaults(func=_robustness)
