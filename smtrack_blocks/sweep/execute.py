@@ -34,10 +34,14 @@ def default_runner() -> Callable:
     try:
         from ..compiled import simulate_batch
     except ImportError as exc:
+        simulate_batch, why = None, exc
+    else:
+        why = "not available in this build"
+    if not callable(simulate_batch):
         raise ImportError(
             "sweep needs the compiled engine smtrack_blocks.compiled."
             "simulate_batch (extra 'fast': numba); pass runner= to use "
-            f"another batch runner ({exc})") from exc
+            f"another batch runner ({why})")
     return simulate_batch
 
 
