@@ -4,12 +4,28 @@
 the compiled batch engine, in this process or on a Dask cluster, saving
 chunks as they finish so an interrupted sweep resumes;
 :func:`robustness` is the Monte Carlo of the paper's uncertain plant.
+
+The package itself is callable: ``smtrack_blocks.sweep(...)`` is
+:func:`sweep` (so ``sb.sweep(...)`` works without the function shadowing
+the package and its submodules).
 """
 
+import sys as _sys
+import types as _types
+
 from .core import DEFAULT_CHUNK_SIZE, sweep
+from .robustness import RobustnessResult, plot_robustness, robustness
 from .space import Distribution, run_rng
 
-__all__ = ["sweep", "Distribution", "run_rng", "DEFAULT_CHUNK_SIZE"]
-from .robustness import RobustnessResult, plot_robustness, robustness
+__all__ = ["sweep", "robustness", "RobustnessResult", "plot_robustness",
+           "Distribution", "run_rng", "DEFAULT_CHUNK_SIZE"]
 
-__all__ += ["robustness", "RobustnessResult", "plot_robustness"]
+
+class _CallableModule(_types.ModuleType):
+    """This package, callable as :func:`sweep`."""
+
+    def __call__(self, *args, **kwargs):
+        return sweep(*args, **kwargs)
+
+
+_sys.modules[__name__].__class__ = _CallableModule

@@ -104,3 +104,14 @@ def test_overrides_index_and_target_speed():
     # shape kept: the paper's motion, scaled
     ratio = out["target_amplitude"] / info.default("target_amplitude")
     assert np.allclose(ratio, ratio.flat[0])
+
+
+def test_package_is_callable_as_sweep():
+    import smtrack_blocks.sweep as package
+    import smtrack_blocks.sweep.cli  # noqa: F401  (submodules still import)
+
+    a = package("fig3", grid={"mu": [0.1, 0.2]}, runner=formula_runner,
+                progress=False)
+    b = sweep("fig3", grid={"mu": [0.1, 0.2]}, runner=formula_runner,
+              progress=False)
+    pd.testing.assert_frame_equal(a, b)
