@@ -1,0 +1,294 @@
+"""Bad input: errors naming the parameter, its value and the rule, raised
+before any simulation step; theory conditions broken on purpose: warnings."""
+
+import warnings
+
+import control as ct
+import numpy as np
+import pytest
+
+import smtrack_blocks as sb
+from smtrack_blocks.contract import BlockSystem, ParameterError
+
+
+@pytest.fixture(scope="module")
+def kin():
+    return sb.kinematic_loop()
+
+
+@pytest.fixture(scope="module")
+def dyn():
+    return sb.dynamic_loop(gamma_t=2.0)
+
+
+# ----------------------------------------------------------- alpha <= 0
+
+@pytest.mark.parametrize("value", [0.0, -1.0, np.nan, np.inf])
+@pytest.mark.parametrize("build", [
+    lambda a: sb.kinematic_loop(alpha=a),
+    lambda a: sb.dynamic_loop(alpha=a, gamma_t=2.0),
+    lambda a: sb.kinematic_pursuer(alpha=a),
+    lambda a: sb.kinematic_law(alpha=a),
+    lambda a: sb.sliding_surface(alpha=a),
+    lambda a: sb.smc_law(alpha=a),
+])
+def test_alpha_not_positive(build, value):
+    with pytest.raises(ValueError, match=r"'alpha' = .*(0|1|nan|inf).*must be finite and > 0"):
+        build(value)
+
+
+def test_alpha_not_positive_through_params(kin):
+    with pytest.raises(ParameterError, match=r"'alpha' = .*-1.*> 0"):
+        sb.simulate(kin, 0.01, params={"alpha": -1.0})
+    with pytest.raises(ParameterError, match=r"'alpha' = .*0.*> 0"):
+        ct.input_output_response(sb.kinematic_pursuer(), [0.0, 0.01], 0.0,
+                                 params={"alpha": 0.0})
+
+
+# -------------------------------------------------------------- mu <= 0
+
+@pytest.mark.parametrize("value", [0.0, -0.5])
+@pytest.mark.parametrize("build", [
+    lambda m: sb.lowpass_filter(mu=m),
+    lambda m: sb.dynamic_loop(mu=m, gamma_t=2.0),
+    lambda m: sb.smc_law(mu=m),
+])
+def test_mu_not_positive(build, value):
+    with pytest.raises(ValueError, match=r"'mu' = .*(0|-0\.5).*must be finite and > 0"):
+        build(value)
+
+
+def test_mu_not_positive_through_params(dyn):
+    with pytest.raises(ParameterError, match=r"'mu' = .*0.*> 0"):
+        sb.simulate(dyn, 0.01, params={"mu": 0.0})
+
+
+# ------------------------------------------------------------- eta <= 0
+
+@pytest.mark.parametrize("value", [0.0, -10.0])
+@pytest.mark.parametrize("build,name", [
+    (lambda e: sb.dynamic_loop(eta=e, gamma_t=2.0), "eta"),
+    (lambda e: sb.switching_block(kind="tanh", eta=e), "eta"),
+    (lambda e: sb.smc_law(eta=e), "eta"),
+    (lambda e: sb.lowpass_filter(switch="tanh", filter_eta=e), "filter_eta"),
+])
+def test_eta_not_positive(build, name, value):
+    with pytest.raises(ValueError, match=rf"'{name}' = .*(0|-10).*must be finite and > 0"):
+        build(value)
+
+
+def test_phi_not_positive():
+    with pytest.raises(ValueError, match=r"'phi' = .*0.*> 0"):
+        sb.switching_block(kind="saturation", phi=0.0)
+
+
+# ------------------------------------------------------------ mass bounds
+
+MASS_RULE = r"mass_min = 2\.0 > mass_max = 1\.0.*must satisfy mass_min <= mass_max"
+
+
+def test_mass_min_above_mass_max():
+    with pytest.raises(ValueError, match=MASS_RULE):
+        sb.smc_law(mass_min=2.0, mass_max=1.0)
+    with pytest.raises(ValueError, match=MASS_RULE):
+        sb.dynamic_loop(mass_min=2.0, mass_max=1.0, gamma_t=2.0)
+
+
+def test_mass_min_above_mass_max_through_params(dyn):
+    with pytest.raises(ValueError, match=r"mass_min = 3\.0 > mass_max = 1\.5"):
+        sb.simulate(dyn, 0.01, params={"mass_min": 3.0})
+    # Equal bounds (a known mass) are fine.
+    sb.smc_law(mass_min=1.0, mass_max=1.0)
+
+
+@pytest.mark.parametrize("kw,name", [({"mass_min": 0.0}, "mass_min"),
+                                     ({"mass_max": -1.0}, "mass_max"),
+                                     ({"eps": 0.0}, "eps"),
+                                     ({"fbar": -1.0}, "fbar")])
+def test_other_law_bounds(kw, name):
+    with pytest.raises(ValueError, match=rf"'{name}' = "):
+        sb.smc_law(**kw)
+
+
+def test_plant_mass_and_damping():
+    with pytest.raises(ValueError, match=r"'mass' = .*0.*must be finite and > 0"):
+        sb.point_mass_plant(2, mass=0.0)
+    with pytest.raises(ValueError, match=r"'damping' = .*-1.*>= 0"):
+        sb.point_mass_plant(2, damping=-1.0)
+
+
+# --------------------------------------------------- mismatched dimensions
+
+def test_obstacle_centre_length():
+    with pytest.raises(ValueError, match=r"obstacle 0 centre \[1\.0, 2\.0, 3\.0\] "
+                                         r"has length 3; dimension n = 2"):
+        sb.potential_gradient(2, [([1.0, 2.0, 3.0], 50.0, 2.0)])
+    with pytest.raises(ValueError, match=r"obstacle 1 centre .*length 1; dimension n = 2"):
+        sb.kinematic_loop(obstacles=[([5, 5], 50, 2), ([5], 50, 2)])
+    with pytest.raises(ValueError, match=r"obstacle 0 = 3\.0 must be \(centre, magnitude, spread\)"):
+        sb.potential_gradient(2, [3.0])
+
+
+def test_obstacle_magnitude_and_spread_rules():
+    with pytest.raises(ValueError, match=r"'obstacle_magnitudes' = .*-1.*>= 0"):
+        sb.potential_gradient(2, [([0, 0], -1.0, 2.0)])
+    with pytest.raises(ValueError, match=r"'obstacle_spreads' = .*0.*> 0"):
+        sb.potential_gradient(2, [([0, 0], 1.0, 0.0)])
+
+
+@pytest.mark.parametrize("loop_n,target_n", [(3, 2), (2, 3)])
+@pytest.mark.parametrize("builder", [sb.kinematic_loop,
+                                     lambda **k: sb.dynamic_loop(gamma_t=2.0, **k)])
+def test_target_dimension_against_loop_dimension(builder, loop_n, target_n):
+    with pytest.raises(ValueError, match=rf"target 'target' must output exactly "
+                                         rf"xt\[0\.\.{loop_n - 1}\].*n = {loop_n}"):
+        builder(n=loop_n, target=sb.paper_target(target_n))
+
+
+def test_vector_parameter_shapes():
+    with pytest.raises(ValueError, match=r"'mass' has shape \(3,\); it must be a "
+                                         r"scalar or have shape \(2,\)"):
+        sb.point_mass_plant(2, mass=[1.0, 2.0, 3.0])
+    with pytest.raises(ValueError, match=r"'target_offset' has shape \(3,\); "
+                                         r"dimension n = 2"):
+        sb.sinusoidal_target(2, offset=[1.0, 2.0, 3.0])
+    with pytest.raises(ValueError, match=r"'obstacle_centres' has shape"):
+        sb.potential_gradient(2, [([0, 0], 1.0, 1.0)]).output(
+            0, [], np.zeros(4), params={"obstacle_centres": [[0, 0, 0]]})
+
+
+def test_plant_signals_dimension():
+    user = ct.ss(np.zeros((2, 2)), np.eye(2), np.eye(2), 0,
+                 inputs=["f[0]", "f[1]"], outputs=["xp[0]", "xp[1]"],
+                 name="user")
+    with pytest.raises(ValueError, match=r"plant 'user' lacks signal\(s\) "
+                                         r"\['u\[0\]', 'u\[1\]'\] for 'u'"):
+        sb.dynamic_loop(plant=user, gamma_t=2.0)
+
+
+@pytest.mark.parametrize("n", [0, -1, 1.5, "2", True])
+def test_dimension_rule(n):
+    with pytest.raises(ValueError, match=r"dimension n = .* must be an integer >= 1"):
+        sb.kinematic_pursuer(n)
+
+
+def test_initial_state_length(kin):
+    with pytest.raises(ValueError, match=r"initial_state has length 3; system "
+                                         r"'kinematic_loop' has 4 states"):
+        sb.simulate(kin, 0.01, [0.0, 0.0, 0.0])
+    for bad in ([1.0], [1.0, 2.0, 3.0]):
+        with pytest.raises(ValueError, match=rf"initial value 'xt' = .* has length "
+                                             rf"{len(bad)}; state target\.xt has 2"):
+            sb.initial_state(kin, xt=bad)
+    with pytest.raises(ValueError, match=r"no state named \['xq'\]"):
+        sb.initial_state(kin, xq=[0.0, 0.0])
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_initial_state_not_finite(kin, dyn, bad):
+    with pytest.raises(ValueError, match=r"initial_state = .*(nan|inf).* must be "
+                                         r"finite \(no NaN or inf\)"):
+        sb.simulate(kin, 0.01, [0.0, bad, 0.0, 0.0])
+    x0 = np.zeros(dyn.nstates)
+    x0[-1] = bad
+    with pytest.raises(ValueError, match=r"must be finite"):
+        sb.simulate(dyn, 0.01, x0)
+    with pytest.raises(ValueError, match=r"initial state .*(nan|inf).* must be finite"):
+        sb.initial_state(kin, xt=[bad, 0.0])
+
+
+# ----------------------------------------------------------------- params
+
+def test_unknown_params_key(kin):
+    with pytest.raises(ValueError, match=r"no block of 'kinematic_loop' has "
+                                         r"parameter\(s\) \['alpah'\]; known are "
+                                         r"\['alpha'"):
+        sb.simulate(kin, 0.01, params={"alpah": 1.0})
+    with pytest.raises(TypeError, match=r"unknown parameter\(s\) \['alpah'\]"):
+        BlockSystem(sb.lowpass_filter().definition, params={"alpah": 1.0})
+
+
+def test_bad_params_fail_before_the_first_step():
+    calls = []
+
+    def velocity(t):
+        calls.append(t)
+        return np.zeros(2)
+
+    loop = sb.dynamic_loop(target=sb.function_target(velocity, 2, 1.0),
+                           gamma_t=2.0)
+    before = len(calls)
+    with pytest.raises(ValueError, match="'mass'"):
+        sb.simulate(loop, 1.0, params={"mass": -1.0})
+    with pytest.raises(ValueError, match="initial_state"):
+        sb.simulate(loop, 1.0, np.full(loop.nstates, np.nan))
+    assert len(calls) == before
+
+
+# -------------------------------------------------------------- time grid
+
+def test_timepts_off_the_step_grid(kin):
+    with pytest.raises(ValueError, match=r"'timepts' has 0\.0015 off the step grid.*"
+                                         r"dt = 0\.001 for fixed-step method 'rk4'"):
+        sb.simulate(kin, [0.0, 0.0015, 0.003])
+    with pytest.raises(ValueError, match=r"'timepts' has 0\.005 off.*dt = 0\.01"):
+        sb.simulate(kin, [0.0, 0.005, 0.01], dt=0.01)
+    # On the grid (not starting at 0, coarser than dt) is accepted.
+    r = sb.simulate(kin, [0.0, 0.002, 0.004], dt=1e-3)
+    np.testing.assert_allclose(r.time, [0.0, 0.002, 0.004])
+
+
+def test_horizon_and_step(kin):
+    with pytest.raises(ValueError, match=r"'horizon' = 0\.0015 must be a whole "
+                                         r"number of steps dt = 0\.001"):
+        sb.simulate(kin, 0.0015)
+    with pytest.raises(ValueError, match=r"'horizon' = -1\.0 must be finite and > 0"):
+        sb.simulate(kin, -1.0)
+    for dt in (0.0, -1e-3, np.nan):
+        with pytest.raises(ValueError, match=r"'dt' = .* must be finite and > 0"):
+            sb.simulate(kin, 0.01, dt=dt)
+    with pytest.raises(ValueError, match=r"'timepts' must be increasing"):
+        sb.simulate(kin, [0.0, 0.002, 0.001])
+    with pytest.raises(ValueError, match=r"'timepts' is required"):
+        sb.simulate(kin)
+
+
+def test_engine_method_and_system(kin):
+    with pytest.raises(ValueError, match=r"'engine' = 'numba' must be one of"):
+        sb.simulate(kin, 0.01, engine="numba")
+    with pytest.raises(TypeError, match=r"'method' = 4 must be a string"):
+        sb.simulate(kin, 0.01, method=4)
+    with pytest.raises(TypeError, match=r"'system' = 'fig1' must be a python-control"):
+        sb.simulate("fig1", 0.01)
+
+
+# ------------------------------------------------- beta < gamma_t warnings
+
+BETA_RULE = r"beta = 1\.0 < gamma_t = (1\.9|2\.0).*beta >= gamma_t"
+
+
+def test_beta_below_gamma_t_warns():
+    with pytest.warns(UserWarning, match=BETA_RULE + r".*law \(7\)"):
+        sb.kinematic_loop(beta=1.0)
+    with pytest.warns(UserWarning, match=BETA_RULE):
+        sb.dynamic_loop(beta=1.0, gamma_t=2.0)
+    with pytest.warns(UserWarning, match=BETA_RULE):
+        sb.smc_law(beta=1.0, gamma_t=2.0)
+    # gamma_t defaults to the target's own bound.
+    with pytest.warns(UserWarning, match=r"gamma_t = 1\.90"):
+        sb.dynamic_loop(beta=1.0)
+
+
+def test_beta_below_gamma_t_through_params_warns(dyn):
+    with pytest.warns(UserWarning, match=BETA_RULE):
+        sb.simulate(dyn, 0.002, sb.initial_state(dyn, xt=[1, 1]),
+                    params={"beta": 1.0})
+
+
+def test_no_warning_when_beta_meets_gamma_t():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", UserWarning)
+        warnings.filterwarnings("ignore", "Unused output")
+        sb.kinematic_loop(beta=2.0)
+        sb.dynamic_loop(beta=2.0, gamma_t=2.0)
+        sb.smc_law(beta=2.0, gamma_t=2.0)
