@@ -1,0 +1,93 @@
+"""On-disk cache of generated kernels, shared between Python processes.
+
+Each diagram's kernel is written as a module ``k_<hash>.py`` in the cache
+directory, the hash covering the generated source, the code of every block
+function it calls (transitively) and the numba/numpy/Python versions.  All
+its functions are ``@njit(cache=True)``, so numba stores the machine code
+next to it (in ``__pycache__``); a second process that builds the same
+diagram finds the same file unchanged and loads the code instead of
+compiling.  A changed block function changes the hash, hence the file: numba
+itself does not notice changes in called functions.
+
+The directory is ``$SMTRACK_CACHE_DIR`` if set, else
+``$XDG_CACHE_HOME/smtrack_blocks`` (default ``~/.cache/smtrack_blocks``).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.machinery
+import os
+import platform
+import sys
+import tempfile
+import types
+from pathlib import Path
+
+from .jitlib import function_fingerprint, jitted
+
+__all__ = ["cache_dir", "kernel_key", "load_kernel"]
+
+_LOADED: dict[str, types.ModuleType] = {}
+
+
+def cache_dir() -> Path:
+    """The kernel cache directory (created if missing)."""
+    env = os.environ.get("SMTRACK_CACHE_DIR")
+    if env:
+        path = Path(env).expanduser()
+    else:
+        base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+        path = Path(base) / "smtrack_blocks"
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+def kernel_key(source: str, functions: dict) -> str:
+    """Hash naming the kernel module (see module doc)."""
+    import numba
+    import numpy
+
+    digest = hashlib.sha256(source.encode())
+    for name in sorted(functions):
+        digest.update(name.encode())
+        digest.update(function_fingerprint(functions[name]).encode())
+    digest.update(f"{numba.__version__} {numpy.__version__} "
+                  f"{platform.python_version()}".encode())
+    return digest.hexdigest()[:24]
+
+
+def _write_once(path: Path, text: str) -> None:
+    # Rewriting would change the mtime numba checks and void its cache.
+    if path.exists() and path.read_text() == text:
+        return
+    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
+    with os.fdopen(fd, "w") as handle:
+        handle.write(text)
+    os.replace(tmp, path)
+
+
+def load_kernel(source: str, functions: dict) -> tuple[types.ModuleType, Path]:
+    """Import the kernel module of ``source`` (written to the cache once).
+
+    ``functions`` (name -> plain block function) are injected as numba
+    dispatchers before the module body runs.
+    """
+    key = kernel_key(source, functions)
+    if key in _LOADED:
+        return _LOADED[key], Path(_LOADED[key].__file__)
+    path = cache_dir() / f"k_{key}.py"
+    _write_once(path, source)
+    name = f"_smtrack_kernel_{key}"
+    module = types.ModuleType(name)
+    module.__file__ = str(path)
+    module.__loader__ = importlib.machinery.SourceFileLoader(name, str(path))
+    for fname, func in functions.items():
+        setattr(module, fname, jitted(func))
+    # numba rebuilds a cached function's environment by importing its module
+    # by name, so the module must be in sys.modules before the first call.
+    sys.modules[name] = module
+    code = compile(path.read_text(), str(path), "exec")
+    exec(code, module.__dict__)
+    _LOADED[key] = module
+    return module, path

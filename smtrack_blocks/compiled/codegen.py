@@ -1,0 +1,176 @@
+"""Source of the fused kernel of one diagram.
+
+The generated module holds one ``_eval(t, x, P, Y, U, dx)`` that computes
+every leaf output ``Y``, every leaf input ``U`` and the state derivative
+``dx`` in the order of :mod:`.graph`, by calling the blocks' own kernel
+functions (one definition, see :mod:`smtrack_blocks.contract`) and inline
+arithmetic for LTI leaves; ``_outputs(Y, yo)`` maps ``Y`` to the diagram
+outputs.  The integrators of :mod:`.integrators` and the metric
+accumulators of :mod:`.metrics_kernel` are appended, so that one file holds
+everything numba caches.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import integrators, metrics_kernel
+from .graph import Graph
+
+__all__ = ["Generated", "generate"]
+
+
+@dataclass
+class Generated:
+    """Source text plus what it needs injected into its namespace."""
+
+    source: str
+    functions: dict        # name in source -> plain Python kernel function
+    param_slices: list     # per leaf: (start, stop) in P, or None
+    nparams: int
+
+
+def _num(value: float) -> str:
+    return repr(float(value))
+
+
+def _linear(terms) -> str:
+    """``sum g * name`` with exact literals; '0.0' when empty."""
+    parts = []
+    for gain, name in terms:
+        if gain == 0:
+            continue
+        if gain == 1:
+            parts.append(name)
+        elif gain == -1:
+            parts.append(f"-{name}")
+        else:
+            parts.append(f"{_num(gain)} * {name}")
+    if not parts:
+        return "0.0"
+    text = parts[0]
+    for part in parts[1:]:
+        text += f" - {part[1:]}" if part.startswith("-") else f" + {part}"
+    return text
+
+
+def _assign_inputs(graph: Graph, leaf, lines: list[str]) -> None:
+    for i in range(leaf.ninputs):
+        row = leaf.input_offset + i
+        cols = np.flatnonzero(graph.G[row])
+        expr = _linear((graph.G[row, c], f"Y[{c}]") for c in cols)
+        lines.append(f"    U[{row}] = {expr}")
+
+
+def _sl(start: int, size: int) -> str:
+    return f"{start}:{start + size}"
+
+
+def generate(graph: Graph, param_sizes: list[int | None]) -> Generated:
+    """Python source of the fused kernel of ``graph``.
+
+    Parameters
+    ----------
+    graph : Graph
+        From :func:`.graph.analyse`.
+    param_sizes : list of int or None
+        Packed parameter length of each block leaf (None for LTI leaves).
+    """
+    functions: dict[str, object] = {}
+    names: dict[int, str] = {}
+
+    def fname(func) -> str:
+        if id(func) not in names:
+            names[id(func)] = f"_k{len(names)}_{func.__name__}"
+            functions[names[id(func)]] = func
+        return names[id(func)]
+
+    slices, start = [], 0
+    for leaf, size in zip(graph.leaves, param_sizes):
+        if size is None:
+            slices.append(None)
+        else:
+            slices.append((start, start + size))
+            start += size
+
+    def call(k: int, leaf, which: str) -> str:
+        func = getattr(leaf.definition, which)
+        p0, p1 = slices[k]
+        return (f"{fname(func)}(t, x[{_sl(leaf.state_offset, leaf.nstates)}], "
+                f"U[{_sl(leaf.input_offset, leaf.ninputs)}], P[{p0}:{p1}])")
+
+    def lti_rows(leaf, M, N, target: str, offset: int, lines):
+        for i in range(M.shape[0]):
+            terms = [(M[i, j], f"x[{leaf.state_offset + j}]")
+                     for j in range(M.shape[1])]
+            terms += [(N[i, j], f"U[{leaf.input_offset + j}]")
+                      for j in range(N.shape[1])]
+            lines.append(f"    {target}[{offset + i}] = {_linear(terms)}")
+
+    def outputs(k: int, lines):
+        leaf = graph.leaves[k]
+        lines.append(f"    # {leaf.path}: output")
+        if leaf.kind == "lti":
+            lti_rows(leaf, leaf.C, leaf.D, "Y", leaf.output_offset, lines)
+        elif leaf.noutputs:
+            lines.append(f"    Y[{_sl(leaf.output_offset, leaf.noutputs)}] = "
+                         f"{call(k, leaf, 'output')}")
+
+    body: list[str] = ["    # outputs that need only t and x"]
+    through = set(graph.order)
+    for k, leaf in enumerate(graph.leaves):
+        if k not in through:
+            outputs(k, body)
+    body.append("    # feed-through outputs, in dependency order")
+    for k in graph.order:
+        _assign_inputs(graph, graph.leaves[k], body)
+        outputs(k, body)
+    body.append("    # inputs of the blocks without feed-through")
+    for k, leaf in enumerate(graph.leaves):
+        if k not in through:
+            _assign_inputs(graph, leaf, body)
+    body.append("    # state derivatives")
+    for k, leaf in enumerate(graph.leaves):
+        if not leaf.nstates:
+            continue
+        if leaf.kind == "lti":
+            lti_rows(leaf, leaf.A, leaf.B, "dx", leaf.state_offset, body)
+        else:
+            body.append(f"    dx[{_sl(leaf.state_offset, leaf.nstates)}] = "
+                        f"{call(k, leaf, 'update')}")
+
+    out_lines = []
+    for i in range(graph.P.shape[0]):
+        cols = np.flatnonzero(graph.P[i])
+        out_lines.append(f"    yo[{i}] = "
+                         f"{_linear((graph.P[i, c], f'Y[{c}]') for c in cols)}")
+
+    nY = sum(leaf.noutputs for leaf in graph.leaves)
+    nU = sum(leaf.ninputs for leaf in graph.leaves)
+    header = [
+        f'"""Fused kernel of {graph.system.name!r} (generated by '
+        f'smtrack_blocks.compiled; do not edit)."""',
+        "import numpy as np",
+        "from numba import njit, prange",
+        "",
+        f"NX = {graph.nstates}",
+        f"NY = {max(nY, 1)}",
+        f"NU = {max(nU, 1)}",
+        f"NO = {max(graph.noutputs, 1)}",
+        "",
+        "",
+        '@njit(cache=True, error_model="numpy")',
+        "def _eval(t, x, P, Y, U, dx):",
+        *body,
+        "",
+        "",
+        '@njit(cache=True, error_model="numpy")',
+        "def _outputs(Y, yo):",
+        *(out_lines or ["    pass"]),
+        "",
+    ]
+    source = "\n".join(header) + "\n" + metrics_kernel.SOURCE + "\n" + \
+        integrators.SOURCE
+    return Generated(source, functions, slices, start)

@@ -1,0 +1,164 @@
+"""numba versions of the blocks' plain kernel functions.
+
+The block contract keeps every kernel function plain Python (so that
+``import smtrack_blocks`` needs no numba).  numba resolves a function's
+globals when it compiles it, and a plain helper such as
+:func:`smtrack_blocks.switching.switch` is not callable from nopython code.
+:func:`jitted` therefore compiles a *copy* of the function whose globals see
+numba dispatchers instead of the plain helpers (recursively; modules of the
+same package are replaced by proxies with the same substitution).  The
+original functions are left untouched.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import dis
+import inspect
+import marshal
+import types
+
+__all__ = ["jitted", "function_fingerprint", "reachable_functions"]
+
+# Libraries numba implements itself: never jit their Python functions.
+_FOREIGN = ("numpy", "math", "numba", "scipy", "cmath", "builtins")
+
+_CACHE: dict[int, object] = {}
+
+
+def _is_foreign(module_name: str | None) -> bool:
+    root = (module_name or "").split(".")[0]
+    return root in _FOREIGN
+
+
+def _uses(code: types.CodeType) -> tuple[set[str], set[tuple[str, str]]]:
+    """Globals read by ``code`` and ``(global, attribute)`` pairs on them.
+
+    Read from the bytecode (nested code included) so that an attribute name
+    (``potentials.potential_gradient``) is not mistaken for a global of the
+    same name.
+    """
+    globals_, attrs = set(), set()
+    last_global = None
+    for ins in dis.get_instructions(code):
+        if ins.opname == "LOAD_GLOBAL":
+            last_global = ins.argval
+            globals_.add(ins.argval)
+            continue
+        if ins.opname in ("LOAD_ATTR", "LOAD_METHOD") and last_global:
+            attrs.add((last_global, ins.argval))
+        last_global = None
+    for const in code.co_consts:
+        if isinstance(const, types.CodeType):
+            g, a = _uses(const)
+            globals_ |= g
+            attrs |= a
+    return globals_, attrs
+
+
+def _is_plain(value) -> bool:
+    return isinstance(value, types.FunctionType) and not _is_foreign(
+        getattr(value, "__module__", None))
+
+
+def _is_own_module(value, root: str) -> bool:
+    return (isinstance(value, types.ModuleType)
+            and (value.__name__.split(".")[0] == root)
+            and not _is_foreign(value.__name__))
+
+
+def reachable_functions(func) -> list:
+    """``func`` and every plain Python function it calls, transitively.
+
+    Follows globals and attribute accesses on modules of ``func``'s own
+    top-level package (``gains.switching_gain``).
+    """
+    seen: dict[int, object] = {}
+    stack = [func]
+    while stack:
+        f = stack.pop()
+        if id(f) in seen:
+            continue
+        seen[id(f)] = f
+        root = (f.__module__ or "").split(".")[0]
+        used, attrs = _uses(f.__code__)
+        for name in used:
+            value = f.__globals__.get(name)
+            if _is_plain(value):
+                stack.append(value)
+        for name, attr in attrs:
+            value = f.__globals__.get(name)
+            if _is_own_module(value, root) and _is_plain(
+                    getattr(value, attr, None)):
+                stack.append(getattr(value, attr))
+    return list(seen.values())
+
+
+def function_fingerprint(func) -> str:
+    """Hash of the code of ``func`` and everything it calls (cache key part)."""
+    digest = hashlib.sha256()
+    for f in sorted(reachable_functions(func),
+                    key=lambda g: (g.__module__ or "", g.__qualname__)):
+        digest.update(f"{f.__module__}:{f.__qualname__}".encode())
+        try:
+            digest.update(inspect.getsource(f).encode())
+        except (OSError, TypeError):
+            digest.update(marshal.dumps(f.__code__))
+        if f.__closure__:
+            digest.update(repr([c.cell_contents for c in f.__closure__])
+                          .encode())
+    return digest.hexdigest()
+
+
+def jitted(func):
+    """A numba dispatcher for ``func`` with its plain helpers jitted too.
+
+    Parameters
+    ----------
+    func : function
+        A block kernel function ``(t, x, u, p) -> ndarray`` or a helper.
+
+    Returns
+    -------
+    numba.core.registry.CPUDispatcher
+    """
+    import numba
+
+    if isinstance(func, numba.core.dispatcher.Dispatcher):
+        return func
+    key = id(func)
+    hit = _CACHE.get(key)
+    if hit is not None and hit[0] is func:
+        return hit[1]
+    root = (func.__module__ or "").split(".")[0]
+    used, attrs = _uses(func.__code__)
+    namespace = dict(func.__globals__)
+    for name in used:
+        value = namespace.get(name)
+        if _is_plain(value) and value is not func:
+            namespace[name] = jitted(value)
+        elif _is_own_module(value, root):
+            namespace[name] = _proxy(value, {a for g, a in attrs if g == name})
+    copy = types.FunctionType(func.__code__, namespace, func.__name__,
+                              func.__defaults__, func.__closure__)
+    copy.__qualname__ = func.__qualname__
+    copy.__module__ = func.__module__
+    copy.__doc__ = func.__doc__
+    # error_model="numpy": x / 0.0 gives inf/nan as numpy scalars do on the
+    # python-control path, instead of raising ZeroDivisionError.
+    dispatcher = numba.njit(copy, error_model="numpy")
+    _CACHE[key] = (func, dispatcher)
+    return dispatcher
+
+
+def _proxy(module: types.ModuleType, names: set[str]) -> types.ModuleType:
+    """Stand-in for ``module`` whose used functions are dispatchers."""
+    proxy = types.ModuleType(module.__name__)
+    proxy.__dict__.update(module.__dict__)
+    for attr in names:
+        value = module.__dict__.get(attr)
+        if _is_plain(value):
+            setattr(proxy, attr, jitted(value))
+    return proxy
+
+
