@@ -1,0 +1,247 @@
+"""Many runs of one compiled diagram, in parallel over the cores.
+
+:func:`simulate_batch` validates every parameter set and initial state in
+Python first (errors name the run, the parameter, the value and the rule),
+then hands all of them to one numba ``prange`` kernel that integrates the
+runs on all cores and accumulates the figures of
+:func:`smtrack_blocks.metrics.summary` as it goes, so no trajectory has to
+be kept unless asked for.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping, Sequence
+
+import control as ct
+import numpy as np
+
+from .engine import CompiledSystem, _nacc, compiled_for, resolve_method
+from .metrics_kernel import METRIC_NAMES
+
+__all__ = ["simulate_batch", "BatchTrajectories", "DEFAULT_MAX_MEMORY"]
+
+DEFAULT_MAX_MEMORY = 2 * 1024 ** 3
+
+
+@dataclass
+class BatchTrajectories:
+    """Trajectories of a batch (``return_trajectories=True``).
+
+    Attributes
+    ----------
+    time : ndarray, shape (nT,)
+    states : ndarray, shape (R, nstates, nT)
+    outputs : ndarray, shape (R, noutputs, nT)
+    """
+
+    time: np.ndarray
+    states: np.ndarray
+    outputs: np.ndarray
+    compiled: CompiledSystem
+    params: list
+
+    def response(self, run: int) -> ct.TimeResponseData:
+        """Run ``run`` as a :class:`control.TimeResponseData`."""
+        c = self.compiled
+        return c._response(self.time, self.states[run].T,
+                           self.outputs[run].T, self.params[run],
+                           bool(np.all(np.isfinite(self.states[run]))), None)
+
+
+def _rows(params, nruns: int | None) -> list[dict]:
+    if params is None:
+        return [{} for _ in range(nruns or 1)]
+    try:
+        import pandas as pd
+    except ImportError:  # pragma: no cover - pandas is a dependency
+        pd = None
+    if pd is not None and isinstance(params, pd.DataFrame):
+        return [dict(row) for row in params.to_dict(orient="records")]
+    if isinstance(params, Mapping):
+        raise TypeError("parameter 'params' must be a list of dicts or a "
+                        "pandas DataFrame (one row per run), not one dict")
+    rows = list(params)
+    for i, row in enumerate(rows):
+        if not isinstance(row, Mapping):
+            raise TypeError(f"params row {i} = {row!r} must be a dict of "
+                            f"parameter overrides")
+    return [dict(row) for row in rows]
+
+
+def _pack_rows(compiled: CompiledSystem, rows: list[dict]) -> np.ndarray:
+    PP = np.empty((len(rows), max(compiled.nparams, 1)))
+    memo: dict = {}
+    for i, row in enumerate(rows):
+        key = repr(sorted((k, np.asarray(v).tolist()) for k, v in row.items()))
+        if key in memo:
+            PP[i] = memo[key]
+            continue
+        try:
+            PP[i] = memo[key] = compiled.pack(row)
+        except (ValueError, TypeError) as err:
+            raise type(err)(f"params row {i}: {err}") from None
+    return PP
+
+
+def _initial_states(compiled: CompiledSystem, initial_states, nruns: int,
+                    default) -> np.ndarray:
+    nx = compiled.nstates
+    if initial_states is None:
+        x = np.zeros(nx) if default is None else np.asarray(default, float)
+        return np.ascontiguousarray(np.broadcast_to(x, (nruns, nx)))
+    try:
+        X0 = np.asarray(initial_states, dtype=float)
+    except (TypeError, ValueError):
+        raise TypeError(f"parameter 'initial_states' must be an array of "
+                        f"numbers, shape (R, {nx})") from None
+    if X0.ndim == 1 and X0.shape[0] == nx:
+        X0 = np.broadcast_to(X0, (nruns, nx))
+    if X0.ndim != 2 or X0.shape[1] != nx:
+        raise ValueError(
+            f"parameter 'initial_states' has shape {X0.shape}; it must be "
+            f"(R, {nx}) for the {nx} states {compiled.state_labels}")
+    bad = np.argwhere(~np.isfinite(X0))
+    if bad.size:
+        r, j = bad[0]
+        raise ValueError(
+            f"parameter 'initial_states' row {r}, state "
+            f"{compiled.state_labels[j]!r} = {X0[r, j]!r} must be finite")
+    return np.ascontiguousarray(X0)
+
+
+def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
+                   horizon: float | None = None, method: str = "rk4",
+                   dt: float | None = None, window: float | None = None,
+                   delta: float = 0.1, s_tol: float = 1e-2,
+                   return_trajectories: bool = False,
+                   max_memory: float = DEFAULT_MAX_MEMORY,
+                   progress: bool | None = None):
+    """Run one diagram for many parameter sets and/or initial states.
+
+    Parameters
+    ----------
+    system : control.InputOutputSystem, CompiledSystem or Scenario
+        The diagram (a loop of :mod:`smtrack_blocks.loops`: the metrics
+        read its ``distance``, ``s[i]`` and ``u[i]`` outputs).  A Scenario
+        supplies the horizon, step, window, parameters and initial state.
+    params : list of dict or pandas.DataFrame, optional
+        One row of parameter overrides per run.
+    initial_states : array_like, shape (R, nstates) or (nstates,), optional
+        Initial state per run (default: the scenario's, else zeros).
+    timepts, horizon : array_like or float
+        Evaluation times, or a horizon in seconds on the ``dt`` grid.
+    method : {'rk4', 'heun', 'euler'}
+        Fixed-step method.
+    dt : float, optional
+        Step (default 1e-3 s, or the scenario's).
+    window, delta, s_tol : float
+        As in :func:`smtrack_blocks.metrics.summary` (window default 20 s,
+        or the scenario's).
+    return_trajectories : bool
+        Also return a :class:`BatchTrajectories`.
+    max_memory : float
+        Bytes the trajectories may take; checked before allocating.
+    progress : bool, optional
+        tqdm progress bar (default: when there is more than one chunk).
+
+    Returns
+    -------
+    pandas.DataFrame or (pandas.DataFrame, BatchTrajectories)
+        One row per run: the override columns, ``success`` (False when the
+        state became non-finite; its metrics are NaN) and the metrics of
+        :func:`~smtrack_blocks.metrics.summary`.
+
+    Raises
+    ------
+    ValueError, TypeError
+        For a bad row, initial state, grid or memory estimate, before any
+        run starts.
+    """
+    import pandas as pd
+
+    from ..scenarios import Scenario
+
+    default_x0 = None
+    scenario_params: dict = {}
+    if isinstance(system, Scenario):
+        scenario = system
+        system = scenario.build()
+        default_x0 = scenario.initial_state(system)
+        scenario_params = dict(scenario.params)
+        horizon = scenario.horizon if horizon is None and timepts is None \
+            else horizon
+        dt = scenario.dt if dt is None else dt
+        window = scenario.window if window is None else window
+    window = 20.0 if window is None else window
+    compiled = system if isinstance(system, CompiledSystem) else \
+        compiled_for(system)
+    kind = resolve_method(method)
+    if kind == "dopri5":
+        raise ValueError(f"parameter 'method' = {method!r}: the batch kernel "
+                         f"runs fixed-step methods ('rk4', 'heun', 'euler')")
+    nx_given = None
+    if initial_states is not None and np.ndim(initial_states) == 2:
+        nx_given = np.shape(initial_states)[0]
+    rows = _rows(params, nx_given)
+    if nx_given is not None and params is not None and len(rows) != nx_given:
+        raise ValueError(f"params has {len(rows)} rows but initial_states has "
+                         f"{nx_given}; they must match (one per run)")
+    if not rows:
+        raise ValueError("parameter 'params' is empty; give at least one run")
+    nruns = len(rows)
+    PP = _pack_rows(compiled, [{**scenario_params, **row} for row in rows])
+    X0 = _initial_states(compiled, initial_states, nruns, default_x0)
+    if timepts is None and horizon is None:
+        raise ValueError("give 'timepts' or 'horizon'")
+    T = compiled.time_points(horizon if timepts is None else timepts, kind, dt)
+    h, rec = compiled._grid(T, dt)
+    for name, value in (("delta", delta), ("s_tol", s_tol)):
+        if not (np.isscalar(value) and np.isfinite(value) and value >= 0):
+            raise ValueError(f"parameter {name!r} = {value!r} must be finite "
+                             f"and >= 0")
+    mi, mf = compiled._metric_spec(T, window, delta, s_tol)
+    nT = T.shape[0]
+    ny = max(compiled.noutputs, 1)
+    if return_trajectories:
+        need = nruns * nT * (compiled.nstates + ny) * 8
+        if need > max_memory:
+            raise ValueError(
+                f"return_trajectories needs ~{need / 1e6:.1f} MB for {nruns} "
+                f"runs x {nT} times x {compiled.nstates + ny} signals; "
+                f"parameter 'max_memory' = {max_memory!r} bytes is smaller. "
+                f"Raise it, or use fewer runs or a coarser 'timepts'")
+        XS = np.full((nruns, nT, compiled.nstates), np.nan)
+        YS = np.full((nruns, nT, ny), np.nan)
+    else:
+        XS = np.zeros((nruns, 0, 0))
+        YS = np.zeros((nruns, 0, 0))
+    M = np.full((nruns, len(METRIC_NAMES)), np.nan)
+    OK = np.zeros(nruns, dtype=np.bool_)
+    kernel = compiled.kernel(f"_batch_{kind}")
+    nacc = _nacc(mi)
+
+    import numba
+    chunk = max(8 * numba.get_num_threads(), 64)
+    show = progress if progress is not None else nruns > chunk
+    from tqdm.auto import tqdm
+    with tqdm(total=nruns, disable=not show, desc="runs", unit="run") as bar:
+        for a in range(0, nruns, chunk):
+            b = min(a + chunk, nruns)
+            kernel(T[0], h, T[-1], int(rec[-1]), rec, X0[a:b], PP[a:b],
+                   bool(return_trajectories), XS[a:b], YS[a:b], T, mi, mf,
+                   nacc, M[a:b], OK[a:b])
+            bar.update(b - a)
+
+    table = pd.DataFrame(rows) if any(rows) else pd.DataFrame(index=range(nruns))
+    table = table.reset_index(drop=True)
+    table["success"] = OK
+    for j, name in enumerate(METRIC_NAMES):
+        table[name] = M[:, j]
+    table.index.name = "run"
+    if not return_trajectories:
+        return table
+    traj = BatchTrajectories(T, XS.transpose(0, 2, 1),
+                             YS[:, :, :compiled.noutputs].transpose(0, 2, 1),
+                             compiled, [dict(r) for r in rows])
+    return table, traj
