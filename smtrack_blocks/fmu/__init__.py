@@ -3,9 +3,17 @@
 * :func:`export_plant` writes an FMI 2.0 or 3.0 FMU (Model Exchange and
   Co-Simulation) of the point-mass plant, compiled from C by the system
   compiler.
+* :func:`fmu_block` loads any FMI 2.0 / 3.0 FMU as a python-control system
+  (Model Exchange: continuous; Co-Simulation: discrete, dt = communication
+  step).
+* :func:`crosscheck` runs the paper's dynamic loop with the Python plant and
+  with the FMU plant and reports the deviations.
 """
 
+from .block import FMUCoSimulationSystem, FMUModelExchangeSystem, fmu_block
 from .build import FMUExportError
 from .export import export_plant
+from .loader import FMUError
 
-__all__ = ["export_plant", "FMUExportError"]
+__all__ = ["export_plant", "fmu_block", "FMUError", "FMUExportError",
+           "FMUModelExchangeSystem", "FMUCoSimulationSystem"]

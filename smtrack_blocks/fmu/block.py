@@ -1,0 +1,482 @@
+"""Any FMU as a python-control block.
+
+* Model Exchange -> continuous-time :class:`control.NonlinearIOSystem`
+  (:class:`FMUModelExchangeSystem`): the states are the FMU's continuous
+  states; the update function sets time, states and inputs and returns the
+  derivatives; the output function returns the outputs.
+* Co-Simulation -> discrete-time system with ``dt`` = communication step
+  (:class:`FMUCoSimulationSystem`): the state is the vector of the FMU's
+  outputs at the communication point, the update function does one
+  ``doStep`` with the input held over the step, the output function returns
+  that state.  Outputs that feed an input straight through therefore reach
+  the loop one step late (sampled at the next communication point).
+
+The FMI functions are bound once (raw ctypes functions with preallocated
+buffers); each simulation (each ``_update_params`` call, which
+``input_output_response`` makes) resets and re-initializes the instance with
+the current params and start values.  FMUs with event indicators (Model
+Exchange) or time events are refused: event handling is not implemented.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import math
+import re
+from typing import Mapping
+
+import control as ct
+import numpy as np
+
+from .loader import FMUError, open_fmu
+
+__all__ = ["fmu_block", "FMUModelExchangeSystem", "FMUCoSimulationSystem",
+           "FMUError"]
+
+_REAL = ("Real", "Float64")
+_DOUBLE_P = ctypes.POINTER(ctypes.c_double)
+
+
+def _buffer(n: int):
+    """A float64 array and a ctypes pointer to it (kept together)."""
+    array = np.zeros(max(n, 1))
+    return array, array.ctypes.data_as(_DOUBLE_P)
+
+
+def _vrs(variables):
+    return (ctypes.c_uint * max(len(variables), 1))(
+        *[v.valueReference for v in variables])
+
+
+def _scalar_reals(inst, variables, role: str):
+    """Refuse variables this block cannot carry (non-real or arrays)."""
+    for v in variables:
+        if v.type not in _REAL or v.dimensions:
+            raise FMUError(
+                f"{inst.path!r}: {role} {v.name!r} is of type {v.type}"
+                f"{' with dimensions' if v.dimensions else ''}; only scalar "
+                f"Real/Float64 {role}s are supported")
+    return list(variables)
+
+
+class _FMUSystem(ct.NonlinearIOSystem):
+    """Shared set-up of the two faces (not used directly)."""
+
+    def _setup(self, inst, params, start, start_time):
+        self._inst = inst
+        md = inst.description
+        variables = md.modelVariables
+        self._inputs = _scalar_reals(
+            inst, [v for v in variables if v.causality == "input"], "input")
+        self._outputs = _scalar_reals(
+            inst, [v for v in variables if v.causality == "output"], "output")
+        self._param_vars = {v.name: v for v in variables
+                            if v.causality == "parameter" and v.type in _REAL
+                            and not v.dimensions and v.start is not None}
+        defaults = {name: float(v.start) for name, v in
+                    self._param_vars.items()}
+        unknown = set(params or {}) - set(defaults)
+        if unknown:
+            raise TypeError(f"fmu_block: unknown parameter(s) "
+                            f"{sorted(unknown)}; the FMU's Real parameters "
+                            f"are {sorted(defaults)}")
+        defaults.update({k: float(v) for k, v in (params or {}).items()})
+        by_name = {v.name: v for v in variables}
+        self._start = {}
+        for name, value in (start or {}).items():
+            v = by_name.get(name)
+            if v is None or v.type not in _REAL or v.start is None or \
+                    v.causality in ("parameter", "independent"):
+                raise ValueError(
+                    f"fmu_block: start value for {name!r} cannot be set: it "
+                    f"must name a Real variable with a start value that is "
+                    f"not a parameter (use params= for those)")
+            self._start[v] = float(value)
+        self._start_time = float(start_time)
+        self._ready = False
+        self._set_real = inst.fmu.setReal if inst.version == 2 else \
+            inst.fmu.setFloat64
+        self._get_real = inst.fmu.getReal if inst.version == 2 else \
+            inst.fmu.getFloat64
+        self._vr_in = _vrs(self._inputs)
+        self._vr_out = _vrs(self._outputs)
+        self._u, self._u_p = _buffer(len(self._inputs))
+        self._y, self._y_p = _buffer(len(self._outputs))
+        return defaults
+
+    @property
+    def fmu_path(self) -> str:
+        """The FMU file this block was made from."""
+        return self._inst.path
+
+    @property
+    def fmu_log(self) -> list[str]:
+        """The FMU's log messages so far."""
+        return list(self._inst.log)
+
+    def _check_params(self, values: Mapping) -> dict:
+        out = {}
+        for name in self._param_vars:
+            value = values.get(name, self.params[name])
+            try:
+                value = float(value)
+            except (TypeError, ValueError):
+                raise TypeError(f"{self.name}: parameter {name!r} = "
+                                f"{value!r} must be a number") from None
+            if not math.isfinite(value):
+                raise ValueError(f"{self.name}: parameter {name!r} = "
+                                 f"{value!r} must be finite")
+            out[name] = value
+        return out
+
+    def _reset_and_set(self, extra: Mapping | None = None) -> None:
+        """Reset (after the first run) and set params and start values."""
+        inst = self._inst
+        if getattr(self, "_used", False):
+            inst.call("reset", inst.fmu.reset)
+        self._used = True
+        values = self._check_params(self._current_params)
+        pairs = [(self._param_vars[k].valueReference, v)
+                 for k, v in values.items()]
+        pairs += [(v.valueReference, value) for v, value in self._start.items()]
+        pairs += list((extra or {}).items())
+        if pairs:
+            inst.call("setting params and start values", self._set_real,
+                      [p[0] for p in pairs], [p[1] for p in pairs])
+
+    def _enter_init(self, start_time: float) -> None:
+        inst, fmu = self._inst, self._inst.fmu
+        if inst.version == 2:
+            inst.call("setupExperiment", fmu.setupExperiment, None,
+                      start_time)
+            inst.call("enterInitializationMode", fmu.enterInitializationMode)
+        else:
+            inst.call("enterInitializationMode", fmu.enterInitializationMode,
+                      None, start_time)
+        inst.call("exitInitializationMode", fmu.exitInitializationMode)
+
+    def _update_params(self, params):
+        super()._update_params(params)
+        self._check_params(self._current_params)
+        self._ready = False       # re-initialize at the first call
+
+    def __del__(self):
+        inst = getattr(self, "_inst", None)
+        if inst is not None:
+            inst.free()
+
+
+class FMUModelExchangeSystem(_FMUSystem):
+    """A Model Exchange FMU as a continuous-time python-control system.
+
+    Build it with :func:`fmu_block`.
+    """
+
+    def __init__(self, inst, name, params=None, start=None, start_time=0.0):
+        md = inst.description
+        if md.numberOfEventIndicators or md.eventIndicators:
+            count = md.numberOfEventIndicators or len(md.eventIndicators)
+            raise FMUError(
+                f"{inst.path!r} declares {count} event indicator(s); event "
+                f"handling is not supported yet, so its Model Exchange "
+                f"interface cannot be used (try interface='CS' if it has "
+                f"Co-Simulation)")
+        defaults = self._setup(inst, params, start, start_time)
+        self._states = [d.variable.derivative for d in md.derivatives]
+        self._nx = len(self._states)
+        self._x, self._x_p = _buffer(self._nx)
+        self._dx, self._dx_p = _buffer(self._nx)
+        self._bind()
+        super().__init__(
+            lambda t, x, u, params: self._rhs(t, x, u),
+            lambda t, x, u, params: self._out(t, x, u),
+            inputs=[v.name for v in self._inputs],
+            outputs=[v.name for v in self._outputs],
+            states=[v.name for v in self._states] or None,
+            params=defaults, name=name, dt=0)
+
+    def _bind(self):
+        fn, v3 = self._inst.fn, self._inst.version == 3
+        c = self._inst.component
+        set_time = fn["fmi3SetTime" if v3 else "fmi2SetTime"]
+        set_x = fn["fmi3SetContinuousStates" if v3 else "fmi2SetContinuousStates"]
+        get_dx = fn["fmi3GetContinuousStateDerivatives" if v3
+                    else "fmi2GetDerivatives"]
+        nx, ni, no = self._nx, len(self._inputs), len(self._outputs)
+        x_p, u_p, y_p, dx_p = self._x_p, self._u_p, self._y_p, self._dx_p
+        vr_in, vr_out = self._vr_in, self._vr_out
+        if v3:
+            set_u = fn["fmi3SetFloat64"]
+            get_y = fn["fmi3GetFloat64"]
+            self._set_inputs = lambda: set_u(c, vr_in, ni, u_p, ni) if ni else 0
+            self._get_outputs = lambda: get_y(c, vr_out, no, y_p, no) if no else 0
+        else:
+            set_u = fn["fmi2SetReal"]
+            get_y = fn["fmi2GetReal"]
+            self._set_inputs = lambda: set_u(c, vr_in, ni, u_p) if ni else 0
+            self._get_outputs = lambda: get_y(c, vr_out, no, y_p) if no else 0
+        self._set_time = lambda t: set_time(c, t)
+        self._set_states = lambda: set_x(c, x_p, nx) if nx else 0
+        self._get_derivatives = lambda: get_dx(c, dx_p, nx) if nx else 0
+
+    def _initialize(self):
+        inst, fmu = self._inst, self._inst.fmu
+        self._reset_and_set()
+        self._enter_init(self._start_time)
+        for _ in range(100):                  # event iteration at t0
+            update = (fmu.newDiscreteStates if inst.version == 2
+                      else fmu.updateDiscreteStates)
+            again, stop, _, _, timed, when = inst.call(
+                "newDiscreteStates / updateDiscreteStates", update)
+            if stop:
+                raise FMUError(f"{inst.path!r}: the FMU asked to terminate "
+                               f"during initialization", inst.log)
+            if not again:
+                break
+        if timed:
+            raise FMUError(
+                f"{inst.path!r} schedules a time event at t = {when}; event "
+                f"handling is not supported yet, so this FMU cannot be used "
+                f"through Model Exchange (try interface='CS')", inst.log)
+        inst.call("enterContinuousTimeMode", fmu.enterContinuousTimeMode)
+        self._ready = True
+
+    def _load(self, t, x, u):
+        if not self._ready:
+            self._initialize()
+        self._x[:self._nx] = x
+        self._u[:len(self._inputs)] = u
+        status = self._set_time(t) | self._set_states() | self._set_inputs()
+        if status > 1:
+            self._inst.check(status, f"setting time {t}, states and inputs")
+
+    def _rhs(self, t, x, u):
+        self._load(t, x, u)
+        status = self._get_derivatives()
+        if status > 1:
+            self._inst.check(status, f"getting derivatives at t = {t}")
+        return self._dx[:self._nx].copy()
+
+    def _out(self, t, x, u):
+        self._load(t, x, u)
+        status = self._get_outputs()
+        if status > 1:
+            self._inst.check(status, f"getting outputs at t = {t}")
+        return self._y[:len(self._outputs)].copy()
+
+
+class FMUCoSimulationSystem(_FMUSystem):
+    """A Co-Simulation FMU as a discrete-time python-control system.
+
+    Build it with :func:`fmu_block`.  The state is the outputs at the
+    communication point.  Repeated or out-of-order update calls are served
+    from a cache of the last step or by restoring the FMU state saved before
+    it (``canGetAndSetFMUstate``); without that capability any call other
+    than "the next step" is refused.
+    """
+
+    def __init__(self, inst, name, dt, params=None, start=None,
+                 start_time=0.0):
+        defaults = self._setup(inst, params, start, start_time)
+        if not self._outputs:
+            raise FMUError(f"{inst.path!r} has no Real outputs; a "
+                           f"Co-Simulation block needs them as its state")
+        cs = inst.description.coSimulation
+        self._can_state = bool(cs.canGetAndSetFMUstate)
+        self.comm_step = float(dt)
+        self._last = self._prev_key = None
+        self._time, self._x_now = None, None
+        self._bind()
+        super().__init__(
+            lambda t, x, u, params: self._rhs(t, x, u),
+            lambda t, x, u, params: np.asarray(x, float).copy(),
+            inputs=[v.name for v in self._inputs],
+            outputs=[v.name for v in self._outputs],
+            states=[v.name for v in self._outputs],
+            params=defaults, name=name, dt=float(dt))
+
+    def _bind(self):
+        fn, v3 = self._inst.fn, self._inst.version == 3
+        c = self._inst.component
+        ni, no = len(self._inputs), len(self._outputs)
+        u_p, y_p, vr_in, vr_out = self._u_p, self._y_p, self._vr_in, self._vr_out
+        h = self.comm_step
+        if v3:
+            set_u, get_y, step = (fn["fmi3SetFloat64"], fn["fmi3GetFloat64"],
+                                  fn["fmi3DoStep"])
+            flags = [ctypes.c_bool() for _ in range(3)]
+            last = ctypes.c_double()
+            refs = [ctypes.byref(f) for f in flags] + [ctypes.byref(last)]
+            self._set_inputs = lambda: set_u(c, vr_in, ni, u_p, ni) if ni else 0
+            self._get_outputs = lambda: get_y(c, vr_out, no, y_p, no)
+            self._do_step = lambda t: step(c, t, h, False, *refs)
+            self._step_flags = flags
+            getter, setter = fn["fmi3GetFMUState"], fn["fmi3SetFMUState"]
+            self._free_state = fn["fmi3FreeFMUState"]
+        else:
+            set_u, get_y, step = (fn["fmi2SetReal"], fn["fmi2GetReal"],
+                                  fn["fmi2DoStep"])
+            self._set_inputs = lambda: set_u(c, vr_in, ni, u_p) if ni else 0
+            self._get_outputs = lambda: get_y(c, vr_out, no, y_p)
+            self._do_step = lambda t: step(c, t, h, 0)
+            self._step_flags = []
+            getter, setter = fn["fmi2GetFMUstate"], fn["fmi2SetFMUstate"]
+            self._free_state = fn["fmi2FreeFMUstate"]
+        self._saved = ctypes.c_void_p()
+        self._save = lambda: getter(c, ctypes.byref(self._saved))
+        self._restore = lambda: setter(c, self._saved)
+
+    def _initialize(self, t, x):
+        inst = self._inst
+        settable = {v.valueReference: x[k] for k, v in enumerate(self._outputs)
+                    if v.initial in ("exact", "approx") and v.start is not None}
+        self._reset_and_set(settable)
+        self._enter_init(float(t))
+        y0 = self._read_outputs("reading the initial outputs")
+        if not np.allclose(y0, x, rtol=1e-12, atol=1e-12):
+            raise ValueError(
+                f"{self.name}: initial state {np.asarray(x).tolist()} must "
+                f"equal the FMU's initial outputs {y0.tolist()} "
+                f"({[v.name for v in self._outputs]}); only outputs with "
+                f"initial='exact' take their start from x0")
+        self._time = float(t)
+        self._x_now = np.array(y0)
+        self._prev_key = None
+        self._last = None
+        self._ready = True
+
+    def _read_outputs(self, what):
+        status = self._get_outputs()
+        if status > 1:
+            self._inst.check(status, what)
+        return self._y[:len(self._outputs)].copy()
+
+    def _same_time(self, a, b):
+        return abs(a - b) <= 1e-9 * max(1.0, abs(a), self.comm_step)
+
+    def _rhs(self, t, x, u):
+        x = np.asarray(x, float)
+        u = np.asarray(u, float).reshape(-1)
+        last = self._last
+        if (last is not None and self._ready and t == last[0]
+                and np.array_equal(x, last[1]) and np.array_equal(u, last[2])):
+            return last[3].copy()          # the same call again
+        if not self._ready:
+            self._initialize(t, x)
+        if self._same_time(t, self._time) and np.array_equal(x, self._x_now):
+            if self._can_state:            # keep the state at t for re-calls
+                self._inst.check(self._save(), "getFMUstate")
+                self._prev_key = (self._time, self._x_now)
+        elif (self._prev_key is not None and self._same_time(t, self._prev_key[0])
+              and np.array_equal(x, self._prev_key[1])):
+            self._inst.check(self._restore(), "setFMUstate")
+            self._time, self._x_now = self._prev_key
+        else:
+            reason = ("" if self._can_state else
+                      "; this FMU cannot save and restore its state "
+                      "(canGetAndSetFMUstate is false), so only the next step "
+                      "can be computed")
+            raise FMUError(
+                f"{self.name}: update called at t = {t} with state "
+                f"{x.tolist()}, but the FMU is at t = {self._time} with "
+                f"outputs {self._x_now.tolist()}: a Co-Simulation FMU steps "
+                f"forward from its current communication point (or repeats "
+                f"the last step){reason}")
+        self._u[:len(self._inputs)] = u
+        status = self._set_inputs() | self._do_step(self._time)
+        if status > 1:
+            self._inst.check(status, f"doStep at t = {self._time}")
+        if any(f.value for f in self._step_flags[:2]):
+            raise FMUError(f"{self.name}: the FMU asked for event handling or "
+                           f"termination at t = {self._time}; not supported",
+                           self._inst.log)
+        y = self._read_outputs(f"reading outputs at t = {self._time + self.comm_step}")
+        self._last = (t, x.copy(), u.copy(), y)
+        self._time = self._time + self.comm_step
+        self._x_now = y
+        return y.copy()
+
+    def __del__(self):
+        inst = getattr(self, "_inst", None)
+        if inst is not None and getattr(self, "_saved", None) and \
+                self._saved.value and inst.component:
+            try:
+                self._free_state(inst.component, ctypes.byref(self._saved))
+            except Exception:
+                pass
+        super().__del__()
+
+
+def _default_name(description) -> str:
+    kind = description.modelExchange or description.coSimulation
+    ident = getattr(kind, "modelIdentifier", None) or description.modelName
+    return re.sub(r"\W", "_", ident or "fmu")
+
+
+def fmu_block(path, interface: str | None = None, *, dt: float | None = None,
+              name: str | None = None, params: Mapping | None = None,
+              start: Mapping | None = None, start_time: float = 0.0):
+    """Load an FMU (FMI 2.0 or 3.0) as a python-control system.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The ``.fmu`` file.
+    interface : {'ME', 'CS'}, optional
+        Model Exchange (continuous-time system) or Co-Simulation
+        (discrete-time system); default: Model Exchange if the FMU has it.
+    dt : float, optional
+        Communication step of the Co-Simulation block (default: the FMU's
+        DefaultExperiment stepSize).  Not used for Model Exchange.
+    name : str, optional
+        System name (default: the model identifier).
+    params : dict, optional
+        Values of the FMU's Real parameters, by variable name; the system's
+        ``params`` hold every Real parameter with its start value, and
+        ``input_output_response(..., params=...)`` overrides them.
+    start : dict, optional
+        Start values of other Real variables by name (set before
+        initialization).
+    start_time : float
+        Start time given to a Model Exchange FMU at initialization (the
+        Co-Simulation FMU starts at the first time of the simulation).
+
+    Returns
+    -------
+    FMUModelExchangeSystem or FMUCoSimulationSystem
+        Signal names are the FMU's variable names (``u[0]``, ``x[0]``, ...).
+
+    Raises
+    ------
+    FileNotFoundError
+        If ``path`` does not exist.
+    FMUError
+        Not an FMU, a broken modelDescription.xml, no binary for this
+        machine, event indicators or time events (Model Exchange), or an
+        error reported by the FMU (its log messages are in the message).
+    ValueError, TypeError
+        Bad arguments (named in the message).
+    """
+    if interface is not None and interface not in ("ME", "CS"):
+        raise ValueError(f"interface = {interface!r} must be 'ME', 'CS' or None")
+    if interface != "CS" and dt is not None and interface == "ME":
+        raise ValueError("dt is the communication step of a Co-Simulation "
+                         "block; Model Exchange blocks are continuous (dt=0)")
+    from .loader import read_description
+
+    description = read_description(path)
+    if interface is None:
+        interface = "ME" if description.modelExchange is not None else "CS"
+    if interface == "CS":
+        if dt is None:
+            exp = description.defaultExperiment
+            dt = float(exp.stepSize) if exp is not None and exp.stepSize else None
+        if dt is None or not (isinstance(dt, (int, float)) and math.isfinite(dt)
+                              and dt > 0):
+            raise ValueError(f"dt = {dt!r} must be the communication step, "
+                             f"finite and > 0 (the FMU gives no default)")
+    name = name or _default_name(description)
+    inst = open_fmu(path, interface, name)
+    if interface == "ME":
+        return FMUModelExchangeSystem(inst, name, params, start, start_time)
+    return FMUCoSimulationSystem(inst, name, dt, params, start, start_time)
