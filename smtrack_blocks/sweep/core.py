@@ -136,7 +136,7 @@ def run_sweep_table(scenario, table: pd.DataFrame, info: ParameterInfo,
 
     bar = tqdm(total=len(table), initial=sum(len(f) for f in finished.values()),
                unit="run", desc=desc, disable=not progress)
-    client, owned = None, False
+    client, owned, stream = None, False, iter(())
     try:
         if tasks and scheduler not in (None, "synchronous"):
             client, owned = execute.connect(scheduler)
@@ -150,6 +150,8 @@ def run_sweep_table(scenario, table: pd.DataFrame, info: ParameterInfo,
             finished[k] = result
             bar.update(len(result))
     finally:
+        if hasattr(stream, "close"):
+            stream.close()  # cancels a cluster's unfinished chunks now
         bar.close()
         if owned:
             client.close()
