@@ -11,11 +11,6 @@ def pytest_configure(config):
         "filterwarnings", "ignore:Unused output\\(s\\) in InterconnectedSystem")
 
 
-def labels(base, n):
-    """``['base[0]', ..., 'base[n-1]']``."""
-    return [f"{base}[{i}]" for i in range(n)]
-
-
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)

@@ -9,7 +9,11 @@ import pytest
 import smtrack_blocks as sb
 from smtrack_blocks.contract import BlockSystem
 
-from conftest import labels
+
+def labels(base, n):
+    """``['base[0]', ..., 'base[n-1]']``."""
+    return [f"{base}[{i}]" for i in range(n)]
+
 
 DIMS = [1, 2, 3]
 

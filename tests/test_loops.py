@@ -11,7 +11,10 @@ import smtrack_blocks as sb
 from smtrack_blocks import metrics
 from smtrack_blocks.solvers import FixedStepRK4
 
-from conftest import labels
+
+def labels(base, n):
+    """``['base[0]', ..., 'base[n-1]']``."""
+    return [f"{base}[{i}]" for i in range(n)]
 
 
 @pytest.mark.parametrize("n", [1, 2, 3])
