@@ -178,3 +178,27 @@ def test_simulate_result_and_scenario():
     np.testing.assert_allclose(metrics.signal(r, "xp")[:, 0], [0.0, 0.0])
     df = r.to_pandas()
     assert "distance" in df.columns and "xp[0]" in df.columns
+
+
+def test_parameter_names_are_global_in_an_interconnection():
+    # python-control merges the subsystems' params into the interconnection
+    # (the last block wins) and hands every key to every block, so two
+    # blocks built with different defaults for the same name share one value
+    # (documented in ParamSpec).  Renaming keeps them apart.
+    T, U = np.array([0.0, 1.0]), np.array([1.0, 1.0])
+
+    def chain(rename):
+        a = sb.switching_block(1, kind="sign", gain=2.0, input="v", output="w",
+                               name="a",
+                               param_names={"gain": "gain_a"} if rename else None)
+        b = sb.switching_block(1, kind="sign", gain=5.0, input="w", output="y",
+                               name="b")
+        return ct.interconnect([a, b], inplist=["a.v"], outlist=["a.w"],
+                               inputs=["v"], outputs=["w"])
+
+    shared = ct.input_output_response(chain(False), T, U)
+    np.testing.assert_allclose(shared.outputs, 5.0)        # not 2.0
+    renamed = ct.input_output_response(chain(True), T, U)
+    np.testing.assert_allclose(renamed.outputs, 2.0)
+    r = ct.input_output_response(chain(True), T, U, params={"gain_a": -1.0})
+    np.testing.assert_allclose(r.outputs, -1.0)
