@@ -41,11 +41,14 @@ def _labels(n: int, *bases: str) -> list[str]:
     return out
 
 
-def _warn_speed(beta: float, gamma_t: float, law: str) -> None:
-    if beta < gamma_t:
+def _warn_speed(beta: float, gamma_t: float, law: str,
+                strict: bool = False) -> None:
+    # Law (7) asks beta >= gamma_t; law (8) asks beta > gamma_t.
+    if beta < gamma_t or (strict and beta == gamma_t):
+        op, neg = (">", "<=") if strict else (">=", "<")
         warnings.warn(
-            f"beta = {beta} < gamma_t = {gamma_t}: the condition beta >= "
-            f"gamma_t of {law} is broken; tracking is not guaranteed",
+            f"beta = {beta} {neg} gamma_t = {gamma_t}: the condition beta "
+            f"{op} gamma_t of {law} is broken; tracking is not guaranteed",
             stacklevel=3)
 
 
@@ -80,7 +83,8 @@ def kinematic_loop(n: int = 2, law: int = 7, alpha: float = 0.01,
     target = blocks.paper_target(n) if target is None else target
     _check_target(target, n)
     xt = f"{target.name}.xt"
-    _warn_speed(beta, getattr(target, "speed_bound", 0.0), f"law ({law})")
+    _warn_speed(beta, getattr(target, "speed_bound", 0.0), f"law ({law})",
+                strict=(law == 8))
     potential = blocks.potential_gradient(n, obstacles)
     pursuer = blocks.kinematic_pursuer(n, law, alpha, beta)
     command = blocks.kinematic_law(n, law, alpha, beta)
