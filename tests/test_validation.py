@@ -292,3 +292,16 @@ def test_no_warning_when_beta_meets_gamma_t():
         sb.kinematic_loop(beta=2.0)
         sb.dynamic_loop(beta=2.0, gamma_t=2.0)
         sb.smc_law(beta=2.0, gamma_t=2.0)
+
+
+def test_law_8_needs_beta_strictly_above_gamma_t():
+    # (8): "beta is chosen as beta > gamma_t"; (7) allows equality.
+    target = sb.constant_velocity_target([2.0, 0.0])          # gamma_t = 2
+    with pytest.warns(UserWarning, match=r"beta = 2\.0 <= gamma_t = 2\.0.*"
+                                         r"beta > gamma_t of law \(8\)"):
+        sb.kinematic_loop(law=8, beta=2.0, target=target)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", UserWarning)
+        warnings.filterwarnings("ignore", "Unused output")
+        sb.kinematic_loop(law=7, beta=2.0, target=target)
+        sb.kinematic_loop(law=8, beta=2.01, target=target)
