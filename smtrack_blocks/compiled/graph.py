@@ -220,7 +220,10 @@ def analyse(sys) -> Graph:
     if not isinstance(sys, ct.InputOutputSystem):
         raise TypeError(f"parameter 'system' = {sys!r} must be a "
                         f"python-control system")
-    leaves, G, H, P, Q = _flatten(sys, "", [])
+    if isinstance(sys, ct.InterconnectedSystem):
+        leaves, G, H, P, Q = _flatten(sys, "", [])
+    else:
+        leaves, G, H, P, Q = _flatten(sys, sys.name, [])
     xo = io = oo = 0
     for leaf in leaves:
         leaf.state_offset, leaf.input_offset, leaf.output_offset = xo, io, oo
