@@ -1,0 +1,207 @@
+"""Sampled-data (discrete-time) versions of blocks and loops.
+
+python-control cannot interconnect continuous and discrete systems, so a
+loop that contains a Co-Simulation FMU (discrete, dt = communication step)
+needs every other block discrete with the same dt.  :func:`sampled_block`
+turns a :class:`~smtrack_blocks.contract.BlockSystem` into one: the input is
+held over the step (zero-order hold) and the state is advanced by fixed RK4
+sub-steps, or by an exact step function where one is known
+(:func:`point_mass_exact_step` for the plant).  :func:`sampled_loop`
+rebuilds an interconnection with every subsystem sampled.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import warnings
+from typing import Callable, Mapping
+
+import control as ct
+import numpy as np
+from scipy.linalg import expm
+
+from ..contract import BlockSystem
+
+__all__ = ["sampled_block", "sampled_loop", "point_mass_exact_step"]
+
+
+def _rk4(f, t, x, u, p, h, substeps):
+    k = h / substeps
+    for i in range(substeps):
+        s = t + i * k
+        k1 = f(s, x, u, p)
+        k2 = f(s + k / 2, x + k / 2 * k1, u, p)
+        k3 = f(s + k / 2, x + k / 2 * k2, u, p)
+        k4 = f(s + k, x + k * k3, u, p)
+        x = x + k / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return x
+
+
+def sampled_block(sys: BlockSystem, dt: float, *, substeps: int = 1,
+                  step: Callable | None = None) -> BlockSystem:
+    """Discrete-time version of ``sys`` with sampling period ``dt``.
+
+    Parameters
+    ----------
+    sys : BlockSystem
+        A continuous block (static blocks are only given the period).
+    dt : float
+        Sampling period (> 0).
+    substeps : int
+        RK4 sub-steps per period (input held), when ``step`` is None.
+    step : callable, optional
+        ``step(t, x, u, p, dt) -> x(t + dt)`` for the held input, replacing
+        RK4 (``p`` is the block's packed parameter array).
+
+    Returns
+    -------
+    BlockSystem
+        Same name, signals and params; ``dt`` set.
+    """
+    if not isinstance(sys, BlockSystem):
+        raise TypeError(f"sampled_block: sys = {sys!r} must be a BlockSystem "
+                        f"(wrap other systems yourself, e.g. ct.sample_system)")
+    if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
+        raise ValueError(f"sampled_block: dt = {dt!r} must be finite and > 0")
+    if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
+        raise ValueError(f"sampled_block: substeps = {substeps!r} must be an "
+                         f"integer >= 1")
+    definition = sys.definition
+    f = definition.update
+    if f is None:
+        update = None
+    elif step is not None:
+        def update(t, x, u, p):
+            return step(t, x, u, p, dt)
+    else:
+        def update(t, x, u, p):
+            return _rk4(f, t, np.asarray(x, float), np.asarray(u, float), p,
+                        dt, substeps)
+    sampled = dataclasses.replace(definition, update=update, compilable=False)
+    params = {k: v for k, v in sys.params.items()}
+    return BlockSystem(sampled, name=sys.name, params=params, dt=dt)
+
+
+_PHI_CACHE: dict = {}
+
+
+def point_mass_exact_step(t, x, u, p, h):
+    """Exact held-input step of :func:`~smtrack_blocks.point_mass_plant`.
+
+    Per axis the plant with the disturbance's generator appended,
+    ``z = (x, v, sin(w t + phi), cos(w t + phi), u/M)``, is linear and
+    time-invariant, ``z' = A z``; the step is ``z(t + h) = expm(A h) z(t)``.
+    (Independent of the closed form in the FMU's ``plant.c``.)
+
+    Parameters
+    ----------
+    t, x, u : state at the start of the step, input held over it
+    p : packed parameters ``[n, mass(n), damping(n), a(n), w(n), phi(n)]``
+    h : step
+    """
+    n = int(p[0])
+    mass, damp = p[1:1 + n], p[1 + n:1 + 2 * n]
+    amp, freq, phase = (p[1 + 2 * n:1 + 3 * n], p[1 + 3 * n:1 + 4 * n],
+                        p[1 + 4 * n:1 + 5 * n])
+    x = np.asarray(x, float)
+    out = np.empty(2 * n)
+    for i in range(n):
+        key = (mass[i], damp[i], amp[i], freq[i], h)
+        phi = _PHI_CACHE.get(key)
+        if phi is None:
+            k, g, w = damp[i] / mass[i], amp[i] / mass[i], freq[i]
+            a = np.zeros((5, 5))
+            a[0, 1] = 1.0
+            a[1, 1], a[1, 2], a[1, 4] = -k, -g, 1.0
+            a[2, 3], a[3, 2] = w, -w
+            phi = _PHI_CACHE.setdefault(key, expm(a * h)[:2])
+            if len(_PHI_CACHE) > 256:
+                _PHI_CACHE.clear()
+        theta = freq[i] * t + phase[i]
+        z = np.array([x[i], x[n + i], math.sin(theta), math.cos(theta),
+                      u[i] / mass[i]])
+        out[i], out[n + i] = phi @ z
+    return out
+
+
+def sampled_loop(loop: ct.InterconnectedSystem, dt: float, *,
+                 replace: Mapping[str, ct.InputOutputSystem] | None = None,
+                 steps: Mapping[str, Callable] | None = None,
+                 substeps: int = 1, name: str | None = None
+                 ) -> ct.InterconnectedSystem:
+    """The same interconnection with every subsystem sampled at ``dt``.
+
+    Parameters
+    ----------
+    loop : control.InterconnectedSystem
+        A loop of BlockSystems (e.g. :func:`~smtrack_blocks.dynamic_loop`).
+    dt : float
+        Sampling period.
+    replace : dict, optional
+        Subsystem name -> a discrete system (period ``dt``) with the same
+        signal counts to use instead (for example a Co-Simulation FMU block);
+        the connections are mapped by position.
+    steps : dict, optional
+        Subsystem name -> exact ``step`` function for :func:`sampled_block`.
+    substeps : int
+        RK4 sub-steps for the other blocks.
+    name : str, optional
+        Name of the new loop (default: the loop's name + ``'_sampled'``).
+
+    Returns
+    -------
+    control.InterconnectedSystem
+        Discrete time, same outputs (names and order) as ``loop``.
+    """
+    replace, steps = dict(replace or {}), dict(steps or {})
+    names = [s.name for s in loop.syslist]
+    unknown = (set(replace) | set(steps)) - set(names)
+    if unknown:
+        raise ValueError(f"sampled_loop: no subsystem named {sorted(unknown)}; "
+                         f"the loop has {names}")
+    if loop.ninputs:
+        raise ValueError(f"sampled_loop: loop {loop.name!r} has external "
+                         f"inputs; only closed loops are supported")
+    new = []
+    for sub in loop.syslist:
+        if sub.name in replace:
+            other = replace[sub.name]
+            if (other.ninputs, other.noutputs) != (sub.ninputs, sub.noutputs):
+                raise ValueError(
+                    f"sampled_loop: replacement for {sub.name!r} has "
+                    f"{other.ninputs} inputs / {other.noutputs} outputs; it "
+                    f"needs {sub.ninputs} / {sub.noutputs}")
+            if not (other.dt and math.isclose(other.dt, dt)):
+                raise ValueError(f"sampled_loop: replacement for {sub.name!r} "
+                                 f"has dt = {other.dt}; it needs dt = {dt}")
+            new.append(other)
+        else:
+            new.append(sampled_block(sub, dt, substeps=substeps,
+                                     step=steps.get(sub.name)))
+    # Signal names by flat position, then the connection map read back.
+    ins, outs = [], []
+    for old, sub in zip(loop.syslist, new):
+        ins += [f"{sub.name}.{label}" for label in sub.input_labels]
+        outs += [f"{sub.name}.{label}" for label in sub.output_labels]
+    connections = []
+    for i in range(len(ins)):
+        sources = np.nonzero(loop.connect_map[i])[0]
+        if len(sources):
+            if len(sources) > 1 or loop.connect_map[i, sources[0]] != 1:
+                raise ValueError("sampled_loop: only one-to-one connections "
+                                 "with gain 1 are supported")
+            connections.append([ins[i], outs[sources[0]]])
+    outlist = []
+    for row in loop.output_map:
+        sources = np.nonzero(row)[0]
+        if len(sources) != 1 or row[sources[0]] != 1:
+            raise ValueError("sampled_loop: each loop output must be one "
+                             "subsystem output with gain 1")
+        outlist.append(outs[sources[0]])
+    with warnings.catch_warnings():
+        # outputs the original loop left unconnected stay unconnected
+        warnings.filterwarnings("ignore", message="Unused output")
+        return ct.interconnect(new, connections=connections, inplist=[],
+                               outlist=outlist, outputs=list(loop.output_labels),
+                               name=name or f"{loop.name}_sampled", dt=dt)
