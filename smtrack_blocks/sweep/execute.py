@@ -21,8 +21,13 @@ import pandas as pd
 
 from .space import RUN_ID
 
-__all__ = ["ChunkTask", "run_chunk", "iter_local", "iter_distributed",
+__all__ = ["RESULT_COLUMNS", "ChunkTask", "run_chunk", "iter_local", "iter_distributed",
            "default_runner", "runner_name"]
+
+RESULT_COLUMNS = ("final_distance", "steady_state_max_distance",
+                  "steady_state_mean_distance", "capture_time",
+                  "reaching_time", "switch_rate", "s_rms", "control_energy",
+                  "success")
 
 # One loop (and compiled kernel) per process and scenario: workers run many
 # chunks of the same sweep.
@@ -129,6 +134,12 @@ def run_chunk(task: ChunkTask) -> pd.DataFrame:
     if len(result) != n:
         raise RuntimeError(f"runner {runner_name(runner)} returned "
                            f"{len(result)} rows for a chunk of {n} runs")
+    missing = [c for c in RESULT_COLUMNS if c not in result]
+    if missing:
+        raise RuntimeError(f"runner {runner_name(runner)} returned no "
+                           f"column(s) {missing}; it has {list(result)}")
+    # Only the figures: the parameters are the sweep table's own columns.
+    result = result[list(RESULT_COLUMNS)].copy()
     result.insert(0, RUN_ID, np.asarray(task.run_ids, dtype=np.int64))
     if task.s0_norm:
         result["s0_norm"] = [_s0_norm(system, x0, p) for p in task.params]

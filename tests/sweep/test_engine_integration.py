@@ -41,7 +41,7 @@ def test_sweep_rows_are_the_batch_engine_rows():
                        timepts=10.0, method="rk4", dt=sc.dt, window=5.0,
                        delta=0.1, s_tol=1e-2)
     pd.testing.assert_frame_equal(table[METRICS], direct[METRICS].reset_index(
-        drop=True), check_dtype=False)
+        drop=True), check_exact=True)
     assert table["success"].all()
 
 
