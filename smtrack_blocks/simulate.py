@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import numbers
 import time
+import warnings
 from typing import Mapping
 
 import control as ct
@@ -56,6 +57,32 @@ def _known_params(sys) -> set[str]:
     for sub in getattr(sys, "syslist", []):
         names |= _known_params(sub)
     return names
+
+
+def _leaf_blocks(sys):
+    for sub in getattr(sys, "syslist", []):
+        yield from _leaf_blocks(sub) if hasattr(sub, "syslist") else [sub]
+
+
+def warn_shared_defaults(sys) -> None:
+    """Warn when blocks give one parameter name different defaults.
+
+    python-control merges the subsystems' defaults into one dictionary (the
+    last block wins) and passes it to every block, so such a block would
+    silently run with another block's value.
+    """
+    seen: dict[str, tuple[str, object]] = {}
+    for block in _leaf_blocks(sys):
+        for name, value in (getattr(block, "params", {}) or {}).items():
+            if name in seen and not np.array_equal(
+                    np.asarray(seen[name][1]), np.asarray(value)):
+                warnings.warn(
+                    f"parameter {name!r} has default {seen[name][1]!r} in "
+                    f"block {seen[name][0]!r} and {value!r} in block "
+                    f"{block.name!r}; python-control passes one value to "
+                    f"both (names are global in an interconnect): pass it "
+                    f"in params= or rename it (param_names=)", stacklevel=3)
+            seen.setdefault(name, (block.name, value))
 
 
 def check_params(sys, params: Mapping | None) -> dict:
@@ -171,6 +198,7 @@ def simulate(system, timepts=None, initial_state=None, params=None, *,
                         f"python-control system or a Scenario")
     merged.update(params or {})
     params = check_params(system, merged)
+    warn_shared_defaults(system)
     x0 = check_initial_state(system, initial_state)
     method = _check_method(method or DEFAULT_METHOD)
     fixed = method.lower() in solvers.METHODS

@@ -305,3 +305,20 @@ def test_law_8_needs_beta_strictly_above_gamma_t():
         warnings.filterwarnings("ignore", "Unused output")
         sb.kinematic_loop(law=7, beta=2.0, target=target)
         sb.kinematic_loop(law=8, beta=2.01, target=target)
+
+
+def test_simulate_warns_when_blocks_give_one_name_different_defaults():
+    a = sb.switching_block(1, kind="sign", gain=2.0, name="a")
+    b = sb.switching_block(1, kind="sign", gain=5.0, input="w", output="y",
+                           name="b")
+    chain = ct.interconnect([a, b], inplist=["a.v"], outlist=["b.y"])
+    with pytest.warns(UserWarning, match=r"parameter 'gain' has default 2.0 "
+                      r"in block 'a' and 5.0 in block 'b'"):
+        sb.simulate(chain, np.array([0.0, 0.001]), inputs=1.0)
+
+
+def test_simulate_does_not_warn_for_consistent_shared_names():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sb.simulate(sb.scenarios.get("fig3").build(), 0.002,
+                    sb.scenarios.get("fig3").initial_state())
