@@ -1,0 +1,86 @@
+"""simulate_batch: equal to single runs, in-kernel metrics equal summary()."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import smtrack_blocks as sb
+from smtrack_blocks.compiled import simulate_batch
+from smtrack_blocks.metrics import summary
+
+HORIZON, WINDOW = 2.0, 0.5
+ROWS = [{"mu": 0.5}, {"mu": 0.2, "beta": 2.5}, {"eta": 5.0},
+        {"mass": 1.4, "disturbance_amplitude": 0.5}]
+
+
+def _x0(sys, n=len(ROWS)):
+    x0 = sb.initial_state(sys, xt=[1.0, 1.0])
+    X0 = np.tile(x0, (n, 1))
+    X0[:, 0] += np.linspace(0.0, 0.3, n)   # a different start per run
+    return X0
+
+
+def test_batch_equals_loop_of_single_runs(sign_loop, sign_compiled):
+    X0 = _x0(sign_loop)
+    table, traj = simulate_batch(sign_compiled, ROWS, X0, horizon=HORIZON,
+                                 window=WINDOW, return_trajectories=True)
+    assert list(table["mu"].iloc[:2]) == [0.5, 0.2]
+    assert table["success"].all()
+    for i, row in enumerate(ROWS):
+        single = sign_compiled.run(HORIZON, X0[i], params=row)
+        np.testing.assert_array_equal(traj.states[i], single.states)
+        expected = summary(single, window=WINDOW)
+        for key, value in expected.items():
+            np.testing.assert_allclose(table.loc[i, key], value, rtol=1e-12,
+                                       atol=1e-12, err_msg=key)
+
+
+def test_in_kernel_metrics_equal_summary_on_same_trajectory(sign_compiled,
+                                                             sign_loop):
+    X0 = _x0(sign_loop, 2)
+    table, traj = simulate_batch(sign_compiled, [{}, {"mu": 0.1}], X0,
+                                 horizon=HORIZON, window=WINDOW, delta=0.5,
+                                 s_tol=0.05, return_trajectories=True)
+    for i in range(2):
+        expected = summary(traj.response(i), window=WINDOW, delta=0.5,
+                           s_tol=0.05)
+        got = table.loc[i, list(expected)].astype(float).to_numpy()
+        np.testing.assert_allclose(got, list(expected.values()), rtol=1e-12,
+                                   atol=1e-12)
+    # the figures are not trivially equal across runs
+    assert table.loc[0, "s_rms"] != table.loc[1, "s_rms"]
+
+
+def test_dataframe_rows_and_failure_flag(sign_compiled, sign_loop):
+    frame = pd.DataFrame({"mu": [0.5, 0.3]})
+    table = simulate_batch(sign_compiled, frame, _x0(sign_loop, 2)[0],
+                           horizon=0.5, window=0.2)
+    assert len(table) == 2 and table["success"].all()
+    # A blow-up (huge step of a stiff filter) is reported, not raised.
+    bad = simulate_batch(sign_compiled, [{"mu": 1e-9}], None, horizon=0.5,
+                         window=0.2, dt=0.01)
+    assert not bad["success"].iloc[0]
+    assert np.isnan(bad["s_rms"].iloc[0])
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(params=[{"mu": float("nan")}]), r"row 0.*'mu'.*nan.*finite"),
+    (dict(params=[{}, {"mu": -1.0}]), r"row 1.*'mu'.*> 0"),
+    (dict(params=[{"mew": 1.0}]), r"row 0.*'mew'"),
+    (dict(params=[{}, {}], initial_states=np.zeros((3, 8))), r"2 rows.*3"),
+    (dict(initial_states=np.zeros((2, 5))), r"shape \(2, 5\).*\(R, 8\)"),
+    (dict(initial_states=np.full((1, 8), np.nan)), r"row 0.*finite"),
+    (dict(params={"mu": 0.5}), r"list of dicts"),
+    (dict(params=[], initial_states=None), r"empty"),
+    (dict(method="RK45"), r"fixed-step"),
+    (dict(window=-1.0), r"'window'"),
+    (dict(return_trajectories=True, max_memory=1000), r"max_memory"),
+])
+def test_bad_batch_inputs_rejected_before_work(sign_compiled, kwargs, match,
+                                               monkeypatch):
+    def no_work(name):
+        raise AssertionError(f"kernel {name} reached with bad input")
+
+    monkeypatch.setattr(sign_compiled, "kernel", no_work)
+    with pytest.raises((ValueError, TypeError), match=match):
+        simulate_batch(sign_compiled, **{"horizon": 1.0, **kwargs})

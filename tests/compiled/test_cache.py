@@ -1,0 +1,48 @@
+"""A second Python process loads the kernel from the disk cache."""
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+SCRIPT = textwrap.dedent("""
+    import json
+    import control as ct
+    import smtrack_blocks as sb
+    from smtrack_blocks.compiled import compile
+    lag = ct.tf([1.0], [0.2, 1.0], inputs="e", outputs="y", name="lag")
+    sw = sb.switching_block(1, "sign", input="v", output="w", name="sw")
+    sys = ct.interconnect([lag, sw], connections=[["lag.e", "sw.w[0]"],
+                                                  ["sw.v[0]", "-lag.y"]],
+                          inplist=[], outlist=["lag.y"], name="relay")
+    c = compile(sys)
+    r = c.run(0.05, [1.0], method="rk4", dt=1e-3)
+    print(json.dumps({"log": c.compile_log, "hit": c.cache_hit,
+                      "path": str(c.source_path), "y": float(r.outputs.reshape(-1)[-1])}))
+""")
+
+
+def _run(env):
+    out = subprocess.run([sys.executable, "-c", SCRIPT], env=env,
+                         capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+@pytest.mark.slow
+def test_second_process_loads_from_cache(tmp_path):
+    env = {**os.environ, "SMTRACK_CACHE_DIR": str(tmp_path)}
+    env.pop("NUMBA_CACHE_DIR", None)
+    first = _run(env)
+    assert first["log"]["_fixed_rk4"]["cache_misses"] == 1
+    assert not first["hit"]
+    assert first["path"].startswith(str(tmp_path))
+    second = _run(env)
+    assert second["hit"], second["log"]
+    assert second["log"]["_fixed_rk4"]["cache_hits"] == 1
+    assert second["log"]["_fixed_rk4"]["cache_misses"] == 0
+    assert second["y"] == first["y"]
+    assert second["path"] == first["path"]
