@@ -12,8 +12,9 @@
 
 from .block import FMUCoSimulationSystem, FMUModelExchangeSystem, fmu_block
 from .build import FMUExportError
+from .crosscheck import crosscheck
 from .export import export_plant
 from .loader import FMUError
 
-__all__ = ["export_plant", "fmu_block", "FMUError", "FMUExportError",
+__all__ = ["export_plant", "fmu_block", "crosscheck", "FMUError", "FMUExportError",
            "FMUModelExchangeSystem", "FMUCoSimulationSystem"]

@@ -85,10 +85,16 @@ def check_output_path(path: Path) -> Path:
     if not folder.is_dir():
         raise FMUExportError(f"output folder {str(folder)!r} does not exist; "
                              f"create it or choose another path")
-    if not os.access(folder, os.W_OK | os.X_OK) or (
-            path.exists() and not os.access(path, os.W_OK)):
-        raise FMUExportError(f"output path {str(path)!r} is not writable; fix "
-                             f"the permissions or choose another path")
+    unwritable = FMUExportError(f"output path {str(path)!r} is not "
+                                f"writable; fix the permissions or choose "
+                                f"another path")
+    if path.exists() and not os.access(path, os.W_OK):
+        raise unwritable
+    try:  # the real test (os.access says yes to root on read-only mounts)
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as exc:
+        raise unwritable from exc
     return path
 
 
