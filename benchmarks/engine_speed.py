@@ -1,0 +1,137 @@
+"""Speed of the compiled engine, measured in one run (medians of repeats).
+
+(a) compiled engine at its defaults (RK4, 1 ms) vs
+    ``ct.input_output_response`` with python-control's defaults (RK45) on
+    the same plain ``ct.interconnect`` diagram, Fig. 3 loop, 60 s;
+(b) compiled engine vs the hand-fused kernel of ``fused_fig3.py``;
+(c) batch runs per second of the Fig. 3 loop (60 s, 1 ms RK4) on all cores;
+(d) compile latency: cold (empty cache) vs warm (second process).
+
+Run: ``python benchmarks/engine_speed.py [--quick]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+warnings.filterwarnings("ignore")
+
+import control as ct  # noqa: E402
+
+import smtrack_blocks as sb  # noqa: E402
+from smtrack_blocks.compiled import compile as compile_system  # noqa: E402
+from smtrack_blocks.compiled import simulate_batch  # noqa: E402
+from smtrack_blocks.simulate import time_grid  # noqa: E402
+
+HORIZON = 60.0
+
+
+def median_time(func, repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        func()
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
+
+
+COLD_SCRIPT = """
+import json, warnings
+warnings.filterwarnings("ignore")
+import smtrack_blocks as sb
+from smtrack_blocks.compiled import compile
+c = compile(sb.scenarios.SCENARIOS["fig3"].build())
+print(json.dumps({"seconds": c.compile_seconds, "hit": c.cache_hit}))
+"""
+
+
+def compile_in_subprocess(cache: str) -> dict:
+    env = {**os.environ, "SMTRACK_CACHE_DIR": cache}
+    out = subprocess.run([sys.executable, "-c", COLD_SCRIPT], env=env,
+                         capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--python-repeats", type=int, default=2)
+    parser.add_argument("--batch-runs", type=int, default=16)
+    args = parser.parse_args()
+
+    import fused_fig3
+    import numba
+
+    scenario = sb.scenarios.SCENARIOS["fig3"]
+    sys_ = scenario.build()
+    x0 = scenario.initial_state(sys_)
+    T = time_grid(HORIZON, 1e-3)
+    compiled = compile_system(sys_)
+    print(f"Fig. 3 loop, {HORIZON:.0f} s, {numba.get_num_threads()} threads; "
+          f"medians of {args.repeats} repeats\n")
+
+    run_compiled = lambda: sb.simulate(sys_, HORIZON, x0,  # noqa: E731
+                                       engine="compiled")
+    run_compiled()
+    t_compiled = median_time(run_compiled, args.repeats)
+
+    # (a) python-control defaults on the plain interconnect
+    run_python = lambda: ct.input_output_response(  # noqa: E731
+        sys_, T, 0.0, x0, return_states=True)
+    t_python = median_time(run_python, args.python_repeats)
+    print(f"(a) compiled engine (defaults: RK4, dt 1 ms)   {t_compiled*1e3:9.1f} ms")
+    print(f"    ct.input_output_response (defaults: RK45) {t_python*1e3:9.1f} ms")
+    print(f"    ratio python-control / compiled          {t_python/t_compiled:9.1f} x"
+          f"   (target >= 300 x)\n")
+
+    # (b) hand-fused kernel
+    nsteps = int(round(HORIZON / 1e-3))
+    fused_fig3.run(x0, fused_fig3.FIG3, 1e-3, 10)
+    t_fused = median_time(
+        lambda: fused_fig3.run(x0, fused_fig3.FIG3, 1e-3, nsteps), args.repeats)
+    X, D = fused_fig3.run(x0, fused_fig3.FIG3, 1e-3, nsteps)
+    ref = compiled.run(HORIZON, x0)
+    gap = np.max(np.abs(X.T - ref.states))
+    t_run = median_time(lambda: compiled.run(HORIZON, x0), args.repeats)
+    print(f"(b) hand-fused kernel (fused_fig3.py)         {t_fused*1e3:9.1f} ms"
+          f"   (max state difference to the engine {gap:.1e})")
+    print(f"    compiled engine, CompiledSystem.run       {t_run*1e3:9.1f} ms")
+    print(f"    ratio compiled / hand-fused              {t_run/t_fused:9.2f} x"
+          f"   (target <= 1.5 x)\n")
+
+    # (c) batch throughput
+    rows = [{"mu": m} for m in np.linspace(0.2, 0.8, args.batch_runs)]
+    simulate_batch(compiled, rows[:2], x0, horizon=1.0, progress=False)
+    t_batch = median_time(lambda: simulate_batch(
+        compiled, rows, x0, horizon=HORIZON, progress=False), 2)
+    print(f"(c) batch of {len(rows)} runs (60 s, RK4 1 ms)           "
+          f"{t_batch:9.2f} s = {len(rows)/t_batch:7.1f} runs/s   (target >= 300/s)")
+    print(f"    single-run rate x threads                 "
+          f"{numba.get_num_threads()/t_run:9.1f} runs/s\n")
+
+    # (d) compile latency
+    with tempfile.TemporaryDirectory() as cache:
+        cold = compile_in_subprocess(cache)
+        warm = compile_in_subprocess(cache)
+    print(f"(d) compile latency, cold cache (new process) {cold['seconds']:9.2f} s"
+          f"   (cache hit: {cold['hit']})")
+    print(f"    compile latency, warm cache (new process) {warm['seconds']:9.2f} s"
+          f"   (cache hit: {warm['hit']})")
+    print(f"    ratio cold / warm                        "
+          f"{cold['seconds']/warm['seconds']:9.1f} x")
+
+
+if __name__ == "__main__":
+    main()
