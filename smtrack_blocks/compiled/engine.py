@@ -367,6 +367,12 @@ def compile(system) -> CompiledSystem:  # noqa: A001 - the public name
     AlgebraicLoopError
         For a cycle of feed-through blocks (named).
     """
+    try:
+        import numba  # noqa: F401
+    except ImportError:
+        raise ImportError("the compiled engine needs numba: install the "
+                          "'fast' extra (pip install smtrack_blocks[fast]) "
+                          "or use engine='python-control'") from None
     start = time.perf_counter()
     graph = analyse(system)
     _check_kernels(graph)
