@@ -51,6 +51,7 @@ def main(argv=None) -> int:
         warnings.filterwarnings("ignore", message="Unused output")
         system = sc.build()
     horizon = sc.horizon if args.horizon is None else args.horizon
+    window = min(sc.window, horizon / 2)
     samples = {"mass": (0.5, 1.5)}
     info = ParameterInfo(system, sc.params)
     table = run_table(*check_space(info, None, samples, args.runs, 0))
@@ -64,14 +65,14 @@ def main(argv=None) -> int:
 
     def direct():
         runner(target, params=params, initial_states=x0, timepts=horizon,
-               method="rk4", dt=sc.dt, window=sc.window, delta=0.1,
+               method="rk4", dt=sc.dt, window=window, delta=0.1,
                s_tol=1e-2)
 
     def via_sweep():
         folder = Path(tempfile.mkdtemp()) if args.out else None
         try:
             sweep(sc, samples=samples, runs=args.runs, seed=0,
-                  horizon=horizon, chunk_size=args.chunk_size,
+                  horizon=horizon, window=window, chunk_size=args.chunk_size,
                   progress=False, runner=runner,
                   out=None if folder is None else folder / "s.csv")
         finally:
