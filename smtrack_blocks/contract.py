@@ -1,11 +1,17 @@
 """The block contract: one definition per block, two faces.
 
 A block is defined once by a :class:`BlockDefinition`: plain functions
-``update(t, x, u, p)`` and ``output(t, x, u, p)`` written in the numpy subset
-that numba compiles, the block's signal names, its parameters and whether its
-output feeds the input straight through.  ``p`` is a flat float64 array: the
-block's structural constants (``config``) first, then every parameter
-flattened in declaration order.
+``update(t, x, u, p, dx)`` and ``output(t, x, u, p, y)`` written in the numpy
+subset that numba compiles, the block's signal names, its parameters and
+whether its output feeds the input straight through.  ``p`` is a flat
+float64 array: the block's structural constants (``config``) first, then
+every parameter flattened in declaration order.
+
+The functions write their result into the last argument instead of
+returning a new array: the fused kernel of the compiled engine then runs
+without a single allocation per step (allocating small arrays cost ~25x the
+arithmetic of the paper's loop), while the python-control face allocates
+once per call.
 
 From that definition come
 
@@ -116,10 +122,11 @@ class BlockDefinition:
     kind : str
         Short block type name (used as default system name).
     update : callable or None
-        ``update(t, x, u, p) -> dx/dt`` (or ``x[k+1]`` for sampled blocks);
-        None for static blocks.
+        ``update(t, x, u, p, dx)`` writes dx/dt (or ``x[k+1]`` for sampled
+        blocks) into ``dx``; None for static blocks.
     output : callable
-        ``output(t, x, u, p) -> y``.  Pure, safe at zero inputs.
+        ``output(t, x, u, p, y)`` writes the outputs into ``y``.  Pure (no
+        other side effect), safe at zero inputs.
     inputs, outputs, states : tuple of str
         Signal labels, e.g. ``('grad[0]', 'grad[1]')``.
     params : tuple of ParamSpec
@@ -221,14 +228,19 @@ class BlockSystem(ct.NonlinearIOSystem):
         # Validate at construction so a bad value fails before any run.
         self._packed = definition.pack(defaults, owner=name)
         update, output = definition.update, definition.output
+        nx, ny = len(definition.states), len(definition.outputs)
 
         def updfcn(t, x, u, params):
-            return update(t, np.asarray(x, float), np.asarray(u, float),
-                          definition.pack(params, owner=name))
+            dx = np.empty(nx)
+            update(t, np.asarray(x, float), np.asarray(u, float),
+                   definition.pack(params, owner=name), dx)
+            return dx
 
         def outfcn(t, x, u, params):
-            return output(t, np.asarray(x, float), np.asarray(u, float),
-                          definition.pack(params, owner=name))
+            y = np.empty(ny)
+            output(t, np.asarray(x, float), np.asarray(u, float),
+                   definition.pack(params, owner=name), y)
+            return y
 
         super().__init__(
             updfcn if update is not None else None, outfcn,
@@ -245,12 +257,14 @@ class BlockSystem(ct.NonlinearIOSystem):
                                             owner=self.name)
 
     def _rhs(self, t, x, u):
-        return np.asarray(self.definition.update(t, x, u, self._packed),
-                          dtype=float).reshape(-1)
+        dx = np.empty(self.nstates)
+        self.definition.update(t, x, u, self._packed, dx)
+        return dx
 
     def _out(self, t, x, u):
-        return np.asarray(self.definition.output(t, x, u, self._packed),
-                          dtype=float).reshape(-1)
+        y = np.empty(self.noutputs)
+        self.definition.output(t, x, u, self._packed, y)
+        return y
 
     @property
     def packed_params(self) -> np.ndarray:

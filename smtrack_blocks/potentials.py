@@ -22,53 +22,72 @@ attractive part and (5) is exact for it.  Functions are numba-compilable.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-__all__ = ["quadratic_potential", "quadratic_gradient", "obstacle_potential",
-           "obstacle_gradient", "potential", "potential_gradient"]
+__all__ = ["evaluate", "potential", "potential_gradient"]
 
 
-def quadratic_potential(xp, xt):
-    """J of (4): one half of the squared distance."""
-    e = xp - xt
-    return 0.5 * np.dot(e, e)
+def evaluate(xp, xt, centres, magnitudes, spreads, grad):
+    """J at ``xp``; writes grad_{x_p} J into ``grad`` (allocation-free).
 
+    Parameters
+    ----------
+    xp, xt : ndarray, shape (n,)
+        Pursuer and target positions.
+    centres : ndarray, shape (m * n,)
+        Obstacle centres, flattened row by row (no reshape: it would cost
+        more than the arithmetic in the compiled kernel).
+    magnitudes, spreads : ndarray, shape (m,)
+        Obstacle magnitudes A_k and spreads sigma_k.
+    grad : ndarray, shape (n,)
+        Output: the gradient.
 
-def quadratic_gradient(xp, xt):
-    """Gradient of (4) with respect to ``xp``: ``xp - xt``."""
-    return xp - xt
-
-
-def obstacle_potential(xp, centres, magnitudes, spreads):
-    """Sum of Gaussian obstacle potentials at ``xp``.
-
-    ``centres`` has shape (m, n); ``magnitudes`` and ``spreads`` shape (m,).
+    Returns
+    -------
+    float
+        The potential J.
     """
-    total = 0.0
+    n = xp.shape[0]
+    value = 0.0
+    for i in range(n):
+        e = xp[i] - xt[i]
+        grad[i] = e
+        value += 0.5 * e * e
     for k in range(magnitudes.shape[0]):
-        d = xp - centres[k]
-        total += magnitudes[k] * np.exp(-np.dot(d, d)
-                                        / (2.0 * spreads[k] ** 2))
-    return total
+        r2 = 0.0
+        for i in range(n):
+            d = xp[i] - centres[k * n + i]
+            r2 += d * d
+        s2 = spreads[k] * spreads[k]
+        bump = magnitudes[k] * math.exp(-r2 / (2.0 * s2))
+        value += bump
+        for i in range(n):
+            grad[i] -= bump / s2 * (xp[i] - centres[k * n + i])
+    return value
 
 
-def obstacle_gradient(xp, centres, magnitudes, spreads):
-    """Gradient of :func:`obstacle_potential` with respect to ``xp``."""
-    grad = np.zeros_like(xp)
-    for k in range(magnitudes.shape[0]):
-        d = xp - centres[k]
-        s2 = spreads[k] ** 2
-        grad -= (magnitudes[k] / s2) * np.exp(-np.dot(d, d) / (2.0 * s2)) * d
+def _obstacle_arrays(xp, centres, magnitudes, spreads):
+    xp = np.asarray(xp, dtype=float)
+    m = np.size(magnitudes)
+    return (xp, np.asarray(centres, float).reshape(m * xp.shape[0]),
+            np.asarray(magnitudes, float).reshape(m),
+            np.asarray(spreads, float).reshape(m))
+
+
+def potential(xp, xt, centres=(), magnitudes=(), spreads=()):
+    """Total potential J (attraction (4) plus obstacles)."""
+    xp, centres, magnitudes, spreads = _obstacle_arrays(
+        xp, centres, magnitudes, spreads)
+    return evaluate(xp, np.asarray(xt, float), centres, magnitudes, spreads,
+                    np.empty_like(xp))
+
+
+def potential_gradient(xp, xt, centres=(), magnitudes=(), spreads=()):
+    """Gradient of J with respect to ``xp``."""
+    xp, centres, magnitudes, spreads = _obstacle_arrays(
+        xp, centres, magnitudes, spreads)
+    grad = np.empty_like(xp)
+    evaluate(xp, np.asarray(xt, float), centres, magnitudes, spreads, grad)
     return grad
-
-
-def potential(xp, xt, centres, magnitudes, spreads):
-    """Total potential J (attraction plus obstacles)."""
-    return quadratic_potential(xp, xt) + obstacle_potential(
-        xp, centres, magnitudes, spreads)
-
-
-def potential_gradient(xp, xt, centres, magnitudes, spreads):
-    """Total gradient of J with respect to ``xp``."""
-    return quadratic_gradient(xp, xt) + obstacle_gradient(
-        xp, centres, magnitudes, spreads)

@@ -7,10 +7,12 @@ an integer code so that it can live in a block's packed parameter array.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 __all__ = ["SIGN", "TANH", "SATURATION", "KINDS", "kind_code", "switch",
-           "sign"]
+           "switch_value", "sign", "sign_value"]
 
 SIGN = 0
 TANH = 1
@@ -67,3 +69,26 @@ def switch(y, kind, eta, phi):
     if kind == TANH:
         return np.tanh(eta * y)
     return np.minimum(np.maximum(y / phi, -1.0), 1.0)
+
+
+def sign_value(v):
+    """Scalar signum with sign(0) = 0; NaN stays NaN."""
+    if v > 0.0:
+        return 1.0
+    if v < 0.0:
+        return -1.0
+    return v * 0.0      # 0 for 0, NaN for NaN
+
+
+def switch_value(v, kind, eta, phi):
+    """Scalar form of :func:`switch`, for allocation-free block kernels."""
+    if kind == SIGN:
+        return sign_value(v)
+    if kind == TANH:
+        return math.tanh(eta * v)
+    r = v / phi
+    if r > 1.0:
+        return 1.0
+    if r < -1.0:
+        return -1.0
+    return r

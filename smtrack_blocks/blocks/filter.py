@@ -8,24 +8,26 @@ With ``switch=None`` the block is the plain first-order lag
 from __future__ import annotations
 
 from ..contract import BlockDefinition, BlockSystem, ParamSpec, vector_labels
-from ..switching import kind_code, switch
+from ..switching import kind_code, switch_value
 from ._common import check_dimension
 
 LINEAR = -1
 
 
-def filter_update(t, x, u, p):
+def filter_update(t, x, u, p, dx):
     """``p = [kind, mu, beta, eta, phi]``; kind -1 means a linear input."""
     kind = int(p[0])
-    if kind == LINEAR:
-        drive = u
-    else:
-        drive = p[2] * switch(u, kind, p[3], p[4])
-    return (drive - x) / p[1]
+    for i in range(x.shape[0]):
+        if kind == LINEAR:
+            drive = u[i]
+        else:
+            drive = p[2] * switch_value(u[i], kind, p[3], p[4])
+        dx[i] = (drive - x[i]) / p[1]
 
 
-def filter_output(t, x, u, p):
-    return x.copy()
+def filter_output(t, x, u, p, y):
+    for i in range(x.shape[0]):
+        y[i] = x[i]
 
 
 def lowpass_filter(n: int = 2, mu: float = 0.5, beta: float = 2.0,

@@ -11,34 +11,30 @@ Params ``mass``, ``damping``, ``disturbance_amplitude``,
 
 from __future__ import annotations
 
-import numpy as np
+import math
 
 from ..contract import BlockDefinition, BlockSystem, ParamSpec, vector_labels
 from ._common import check_dimension
 
 
-def disturbance(t, p):
-    """Unknown force ``a sin(w t + phi)``; ``p = [n, M, c, a, w, phi]``."""
+def disturbance(t, p, i):
+    """Unknown force ``a_i sin(w_i t + phi_i)``; ``p = [n, M, c, a, w, phi]``."""
     n = int(p[0])
-    a = p[1 + 2 * n:1 + 3 * n]
-    w = p[1 + 3 * n:1 + 4 * n]
-    phase = p[1 + 4 * n:1 + 5 * n]
-    return a * np.sin(w * t + phase)
+    return p[1 + 2 * n + i] * math.sin(p[1 + 3 * n + i] * t
+                                       + p[1 + 4 * n + i])
 
 
-def plant_update(t, x, u, p):
+def plant_update(t, x, u, p, dx):
     n = int(p[0])
-    mass = p[1:1 + n]
-    damping = p[1 + n:1 + 2 * n]
-    v = x[n:2 * n]
-    dx = np.empty(2 * n)
-    dx[:n] = v
-    dx[n:] = (u - damping * v - disturbance(t, p)) / mass
-    return dx
+    for i in range(n):
+        v = x[n + i]
+        dx[i] = v
+        dx[n + i] = (u[i] - p[1 + n + i] * v - disturbance(t, p, i)) / p[1 + i]
 
 
-def plant_output(t, x, u, p):
-    return x.copy()
+def plant_output(t, x, u, p, y):
+    for i in range(x.shape[0]):
+        y[i] = x[i]
 
 
 def point_mass_plant(n: int = 2, mass=1.0, damping=0.0,

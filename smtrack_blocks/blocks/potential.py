@@ -8,6 +8,8 @@ obstacles ``A exp(-||x_p - c||^2 / (2 sigma^2))``.  Inputs ``xp[i]``,
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .. import potentials
@@ -15,28 +17,25 @@ from ..contract import BlockDefinition, BlockSystem, ParamSpec, vector_labels
 from ._common import check_dimension
 
 
-def gradient_output(t, x, u, p):
+def gradient_output(t, x, u, p, y):
     """``p = [n, m, centres (m*n), magnitudes (m), spreads (m)]``."""
     n = int(p[0])
     m = int(p[1])
-    xp = u[:n]
-    xt = u[n:2 * n]
-    centres = p[2:2 + m * n].reshape((m, n))
+    centres = p[2:2 + m * n]
     magnitudes = p[2 + m * n:2 + m * n + m]
     spreads = p[2 + m * n + m:2 + m * n + 2 * m]
-    y = np.empty(n + 1)
-    y[:n] = potentials.potential_gradient(xp, xt, centres, magnitudes, spreads)
-    y[n] = potentials.potential(xp, xt, centres, magnitudes, spreads)
-    return y
+    y[n] = potentials.evaluate(u[:n], u[n:2 * n], centres, magnitudes,
+                               spreads, y[:n])
 
 
-def distance_output(t, x, u, p):
+def distance_output(t, x, u, p, y):
     """Euclidean distance between the two halves of ``u``."""
     n = u.shape[0] // 2
-    d = u[:n] - u[n:]
-    y = np.empty(1)
-    y[0] = np.sqrt(np.dot(d, d))
-    return y
+    total = 0.0
+    for i in range(n):
+        d = u[i] - u[n + i]
+        total += d * d
+    y[0] = math.sqrt(total)
 
 
 def potential_gradient(n: int = 2, obstacles=(), name: str = "potential"):

@@ -10,23 +10,25 @@ block (output ``u[i]``, the commanded velocity), so a loop can report it.
 
 from __future__ import annotations
 
-import numpy as np
-
 from ..contract import BlockDefinition, BlockSystem, ParamSpec, vector_labels
+from ..switching import sign_value
 from ._common import check_dimension
 
 LAWS = (7, 8)
 
 
-def kinematic_velocity(t, x, u, p):
-    """``p = [law, alpha, beta]``; ``u`` is grad J."""
-    if int(p[0]) == 7:
-        return -p[1] * u - p[2] * np.sign(u)
-    return -p[2] * np.sign(u)
+def kinematic_velocity(t, x, u, p, v):
+    """``p = [law, alpha, beta]``; ``u`` is grad J; writes the velocity."""
+    law7 = int(p[0]) == 7
+    for i in range(u.shape[0]):
+        v[i] = -p[2] * sign_value(u[i])
+        if law7:
+            v[i] -= p[1] * u[i]
 
 
-def pursuer_output(t, x, u, p):
-    return x.copy()
+def pursuer_output(t, x, u, p, y):
+    for i in range(x.shape[0]):
+        y[i] = x[i]
 
 
 def _check_law(law):

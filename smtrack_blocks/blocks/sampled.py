@@ -27,13 +27,19 @@ __all__ = ["sampled_block", "sampled_loop", "point_mass_exact_step"]
 
 
 def _rk4(f, t, x, u, p, h, substeps):
+    """RK4 sub-steps of the block's ``update(t, x, u, p, dx)``, u held."""
+    def rate(s, y):
+        dy = np.empty_like(y)
+        f(s, y, u, p, dy)
+        return dy
+
     k = h / substeps
     for i in range(substeps):
         s = t + i * k
-        k1 = f(s, x, u, p)
-        k2 = f(s + k / 2, x + k / 2 * k1, u, p)
-        k3 = f(s + k / 2, x + k / 2 * k2, u, p)
-        k4 = f(s + k, x + k * k3, u, p)
+        k1 = rate(s, x)
+        k2 = rate(s + k / 2, x + k / 2 * k1)
+        k3 = rate(s + k / 2, x + k / 2 * k2)
+        k4 = rate(s + k, x + k * k3)
         x = x + k / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
     return x
 
@@ -72,12 +78,12 @@ def sampled_block(sys: BlockSystem, dt: float, *, substeps: int = 1,
     if f is None:
         update = None
     elif step is not None:
-        def update(t, x, u, p):
-            return step(t, x, u, p, dt)
+        def update(t, x, u, p, x_next):
+            x_next[:] = step(t, x, u, p, dt)
     else:
-        def update(t, x, u, p):
-            return _rk4(f, t, np.asarray(x, float), np.asarray(u, float), p,
-                        dt, substeps)
+        def update(t, x, u, p, x_next):
+            x_next[:] = _rk4(f, t, np.asarray(x, float),
+                             np.asarray(u, float), p, dt, substeps)
     sampled = dataclasses.replace(definition, update=update, compilable=False)
     params = {k: v for k, v in sys.params.items()}
     return BlockSystem(sampled, name=sys.name, params=params, dt=dt)

@@ -11,13 +11,12 @@ Inputs ``s[i]``, ``vp[i]``, ``grad[i]``; outputs ``u[i]`` and ``u0``.
 
 from __future__ import annotations
 
+import math
 import warnings
-
-import numpy as np
 
 from .. import gains
 from ..contract import BlockDefinition, BlockSystem, ParamSpec, vector_labels
-from ..switching import kind_code, switch
+from ..switching import kind_code, switch_value
 from ._common import check_dimension
 
 FIXED, JBAR_12, JBAR_13 = 0, 1, 2
@@ -25,34 +24,40 @@ _U0_MODES = {"fixed": FIXED, "12": JBAR_12, "13": JBAR_13}
 _RULES = {"conservative": gains.CONSERVATIVE, "paper": gains.PAPER}
 
 
-def smc_gain(s, v, grad, p):
-    """u0 for the packed params ``p`` (see :func:`smc_output`)."""
+def _norm(u, start, n):
+    total = 0.0
+    for i in range(start, start + n):
+        total += u[i] * u[i]
+    return math.sqrt(total)
+
+
+def smc_gain(u, p):
+    """u0 for the inputs ``u = [s, v, grad]`` and packed params ``p``."""
     mode = int(p[2])
     if mode == FIXED:
         return p[4]
+    n = int(p[0])
     alpha, beta, gamma_t, mu = p[11], p[12], p[13], p[14]
     if mode == JBAR_12:
-        jbar = gains.jbar_velocity(alpha, np.sqrt(np.dot(v, v)), gamma_t)
+        jbar = gains.jbar_velocity(alpha, _norm(u, n, n), gamma_t)
     else:
-        jbar = gains.jbar_distance(alpha, beta, gamma_t,
-                                   np.sqrt(np.dot(grad, grad)),
-                                   np.sqrt(np.dot(s, s)))
+        jbar = gains.jbar_distance(alpha, beta, gamma_t, _norm(u, 2 * n, n),
+                                   _norm(u, 0, n))
     return gains.switching_gain(p[7], p[8], p[9], jbar, gains.jbar_s(beta, mu),
                                 p[10], int(p[3]))
 
 
-def smc_output(t, x, u, p):
+def smc_output(t, x, u, p, y):
     """``p = [n, kind, u0_mode, rule, u0, eta, phi, mass_min, mass_max,
-    fbar, eps, alpha, beta, gamma_t, mu, damping_known (n)]``."""
+    fbar, eps, alpha, beta, gamma_t, mu, damping_known (n)]``;
+    ``u = [s (n), v (n), grad (n)]``; ``y = [u (n), u0]``."""
     n = int(p[0])
-    s = u[:n]
-    v = u[n:2 * n]
-    grad = u[2 * n:3 * n]
-    u0 = smc_gain(s, v, grad, p)
-    y = np.empty(n + 1)
-    y[:n] = -u0 * switch(s, int(p[1]), p[5], p[6]) + p[15:15 + n] * v
+    kind = int(p[1])
+    u0 = smc_gain(u, p)
+    for i in range(n):
+        y[i] = (-u0 * switch_value(u[i], kind, p[5], p[6])
+                + p[15 + i] * u[n + i])
     y[n] = u0
-    return y
 
 
 def _check_bounds(values, owner):

@@ -2,22 +2,23 @@
 
 from __future__ import annotations
 
-import numpy as np
-
 from ..contract import BlockDefinition, BlockSystem, ParamSpec, vector_labels
+from ..switching import sign_value
 from ._common import check_dimension
 
 FILTERED, IDEAL = 0, 1
 
 
-def surface_output(t, x, u, p):
+def surface_output(t, x, u, p, y):
     """``p = [n, mode, alpha, beta]``; inputs v, grad (, z when filtered)."""
     n = int(p[0])
-    v = u[:n]
-    grad = u[n:2 * n]
-    if int(p[1]) == FILTERED:
-        return v + p[2] * grad + u[2 * n:3 * n]
-    return v + p[2] * grad + p[3] * np.sign(grad)
+    filtered = int(p[1]) == FILTERED
+    for i in range(n):
+        grad = u[n + i]
+        if filtered:
+            y[i] = u[i] + p[2] * grad + u[2 * n + i]
+        else:
+            y[i] = u[i] + p[2] * grad + p[3] * sign_value(grad)
 
 
 def sliding_surface(n: int = 2, alpha: float = 0.01, beta: float = 2.0,

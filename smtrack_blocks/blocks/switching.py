@@ -7,13 +7,15 @@ clip(v / phi, -1, 1); see :mod:`smtrack_blocks.switching`.
 from __future__ import annotations
 
 from ..contract import BlockDefinition, BlockSystem, ParamSpec, vector_labels
-from ..switching import kind_code, switch
+from ..switching import kind_code, switch_value
 from ._common import check_dimension
 
 
-def switching_output(t, x, u, p):
+def switching_output(t, x, u, p, y):
     """``p = [kind, gain, eta, phi]``."""
-    return p[1] * switch(u, int(p[0]), p[2], p[3])
+    kind = int(p[0])
+    for i in range(u.shape[0]):
+        y[i] = p[1] * switch_value(u[i], kind, p[2], p[3])
 
 
 def switching_block(n: int = 2, kind="sign", gain: float = 1.0,

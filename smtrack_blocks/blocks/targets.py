@@ -17,6 +17,7 @@ feed-through).
 
 from __future__ import annotations
 
+import math
 from typing import Callable
 
 import numpy as np
@@ -28,31 +29,32 @@ __all__ = ["sinusoidal_target", "paper_target", "constant_velocity_target",
            "random_target", "function_target", "speed_bound"]
 
 
-def sinusoid_velocity(t, p):
-    """Velocity of the sum-of-sinusoids target; ``p = [n, K, a, b, w, phi]``."""
+def sinusoid_velocity(t, p, v):
+    """Velocity of the sum-of-sinusoids target into ``v``.
+
+    ``p = [n, K, a (n), b (n*K), w (n*K), phi (n*K)]``.
+    """
     n = int(p[0])
     K = int(p[1])
-    v = p[2:2 + n].copy()
     base = 2 + n
     nk = n * K
     for i in range(n):
+        vi = p[2 + i]
         for k in range(K):
-            j = i * K + k
-            v[i] += p[base + j] * np.sin(p[base + nk + j] * t
-                                         + p[base + 2 * nk + j])
-    return v
+            j = base + i * K + k
+            vi += p[j] * math.sin(p[j + nk] * t + p[j + 2 * nk])
+        v[i] = vi
 
 
-def sinusoid_target_update(t, x, u, p):
-    return sinusoid_velocity(t, p)
+def sinusoid_target_update(t, x, u, p, dx):
+    sinusoid_velocity(t, p, dx)
 
 
-def sinusoid_target_output(t, x, u, p):
+def sinusoid_target_output(t, x, u, p, y):
     n = x.shape[0]
-    y = np.empty(2 * n)
-    y[:n] = x
-    y[n:] = sinusoid_velocity(t, p)
-    return y
+    for i in range(n):
+        y[i] = x[i]
+    sinusoid_velocity(t, p, y[n:])
 
 
 def speed_bound(offset, amplitude) -> float:
@@ -191,11 +193,12 @@ def function_target(velocity: Callable[[float], np.ndarray], n: int,
         raise ValueError(f"velocity(0) has shape {probe.shape}; dimension "
                          f"n = {n} needs shape ({n},)")
 
-    def update(t, x, u, p):
-        return np.asarray(velocity(t), float).reshape(-1)
+    def update(t, x, u, p, dx):
+        dx[:] = np.asarray(velocity(t), float).reshape(-1)
 
-    def output(t, x, u, p):
-        return np.concatenate([x, update(t, x, u, p)])
+    def output(t, x, u, p, y):
+        y[:n] = x
+        update(t, x, u, p, y[n:])
 
     definition = BlockDefinition(
         kind="target", update=update, output=output, inputs=(),

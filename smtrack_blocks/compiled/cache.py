@@ -24,7 +24,7 @@ import tempfile
 import types
 from pathlib import Path
 
-from .jitlib import function_fingerprint, jitted
+from .jitlib import JIT_OPTIONS, function_fingerprint, jitted
 
 __all__ = ["cache_dir", "kernel_key", "load_kernel"]
 
@@ -53,7 +53,7 @@ def kernel_key(source: str, functions: dict) -> str:
         digest.update(name.encode())
         digest.update(function_fingerprint(functions[name]).encode())
     digest.update(f"{numba.__version__} {numpy.__version__} "
-                  f"{platform.python_version()}".encode())
+                  f"{platform.python_version()} {JIT_OPTIONS}".encode())
     return digest.hexdigest()[:24]
 
 

@@ -95,11 +95,14 @@ def generate(graph: Graph, param_sizes: list[int | None]) -> Generated:
             slices.append((start, start + size))
             start += size
 
-    def call(k: int, leaf, which: str) -> str:
+    def call(k: int, leaf, which: str, into: str) -> str:
+        # Block kernels write into a view of the shared buffers: no
+        # allocation anywhere in the step loop.
         func = getattr(leaf.definition, which)
         p0, p1 = slices[k]
-        return (f"{fname(func)}(t, x[{_sl(leaf.state_offset, leaf.nstates)}], "
-                f"U[{_sl(leaf.input_offset, leaf.ninputs)}], P[{p0}:{p1}])")
+        return (f"    {fname(func)}(t, x[{_sl(leaf.state_offset, leaf.nstates)}], "
+                f"U[{_sl(leaf.input_offset, leaf.ninputs)}], P[{p0}:{p1}], "
+                f"{into})")
 
     def lti_rows(leaf, M, N, target: str, offset: int, lines):
         for i in range(M.shape[0]):
@@ -115,8 +118,8 @@ def generate(graph: Graph, param_sizes: list[int | None]) -> Generated:
         if leaf.kind == "lti":
             lti_rows(leaf, leaf.C, leaf.D, "Y", leaf.output_offset, lines)
         elif leaf.noutputs:
-            lines.append(f"    Y[{_sl(leaf.output_offset, leaf.noutputs)}] = "
-                         f"{call(k, leaf, 'output')}")
+            lines.append(call(k, leaf, "output",
+                              f"Y[{_sl(leaf.output_offset, leaf.noutputs)}]"))
 
     body: list[str] = ["    # outputs that need only t and x"]
     through = set(graph.order)
@@ -138,8 +141,8 @@ def generate(graph: Graph, param_sizes: list[int | None]) -> Generated:
         if leaf.kind == "lti":
             lti_rows(leaf, leaf.A, leaf.B, "dx", leaf.state_offset, body)
         else:
-            body.append(f"    dx[{_sl(leaf.state_offset, leaf.nstates)}] = "
-                        f"{call(k, leaf, 'update')}")
+            body.append(call(k, leaf, "update",
+                             f"dx[{_sl(leaf.state_offset, leaf.nstates)}]"))
 
     out_lines = []
     for i in range(graph.P.shape[0]):

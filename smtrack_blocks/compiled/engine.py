@@ -332,11 +332,14 @@ def _check_kernels(graph: Graph) -> None:
                                      f"update function")
                 checks.append(("update", d.update, leaf.nstates))
             for what, func, size in checks:
-                got = np.shape(func(0.0, x, u, p))
-                if got != (size,):
+                # A kernel that leaves an entry unwritten is caught here,
+                # not as garbage in the fused kernel.
+                out = np.full(size, np.inf)
+                func(0.0, x, u, p, out)
+                if np.isinf(out).any():
                     raise ValueError(
-                        f"block {leaf.path!r}: {what}() returns shape {got}; "
-                        f"its signals need shape ({size},)")
+                        f"block {leaf.path!r}: {what}() must write exactly "
+                        f"{size} values into its output buffer")
 
 
 _COMPILED: "dict[int, tuple[object, CompiledSystem]]" = {}
