@@ -1,8 +1,10 @@
 """Source of the fused kernel of one diagram.
 
-The generated module holds one ``_eval(t, x, P, Y, U, dx)`` that computes
+The generated module holds ``_eval(t, x, P, Y, U, dx)``, which computes
 every leaf output ``Y``, every leaf input ``U`` and the state derivative
-``dx`` in the order of :mod:`.graph`, by calling the blocks' own kernel
+``dx`` in the order of :mod:`.graph`, and ``_eval_dx``, the same restricted
+to the leaves a state derivative depends on (for the inner stages of a
+step), by calling the blocks' own kernel
 functions (one definition, see :mod:`smtrack_blocks.contract`) and inline
 arithmetic for LTI leaves; ``_outputs(Y, yo)`` maps ``Y`` to the diagram
 outputs.  The integrators of :mod:`.integrators` and the metric
@@ -121,28 +123,45 @@ def generate(graph: Graph, param_sizes: list[int | None]) -> Generated:
             lines.append(call(k, leaf, "output",
                               f"Y[{_sl(leaf.output_offset, leaf.noutputs)}]"))
 
-    body: list[str] = ["    # outputs that need only t and x"]
-    through = set(graph.order)
-    for k, leaf in enumerate(graph.leaves):
-        if k not in through:
-            outputs(k, body)
-    body.append("    # feed-through outputs, in dependency order")
-    for k in graph.order:
-        _assign_inputs(graph, graph.leaves[k], body)
-        outputs(k, body)
-    body.append("    # inputs of the blocks without feed-through")
-    for k, leaf in enumerate(graph.leaves):
-        if k not in through:
-            _assign_inputs(graph, leaf, body)
-    body.append("    # state derivatives")
-    for k, leaf in enumerate(graph.leaves):
-        if not leaf.nstates:
-            continue
-        if leaf.kind == "lti":
-            lti_rows(leaf, leaf.A, leaf.B, "dx", leaf.state_offset, body)
-        else:
-            body.append(call(k, leaf, "update",
-                             f"dx[{_sl(leaf.state_offset, leaf.nstates)}]"))
+    def body(keep: set[int]) -> list[str]:
+        lines = ["    # outputs that need only t and x"]
+        through = set(graph.order)
+        for k, leaf in enumerate(graph.leaves):
+            if k not in through and k in keep:
+                outputs(k, lines)
+        lines.append("    # feed-through outputs, in dependency order")
+        for k in graph.order:
+            if k in keep:
+                _assign_inputs(graph, graph.leaves[k], lines)
+                outputs(k, lines)
+        lines.append("    # inputs of the blocks without feed-through")
+        for k, leaf in enumerate(graph.leaves):
+            if k not in through and k in keep:
+                _assign_inputs(graph, leaf, lines)
+        lines.append("    # state derivatives")
+        for k, leaf in enumerate(graph.leaves):
+            if not leaf.nstates:
+                continue
+            if leaf.kind == "lti":
+                lti_rows(leaf, leaf.A, leaf.B, "dx", leaf.state_offset, lines)
+            else:
+                lines.append(call(k, leaf, "update",
+                                  f"dx[{_sl(leaf.state_offset, leaf.nstates)}]"))
+        return lines
+
+    everything = set(range(len(graph.leaves)))
+    full_body = body(everything)
+    # The inner stages of a step need only the blocks that feed a state
+    # derivative (not, say, the distance or the ideal surface, which are
+    # only recorded): _eval_dx skips the rest.
+    needed = {k for k, leaf in enumerate(graph.leaves) if leaf.nstates}
+    frontier = list(needed)
+    while frontier:
+        for j in graph.sources(graph.leaves[frontier.pop()]):
+            if j not in needed:
+                needed.add(j)
+                frontier.append(j)
+    dx_body = body(needed)
 
     out_lines = []
     for i in range(graph.P.shape[0]):
@@ -166,7 +185,12 @@ def generate(graph: Graph, param_sizes: list[int | None]) -> Generated:
         "",
         '@njit(cache=True, error_model="numpy")',
         "def _eval(t, x, P, Y, U, dx):",
-        *body,
+        *full_body,
+        "",
+        "",
+        '@njit(cache=True, error_model="numpy")',
+        "def _eval_dx(t, x, P, Y, U, dx):",
+        *dx_body,
         "",
         "",
         '@njit(cache=True, error_model="numpy")',

@@ -30,13 +30,13 @@ _STAGES = {
         h2 = 0.5 * h
         for i in range(nx):
             xs[i] = x[i] + h2 * k1[i]
-        _eval(t + 0.5 * h, xs, P, Y, U, k2)
+        _eval_dx(t + 0.5 * h, xs, P, Y, U, k2)
         for i in range(nx):
             xs[i] = x[i] + h2 * k2[i]
-        _eval(t + 0.5 * h, xs, P, Y, U, k3)
+        _eval_dx(t + 0.5 * h, xs, P, Y, U, k3)
         for i in range(nx):
             xs[i] = x[i] + h * k3[i]
-        _eval(t + h, xs, P, Y, U, k4)
+        _eval_dx(t + h, xs, P, Y, U, k4)
         c = h / 6.0
         for i in range(nx):
             x[i] = x[i] + c * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
@@ -44,7 +44,7 @@ _STAGES = {
     "heun": '''
         for i in range(nx):
             xs[i] = x[i] + h * k1[i]
-        _eval(t + h, xs, P, Y, U, k2)
+        _eval_dx(t + h, xs, P, Y, U, k2)
         c = 0.5 * h
         for i in range(nx):
             x[i] = x[i] + c * (k1[i] + k2[i])
@@ -182,7 +182,7 @@ def _dopri5(Tgrid, x0, P, rtol, atol, max_step, store, Xo, Yo, metric, acc,
     h0 = min(h0, tend - t)
     for i in range(nx):
         xs[i] = x[i] + h0 * K[0, i]
-    _eval(t + h0, xs, P, Y, U, K[1])
+    _eval_dx(t + h0, xs, P, Y, U, K[1])
     for i in range(nx):
         err[i] = (K[1, i] - K[0, i]) / sc[i]
     d2 = _rms(err) / h0
@@ -214,13 +214,13 @@ def _dopri5(Tgrid, x0, P, rtol, atol, max_step, store, Xo, Yo, metric, acc,
                     for j in range(s):
                         dy += K[j, i] * _DP_A[s, j]
                     xs[i] = x[i] + dy * h
-                _eval(t + _DP_C[s] * h, xs, P, Y, U, K[s])
+                _eval_dx(t + _DP_C[s] * h, xs, P, Y, U, K[s])
             for i in range(nx):
                 dy = 0.0
                 for j in range(6):
                     dy += K[j, i] * _DP_B[j]
                 xn[i] = x[i] + h * dy
-            _eval(t + h, xn, P, Y, U, K[6])
+            _eval_dx(t + h, xn, P, Y, U, K[6])
             for i in range(nx):
                 sc[i] = atol + max(abs(x[i]), abs(xn[i])) * rtol
                 e = 0.0
