@@ -1,4 +1,8 @@
-"""Run the user-facing notebooks end to end (they assert their own results)."""
+"""Run the user-facing notebooks end to end.
+
+nbclient stops at the first cell that raises, and the notebooks assert their
+own results; each test also checks what the notebook shows.
+"""
 
 from pathlib import Path
 
@@ -6,17 +10,44 @@ import pytest
 
 nbformat = pytest.importorskip("nbformat")
 nbclient = pytest.importorskip("nbclient")
+pytest.importorskip("ipykernel")
 
 NOTEBOOKS = Path(__file__).resolve().parents[2] / "notebooks"
 
 
-@pytest.mark.parametrize("name", ["01_reproduce_paper.ipynb"])
-def test_notebook_runs(name, tmp_path):
+def run_notebook(name: str, workdir: Path) -> list:
+    """Execute ``notebooks/name`` in ``workdir``; return all cell outputs."""
     nb = nbformat.read(NOTEBOOKS / name, as_version=4)
     client = nbclient.NotebookClient(
         nb, timeout=900, kernel_name="python3",
-        resources={"metadata": {"path": str(tmp_path)}})
+        resources={"metadata": {"path": str(workdir)}})
     client.execute()
-    errors = [out for cell in nb.cells if cell.cell_type == "code"
-              for out in cell.get("outputs", []) if out.output_type == "error"]
-    assert not errors
+    return [out for cell in nb.cells if cell.cell_type == "code"
+            for out in cell.get("outputs", [])]
+
+
+def text_of(outputs) -> str:
+    return "".join(out.get("text", "") for out in outputs)
+
+
+def images_in(outputs) -> int:
+    return sum("image/png" in out.get("data", {}) for out in outputs)
+
+
+def test_notebook_01_reproduces_fig3_block_by_block(tmp_path):
+    outputs = run_notebook("01_reproduce_paper.ipynb", tmp_path)
+    assert "steady-state max distance" in text_of(outputs)
+    assert images_in(outputs) >= 1
+
+
+def test_notebook_03_fmu_cosimulation(tmp_path):
+    pytest.importorskip("fmpy")
+    text = text_of(run_notebook("03_fmu_cosimulation.ipynb", tmp_path))
+    assert "ME vs Python plant" in text and "validation messages: []" in text
+
+
+def test_notebook_04_monte_carlo(tmp_path):
+    pytest.importorskip("numba")
+    pytest.importorskip("dask")
+    outputs = run_notebook("04_monte_carlo.ipynb", tmp_path)
+    assert images_in(outputs) >= 2     # the trade-off plot and the histogram
