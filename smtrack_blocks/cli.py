@@ -9,8 +9,9 @@ import sys
 __all__ = ["main", "build_parser"]
 
 # Sub-command groups that live with their feature and need its extra.
-_PLUGINS = (("smtrack_blocks.fmu.cli", "add_fmu_commands", "fmu"),
-            ("smtrack_blocks.sweep.cli", "add_sweep_commands", "dist"))
+_PLUGINS = (("smtrack_blocks.fmu.cli", "add_fmu_commands", "fmu", ("fmu",)),
+            ("smtrack_blocks.sweep.cli", "add_sweep_commands", "dist",
+             ("sweep", "robustness")))
 
 
 def _reproduce(args) -> int:
@@ -40,11 +41,12 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--no-convergence", action="store_true",
                      help="skip the half-step runs of the convergence check")
     rep.set_defaults(func=_reproduce)
-    for module, function, extra in _PLUGINS:
+    for module, function, extra, commands in _PLUGINS:
         try:
             getattr(importlib.import_module(module), function)(sub)
         except ImportError as exc:
-            _missing(sub, module.split(".")[1], extra, exc)
+            for name in commands:
+                _missing(sub, name, extra, exc)
     return parser
 
 
