@@ -31,6 +31,7 @@ import numpy as np
 from . import diagram, solvers
 
 __all__ = ["simulate", "DEFAULT_DT", "DEFAULT_METHOD", "time_grid",
+           "evaluation_times",
            "check_params", "check_initial_state"]
 
 DEFAULT_DT = 1e-3
@@ -50,6 +51,44 @@ def time_grid(horizon: float, dt: float, t0: float = 0.0) -> np.ndarray:
         raise ValueError(f"parameter 'horizon' = {horizon} must be a whole "
                          f"number of steps dt = {dt}")
     return t0 + dt * np.arange(steps + 1)
+
+
+def evaluation_times(timepts, dt: float, method: str) -> np.ndarray:
+    """Validated evaluation times from a horizon or an array.
+
+    Parameters
+    ----------
+    timepts : float or array_like
+        A horizon in seconds (then the grid of step ``dt``) or increasing,
+        finite times (on the step grid for a fixed-step method).
+    dt : float
+        Step of a fixed-step method; spacing of the horizon's grid otherwise.
+    method : str
+        Integration method (fixed-step names are in ``solvers.METHODS``).
+    """
+    fixed = method.lower() in solvers.METHODS
+    if not (isinstance(dt, numbers.Real) and np.isfinite(dt) and dt > 0):
+        raise ValueError(f"parameter 'dt' = {dt!r} must be finite and > 0")
+    if timepts is None:
+        raise ValueError("parameter 'timepts' is required for a system "
+                         "(a horizon in seconds or an array of times)")
+    if np.ndim(timepts) == 0:
+        return time_grid(float(timepts), dt) if fixed else np.linspace(
+            0.0, float(timepts), int(round(float(timepts) / dt)) + 1)
+    T = np.ascontiguousarray(timepts, dtype=float)
+    if T.ndim != 1 or T.size < 2 or not np.all(np.isfinite(T)) \
+            or not np.all(np.diff(T) > 0):
+        raise ValueError("parameter 'timepts' must be increasing and finite "
+                         "with at least two points")
+    if fixed:
+        k = (T - T[0]) / dt
+        off = np.abs(k - np.round(k)) > 1e-6
+        if np.any(off):
+            raise ValueError(
+                f"parameter 'timepts' has {float(T[off][0])!r} off the step "
+                f"grid; timepts must lie on the step grid of "
+                f"dt = {dt} for fixed-step method {method!r}")
+    return T
 
 
 def _known_params(sys) -> set[str]:
@@ -203,28 +242,7 @@ def simulate(system, timepts=None, initial_state=None, params=None, *,
     method = _check_method(method or DEFAULT_METHOD)
     fixed = method.lower() in solvers.METHODS
     dt = DEFAULT_DT if dt is None else dt
-    if fixed and not (isinstance(dt, numbers.Real) and np.isfinite(dt)
-                      and dt > 0):
-        raise ValueError(f"parameter 'dt' = {dt!r} must be finite and > 0")
-    if timepts is None:
-        raise ValueError("parameter 'timepts' is required for a system "
-                         "(a horizon in seconds or an array of times)")
-    if np.ndim(timepts) == 0:
-        T = time_grid(float(timepts), dt) if fixed else np.linspace(
-            0.0, float(timepts), int(round(float(timepts) / dt)) + 1)
-    else:
-        T = np.asarray(timepts, dtype=float)
-        if T.ndim != 1 or T.size < 2 or not np.all(np.diff(T) > 0):
-            raise ValueError("parameter 'timepts' must be increasing with at "
-                             "least two points")
-        if fixed:
-            k = (T - T[0]) / dt
-            off = np.abs(k - np.round(k)) > 1e-6
-            if np.any(off):
-                raise ValueError(
-                    f"parameter 'timepts' has {float(T[off][0])!r} off the step "
-                    f"grid; timepts must lie on the step grid of "
-                    f"dt = {dt} for fixed-step method {method!r}")
+    T = evaluation_times(timepts, dt, method)
 
     settings = {"engine": engine, "method": method}
     if fixed:

@@ -257,33 +257,17 @@ class CompiledSystem:
         return self._response(T, Xo, Yo, params, ok, message)
 
     def time_points(self, timepts, kind: str, dt: float | None) -> np.ndarray:
-        """Evaluation times from a horizon or an array (validated)."""
-        from ..simulate import time_grid
+        """Evaluation times from a horizon or an array (validated as by
+        :func:`smtrack_blocks.simulate.evaluation_times`)."""
+        from ..simulate import evaluation_times
 
-        dt = DEFAULT_DT if dt is None else dt
-        if kind != "dopri5" and not (np.isscalar(dt) and np.isfinite(dt)
-                                     and dt > 0):
-            raise ValueError(f"parameter 'dt' = {dt!r} must be finite and > 0")
-        if timepts is None:
-            raise ValueError("parameter 'timepts' is required (a horizon in "
-                             "seconds or an array of times)")
-        if np.ndim(timepts) == 0:
-            return time_grid(float(timepts), float(dt))
-        T = np.ascontiguousarray(timepts, dtype=float)
-        if T.ndim != 1 or T.size < 2 or not np.all(np.diff(T) > 0) \
-                or not np.all(np.isfinite(T)):
-            raise ValueError("parameter 'timepts' must be finite and "
-                             "increasing with at least two points")
-        return T
+        return evaluation_times(timepts, DEFAULT_DT if dt is None else dt,
+                                kind)
 
     def _grid(self, T: np.ndarray, dt: float | None):
+        """Step and the step index of every evaluation time (on the grid)."""
         h = float(DEFAULT_DT if dt is None else dt)
-        k = (T - T[0]) / h
-        rec = np.round(k).astype(np.int64)
-        if np.max(np.abs(k - rec)) > 1e-6:
-            raise ValueError(f"parameter 'timepts' must lie on the step grid "
-                             f"of dt = {h} for a fixed-step method")
-        return h, rec
+        return h, np.round((T - T[0]) / h).astype(np.int64)
 
     def _response(self, T, Xo, Yo, params, ok, message):
         sys = self.system
