@@ -109,7 +109,15 @@ def main() -> None:
           f"   (max state difference to the engine {gap:.1e})")
     print(f"    compiled engine, CompiledSystem.run       {t_run*1e3:9.1f} ms")
     print(f"    ratio compiled / hand-fused              {t_run/t_fused:9.2f} x"
-          f"   (target <= 1.5 x)\n")
+          f"   (target <= 1.5 x)")
+    fused_fig3.run_with_outputs(x0, fused_fig3.FIG3, 1e-3, 10)
+    t_fused_y = median_time(lambda: fused_fig3.run_with_outputs(
+        x0, fused_fig3.FIG3, 1e-3, nsteps), args.repeats)
+    _, Y = fused_fig3.run_with_outputs(x0, fused_fig3.FIG3, 1e-3, nsteps)
+    gap_y = np.max(np.abs(Y.T - ref.outputs))
+    print(f"    hand-fused kernel recording the 19 outputs {t_fused_y*1e3:8.1f} ms"
+          f"   (max output difference {gap_y:.1e})")
+    print(f"    ratio compiled / that kernel             {t_run/t_fused_y:9.2f} x\n")
 
     # (c) batch throughput
     rows = [{"mu": m} for m in np.linspace(0.2, 0.8, args.batch_runs)]
