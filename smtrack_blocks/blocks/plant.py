@@ -17,19 +17,20 @@ from ..contract import BlockDefinition, BlockSystem, ParamSpec, vector_labels
 from ._common import check_dimension
 
 
-def disturbance(t, p, i):
-    """Unknown force ``a_i sin(w_i t + phi_i)``; ``p = [n, M, c, a, w, phi]``."""
-    n = int(p[0])
-    return p[1 + 2 * n + i] * math.sin(p[1 + 3 * n + i] * t
-                                       + p[1 + 4 * n + i])
+def disturbance(t, amplitude, frequency, phase):
+    """Unknown force ``a sin(w t + phi)`` on one axis."""
+    return amplitude * math.sin(frequency * t + phase)
 
 
 def plant_update(t, x, u, p, dx):
+    """``p = [n, mass (n), damping (n), a (n), w (n), phi (n)]``."""
     n = int(p[0])
     for i in range(n):
         v = x[n + i]
+        force = disturbance(t, p[1 + 2 * n + i], p[1 + 3 * n + i],
+                            p[1 + 4 * n + i])
         dx[i] = v
-        dx[n + i] = (u[i] - p[1 + n + i] * v - disturbance(t, p, i)) / p[1 + i]
+        dx[n + i] = (u[i] - p[1 + n + i] * v - force) / p[1 + i]
 
 
 def plant_output(t, x, u, p, y):

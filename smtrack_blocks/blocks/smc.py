@@ -15,6 +15,7 @@ import math
 import warnings
 
 from .. import gains
+from ..gains import jbar_distance, jbar_s, jbar_velocity, switching_gain
 from ..contract import BlockDefinition, BlockSystem, ParamSpec, vector_labels
 from ..switching import kind_code, switch_value
 from ._common import check_dimension
@@ -24,27 +25,21 @@ _U0_MODES = {"fixed": FIXED, "12": JBAR_12, "13": JBAR_13}
 _RULES = {"conservative": gains.CONSERVATIVE, "paper": gains.PAPER}
 
 
-def _norm(u, start, n):
-    total = 0.0
-    for i in range(start, start + n):
-        total += u[i] * u[i]
-    return math.sqrt(total)
+def smc_gain(mode, rule, u0_fixed, mass_min, mass_max, fbar, eps, alpha,
+             beta, gamma_t, mu, s_norm, v_norm, grad_norm):
+    """u0 of the law: fixed, or from the bounds with J-bar by (12) or (13).
 
-
-def smc_gain(u, p):
-    """u0 for the inputs ``u = [s, v, grad]`` and packed params ``p``."""
-    mode = int(p[2])
+    Scalars only: handing arrays to helpers costs more than this arithmetic
+    in the compiled kernel (reference counting of every array argument).
+    """
     if mode == FIXED:
-        return p[4]
-    n = int(p[0])
-    alpha, beta, gamma_t, mu = p[11], p[12], p[13], p[14]
+        return u0_fixed
     if mode == JBAR_12:
-        jbar = gains.jbar_velocity(alpha, _norm(u, n, n), gamma_t)
+        jbar = jbar_velocity(alpha, v_norm, gamma_t)
     else:
-        jbar = gains.jbar_distance(alpha, beta, gamma_t, _norm(u, 2 * n, n),
-                                   _norm(u, 0, n))
-    return gains.switching_gain(p[7], p[8], p[9], jbar, gains.jbar_s(beta, mu),
-                                p[10], int(p[3]))
+        jbar = jbar_distance(alpha, beta, gamma_t, grad_norm, s_norm)
+    return switching_gain(mass_min, mass_max, fbar, jbar, jbar_s(beta, mu),
+                          eps, rule)
 
 
 def smc_output(t, x, u, p, y):
@@ -53,7 +48,14 @@ def smc_output(t, x, u, p, y):
     ``u = [s (n), v (n), grad (n)]``; ``y = [u (n), u0]``."""
     n = int(p[0])
     kind = int(p[1])
-    u0 = smc_gain(u, p)
+    s2 = v2 = g2 = 0.0
+    for i in range(n):
+        s2 += u[i] * u[i]
+        v2 += u[n + i] * u[n + i]
+        g2 += u[2 * n + i] * u[2 * n + i]
+    u0 = smc_gain(int(p[2]), int(p[3]), p[4], p[7], p[8], p[9], p[10], p[11],
+                  p[12], p[13], p[14], math.sqrt(s2), math.sqrt(v2),
+                  math.sqrt(g2))
     for i in range(n):
         y[i] = (-u0 * switch_value(u[i], kind, p[5], p[6])
                 + p[15 + i] * u[n + i])

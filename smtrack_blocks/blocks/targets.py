@@ -29,8 +29,8 @@ __all__ = ["sinusoidal_target", "paper_target", "constant_velocity_target",
            "random_target", "function_target", "speed_bound"]
 
 
-def sinusoid_velocity(t, p, v):
-    """Velocity of the sum-of-sinusoids target into ``v``.
+def sinusoid_velocity(t, p, v, offset):
+    """Velocity of the sum-of-sinusoids target into ``v[offset:offset+n]``.
 
     ``p = [n, K, a (n), b (n*K), w (n*K), phi (n*K)]``.
     """
@@ -43,18 +43,18 @@ def sinusoid_velocity(t, p, v):
         for k in range(K):
             j = base + i * K + k
             vi += p[j] * math.sin(p[j + nk] * t + p[j + 2 * nk])
-        v[i] = vi
+        v[offset + i] = vi
 
 
 def sinusoid_target_update(t, x, u, p, dx):
-    sinusoid_velocity(t, p, dx)
+    sinusoid_velocity(t, p, dx, 0)
 
 
 def sinusoid_target_output(t, x, u, p, y):
     n = x.shape[0]
     for i in range(n):
         y[i] = x[i]
-    sinusoid_velocity(t, p, y[n:])
+    sinusoid_velocity(t, p, y, n)
 
 
 def speed_bound(offset, amplitude) -> float:
