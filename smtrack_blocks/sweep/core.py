@@ -5,7 +5,6 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import numbers
-import warnings
 from typing import Callable, Mapping
 
 import numpy as np
@@ -245,9 +244,7 @@ def sweep(scenario, grid: Mapping | None = None,
     settings = _settings(scenario, horizon, method, dt, window, delta, s_tol)
     chunk_size = _check_chunk_size(chunk_size)
     _check_scheduler(scheduler)
-    with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", message="Unused output")
-        system = scenario.build()
+    system = scenario.build()
     info = ParameterInfo(system, scenario.params)
     grid, dists, runs, seed = check_space(info, grid, samples, runs, seed)
     table = run_table(grid, dists, runs, seed)

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import functools
 import json
-import warnings
 from dataclasses import dataclass, field
 from typing import Callable, Iterator, Mapping, Sequence
 
@@ -65,10 +64,7 @@ def _prepare(scenario, runner: Callable):
     from ..scenarios import Scenario
     key = json.dumps([runner_name(runner), repr(scenario)])
     if key not in _PREPARED:
-        with warnings.catch_warnings():
-            # python-control notes unused outputs (target.vt) of every loop.
-            warnings.filterwarnings("ignore", message="Unused output")
-            system = scenario.build()
+        system = scenario.build()
         compiled = system
         if runner_name(runner).startswith("smtrack_blocks.compiled."):
             try:

@@ -21,7 +21,6 @@ alpha``.
 from __future__ import annotations
 
 import math
-import warnings
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -187,9 +186,7 @@ def robustness(scenario="fig3", runs: int = 200, seed: int = 0,
     settings = _settings(scenario, horizon, method, dt, window, delta, s_tol)
     chunk_size = _check_chunk_size(chunk_size)
     _check_scheduler(scheduler)
-    with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", message="Unused output")
-        system = scenario.build()
+    system = scenario.build()
     info = ParameterInfo(system, scenario.params)
     needed = ["mass", "mass_min", "mass_max", "fbar", "gamma_t", "eps",
               "alpha", "beta", "disturbance_amplitude", "disturbance_phase",
