@@ -101,7 +101,7 @@ def main() -> None:
     fused_fig3.run(x0, fused_fig3.FIG3, 1e-3, 10)
     t_fused = median_time(
         lambda: fused_fig3.run(x0, fused_fig3.FIG3, 1e-3, nsteps), args.repeats)
-    X, D = fused_fig3.run(x0, fused_fig3.FIG3, 1e-3, nsteps)
+    X, _, _ = fused_fig3.run(x0, fused_fig3.FIG3, 1e-3, nsteps)
     ref = compiled.run(HORIZON, x0)
     gap = np.max(np.abs(X.T - ref.states))
     t_run = median_time(lambda: compiled.run(HORIZON, x0), args.repeats)
@@ -110,10 +110,10 @@ def main() -> None:
     print(f"    compiled engine, CompiledSystem.run       {t_run*1e3:9.1f} ms")
     print(f"    ratio compiled / hand-fused              {t_run/t_fused:9.2f} x"
           f"   (target <= 1.5 x)")
-    fused_fig3.run_with_outputs(x0, fused_fig3.FIG3, 1e-3, 10)
-    t_fused_y = median_time(lambda: fused_fig3.run_with_outputs(
-        x0, fused_fig3.FIG3, 1e-3, nsteps), args.repeats)
-    _, Y = fused_fig3.run_with_outputs(x0, fused_fig3.FIG3, 1e-3, nsteps)
+    fused_fig3.run(x0, fused_fig3.FIG3, 1e-3, 10, True)
+    t_fused_y = median_time(lambda: fused_fig3.run(
+        x0, fused_fig3.FIG3, 1e-3, nsteps, True), args.repeats)
+    _, _, Y = fused_fig3.run(x0, fused_fig3.FIG3, 1e-3, nsteps, True)
     gap_y = np.max(np.abs(Y.T - ref.outputs))
     print(f"    hand-fused kernel recording the 19 outputs {t_fused_y*1e3:8.1f} ms"
           f"   (max output difference {gap_y:.1e})")

@@ -42,41 +42,6 @@ def rhs(t, x, c, dx):
 
 
 @njit(cache=True, error_model="numpy")
-def run(x0, c, h, nsteps):
-    """RK4 with step h; returns states (nsteps+1, 8) and distance."""
-    nx = 8
-    X = np.empty((nsteps + 1, nx))
-    D = np.empty(nsteps + 1)
-    x = x0.copy()
-    xs = np.empty(nx)
-    k1 = np.empty(nx)
-    k2 = np.empty(nx)
-    k3 = np.empty(nx)
-    k4 = np.empty(nx)
-    t = 0.0
-    for k in range(nsteps + 1):
-        X[k] = x
-        D[k] = np.sqrt((x[2] - x[0]) ** 2 + (x[3] - x[1]) ** 2)
-        if k == nsteps:
-            break
-        rhs(t, x, c, k1)
-        for i in range(nx):
-            xs[i] = x[i] + 0.5 * h * k1[i]
-        rhs(t + 0.5 * h, xs, c, k2)
-        for i in range(nx):
-            xs[i] = x[i] + 0.5 * h * k2[i]
-        rhs(t + 0.5 * h, xs, c, k3)
-        for i in range(nx):
-            xs[i] = x[i] + h * k3[i]
-        rhs(t + h, xs, c, k4)
-        for i in range(nx):
-            x[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i]
-                                      + k4[i])
-        t = (k + 1) * h
-    return X, D
-
-
-@njit(cache=True, error_model="numpy")
 def outputs(t, x, c, y):
     """The loop's 19 outputs, in ``dynamic_loop``'s order, written by hand."""
     alpha, beta, mu, eta = c[0], c[1], c[2], c[3]
@@ -104,12 +69,14 @@ def outputs(t, x, c, y):
 
 
 @njit(cache=True, error_model="numpy")
-def run_with_outputs(x0, c, h, nsteps):
-    """As :func:`run`, recording the states and all 19 outputs per step
-    (what the engine returns in its TimeResponseData)."""
+def run(x0, c, h, nsteps, with_outputs=False):
+    """RK4 with step h: states (nsteps+1, 8) and distance at every step, and,
+    with ``with_outputs``, all 19 outputs per step (what the engine returns
+    in its TimeResponseData; else an empty array)."""
     nx = 8
     X = np.empty((nsteps + 1, nx))
-    Y = np.empty((nsteps + 1, 19))
+    D = np.empty(nsteps + 1)
+    Y = np.empty((nsteps + 1 if with_outputs else 0, 19))
     x = x0.copy()
     xs = np.empty(nx)
     k1 = np.empty(nx)
@@ -119,7 +86,11 @@ def run_with_outputs(x0, c, h, nsteps):
     t = 0.0
     for k in range(nsteps + 1):
         X[k] = x
-        outputs(t, x, c, Y[k])
+        if with_outputs:
+            outputs(t, x, c, Y[k])
+            D[k] = Y[k, 4]
+        else:
+            D[k] = np.sqrt((x[2] - x[0]) ** 2 + (x[3] - x[1]) ** 2)
         if k == nsteps:
             break
         rhs(t, x, c, k1)
@@ -136,4 +107,4 @@ def run_with_outputs(x0, c, h, nsteps):
             x[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i]
                                       + k4[i])
         t = (k + 1) * h
-    return X, Y
+    return X, D, Y
