@@ -119,3 +119,12 @@ def test_steady_state_is_within_bound_16(study, key, alpha):
     bound = gains.tracking_bound(alpha, 2.0, scenarios.PAPER_GAMMA_T)
     assert bound == pytest.approx({0.01: 400.0, 10.0: 0.4}[alpha])
     assert all(r[SS] <= bound for r in study[key])
+
+
+def test_default_settings_beat_the_adaptive_solver_on_the_sign_law(study):
+    # The reason for the fixed-step default: scipy's RK45 at its default
+    # tolerances rides the chattering of law (7) and settles on a band about
+    # a hundred times wider (~0.40 here) than the converged one.
+    adaptive = sb.simulate(scenarios.get("fig1"), method="RK45", dt=1e-2)
+    band = sb.metrics.summary(adaptive, window=20.0)[SS]
+    assert band > 50 * study["fig1"][0][SS]
