@@ -91,3 +91,15 @@ def test_killing_a_worker_mid_sweep_loses_nothing(client, tmp_path):
     assert len(list(parts.glob("chunk-*.csv"))) == 12
     pd.testing.assert_frame_equal(result["table"], local, check_exact=True)
     assert victim not in client.scheduler_info()["workers"]  # it really died
+
+
+def test_cluster_sweep_on_the_compiled_engine_equals_local(client):
+    # The real batch engine on the workers: they load the kernel the local
+    # run compiled from the disk cache, and give the same rows bit for bit.
+    pytest.importorskip("numba")
+    kw = dict(grid={"mu": [0.2, 0.5], "eta": [5.0, 10.0]}, horizon=5.0,
+              window=2.0, chunk_size=2, progress=False)
+    local = sweep("fig3", **kw)
+    remote = sweep("fig3", scheduler=client, **kw)
+    pd.testing.assert_frame_equal(remote, local, check_exact=True)
+    assert local["success"].all()
