@@ -123,7 +123,7 @@ def jitted(func):
     Parameters
     ----------
     func : function
-        A block kernel function ``(t, x, u, p) -> ndarray`` or a helper.
+        A block kernel function ``(t, x, u, p, out)`` or a helper.
 
     Returns
     -------
