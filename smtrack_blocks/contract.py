@@ -25,8 +25,8 @@ From that definition come
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-from typing import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Callable, Mapping
 
 import control as ct
 import numpy as np
@@ -141,8 +141,6 @@ class BlockDefinition:
     check : callable, optional
         ``check(values, owner)``, given the coerced flat values, for rules that involve several parameters
         (``mass_min <= mass_max``); raises or warns.
-    extra : mapping
-        Block-specific metadata (for example a target's speed bound).
     """
 
     kind: str
@@ -156,7 +154,6 @@ class BlockDefinition:
     feedthrough: bool = False
     compilable: bool = True
     check: Callable[[Mapping, str], None] | None = None
-    extra: Mapping = field(default_factory=dict)
 
     @property
     def param_names(self) -> tuple[str, ...]:
@@ -274,12 +271,3 @@ class BlockSystem(ct.NonlinearIOSystem):
     def __repr__(self):
         return (f"<BlockSystem {self.name} ({self.definition.kind}): "
                 f"{list(self.input_labels)} -> {list(self.output_labels)}>")
-
-
-def check_names(names: Sequence[str], what: str) -> None:
-    """Raise if ``names`` has duplicates (interconnect needs unique names)."""
-    seen = set()
-    for name in names:
-        if name in seen:
-            raise ValueError(f"{what}: duplicate name {name!r}")
-        seen.add(name)

@@ -64,8 +64,8 @@ def speed_bound(offset, amplitude) -> float:
     return float(np.linalg.norm(np.abs(offset) + np.abs(amplitude).sum(axis=1)))
 
 
-def _target_system(definition, name, params, gamma):
-    sys = BlockSystem(definition, name=name, params=params)
+def _target_system(definition, name, gamma):
+    sys = BlockSystem(definition, name=name)
     sys.speed_bound = gamma
     return sys
 
@@ -127,7 +127,7 @@ def sinusoidal_target(n: int = 2, offset=0.0, amplitude=None, frequency=None,
         config=(float(n), float(K)),
         feedthrough=False,
     )
-    return _target_system(definition, name, None, speed_bound(a, b))
+    return _target_system(definition, name, speed_bound(a, b))
 
 
 def paper_target(n: int = 2, name: str = "target") -> BlockSystem:
@@ -205,4 +205,4 @@ def function_target(velocity: Callable[[float], np.ndarray], n: int,
         outputs=vector_labels("xt", n) + vector_labels("vt", n),
         states=vector_labels("xt", n), config=(float(n),),
         feedthrough=False, compilable=False)
-    return _target_system(definition, name, None, gamma)
+    return _target_system(definition, name, gamma)
