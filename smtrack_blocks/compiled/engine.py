@@ -272,7 +272,7 @@ class CompiledSystem:
     def _response(self, T, Xo, Yo, params, ok, message):
         sys = self.system
         return ct.TimeResponseData(
-            T, Yo[:, :self.noutputs].T.copy(), Xo.T.copy(),
+            T, Yo[:, :self.noutputs].T, Xo.T,
             np.zeros((sys.ninputs, T.shape[0])), params=params,
             issiso=sys.issiso(), output_labels=sys.output_labels,
             input_labels=sys.input_labels, state_labels=sys.state_labels,
