@@ -17,7 +17,7 @@ deviation) :math:`\\sigma_k`.  Its gradient with respect to :math:`x_p` is
           \\exp\\left(-\\frac{\\|x_p - c_k\\|^2}{2\\sigma_k^2}\\right)(x_p - c_k).
 
 The obstacle terms depend on :math:`x_p` only, so (3) holds for the
-attractive part and (5) is exact for it.  Functions are numba-compilable.
+attractive part and (5) is exact for it.  The kernel is numba-compilable.
 """
 
 from __future__ import annotations
@@ -26,68 +26,66 @@ import math
 
 import numpy as np
 
-__all__ = ["evaluate", "potential", "potential_gradient"]
+__all__ = ["potential_kernel", "pack", "potential", "potential_gradient"]
 
 
-def evaluate(xp, xt, centres, magnitudes, spreads, grad):
-    """J at ``xp``; writes grad_{x_p} J into ``grad`` (allocation-free).
+def potential_kernel(n, m):
+    """The formula above as a block kernel ``output(t, x, u, p, y)``.
 
-    Parameters
-    ----------
-    xp, xt : ndarray, shape (n,)
-        Pursuer and target positions.
-    centres : ndarray, shape (m * n,)
-        Obstacle centres, flattened row by row (no reshape: it would cost
-        more than the arithmetic in the compiled kernel).
-    magnitudes, spreads : ndarray, shape (m,)
-        Obstacle magnitudes A_k and spreads sigma_k.
-    grad : ndarray, shape (n,)
-        Output: the gradient.
-
-    Returns
-    -------
-    float
-        The potential J.
+    ``u = [x_p (n), x_t (n)]``; ``p = [n, m, centres (m*n, row by row),
+    magnitudes (m), spreads (m)]``; writes ``y = [grad_{x_p} J (n), J]``.
+    The sizes (n, m) are fixed in the closure, so numba unrolls the loops;
+    offsets are computed, not sliced (a view costs more than the arithmetic
+    in the compiled kernel).
     """
+    a0 = 2 + m * n          # magnitudes
+    s0 = a0 + m             # spreads
+
+    def potential_output(t, x, u, p, y):
+        value = 0.0
+        for i in range(n):
+            e = u[i] - u[n + i]
+            y[i] = e
+            value += 0.5 * e * e
+        for k in range(m):
+            r2 = 0.0
+            for i in range(n):
+                d = u[i] - p[2 + k * n + i]
+                r2 += d * d
+            s2 = p[s0 + k] * p[s0 + k]
+            bump = p[a0 + k] * math.exp(-r2 / (2.0 * s2))
+            value += bump
+            for i in range(n):
+                y[i] -= bump / s2 * (u[i] - p[2 + k * n + i])
+        y[n] = value
+    return potential_output
+
+
+def pack(n, centres=(), magnitudes=(), spreads=()):
+    """The kernel's ``p`` for ``m`` obstacles (centres of shape (m, n))."""
+    magnitudes = np.asarray(magnitudes, float).reshape(-1)
+    m = magnitudes.shape[0]
+    return np.concatenate([[float(n), float(m)],
+                           np.asarray(centres, float).reshape(m * n),
+                           magnitudes,
+                           np.asarray(spreads, float).reshape(m)])
+
+
+def _evaluate(xp, xt, centres, magnitudes, spreads):
+    xp = np.asarray(xp, float).reshape(-1)
     n = xp.shape[0]
-    value = 0.0
-    for i in range(n):
-        e = xp[i] - xt[i]
-        grad[i] = e
-        value += 0.5 * e * e
-    for k in range(magnitudes.shape[0]):
-        r2 = 0.0
-        for i in range(n):
-            d = xp[i] - centres[k * n + i]
-            r2 += d * d
-        s2 = spreads[k] * spreads[k]
-        bump = magnitudes[k] * math.exp(-r2 / (2.0 * s2))
-        value += bump
-        for i in range(n):
-            grad[i] -= bump / s2 * (xp[i] - centres[k * n + i])
-    return value
-
-
-def _obstacle_arrays(xp, centres, magnitudes, spreads):
-    xp = np.asarray(xp, dtype=float)
-    m = np.size(magnitudes)
-    return (xp, np.asarray(centres, float).reshape(m * xp.shape[0]),
-            np.asarray(magnitudes, float).reshape(m),
-            np.asarray(spreads, float).reshape(m))
+    p = pack(n, centres, magnitudes, spreads)
+    y = np.empty(n + 1)
+    potential_kernel(n, int(p[1]))(0.0, None, np.concatenate(
+        [xp, np.asarray(xt, float).reshape(n)]), p, y)
+    return y
 
 
 def potential(xp, xt, centres=(), magnitudes=(), spreads=()):
     """Total potential J (attraction (4) plus obstacles)."""
-    xp, centres, magnitudes, spreads = _obstacle_arrays(
-        xp, centres, magnitudes, spreads)
-    return evaluate(xp, np.asarray(xt, float), centres, magnitudes, spreads,
-                    np.empty_like(xp))
+    return float(_evaluate(xp, xt, centres, magnitudes, spreads)[-1])
 
 
 def potential_gradient(xp, xt, centres=(), magnitudes=(), spreads=()):
     """Gradient of J with respect to ``xp``."""
-    xp, centres, magnitudes, spreads = _obstacle_arrays(
-        xp, centres, magnitudes, spreads)
-    grad = np.empty_like(xp)
-    evaluate(xp, np.asarray(xt, float), centres, magnitudes, spreads, grad)
-    return grad
+    return _evaluate(xp, xt, centres, magnitudes, spreads)[:-1]

@@ -14,20 +14,21 @@ from ._common import check_dimension
 LINEAR = -1
 
 
-def filter_update(t, x, u, p, dx):
-    """``p = [kind, mu, beta, eta, phi]``; kind -1 means a linear input."""
-    kind = int(p[0])
-    for i in range(x.shape[0]):
-        if kind == LINEAR:
-            drive = u[i]
-        else:
-            drive = p[2] * switch_value(u[i], kind, p[3], p[4])
-        dx[i] = (drive - x[i]) / p[1]
+def filter_kernels(n, kind):
+    """``(update, output)``; ``p = [kind, mu, beta, eta, phi]``, kind -1
+    meaning a linear input.  (n, kind) are fixed in the closures."""
+    def filter_update(t, x, u, p, dx):
+        for i in range(n):
+            if kind == LINEAR:
+                drive = u[i]
+            else:
+                drive = p[2] * switch_value(u[i], kind, p[3], p[4])
+            dx[i] = (drive - x[i]) / p[1]
 
-
-def filter_output(t, x, u, p, y):
-    for i in range(x.shape[0]):
-        y[i] = x[i]
+    def filter_output(t, x, u, p, y):
+        for i in range(n):
+            y[i] = x[i]
+    return filter_update, filter_output
 
 
 def lowpass_filter(n: int = 2, mu: float = 0.5, beta: float = 2.0,
@@ -58,8 +59,9 @@ def lowpass_filter(n: int = 2, mu: float = 0.5, beta: float = 2.0,
     """
     n = check_dimension(n)
     kind = LINEAR if switch is None else kind_code(switch)
+    update, output = filter_kernels(n, kind)
     definition = BlockDefinition(
-        kind="lowpass_filter", update=filter_update, output=filter_output,
+        kind="lowpass_filter", update=update, output=output,
         inputs=vector_labels("w" if kind == LINEAR else "grad", n),
         outputs=vector_labels("z", n), states=vector_labels("z", n),
         params=(ParamSpec("mu", (), mu, rule="positive",

@@ -22,20 +22,21 @@ def disturbance(t, amplitude, frequency, phase):
     return amplitude * math.sin(frequency * t + phase)
 
 
-def plant_update(t, x, u, p, dx):
-    """``p = [n, mass (n), damping (n), a (n), w (n), phi (n)]``."""
-    n = int(p[0])
-    for i in range(n):
-        v = x[n + i]
-        force = disturbance(t, p[1 + 2 * n + i], p[1 + 3 * n + i],
-                            p[1 + 4 * n + i])
-        dx[i] = v
-        dx[n + i] = (u[i] - p[1 + n + i] * v - force) / p[1 + i]
+def plant_kernels(n):
+    """``(update, output)``; ``p = [n, mass (n), damping (n), a (n), w (n),
+    phi (n)]``.  n is fixed in the closures."""
+    def plant_update(t, x, u, p, dx):
+        for i in range(n):
+            v = x[n + i]
+            force = disturbance(t, p[1 + 2 * n + i], p[1 + 3 * n + i],
+                                p[1 + 4 * n + i])
+            dx[i] = v
+            dx[n + i] = (u[i] - p[1 + n + i] * v - force) / p[1 + i]
 
-
-def plant_output(t, x, u, p, y):
-    for i in range(x.shape[0]):
-        y[i] = x[i]
+    def plant_output(t, x, u, p, y):
+        for i in range(2 * n):
+            y[i] = x[i]
+    return plant_update, plant_output
 
 
 def point_mass_plant(n: int = 2, mass=1.0, damping=0.0,
@@ -58,8 +59,9 @@ def point_mass_plant(n: int = 2, mass=1.0, damping=0.0,
         System name.
     """
     n = check_dimension(n)
+    update, output = plant_kernels(n)
     definition = BlockDefinition(
-        kind="point_mass_plant", update=plant_update, output=plant_output,
+        kind="point_mass_plant", update=update, output=output,
         inputs=vector_labels("u", n),
         outputs=vector_labels("xp", n) + vector_labels("vp", n),
         states=vector_labels("xp", n) + vector_labels("vp", n),

@@ -1,8 +1,8 @@
 """Potential-gradient and distance blocks.
 
-``potential_gradient`` evaluates the formula stated in
-:mod:`smtrack_blocks.potentials`: the quadratic potential (4) plus Gaussian
-obstacles ``A exp(-||x_p - c||^2 / (2 sigma^2))``.  Inputs ``xp[i]``,
+``potential_gradient`` evaluates
+:func:`smtrack_blocks.potentials.potential_kernel`: the quadratic potential
+(4) plus Gaussian obstacles ``A exp(-||x_p - c||^2 / (2 sigma^2))``.  Inputs ``xp[i]``,
 ``xt[i]``; outputs ``grad[i]`` (the gradient with respect to x_p) and ``J``.
 """
 
@@ -17,25 +17,15 @@ from ..contract import BlockDefinition, BlockSystem, ParamSpec, vector_labels
 from ._common import check_dimension
 
 
-def gradient_output(t, x, u, p, y):
-    """``p = [n, m, centres (m*n), magnitudes (m), spreads (m)]``."""
-    n = int(p[0])
-    m = int(p[1])
-    centres = p[2:2 + m * n]
-    magnitudes = p[2 + m * n:2 + m * n + m]
-    spreads = p[2 + m * n + m:2 + m * n + 2 * m]
-    y[n] = potentials.evaluate(u[:n], u[n:2 * n], centres, magnitudes,
-                               spreads, y[:n])
-
-
-def distance_output(t, x, u, p, y):
-    """Euclidean distance between the two halves of ``u``."""
-    n = u.shape[0] // 2
-    total = 0.0
-    for i in range(n):
-        d = u[i] - u[n + i]
-        total += d * d
-    y[0] = math.sqrt(total)
+def distance_kernel(n):
+    """``output(t, x, u, p, y)``: the distance between the two halves of u."""
+    def distance_output(t, x, u, p, y):
+        total = 0.0
+        for i in range(n):
+            d = u[i] - u[n + i]
+            total += d * d
+        y[0] = math.sqrt(total)
+    return distance_output
 
 
 def potential_gradient(n: int = 2, obstacles=(), name: str = "potential"):
@@ -71,7 +61,7 @@ def potential_gradient(n: int = 2, obstacles=(), name: str = "potential"):
     definition = BlockDefinition(
         kind="potential_gradient",
         update=None,
-        output=gradient_output,
+        output=potentials.potential_kernel(n, m),
         inputs=vector_labels("xp", n) + vector_labels("xt", n),
         outputs=vector_labels("grad", n) + ("J",),
         params=(
@@ -92,7 +82,7 @@ def distance(n: int = 2, name: str = "distance") -> BlockSystem:
     """Static block: inputs ``xp[i]``, ``xt[i]``; output ``distance``."""
     n = check_dimension(n)
     definition = BlockDefinition(
-        kind="distance", update=None, output=distance_output,
+        kind="distance", update=None, output=distance_kernel(n),
         inputs=vector_labels("xp", n) + vector_labels("xt", n),
         outputs=("distance",), config=(float(n),), feedthrough=True)
     return BlockSystem(definition, name=name)

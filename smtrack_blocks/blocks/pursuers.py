@@ -17,18 +17,20 @@ from ._common import check_dimension
 LAWS = (7, 8)
 
 
-def kinematic_velocity(t, x, u, p, v):
-    """``p = [law, alpha, beta]``; ``u`` is grad J; writes the velocity."""
-    law7 = int(p[0]) == 7
-    for i in range(u.shape[0]):
-        v[i] = -p[2] * sign_value(u[i])
-        if law7:
-            v[i] -= p[1] * u[i]
+def pursuer_kernels(n, law):
+    """``(velocity, output)``: the law as ``f(t, x, u, p, v)`` (``u`` is
+    grad J, ``p = [law, alpha, beta]``) and the position output.  (n, law)
+    are fixed in the closures."""
+    def kinematic_velocity(t, x, u, p, v):
+        for i in range(n):
+            v[i] = -p[2] * sign_value(u[i])
+            if law == 7:
+                v[i] -= p[1] * u[i]
 
-
-def pursuer_output(t, x, u, p, y):
-    for i in range(x.shape[0]):
-        y[i] = x[i]
+    def pursuer_output(t, x, u, p, y):
+        for i in range(n):
+            y[i] = x[i]
+    return kinematic_velocity, pursuer_output
 
 
 def _check_law(law):
@@ -60,9 +62,10 @@ def kinematic_pursuer(n: int = 2, law: int = 7, alpha: float = 0.01,
         System name.
     """
     n = check_dimension(n)
+    velocity, output = pursuer_kernels(n, _check_law(law))
     definition = BlockDefinition(
-        kind="kinematic_pursuer", update=kinematic_velocity,
-        output=pursuer_output, inputs=vector_labels("grad", n),
+        kind="kinematic_pursuer", update=velocity,
+        output=output, inputs=vector_labels("grad", n),
         outputs=vector_labels("xp", n), states=vector_labels("xp", n),
         params=_params(alpha, beta), config=(float(_check_law(law)),),
         feedthrough=False)
@@ -73,8 +76,9 @@ def kinematic_law(n: int = 2, law: int = 7, alpha: float = 0.01,
                   beta: float = 2.0, name: str = "law"):
     """Static block ``u = law(grad)``: the commanded velocity of (7) or (8)."""
     n = check_dimension(n)
+    velocity, _ = pursuer_kernels(n, _check_law(law))
     definition = BlockDefinition(
-        kind="kinematic_law", update=None, output=kinematic_velocity,
+        kind="kinematic_law", update=None, output=velocity,
         inputs=vector_labels("grad", n), outputs=vector_labels("u", n),
         params=_params(alpha, beta), config=(float(_check_law(law)),),
         feedthrough=True)

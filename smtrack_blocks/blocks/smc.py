@@ -42,24 +42,25 @@ def smc_gain(mode, rule, u0_fixed, mass_min, mass_max, fbar, eps, alpha,
                           eps, rule)
 
 
-def smc_output(t, x, u, p, y):
-    """``p = [n, kind, u0_mode, rule, u0, eta, phi, mass_min, mass_max,
-    fbar, eps, alpha, beta, gamma_t, mu, damping_known (n)]``;
-    ``u = [s (n), v (n), grad (n)]``; ``y = [u (n), u0]``."""
-    n = int(p[0])
-    kind = int(p[1])
-    s2 = v2 = g2 = 0.0
-    for i in range(n):
-        s2 += u[i] * u[i]
-        v2 += u[n + i] * u[n + i]
-        g2 += u[2 * n + i] * u[2 * n + i]
-    u0 = smc_gain(int(p[2]), int(p[3]), p[4], p[7], p[8], p[9], p[10], p[11],
-                  p[12], p[13], p[14], math.sqrt(s2), math.sqrt(v2),
-                  math.sqrt(g2))
-    for i in range(n):
-        y[i] = (-u0 * switch_value(u[i], kind, p[5], p[6])
-                + p[15 + i] * u[n + i])
-    y[n] = u0
+def smc_kernel(n, kind, mode, rule):
+    """``output(t, x, u, p, y)`` with ``p = [n, kind, u0_mode, rule, u0, eta,
+    phi, mass_min, mass_max, fbar, eps, alpha, beta, gamma_t, mu,
+    damping_known (n)]``, ``u = [s (n), v (n), grad (n)]``, ``y = [u (n),
+    u0]``.  The structure (n, kind, mode, rule) is fixed in the closure."""
+    def smc_output(t, x, u, p, y):
+        s2 = v2 = g2 = 0.0
+        for i in range(n):
+            s2 += u[i] * u[i]
+            v2 += u[n + i] * u[n + i]
+            g2 += u[2 * n + i] * u[2 * n + i]
+        u0 = smc_gain(mode, rule, p[4], p[7], p[8], p[9], p[10], p[11],
+                      p[12], p[13], p[14], math.sqrt(s2), math.sqrt(v2),
+                      math.sqrt(g2))
+        for i in range(n):
+            y[i] = (-u0 * switch_value(u[i], kind, p[5], p[6])
+                    + p[15 + i] * u[n + i])
+        y[n] = u0
+    return smc_output
 
 
 def _check_bounds(values, owner):
@@ -115,7 +116,8 @@ def smc_law(n: int = 2, u0="13", switch="tanh", eta: float = 10.0,
         raise ValueError(f"parameter 'gain_rule' = {gain_rule!r} must be "
                          f"'conservative' or 'paper'")
     definition = BlockDefinition(
-        kind="smc_law", update=None, output=smc_output,
+        kind="smc_law", update=None,
+        output=smc_kernel(n, kind_code(switch), mode, _RULES[gain_rule]),
         inputs=vector_labels("s", n) + vector_labels("vp", n)
         + vector_labels("grad", n),
         outputs=vector_labels("u", n) + ("u0",),

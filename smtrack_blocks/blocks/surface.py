@@ -9,16 +9,17 @@ from ._common import check_dimension
 FILTERED, IDEAL = 0, 1
 
 
-def surface_output(t, x, u, p, y):
-    """``p = [n, mode, alpha, beta]``; inputs v, grad (, z when filtered)."""
-    n = int(p[0])
-    filtered = int(p[1]) == FILTERED
-    for i in range(n):
-        grad = u[n + i]
-        if filtered:
-            y[i] = u[i] + p[2] * grad + u[2 * n + i]
-        else:
-            y[i] = u[i] + p[2] * grad + p[3] * sign_value(grad)
+def surface_kernel(n, mode):
+    """``output(t, x, u, p, y)``; ``p = [n, mode, alpha, beta]``; inputs v,
+    grad (, z when filtered).  (n, mode) are fixed in the closure."""
+    def surface_output(t, x, u, p, y):
+        for i in range(n):
+            grad = u[n + i]
+            if mode == FILTERED:
+                y[i] = u[i] + p[2] * grad + u[2 * n + i]
+            else:
+                y[i] = u[i] + p[2] * grad + p[3] * sign_value(grad)
+    return surface_output
 
 
 def sliding_surface(n: int = 2, alpha: float = 0.01, beta: float = 2.0,
@@ -47,7 +48,8 @@ def sliding_surface(n: int = 2, alpha: float = 0.01, beta: float = 2.0,
     if not ideal:
         inputs += vector_labels("z", n)
     definition = BlockDefinition(
-        kind="sliding_surface", update=None, output=surface_output,
+        kind="sliding_surface", update=None,
+        output=surface_kernel(n, IDEAL if ideal else FILTERED),
         inputs=inputs, outputs=vector_labels("s", n),
         params=(ParamSpec("alpha", (), alpha, rule="positive",
                           doc="potential gain"),

@@ -11,11 +11,16 @@ from ..switching import kind_code, switch_value
 from ._common import check_dimension
 
 
-def switching_output(t, x, u, p, y):
-    """``p = [kind, gain, eta, phi]``."""
-    kind = int(p[0])
-    for i in range(u.shape[0]):
-        y[i] = p[1] * switch_value(u[i], kind, p[2], p[3])
+def switching_kernel(n, kind):
+    """``output(t, x, u, p, y)`` with ``p = [kind, gain, eta, phi]``.
+
+    The structure (n, kind) is fixed in the closure, so numba folds it into
+    constants (see :mod:`smtrack_blocks.contract`).
+    """
+    def switching_output(t, x, u, p, y):
+        for i in range(n):
+            y[i] = p[1] * switch_value(u[i], kind, p[2], p[3])
+    return switching_output
 
 
 def switching_block(n: int = 2, kind="sign", gain: float = 1.0,
@@ -49,7 +54,8 @@ def switching_block(n: int = 2, kind="sign", gain: float = 1.0,
                          f"renamable are {sorted(names)}")
     names.update(param_names or {})
     definition = BlockDefinition(
-        kind="switching", update=None, output=switching_output,
+        kind="switching", update=None,
+        output=switching_kernel(n, kind_code(kind)),
         inputs=vector_labels(input, n), outputs=vector_labels(output, n),
         params=(ParamSpec(names["gain"], (), gain, doc="switching gain"),
                 ParamSpec(names["eta"], (), eta, rule="positive",

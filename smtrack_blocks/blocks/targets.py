@@ -29,32 +29,31 @@ __all__ = ["sinusoidal_target", "paper_target", "constant_velocity_target",
            "random_target", "function_target", "speed_bound"]
 
 
-def sinusoid_velocity(t, p, v, offset):
-    """Velocity of the sum-of-sinusoids target into ``v[offset:offset+n]``.
-
-    ``p = [n, K, a (n), b (n*K), w (n*K), phi (n*K)]``.
-    """
-    n = int(p[0])
-    K = int(p[1])
-    base = 2 + n
+def sinusoid_kernels(n, K):
+    """``(update, output)`` of the sum-of-sinusoids target;
+    ``p = [n, K, a (n), b (n*K), w (n*K), phi (n*K)]``.  (n, K) are fixed
+    in the closures.  The velocity loop is written out in both: numba cannot
+    call one closure from another, and a module-level helper taking the
+    arrays costs more than the sines in the compiled kernel."""
     nk = n * K
-    for i in range(n):
-        vi = p[2 + i]
-        for k in range(K):
-            j = base + i * K + k
-            vi += p[j] * math.sin(p[j + nk] * t + p[j + 2 * nk])
-        v[offset + i] = vi
 
+    def sinusoid_target_update(t, x, u, p, dx):
+        for i in range(n):
+            v = p[2 + i]
+            for k in range(K):
+                j = 2 + n + i * K + k
+                v += p[j] * math.sin(p[j + nk] * t + p[j + 2 * nk])
+            dx[i] = v
 
-def sinusoid_target_update(t, x, u, p, dx):
-    sinusoid_velocity(t, p, dx, 0)
-
-
-def sinusoid_target_output(t, x, u, p, y):
-    n = x.shape[0]
-    for i in range(n):
-        y[i] = x[i]
-    sinusoid_velocity(t, p, y, n)
+    def sinusoid_target_output(t, x, u, p, y):
+        for i in range(n):
+            y[i] = x[i]
+            v = p[2 + i]
+            for k in range(K):
+                j = 2 + n + i * K + k
+                v += p[j] * math.sin(p[j + nk] * t + p[j + 2 * nk])
+            y[n + i] = v
+    return sinusoid_target_update, sinusoid_target_output
 
 
 def speed_bound(offset, amplitude) -> float:
@@ -111,10 +110,11 @@ def sinusoidal_target(n: int = 2, offset=0.0, amplitude=None, frequency=None,
 
     w = modes(frequency, "target_frequency")
     ph = modes(phase, "target_phase")
+    update, output = sinusoid_kernels(n, K)
     definition = BlockDefinition(
         kind="target",
-        update=sinusoid_target_update,
-        output=sinusoid_target_output,
+        update=update,
+        output=output,
         inputs=(),
         outputs=vector_labels("xt", n) + vector_labels("vt", n),
         states=vector_labels("xt", n),
