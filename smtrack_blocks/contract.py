@@ -7,11 +7,18 @@ whether its output feeds the input straight through.  ``p`` is a flat
 float64 array: the block's structural constants (``config``) first, then
 every parameter flattened in declaration order.
 
-The functions write their result into the last argument instead of
-returning a new array: the fused kernel of the compiled engine then runs
-without a single allocation per step (allocating small arrays cost ~25x the
-arithmetic of the paper's loop), while the python-control face allocates
-once per call.
+How the kernels are written matters for the compiled engine, which fuses
+them into one numba kernel (measured on the Fig. 3 loop):
+
+* they write their result into the last argument instead of returning a new
+  array, so the fused kernel allocates nothing per step (allocating the
+  small arrays cost ~25x the arithmetic); the python-control face allocates
+  once per call;
+* the block factories build them as closures over the block's structure
+  (dimension, switching kind, law, obstacle count), which numba folds into
+  constants; ``config`` still records that structure in ``p``;
+* helpers they call take scalars, not arrays (an array argument costs more
+  than the arithmetic).
 
 From that definition come
 
