@@ -47,6 +47,17 @@ def median_time(func, repeats: int) -> float:
     return statistics.median(times)
 
 
+def interleaved(func, baseline, repeats: int) -> tuple[float, float, float]:
+    """Median times of ``func`` and ``baseline`` run in alternation, and the
+    median of the per-pair ratios (robust to the machine's speed drifting)."""
+    a, b = [], []
+    for _ in range(repeats):
+        a.append(median_time(func, 1))
+        b.append(median_time(baseline, 1))
+    ratios = [x / y for x, y in zip(a, b)]
+    return statistics.median(a), statistics.median(b), statistics.median(ratios)
+
+
 COLD_SCRIPT = """
 import json, warnings
 warnings.filterwarnings("ignore")
@@ -85,39 +96,46 @@ def main() -> None:
     run_compiled = lambda: sb.simulate(sys_, HORIZON, x0,  # noqa: E731
                                        engine="compiled")
     run_compiled()
-    t_compiled = median_time(run_compiled, args.repeats)
 
-    # (a) python-control defaults on the plain interconnect
+    # (a) python-control defaults on the plain interconnect; each python
+    # run is paired with the median of `repeats` compiled runs next to it.
     run_python = lambda: ct.input_output_response(  # noqa: E731
         sys_, T, 0.0, x0, return_states=True)
-    t_python = median_time(run_python, args.python_repeats)
+    pairs = [(median_time(run_python, 1),
+              median_time(run_compiled, args.repeats))
+             for _ in range(args.python_repeats)]
+    t_python = statistics.median(p for p, _ in pairs)
+    t_compiled = statistics.median(c for _, c in pairs)
+    ratio_a = statistics.median(p / c for p, c in pairs)
     print(f"(a) compiled engine (defaults: RK4, dt 1 ms)   {t_compiled*1e3:9.1f} ms")
     print(f"    ct.input_output_response (defaults: RK45) {t_python*1e3:9.1f} ms")
-    print(f"    ratio python-control / compiled          {t_python/t_compiled:9.1f} x"
-          f"   (target >= 300 x)\n")
+    print(f"    ratio python-control / compiled          {ratio_a:9.1f} x"
+          f"   (target >= 300 x; median of interleaved pairs)\n")
 
     # (b) hand-fused kernel
     nsteps = int(round(HORIZON / 1e-3))
     fused_fig3.run(x0, fused_fig3.FIG3, 1e-3, 10)
-    t_fused = median_time(
-        lambda: fused_fig3.run(x0, fused_fig3.FIG3, 1e-3, nsteps), args.repeats)
-    X, _, _ = fused_fig3.run(x0, fused_fig3.FIG3, 1e-3, nsteps)
+    fused_fig3.run(x0, fused_fig3.FIG3, 1e-3, 10, True)
+    X, _, Y = fused_fig3.run(x0, fused_fig3.FIG3, 1e-3, nsteps, True)
     ref = compiled.run(HORIZON, x0)
     gap = np.max(np.abs(X.T - ref.states))
-    t_run = median_time(lambda: compiled.run(HORIZON, x0), args.repeats)
+    gap_y = np.max(np.abs(Y.T - ref.outputs))
+    t_run, t_fused, ratio = interleaved(
+        lambda: compiled.run(HORIZON, x0),
+        lambda: fused_fig3.run(x0, fused_fig3.FIG3, 1e-3, nsteps),
+        args.repeats)
+    _, t_fused_y, ratio_y = interleaved(
+        lambda: compiled.run(HORIZON, x0),
+        lambda: fused_fig3.run(x0, fused_fig3.FIG3, 1e-3, nsteps, True),
+        args.repeats)
     print(f"(b) hand-fused kernel (fused_fig3.py)         {t_fused*1e3:9.1f} ms"
           f"   (max state difference to the engine {gap:.1e})")
     print(f"    compiled engine, CompiledSystem.run       {t_run*1e3:9.1f} ms")
-    print(f"    ratio compiled / hand-fused              {t_run/t_fused:9.2f} x"
-          f"   (target <= 1.5 x)")
-    fused_fig3.run(x0, fused_fig3.FIG3, 1e-3, 10, True)
-    t_fused_y = median_time(lambda: fused_fig3.run(
-        x0, fused_fig3.FIG3, 1e-3, nsteps, True), args.repeats)
-    _, _, Y = fused_fig3.run(x0, fused_fig3.FIG3, 1e-3, nsteps, True)
-    gap_y = np.max(np.abs(Y.T - ref.outputs))
+    print(f"    ratio compiled / hand-fused              {ratio:9.2f} x"
+          f"   (target <= 1.5 x; median of interleaved pairs)")
     print(f"    hand-fused kernel recording the 19 outputs {t_fused_y*1e3:8.1f} ms"
           f"   (max output difference {gap_y:.1e})")
-    print(f"    ratio compiled / that kernel             {t_run/t_fused_y:9.2f} x\n")
+    print(f"    ratio compiled / that kernel             {ratio_y:9.2f} x\n")
 
     # (c) batch throughput
     rows = [{"mu": m} for m in np.linspace(0.2, 0.8, args.batch_runs)]
