@@ -20,8 +20,8 @@ import copy
 import control as ct
 import numpy as np
 
-__all__ = ["feeds_through", "evaluation_order", "ordered", "OrderedInterconnect",
-           "AlgebraicLoopError"]
+__all__ = ["feeds_through", "evaluation_order", "dependency_order", "ordered",
+           "OrderedInterconnect", "AlgebraicLoopError"]
 
 
 class AlgebraicLoopError(ValueError):
@@ -79,19 +79,58 @@ def evaluation_order(sys: ct.InterconnectedSystem) -> list[int]:
         cols = np.flatnonzero(np.any(sys.connect_map[in_slices[k]] != 0,
                                      axis=0))
         needs.append(set(owner[cols].tolist()))
+    return dependency_order(list(range(count)), dict(enumerate(needs)),
+                            [sub.name for sub in sys.syslist], sys.name)
+
+
+def dependency_order(nodes: list[int], needs: dict, names, system: str
+                     ) -> list[int]:
+    """``nodes`` ordered so that each comes after every node it ``needs``.
+
+    Parameters
+    ----------
+    nodes : list of int
+        The nodes to order.
+    needs : dict
+        Node -> set of nodes whose outputs it needs at the same instant.
+    names : sequence or mapping of str
+        Display name of each node (``names[node]``).
+    system : str
+        Name of the diagram, for the error message.
+
+    Raises
+    ------
+    AlgebraicLoopError
+        Naming only the nodes on a cycle, not those waiting behind it.
+    """
     order, done = [], set()
-    while len(order) < count:
-        ready = [k for k in range(count)
-                 if k not in done and needs[k] <= done]
+    while len(order) < len(nodes):
+        ready = [k for k in nodes if k not in done and needs[k] <= done]
         if not ready:
-            stuck = [sys.syslist[k].name for k in range(count) if k not in done]
+            stuck = [k for k in nodes if k not in done]
+            cyclic = [names[k] for k in _on_cycle(stuck, needs)]
             raise AlgebraicLoopError(
-                f"algebraic loop among feed-through blocks {stuck} of "
-                f"{sys.name!r}: each needs another's output at the same "
-                f"instant")
+                f"algebraic loop among feed-through blocks {cyclic} of "
+                f"{system!r}: each needs another's output at the same "
+                f"instant, so no evaluation order exists")
         order += ready
         done |= set(ready)
     return order
+
+
+def _on_cycle(nodes: list[int], needs: dict) -> list[int]:
+    """The nodes among ``nodes`` that reach themselves through ``needs``."""
+    def reaches(start, goal):
+        seen, stack = set(), list(needs[start] & set(nodes))
+        while stack:
+            k = stack.pop()
+            if k == goal:
+                return True
+            if k not in seen:
+                seen.add(k)
+                stack += list(needs[k] & set(nodes))
+        return False
+    return [k for k in nodes if reaches(k, k)] or nodes
 
 
 class OrderedInterconnect(ct.InterconnectedSystem):

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import control as ct
 import numpy as np
 
-from ..diagram import AlgebraicLoopError
+from ..diagram import AlgebraicLoopError, dependency_order
 
 __all__ = ["Leaf", "Graph", "analyse", "UnsupportedBlockError",
            "AlgebraicLoopError"]
@@ -241,32 +241,6 @@ def _order(graph: Graph) -> list[int]:
     through = [k for k, leaf in enumerate(graph.leaves) if leaf.feedthrough]
     needs = {k: set(graph.sources(graph.leaves[k])) & set(through)
              for k in through}
-    order, done = [], set()
-    while len(order) < len(through):
-        ready = [k for k in through if k not in done and needs[k] <= done]
-        if not ready:
-            stuck = [k for k in through if k not in done]
-            # Report only the blocks on a cycle, not those waiting behind it.
-            cyclic = _on_cycle(stuck, needs)
-            names = [graph.leaves[k].path for k in cyclic]
-            raise AlgebraicLoopError(
-                f"algebraic loop among feed-through blocks {names} of "
-                f"{graph.system.name!r}: each needs another's output at the "
-                f"same instant, so no evaluation order exists")
-        order += ready
-        done |= set(ready)
-    return order
-
-
-def _on_cycle(nodes: list[int], needs: dict) -> list[int]:
-    def reaches(start, goal):
-        seen, stack = set(), list(needs[start] & set(nodes))
-        while stack:
-            k = stack.pop()
-            if k == goal:
-                return True
-            if k not in seen:
-                seen.add(k)
-                stack += list(needs[k] & set(nodes))
-        return False
-    return [k for k in nodes if reaches(k, k)] or nodes
+    return dependency_order(through, needs,
+                            {k: leaf.path for k, leaf in
+                             enumerate(graph.leaves)}, graph.system.name)
