@@ -51,7 +51,7 @@ def switch(y, kind, eta, phi):
     ----------
     y : ndarray
         Argument.
-    kind : int
+    kind : int or str
         ``SIGN``: sign(y) with sign(0) = 0; ``TANH``: tanh(eta * y);
         ``SATURATION``: clip(y / phi, -1, 1) (boundary layer of width phi).
     eta : float
@@ -64,11 +64,9 @@ def switch(y, kind, eta, phi):
     ndarray
         Values in [-1, 1].
     """
-    if kind == SIGN:
-        return np.sign(y)
-    if kind == TANH:
-        return np.tanh(eta * y)
-    return np.minimum(np.maximum(y / phi, -1.0), 1.0)
+    # One definition: the scalar form the block kernels use.
+    return np.vectorize(switch_value, otypes=[float])(
+        np.asarray(y, dtype=float), kind_code(kind), eta, phi)
 
 
 def sign_value(v):
