@@ -18,7 +18,12 @@ them into one numba kernel (measured on the Fig. 3 loop):
   (dimension, switching kind, law, obstacle count), which numba folds into
   constants; ``config`` still records that structure in ``p``;
 * helpers they call take scalars, not arrays (an array argument costs more
-  than the arithmetic).
+  than the arithmetic);
+* they read ``p`` by integer index only (``p[j]``: no slices, no array
+  operations): the compiled engine hands it to them as a tuple, whose
+  entries the optimiser knows no store can change, so an expression of
+  them is computed once per evaluation, not reloaded and recomputed after
+  every write (1.3x on the Fig. 3 loop).
 
 From that definition come
 

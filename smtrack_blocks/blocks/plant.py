@@ -26,10 +26,15 @@ def plant_kernels(n):
     """``(update, output)``; ``p = [n, mass (n), damping (n), a (n), w (n),
     phi (n)]``.  n is fixed in the closures."""
     def plant_update(t, x, u, p, dx):
+        shape = 0.0
         for i in range(n):
             v = x[n + i]
-            force = disturbance(t, p[1 + 2 * n + i], p[1 + 3 * n + i],
-                                p[1 + 4 * n + i])
+            w, phi = p[1 + 3 * n + i], p[1 + 4 * n + i]
+            # The paper's disturbance is one sinusoid on every axis: its sine
+            # is computed once (the sines are most of a step's cost).
+            if i == 0 or w != p[3 * n + i] or phi != p[4 * n + i]:
+                shape = disturbance(t, 1.0, w, phi)
+            force = p[1 + 2 * n + i] * shape
             dx[i] = v
             dx[n + i] = (u[i] - p[1 + n + i] * v - force) / p[1 + i]
 

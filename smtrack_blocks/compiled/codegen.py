@@ -147,6 +147,8 @@ def generate(graph: Graph, param_sizes: list[int | None]) -> Generated:
             else:
                 lines.append(call(k, leaf, "update",
                                   f"dx[{_sl(leaf.state_offset, leaf.nstates)}]"))
+        if all(line.lstrip().startswith("#") for line in lines):
+            lines.append("    pass")      # e.g. _eval_dx of a static diagram
         return lines
 
     everything = set(range(len(graph.leaves)))
@@ -169,6 +171,12 @@ def generate(graph: Graph, param_sizes: list[int | None]) -> Generated:
         out_lines.append(f"    yo[{i}] = "
                          f"{_linear((graph.P[i, c], f'Y[{c}]') for c in cols)}")
 
+    # The packed parameters reach the kernels as a tuple, built once per
+    # run: its entries are values, not memory, so the optimiser knows that no
+    # store into Y, U or dx changes them and computes an expression of them
+    # once (e.g. the sine a target's output and update share).  With an
+    # array it must reload after every store and repeat the sine.
+    entries = "".join(f"P[{i}], " for i in range(start))
     nY = sum(leaf.noutputs for leaf in graph.leaves)
     nU = sum(leaf.ninputs for leaf in graph.leaves)
     header = [
@@ -184,11 +192,18 @@ def generate(graph: Graph, param_sizes: list[int | None]) -> Generated:
         "",
         "",
         '@njit(cache=True, error_model="numpy")',
+        "def _param_tuple(P):",
+        f"    return ({entries})",
+        "",
+        "",
+        # Inlined into the integrators, so that the stage evaluations of one
+        # step share what they can (the stage times t + h/2 repeat).
+        '@njit(cache=True, error_model="numpy", forceinline=True)',
         "def _eval(t, x, P, Y, U, dx):",
         *full_body,
         "",
         "",
-        '@njit(cache=True, error_model="numpy")',
+        '@njit(cache=True, error_model="numpy", forceinline=True)',
         "def _eval_dx(t, x, P, Y, U, dx):",
         *dx_body,
         "",

@@ -13,7 +13,7 @@ import numpy as np
 from . import integrators
 from .cache import load_kernel
 from .codegen import generate
-from .graph import Graph, analyse
+from .graph import Graph, UnsupportedBlockError, analyse
 
 __all__ = ["compile", "CompiledSystem", "simulate_compiled", "resolve_method"]
 
@@ -300,13 +300,40 @@ def _tolerances(rtol, atol, max_step):
     return float(rtol), float(atol), float(max_step)
 
 
+class _IndexOnlyParams:
+    """``p`` as the fused kernel hands it to a block: a tuple, read by
+    integer index only (see :mod:`smtrack_blocks.contract`)."""
+
+    def __init__(self, values: np.ndarray, where: str):
+        self._values, self._where = values, where
+
+    def __len__(self):
+        return len(self._values)
+
+    def __getitem__(self, index):
+        if isinstance(index, (int, np.integer)) and not isinstance(index, bool):
+            return self._values[index]
+        raise self._refuse(f"p[{index!r}]")
+
+    def __array__(self, *args, **kwargs):
+        raise self._refuse("an array operation on p")
+
+    def _refuse(self, what: str) -> UnsupportedBlockError:
+        return UnsupportedBlockError(
+            f"{self._where} uses {what}; the compiled engine passes p to "
+            f"kernels as a tuple, read by integer index only (p[j]). Index "
+            f"p element by element, or run this diagram with "
+            f"engine='python-control'")
+
+
 def _check_kernels(graph: Graph) -> None:
-    """Call every block's plain functions once: wrong lengths fail here."""
+    """Call every block's plain functions once: wrong lengths and
+    parameters read other than by index fail here, by name."""
     for leaf in graph.leaves:
         if leaf.kind != "block":
             continue
         d = leaf.definition
-        p = d.pack(leaf.merged_params({}), owner=leaf.system.name)
+        packed = d.pack(leaf.merged_params({}), owner=leaf.system.name)
         x, u = np.zeros(leaf.nstates), np.zeros(leaf.ninputs)
         with np.errstate(all="ignore"):
             checks = [("output", d.output, leaf.noutputs)]
@@ -319,6 +346,7 @@ def _check_kernels(graph: Graph) -> None:
                 # A kernel that leaves an entry unwritten is caught here,
                 # not as garbage in the fused kernel.
                 out = np.full(size, np.inf)
+                p = _IndexOnlyParams(packed, f"block {leaf.path!r}: {what}()")
                 func(0.0, x, u, p, out)
                 if np.isinf(out).any():
                     raise ValueError(

@@ -57,8 +57,9 @@ _STAGES = {
 
 _FIXED = '''
 @njit(cache=True, error_model="numpy")
-def _fixed_NAME(T0, hnom, tend, nsteps, rec, x0, P, store, Xo, Yo, metric,
-                acc, Tgrid, mi, mf):
+def _fixed_NAME(T0, hnom, tend, nsteps, rec, x0, params, store, Xo, Yo,
+                metric, acc, Tgrid, mi, mf):
+    P = _param_tuple(params)
     nx = x0.shape[0]
     x = x0.copy()
     xs = np.empty(nx)
@@ -143,8 +144,9 @@ def _rms(v):
 
 
 @njit(cache=True, error_model="numpy")
-def _dopri5(Tgrid, x0, P, rtol, atol, max_step, store, Xo, Yo, metric, acc,
-            mi, mf):
+def _dopri5(Tgrid, x0, params, rtol, atol, max_step, store, Xo, Yo, metric,
+            acc, mi, mf):
+    P = _param_tuple(params)
     nx = x0.shape[0]
     nT = Tgrid.shape[0]
     t = Tgrid[0]

@@ -51,6 +51,61 @@ def test_python_callable_target_refused():
         compile(sb.kinematic_loop(target=target, beta=2.0))
 
 
+def _gain_block(output, name):
+    from smtrack_blocks.contract import BlockDefinition, BlockSystem, ParamSpec
+
+    definition = BlockDefinition(
+        kind="scaled", update=None, output=output, inputs=("u[0]", "u[1]"),
+        outputs=("y[0]", "y[1]"), states=(),
+        params=(ParamSpec("scale", (2,), 2.0),), feedthrough=True)
+    return BlockSystem(definition, name=name)
+
+
+def test_kernel_slicing_params_refused_by_name():
+    def sliced(t, x, u, p, y):
+        y[:] = p[0:2] * u
+
+    sys = _gain_block(sliced, "sliced")
+    with pytest.raises(UnsupportedBlockError,
+                       match=r"'sliced': output\(\) uses p\[slice\(0, 2.*"
+                             r"integer index.*python-control"):
+        compile(sys)
+    # The python-control face runs it.
+    resp = sb.simulate(sys, [0.0, 1.0], inputs=np.ones((2, 2)),
+                       engine="python-control")
+    assert np.allclose(resp.outputs, 2.0)
+
+
+def test_kernel_with_array_operation_on_params_refused():
+    def summed(t, x, u, p, y):
+        y[0] = np.sum(p) * u[0]
+        y[1] = u[1]
+
+    with pytest.raises(UnsupportedBlockError, match=r"array operation on p"):
+        compile(_gain_block(summed, "summed"))
+
+
+def test_kernel_indexing_params_runs():
+    def indexed(t, x, u, p, y):
+        for i in range(2):
+            y[i] = p[i] * u[i]
+
+    # A static diagram (no states): its external inputs are held at zero.
+    resp = compile(_gain_block(indexed, "alone")).run([0.0, 0.5, 1.0])
+    assert resp.outputs.shape == (2, 3) and np.all(resp.outputs == 0.0)
+    # Fed by a target moving at [1, -3]: y = p * xt exactly.
+    target = sb.constant_velocity_target([1.0, -3.0])
+    sys = ct.interconnect(
+        [target, _gain_block(indexed, "indexed")],
+        connections=[["indexed.u[0]", "target.xt[0]"],
+                     ["indexed.u[1]", "target.xt[1]"]],
+        inplist=[], outlist=["indexed.y[0]", "indexed.y[1]"], name="scaled")
+    T = np.linspace(0.0, 1.0, 11)
+    resp = compile(sys).run(T, [0.5, 0.0], params={"scale": [2.0, 5.0]})
+    assert np.allclose(resp.outputs[0], 2.0 * (0.5 + T), atol=1e-12)
+    assert np.allclose(resp.outputs[1], 5.0 * (-3.0 * T), atol=1e-12)
+
+
 def test_discrete_time_refused():
     d = ct.ss([[0.5]], [[1.0]], [[1.0]], [[0.0]], dt=0.1, name="disc")
     with pytest.raises(UnsupportedBlockError, match=r"'disc'.*discrete"):
