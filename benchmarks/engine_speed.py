@@ -3,11 +3,15 @@
 (a) compiled engine at its defaults (RK4, 1 ms) vs
     ``ct.input_output_response`` with python-control's defaults (RK45) on
     the same plain ``ct.interconnect`` diagram, Fig. 3 loop, 60 s;
-(b) compiled engine vs the hand-fused kernel of ``fused_fig3.py``;
-(c) batch runs per second of the Fig. 3 loop (60 s, 1 ms RK4) on all cores;
+(b) compiled engine vs the hand-fused kernel of ``fused_fig3.py`` recording
+    what the engine returns (states and the 19 outputs), and states only;
+(c) batch runs per second of the Fig. 3 loop (60 s, 1 ms RK4) on all cores,
+    beside the hand-fused kernel's batch and the cost of the step's sines
+    and tanh alone (what bounds any scalar kernel);
 (d) compile latency: cold (empty cache) vs warm (second process).
 
-Run: ``python benchmarks/engine_speed.py [--quick]``.
+Run: ``python benchmarks/engine_speed.py [--repeats 15] [--python-repeats 3]
+[--batch-runs 64]``.
 """
 
 from __future__ import annotations
@@ -112,7 +116,9 @@ def main() -> None:
     print(f"    ratio python-control / compiled          {ratio_a:9.1f} x"
           f"   (target >= 300 x; median of interleaved pairs)\n")
 
-    # (b) hand-fused kernel
+    # (b) hand-fused kernel.  The engine's run returns states and all 19
+    # outputs at every step (a TimeResponseData), so the like-for-like
+    # baseline records them too; the states-only kernel is shown beside it.
     nsteps = int(round(HORIZON / 1e-3))
     fused_fig3.run(x0, fused_fig3.FIG3, 1e-3, 10)
     fused_fig3.run(x0, fused_fig3.FIG3, 1e-3, 10, True)
@@ -120,30 +126,46 @@ def main() -> None:
     ref = compiled.run(HORIZON, x0)
     gap = np.max(np.abs(X.T - ref.states))
     gap_y = np.max(np.abs(Y.T - ref.outputs))
-    t_run, t_fused, ratio = interleaved(
-        lambda: compiled.run(HORIZON, x0),
-        lambda: fused_fig3.run(x0, fused_fig3.FIG3, 1e-3, nsteps),
-        args.repeats)
-    _, t_fused_y, ratio_y = interleaved(
+    t_run, t_fused_y, ratio_y = interleaved(
         lambda: compiled.run(HORIZON, x0),
         lambda: fused_fig3.run(x0, fused_fig3.FIG3, 1e-3, nsteps, True),
         args.repeats)
-    print(f"(b) hand-fused kernel (fused_fig3.py)         {t_fused*1e3:9.1f} ms"
-          f"   (max state difference to the engine {gap:.1e})")
-    print(f"    compiled engine, CompiledSystem.run       {t_run*1e3:9.1f} ms")
-    print(f"    ratio compiled / hand-fused              {ratio:9.2f} x"
+    _, t_fused, ratio = interleaved(
+        lambda: compiled.run(HORIZON, x0),
+        lambda: fused_fig3.run(x0, fused_fig3.FIG3, 1e-3, nsteps),
+        args.repeats)
+    print(f"(b) hand-fused kernel recording states and the 19 outputs "
+          f"(fused_fig3.py) {t_fused_y*1e3:6.1f} ms")
+    print(f"    compiled engine, CompiledSystem.run       {t_run*1e3:9.1f} ms"
+          f"   (max difference: states {gap:.1e}, outputs {gap_y:.1e})")
+    print(f"    ratio compiled / hand-fused              {ratio_y:9.2f} x"
           f"   (target <= 1.5 x; median of interleaved pairs)")
-    print(f"    hand-fused kernel recording the 19 outputs {t_fused_y*1e3:8.1f} ms"
-          f"   (max output difference {gap_y:.1e})")
-    print(f"    ratio compiled / that kernel             {ratio_y:9.2f} x\n")
+    print(f"    hand-fused kernel recording states only   {t_fused*1e3:9.1f} ms")
+    print(f"    ratio compiled / that kernel             {ratio:9.2f} x\n")
 
-    # (c) batch throughput
+    # (c) batch throughput, its ceiling (the hand-fused kernel on all cores
+    # recording nothing but the final state) and the floor under any scalar
+    # kernel (the step's sines and tanh alone).
     rows = [{"mu": m} for m in np.linspace(0.2, 0.8, args.batch_runs)]
     simulate_batch(compiled, rows[:2], x0, horizon=1.0, progress=False)
-    t_batch = median_time(lambda: simulate_batch(
-        compiled, rows, x0, horizon=HORIZON, progress=False), 2)
-    print(f"(c) batch of {len(rows)} runs (60 s, RK4 1 ms)           "
-          f"{t_batch:9.2f} s = {len(rows)/t_batch:7.1f} runs/s   (target >= 300/s)")
+    X0 = np.tile(x0, (len(rows), 1))
+    fused_fig3.batch_final_states(X0[:2], fused_fig3.FIG3, 1e-3, 10)
+    t_batch, t_ceiling, _ = interleaved(
+        lambda: simulate_batch(compiled, rows, x0, horizon=HORIZON,
+                               progress=False),
+        lambda: fused_fig3.batch_final_states(X0, fused_fig3.FIG3, 1e-3,
+                                              nsteps),
+        max(2, args.repeats // 3))
+    print(f"(c) batch of {len(rows)} runs (60 s, RK4 1 ms), metrics per run "
+          f"{t_batch:6.2f} s = {len(rows)/t_batch:7.1f} runs/s   "
+          f"(target >= 300/s)")
+    print(f"    ceiling: hand-fused kernel, prange, final state only "
+          f"{t_ceiling:5.2f} s = {len(rows)/t_ceiling:7.1f} runs/s")
+    fused_fig3.batch_transcendentals(2, 1e-3, 10)
+    t_floor = median_time(lambda: fused_fig3.batch_transcendentals(
+        len(rows), 1e-3, nsteps), max(2, args.repeats // 3))
+    print(f"    floor: the 9 sines and 8 tanh of each step alone, prange "
+          f"{t_floor:5.2f} s = {len(rows)/t_floor:7.1f} runs/s")
     print(f"    single-run rate x threads                 "
           f"{numba.get_num_threads()/t_run:9.1f} runs/s\n")
 

@@ -60,8 +60,10 @@ _FIXED = '''
 def _fixed_NAME(T0, hnom, tend, nsteps, rec, x0, params, store, Xo, Yo,
                 metric, acc, Tgrid, mi, mf):
     P = _param_tuple(params)
-    nx = x0.shape[0]
-    x = x0.copy()
+    # Sizes as constants, so that the blocks' views of x fold away.
+    nx = NX
+    x = np.empty(NX)
+    x[:] = x0
     xs = np.empty(nx)
     k1 = np.empty(nx)
     k2 = np.empty(nx)
@@ -147,11 +149,12 @@ def _rms(v):
 def _dopri5(Tgrid, x0, params, rtol, atol, max_step, store, Xo, Yo, metric,
             acc, mi, mf):
     P = _param_tuple(params)
-    nx = x0.shape[0]
+    nx = NX
     nT = Tgrid.shape[0]
     t = Tgrid[0]
     tend = Tgrid[nT - 1]
-    x = x0.copy()
+    x = np.empty(NX)
+    x[:] = x0
     xn = np.empty(nx)
     xs = np.empty(nx)
     sc = np.empty(nx)
