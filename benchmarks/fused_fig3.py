@@ -65,6 +65,25 @@ def stage(t, x, c, dx, y, record):
         y[18] = u0
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def finish_rk4_step(t, x, c, h, xs, k1, k2, k3, k4, y):
+    """Stages 2-4 of the RK4 step from (t, x) whose first stage is k1;
+    advances x in place."""
+    nx = x.shape[0]
+    for i in range(nx):
+        xs[i] = x[i] + 0.5 * h * k1[i]
+    stage(t + 0.5 * h, xs, c, k2, y, False)
+    for i in range(nx):
+        xs[i] = x[i] + 0.5 * h * k2[i]
+    stage(t + 0.5 * h, xs, c, k3, y, False)
+    for i in range(nx):
+        xs[i] = x[i] + h * k3[i]
+    stage(t + h, xs, c, k4, y, False)
+    for i in range(nx):
+        x[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i]
+                                  + k4[i])
+
+
 @njit(cache=True, error_model="numpy")
 def run(x0, c, h, nsteps, with_outputs=False):
     """RK4 with step h: states (nsteps+1, 8) and distance at every step, and,
@@ -92,18 +111,7 @@ def run(x0, c, h, nsteps, with_outputs=False):
             D[k] = np.sqrt((x[2] - x[0]) ** 2 + (x[3] - x[1]) ** 2)
         if k == nsteps:
             break
-        for i in range(nx):
-            xs[i] = x[i] + 0.5 * h * k1[i]
-        stage(t + 0.5 * h, xs, c, k2, y, False)
-        for i in range(nx):
-            xs[i] = x[i] + 0.5 * h * k2[i]
-        stage(t + 0.5 * h, xs, c, k3, y, False)
-        for i in range(nx):
-            xs[i] = x[i] + h * k3[i]
-        stage(t + h, xs, c, k4, y, False)
-        for i in range(nx):
-            x[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i]
-                                      + k4[i])
+        finish_rk4_step(t, x, c, h, xs, k1, k2, k3, k4, y)
         t = (k + 1) * h
     return X, D, Y
 
@@ -125,18 +133,7 @@ def batch_final_states(X0, c, h, nsteps):
         for k in range(nsteps):
             t = k * h
             stage(t, x, c, k1, y, False)
-            for i in range(nx):
-                xs[i] = x[i] + 0.5 * h * k1[i]
-            stage(t + 0.5 * h, xs, c, k2, y, False)
-            for i in range(nx):
-                xs[i] = x[i] + 0.5 * h * k2[i]
-            stage(t + 0.5 * h, xs, c, k3, y, False)
-            for i in range(nx):
-                xs[i] = x[i] + h * k3[i]
-            stage(t + h, xs, c, k4, y, False)
-            for i in range(nx):
-                x[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i]
-                                          + k4[i])
+            finish_rk4_step(t, x, c, h, xs, k1, k2, k3, k4, y)
         out[r] = x
     return out
 
