@@ -23,7 +23,8 @@ them into one numba kernel (measured on the Fig. 3 loop):
   operations): the compiled engine hands it to them as a tuple, whose
   entries the optimiser knows no store can change, so an expression of
   them is computed once per evaluation, not reloaded and recomputed after
-  every write (1.3x on the Fig. 3 loop).
+  every write (with the stage evaluations inlined into the step, the Fig. 3
+  loop runs 1.4x faster than with an array).
 
 From that definition come
 

@@ -7,7 +7,9 @@ to the leaves a state derivative depends on (for the inner stages of a
 step), by calling the blocks' own kernel
 functions (one definition, see :mod:`smtrack_blocks.contract`) and inline
 arithmetic for LTI leaves; ``_outputs(Y, yo)`` maps ``Y`` to the diagram
-outputs.  The integrators of :mod:`.integrators` and the metric
+outputs.  ``P`` is the tuple ``_param_tuple`` builds from the packed
+parameters once per run, and both evaluations are inlined into the
+integrators.  The integrators of :mod:`.integrators` and the metric
 accumulators of :mod:`.metrics_kernel` are appended, so that one file holds
 everything numba caches.
 """
