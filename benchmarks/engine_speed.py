@@ -161,11 +161,15 @@ def main() -> None:
           f"(target >= 300/s)")
     print(f"    ceiling: hand-fused kernel, prange, final state only "
           f"{t_ceiling:5.2f} s = {len(rows)/t_ceiling:7.1f} runs/s")
-    fused_fig3.batch_transcendentals(2, 1e-3, 10)
-    t_floor = median_time(lambda: fused_fig3.batch_transcendentals(
-        len(rows), 1e-3, nsteps), max(2, args.repeats // 3))
+    floors = []
+    for with_sines in (True, False):
+        fused_fig3.batch_transcendentals(2, 1e-3, 10, with_sines)
+        floors.append(median_time(lambda: fused_fig3.batch_transcendentals(
+            len(rows), 1e-3, nsteps, with_sines), max(2, args.repeats // 3)))
     print(f"    floor: the 9 sines and 8 tanh of each step alone, prange "
-          f"{t_floor:5.2f} s = {len(rows)/t_floor:7.1f} runs/s")
+          f"{floors[0]:5.2f} s = {len(rows)/floors[0]:7.1f} runs/s")
+    print(f"    floor: the 8 tanh of each step alone, prange          "
+          f"{floors[1]:5.2f} s = {len(rows)/floors[1]:7.1f} runs/s")
     print(f"    single-run rate x threads                 "
           f"{numba.get_num_threads()/t_run:9.1f} runs/s\n")
 

@@ -139,19 +139,23 @@ def batch_final_states(X0, c, h, nsteps):
 
 
 @njit(cache=True, error_model="numpy", parallel=True)
-def batch_transcendentals(R, h, nsteps):
+def batch_transcendentals(R, h, nsteps, with_sines=True):
     """The floor under any scalar kernel of this loop: per RK4 step, only
-    the sines of its three distinct stage times (target and disturbance)
-    and the two tanh of each of its four stages, for ``R`` runs in
-    parallel.  Returns a checksum so that nothing is optimised away."""
+    the sines of its three distinct stage times (target and disturbance;
+    left out with ``with_sines=False``, as a kernel that advanced them by
+    recurrence could) and the two tanh of each of its four stages, for
+    ``R`` runs in parallel.  Returns a checksum so that nothing is
+    optimised away."""
     out = np.empty(R)
     for r in prange(R):
         acc = 0.0
         s = 0.1 * r
         for k in range(nsteps):
             t = k * h
-            for tau in (t, t + 0.5 * h, t + h):
-                acc += np.sin(2.0 * tau) + np.sin(0.5 * tau) + np.sin(0.2 * tau)
+            if with_sines:
+                for tau in (t, t + 0.5 * h, t + h):
+                    acc += (np.sin(2.0 * tau) + np.sin(0.5 * tau)
+                            + np.sin(0.2 * tau))
             for j in range(8):
                 acc += np.tanh(s + 1e-3 * t + 0.1 * j)
         out[r] = acc
