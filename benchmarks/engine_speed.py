@@ -143,14 +143,14 @@ def main() -> None:
     print(f"    hand-fused kernel recording states only   {t_fused*1e3:9.1f} ms")
     print(f"    ratio compiled / that kernel             {ratio:9.2f} x\n")
 
-    # (c) batch throughput, its ceiling (the hand-fused kernel on all cores
-    # recording nothing but the final state) and the floor under any scalar
-    # kernel (the step's sines and tanh alone).
+    # (c) batch throughput, beside the hand-fused kernel on all cores
+    # recording nothing but the final state, and the rate of the step's
+    # sines and tanh alone (an upper bound for any kernel calling them).
     rows = [{"mu": m} for m in np.linspace(0.2, 0.8, args.batch_runs)]
     simulate_batch(compiled, rows[:2], x0, horizon=1.0, progress=False)
     X0 = np.tile(x0, (len(rows), 1))
     fused_fig3.batch_final_states(X0[:2], fused_fig3.FIG3, 1e-3, 10)
-    t_batch, t_ceiling, _ = interleaved(
+    t_batch, t_fused_batch, _ = interleaved(
         lambda: simulate_batch(compiled, rows, x0, horizon=HORIZON,
                                progress=False),
         lambda: fused_fig3.batch_final_states(X0, fused_fig3.FIG3, 1e-3,
@@ -159,17 +159,17 @@ def main() -> None:
     print(f"(c) batch of {len(rows)} runs (60 s, RK4 1 ms), metrics per run "
           f"{t_batch:6.2f} s = {len(rows)/t_batch:7.1f} runs/s   "
           f"(target >= 300/s)")
-    print(f"    ceiling: hand-fused kernel, prange, final state only "
-          f"{t_ceiling:5.2f} s = {len(rows)/t_ceiling:7.1f} runs/s")
-    floors = []
+    print(f"    hand-fused kernel, prange, final state only         "
+          f"{t_fused_batch:5.2f} s = {len(rows)/t_fused_batch:7.1f} runs/s")
+    t_bounds = []
     for with_sines in (True, False):
         fused_fig3.batch_transcendentals(2, 1e-3, 10, with_sines)
-        floors.append(median_time(lambda: fused_fig3.batch_transcendentals(
+        t_bounds.append(median_time(lambda: fused_fig3.batch_transcendentals(
             len(rows), 1e-3, nsteps, with_sines), max(2, args.repeats // 3)))
-    print(f"    floor: the 9 sines and 8 tanh of each step alone, prange "
-          f"{floors[0]:5.2f} s = {len(rows)/floors[0]:7.1f} runs/s")
-    print(f"    floor: the 8 tanh of each step alone, prange          "
-          f"{floors[1]:5.2f} s = {len(rows)/floors[1]:7.1f} runs/s")
+    print(f"    bound: the 9 sines and 8 tanh of each step alone, prange "
+          f"{t_bounds[0]:5.2f} s = {len(rows)/t_bounds[0]:7.1f} runs/s")
+    print(f"    bound: the 8 tanh of each step alone, prange          "
+          f"{t_bounds[1]:5.2f} s = {len(rows)/t_bounds[1]:7.1f} runs/s")
     print(f"    single-run rate x threads                 "
           f"{numba.get_num_threads()/t_run:9.1f} runs/s\n")
 

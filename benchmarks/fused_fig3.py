@@ -7,8 +7,8 @@ law (14) with u0 from (13) and the conservative gain rule, tanh(eta s).
 Fixed-step RK4 (``run``); records the states and the distance at every
 step and, on request, the loop's 19 outputs computed with the step's first
 stage, as the engine does.  ``batch_final_states`` runs many in parallel
-(the ceiling of a batch), ``batch_transcendentals`` only the sines and tanh
-a step needs (the floor under any scalar kernel).  State order as in
+(the best a batch can do), ``batch_transcendentals`` only the sines and
+tanh a step needs (an upper bound on the rate of any kernel calling them).  State order as in
 ``loops.dynamic_loop``: ``xt[0:2], xp[0:2], vp[0:2], z[0:2]``.
 """
 
@@ -118,7 +118,7 @@ def run(x0, c, h, nsteps, with_outputs=False):
 
 @njit(cache=True, error_model="numpy", parallel=True)
 def batch_final_states(X0, c, h, nsteps):
-    """The ceiling of a batch: RK4 runs from the rows of ``X0`` in
+    """The best a batch can do: RK4 runs from the rows of ``X0`` in
     parallel (prange), recording nothing but each run's final state."""
     R, nx = X0.shape
     out = np.empty((R, nx))
@@ -140,7 +140,8 @@ def batch_final_states(X0, c, h, nsteps):
 
 @njit(cache=True, error_model="numpy", parallel=True)
 def batch_transcendentals(R, h, nsteps, with_sines=True):
-    """The floor under any scalar kernel of this loop: per RK4 step, only
+    """What bounds the rate of any kernel of this loop that calls the scalar
+    ``sin`` and ``tanh``: per RK4 step, only
     the sines of its three distinct stage times (target and disturbance;
     left out with ``with_sines=False``, as a kernel that advanced them by
     recurrence could) and the two tanh of each of its four stages, for
