@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 import warnings
+from collections import OrderedDict
 from pathlib import Path
 from typing import Mapping
 
@@ -354,7 +355,11 @@ def _check_kernels(graph: Graph) -> None:
                         f"{size} values into its output buffer")
 
 
-_COMPILED: "dict[int, tuple[object, CompiledSystem]]" = {}
+# The systems simulate() compiled most recently, by id (each entry holds its
+# system, so an id is not reused while cached).  Bounded: a session that
+# builds many systems does not keep them all alive.
+_COMPILED: "OrderedDict[int, tuple[object, CompiledSystem]]" = OrderedDict()
+_COMPILED_MAX = 32
 
 
 def compile(system) -> CompiledSystem:  # noqa: A001 - the public name
@@ -408,9 +413,12 @@ def compiled_for(system) -> CompiledSystem:
     """:func:`compile` once per system object (reused by simulate)."""
     hit = _COMPILED.get(id(system))
     if hit is not None and hit[0] is system:
+        _COMPILED.move_to_end(id(system))
         return hit[1]
     compiled = compile(system)
     _COMPILED[id(system)] = (system, compiled)
+    while len(_COMPILED) > _COMPILED_MAX:
+        _COMPILED.popitem(last=False)
     return compiled
 
 

@@ -46,3 +46,27 @@ def test_second_process_loads_from_cache(tmp_path):
     assert second["log"]["_fixed_rk4"]["cache_misses"] == 0
     assert second["y"] == first["y"]
     assert second["path"] == first["path"]
+
+
+def test_simulate_reuses_compiled_systems_and_releases_old_ones():
+    import gc
+    import weakref
+
+    import control as ct
+
+    from smtrack_blocks.compiled import engine
+
+    def lag():
+        # Same structure and name each time: one kernel, loaded once.
+        return ct.ss([[-1.0]], [[1.0]], [[1.0]], [[0.0]], name="lag")
+
+    first = lag()
+    compiled = engine.compiled_for(first)
+    assert engine.compiled_for(first) is compiled
+    alive = weakref.ref(first)
+    del first, compiled
+    for _ in range(engine._COMPILED_MAX):
+        engine.compiled_for(lag())
+    gc.collect()
+    assert alive() is None
+    assert len(engine._COMPILED) == engine._COMPILED_MAX
