@@ -65,21 +65,29 @@ int main(int argc, char **argv)
 """
 
 
-@pytest.mark.skipif(shutil.which("gcc") is None and shutil.which("cc") is None,
-                    reason="needs a C compiler")
-def test_c_program_steps_the_binary(fmus, tmp_path, analytic):
+@pytest.fixture
+def driver(fmus, tmp_path):
+    """The FMI 2 binary unpacked, and PROGRAM compiled against fmpy's
+    headers: (program, shared library)."""
+    cc = shutil.which("cc") or shutil.which("gcc")
+    if cc is None:
+        pytest.skip("needs a C compiler")
     with zipfile.ZipFile(fmus[2]) as archive:
         archive.extractall(tmp_path / "fmu")
     so = tmp_path / "fmu" / "binaries" / fmpy.platform / "smtrack_plant.so"
-    md = fmpy.read_model_description(str(fmus[2]))
-    vr = {v.name: v.valueReference for v in md.modelVariables}
     source = tmp_path / "drive.c"
     source.write_text(PROGRAM)
     exe = tmp_path / "drive"
-    cc = shutil.which("cc") or shutil.which("gcc")
     include = fmpy.__file__.replace("__init__.py", "c-code")
     subprocess.run([cc, "-std=c99", "-I", include, str(source), "-o", str(exe),
                     "-ldl"], check=True, capture_output=True)
+    return exe, so
+
+
+def test_c_program_steps_the_binary(fmus, driver, analytic):
+    exe, so = driver
+    md = fmpy.read_model_description(str(fmus[2]))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
     done = subprocess.run([str(exe), str(so), md.guid, str(vr["u[0]"]),
                            str(vr["x[0]"]), str(vr["v[0]"])],
                           capture_output=True, text=True, env={}, timeout=60)
@@ -90,18 +98,9 @@ def test_c_program_steps_the_binary(fmus, tmp_path, analytic):
     assert v == pytest.approx(va[0], abs=1e-10)
 
 
-def test_c_program_sees_a_wrong_guid_refused(fmus, tmp_path):
+def test_c_program_sees_a_wrong_guid_refused(driver):
     """The same program, wrong token: instantiate returns NULL (exit 3)."""
-    with zipfile.ZipFile(fmus[2]) as archive:
-        archive.extractall(tmp_path / "fmu")
-    so = tmp_path / "fmu" / "binaries" / fmpy.platform / "smtrack_plant.so"
-    source = tmp_path / "drive.c"
-    source.write_text(PROGRAM)
-    exe = tmp_path / "drive"
-    cc = shutil.which("cc") or shutil.which("gcc")
-    include = fmpy.__file__.replace("__init__.py", "c-code")
-    subprocess.run([cc, "-std=c99", "-I", include, str(source), "-o", str(exe),
-                    "-ldl"], check=True, capture_output=True)
+    exe, so = driver
     done = subprocess.run([str(exe), str(so), "{wrong}", "9", "11", "13"],
                           capture_output=True, text=True, env={}, timeout=60)
     assert done.returncode == 3
