@@ -232,6 +232,10 @@ def simulate(system, timepts=None, initial_state=None, params=None, *,
         if initial_state is None:
             initial_state = scenario.initial_state(system)
         dt = scenario.dt if dt is None else dt
+    elif isinstance(system, ct.TransferFunction):
+        # Neither input_output_response nor an initial state can take a
+        # transfer function (it has no states): use its realization.
+        system = ct.ss(system, name=system.name)
     elif not isinstance(system, ct.InputOutputSystem):
         raise TypeError(f"parameter 'system' = {system!r} must be a "
                         f"python-control system or a Scenario")
@@ -250,6 +254,13 @@ def simulate(system, timepts=None, initial_state=None, params=None, *,
     else:
         settings.update(rtol=rtol, atol=atol, max_step=max_step)
 
+    if engine == "compiled" and np.any(np.asarray(inputs, dtype=float) != 0):
+        # The fused kernel holds external inputs at zero: refuse rather than
+        # silently simulate something else.
+        raise ValueError("parameter 'inputs' must be zero with "
+                         "engine='compiled' (the fused kernel holds external "
+                         "inputs at zero); use engine='python-control' to "
+                         "drive a system's inputs")
     start = time.perf_counter()
     if engine == "compiled":
         from .compiled import simulate_compiled

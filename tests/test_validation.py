@@ -262,6 +262,26 @@ def test_engine_method_and_system(kin):
         sb.simulate("fig1", 0.01)
 
 
+def test_compiled_engine_refuses_external_inputs():
+    lag = ct.tf([1.0], [0.5, 1.0], inputs="u", outputs="y", name="lag")
+    with pytest.raises(ValueError, match=r"'inputs' must be zero with "
+                                         r"engine='compiled'.*python-control"):
+        sb.simulate(lag, [0.0, 0.001], inputs=1.0, engine="compiled")
+    # Zero inputs (the default) run.
+    resp = sb.simulate(lag, [0.0, 0.001], inputs=0.0, engine="compiled")
+    assert np.all(resp.outputs == 0.0)
+
+
+def test_transfer_function_simulated_as_its_realization():
+    lag = ct.tf([1.0], [0.5, 1.0], inputs="u", outputs="y", name="lag")
+    T = np.linspace(0.0, 1.0, 11)
+    resp = sb.simulate(lag, T, inputs=np.ones_like(T))
+    assert resp.sysname == "lag"
+    # Unit step through 1 / (0.5 s + 1): 1 - exp(-2 t), RK4 at 1 ms.
+    np.testing.assert_allclose(resp.outputs, 1.0 - np.exp(-2.0 * T),
+                               atol=1e-9)
+
+
 # ------------------------------------------------- beta < gamma_t warnings
 
 BETA_RULE = r"beta = 1\.0 < gamma_t = (1\.9|2\.0).*beta >= gamma_t"

@@ -180,13 +180,13 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
     if kind == "dopri5":
         raise ValueError(f"parameter 'method' = {method!r}: the batch kernel "
                          f"runs fixed-step methods ('rk4', 'heun', 'euler')")
-    nx_given = None
+    runs_given = None
     if initial_states is not None and np.ndim(initial_states) == 2:
-        nx_given = np.shape(initial_states)[0]
-    rows = _rows(params, nx_given)
-    if nx_given is not None and params is not None and len(rows) != nx_given:
+        runs_given = np.shape(initial_states)[0]
+    rows = _rows(params, runs_given)
+    if runs_given is not None and params is not None and len(rows) != runs_given:
         raise ValueError(f"params has {len(rows)} rows but initial_states has "
-                         f"{nx_given}; they must match (one per run)")
+                         f"{runs_given}; they must match (one per run)")
     if not rows:
         raise ValueError("parameter 'params' is empty; give at least one run")
     nruns = len(rows)
