@@ -39,7 +39,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="simulation engine (auto: compiled if numba is "
                           "installed)")
     rep.add_argument("--no-convergence", action="store_true",
-                     help="skip the half-step runs of the convergence check")
+                     help="skip the companion runs that estimate each "
+                          "figure's error")
     rep.set_defaults(func=_reproduce)
     for module, function, extra, commands in _PLUGINS:
         try:

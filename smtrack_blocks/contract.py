@@ -24,7 +24,16 @@ them into one numba kernel (measured on the Fig. 3 loop):
   entries the optimiser knows no store can change, so an expression of
   them is computed once per evaluation, not reloaded and recomputed after
   every write (with the stage evaluations inlined into the step, the Fig. 3
-  loop runs 1.4x faster than with an array).
+  loop runs 1.4x faster than with an array);
+* a block that takes ``sign`` of an input declares it in ``switches`` and
+  calls :func:`smtrack_blocks.switching.locked_sign` with the input and its
+  *mode slot* ``p[mode_offset + j]``.  The slot is NaN (the sign is computed)
+  unless the compiled engine locks it: its adaptive methods hold every
+  switch at +1 or -1 between located zero crossings of its input, and at
+  the equivalent value while the input slides on zero (Filippov).  A fixed
+  step puts each switch on the step grid instead, a first-order error at
+  every crossing whatever the method's order; locating the crossings is
+  what makes the defaults converge (measured in ``benchmarks/convergence_map.py``).
 
 From that definition come
 
@@ -49,6 +58,7 @@ __all__ = [
     "BlockDefinition",
     "BlockSystem",
     "vector_labels",
+    "mode_offset",
     "ParameterError",
 ]
 
@@ -60,6 +70,13 @@ class ParameterError(ValueError):
 def vector_labels(base: str, n: int) -> tuple[str, ...]:
     """Indexed signal labels ``base[0] ... base[n-1]`` (``base`` if n == 0)."""
     return tuple(f"{base}[{i}]" for i in range(n))
+
+
+def mode_offset(config, params) -> int:
+    """Index in ``p`` of a block's first mode slot: after ``config`` and
+    every parameter.  Block factories compute it before building their
+    kernels, which read ``p[mode_offset + j]`` for switch ``j``."""
+    return len(config) + sum(spec.size for spec in params)
 
 
 _RULES: dict[str, tuple[Callable[[np.ndarray], bool], str]] = {
@@ -154,6 +171,12 @@ class BlockDefinition:
     check : callable, optional
         ``check(values, owner)``, given the coerced flat values, for rules that involve several parameters
         (``mass_min <= mass_max``); raises or warns.
+    switches : tuple of int
+        Inputs whose ``sign`` the kernels take (their zero crossings are
+        the block's discontinuities).  Switch ``j`` of input
+        ``switches[j]`` reads its mode from ``p[mode_offset + j]`` through
+        :func:`~smtrack_blocks.switching.locked_sign`; :meth:`pack` leaves
+        the slots NaN, which computes the sign.
     """
 
     kind: str
@@ -167,6 +190,20 @@ class BlockDefinition:
     feedthrough: bool = False
     compilable: bool = True
     check: Callable[[Mapping, str], None] | None = None
+    switches: tuple[int, ...] = ()
+
+    def __post_init__(self):
+        bad = [i for i in self.switches
+               if not (isinstance(i, int) and 0 <= i < len(self.inputs))]
+        if bad or len(set(self.switches)) != len(self.switches):
+            raise ValueError(
+                f"{self.kind}: switches = {self.switches!r} must be distinct "
+                f"input indices in 0..{len(self.inputs) - 1}")
+
+    @property
+    def mode_offset(self) -> int:
+        """Index in ``p`` of the first mode slot (see ``switches``)."""
+        return mode_offset(self.config, self.params)
 
     @property
     def param_names(self) -> tuple[str, ...]:
@@ -190,7 +227,8 @@ class BlockDefinition:
         """Pack ``config`` and the parameters into one float64 array.
 
         ``values`` may hold keys of other blocks (python-control passes the
-        whole dictionary to every subsystem); they are ignored here.
+        whole dictionary to every subsystem); they are ignored here.  The
+        mode slots of ``switches`` come last, NaN (unlocked).
         """
         owner = owner or self.kind
         parts = [np.asarray(self.config, dtype=float)]
@@ -201,6 +239,7 @@ class BlockDefinition:
             parts.append(value)
         if self.check is not None:
             self.check(resolved, owner)
+        parts.append(np.full(len(self.switches), np.nan))
         return np.concatenate(parts)
 
 

@@ -4,14 +4,52 @@ Results of discontinuous systems are compared by bounds, RMS and
 steady-state figures, never point by point.  Every function takes plain
 arrays; :func:`summary` reads them from a :class:`control.TimeResponseData`
 of a loop (outputs ``distance``, ``s[i]``, ``u[i]``).
+
+A response of the compiled engine's adaptive methods carries a
+:class:`~smtrack_blocks.switchlog.SwitchLog` (``response.switching``).
+While a switch slides, an ideal relay chatters infinitely fast: the
+recorded outputs are the equivalent (Filippov) ones, so :func:`summary`
+adds the relay's mean-square ripple to the squared figures (``s_rms``,
+``control_energy``: what a chattering run tends to as its step goes to
+zero), and the switch rate of an ``s`` that slides is infinite.
+
+Every figure carries its error.  A response of
+:func:`~smtrack_blocks.simulate.simulate` with ``error_estimate=True`` has
+a companion run at a looser tolerance (half the step for a fixed-step
+method), and :func:`summary` returns :class:`Figures`: the values, as a
+plain dict, plus an error estimate per figure (the gap to the companion's
+figure; doubled for a fixed step, whose switches cost a first-order error),
+the figure's resolution (one output spacing for times, one switch per
+window for the switch rate, 1e-6 of the run's scale for lengths, 1e-9 of
+the control energy), a note
+where a figure has no converged value, and a :class:`ConvergenceWarning`
+when an estimate exceeds the tolerance asked for (``rtol``, default 2 %).
 """
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
 __all__ = ["distance", "steady_state", "capture_time", "reaching_time",
-           "sign_switch_rate", "rms", "control_energy", "signal", "summary"]
+           "sign_switch_rate", "rms", "control_energy", "signal", "summary",
+           "Figures", "ConvergenceWarning", "FIGURE_NAMES", "DEFAULT_RTOL"]
+
+FIGURE_NAMES = ("final_distance", "steady_state_max_distance",
+                "steady_state_mean_distance", "capture_time",
+                "reaching_time", "switch_rate", "s_rms", "control_energy")
+
+DEFAULT_RTOL = 0.02
+
+# Fraction of consecutive samples on which a sign changes, above which a
+# signal chatters at the step (no located switching: a fixed step or
+# python-control's solvers)
+CHATTER_FRACTION = 0.25
+
+
+class ConvergenceWarning(UserWarning):
+    """A figure's error estimate exceeds the tolerance asked for."""
 
 
 def _tail(t: np.ndarray, window: float) -> np.ndarray:
@@ -21,15 +59,19 @@ def _tail(t: np.ndarray, window: float) -> np.ndarray:
     return t >= t[-1] - window - 1e-12
 
 
-def signal(response, base: str) -> np.ndarray:
-    """Outputs ``base`` or ``base[0..]`` of a response, shape (k, len(t))."""
+def _rows(response, base: str) -> list[int]:
     labels = list(response.output_labels)
     if base in labels:
-        return np.atleast_2d(response.outputs[labels.index(base)])
+        return [labels.index(base)]
     rows = [i for i, lab in enumerate(labels) if lab.startswith(base + "[")]
     if not rows:
         raise KeyError(f"response has no output {base!r}; outputs are {labels}")
-    return np.atleast_2d(response.outputs)[rows]
+    return rows
+
+
+def signal(response, base: str) -> np.ndarray:
+    """Outputs ``base`` or ``base[0..]`` of a response, shape (k, len(t))."""
+    return np.atleast_2d(response.outputs)[_rows(response, base)]
 
 
 def distance(xp: np.ndarray, xt: np.ndarray) -> np.ndarray:
@@ -80,23 +122,178 @@ def sign_switch_rate(t, s, window: float) -> float:
     return float(changes / span) if span > 0 else 0.0
 
 
-def rms(t, s, window: float) -> float:
-    """RMS of ``||s||`` over the last ``window`` seconds."""
+def rms(t, s, window: float, ripple=None) -> float:
+    """RMS of ``||s||`` over the last ``window`` seconds.
+
+    ``ripple`` (shape of ``s``) is a mean-square ripple to add, e.g. a
+    sliding relay's (see :class:`~smtrack_blocks.switchlog.SwitchLog`).
+    """
     mask = _tail(np.asarray(t), window)
-    norm2 = np.sum(np.atleast_2d(s)[:, mask] ** 2, axis=0)
-    return float(np.sqrt(norm2.mean()))
+    square = np.atleast_2d(s) ** 2
+    if ripple is not None:
+        square = square + np.atleast_2d(ripple)
+    return float(np.sqrt(np.sum(square[:, mask], axis=0).mean()))
 
 
-def control_energy(t, u) -> float:
-    """``integral of ||u||^2 dt`` by the trapezoid rule."""
+def control_energy(t, u, ripple=None) -> float:
+    """``integral of ||u||^2 dt`` by the trapezoid rule.
+
+    ``ripple`` (shape of ``u``) is a mean-square ripple to add, e.g. a
+    sliding relay's (see :class:`~smtrack_blocks.switchlog.SwitchLog`).
+    """
     t = np.asarray(t)
-    power = np.sum(np.atleast_2d(u) ** 2, axis=0)
+    square = np.atleast_2d(u) ** 2
+    if ripple is not None:
+        square = square + np.atleast_2d(ripple)
+    power = np.sum(square, axis=0)
     return float(np.sum(0.5 * (power[1:] + power[:-1]) * np.diff(t)))
 
 
+def _values(response, window: float, delta: float, s_tol: float) -> dict:
+    """The figures of one response (see :func:`summary`)."""
+    t = np.asarray(response.time)
+    d = signal(response, "distance")[0]
+    s = signal(response, "s")
+    u = signal(response, "u")
+    log = getattr(response, "switching", None)
+    s_ripple = u_ripple = None
+    slides = False
+    if log is not None and log.output_ripple is not None:
+        s_ripple = log.output_ripple[_rows(response, "s")]
+        u_ripple = log.output_ripple[_rows(response, "u")]
+        slides = bool(log.output_sliding[_rows(response, "s")][
+            :, _tail(t, window)].any())
+    ss_max, ss_mean = steady_state(t, d, window)
+    return {
+        "final_distance": float(d[-1]),
+        "steady_state_max_distance": ss_max,
+        "steady_state_mean_distance": ss_mean,
+        "capture_time": capture_time(t, d, delta),
+        "reaching_time": reaching_time(t, s, s_tol),
+        "switch_rate": (float("inf") if slides
+                        else sign_switch_rate(t, s, window)),
+        "s_rms": rms(t, s, window, s_ripple),
+        "control_energy": control_energy(t, u, u_ripple),
+    }
+
+
+def _resolutions(response, window: float, energy: float) -> dict:
+    """Smallest difference each figure can resolve on this run's grid."""
+    t = np.asarray(response.time)
+    spacing = float(np.max(np.diff(t))) if t.size > 1 else 0.0
+    d = np.abs(signal(response, "distance")[0])
+    s_norm = np.linalg.norm(signal(response, "s"), axis=0)
+    length = 1e-6 * float(np.nanmax(d)) if np.isfinite(d).any() else 0.0
+    return {"final_distance": length, "steady_state_max_distance": length,
+            "steady_state_mean_distance": length, "capture_time": spacing,
+            "reaching_time": spacing, "switch_rate": 1.0 / window,
+            "s_rms": 1e-6 * float(np.nanmax(s_norm))
+            if np.isfinite(s_norm).any() else 0.0,
+            # a sum of 10^5 squares: rounding and the sliding solve's
+            # differences leave ~1e-12 of it
+            "control_energy": 1e-9 * abs(energy)}
+
+
+def _chatters(response, window: float) -> bool:
+    """Whether a component of s changes sign on a large share of the
+    samples in the window: switching at the step, with no located
+    crossings."""
+    t = np.asarray(response.time)
+    s = signal(response, "s")[:, _tail(t, window)]
+    if s.shape[1] < 3:
+        return False
+    changes = np.count_nonzero(np.diff(np.sign(s), axis=1), axis=1)
+    return bool(np.max(changes) > CHATTER_FRACTION * (s.shape[1] - 1))
+
+
+_SLIDING = ("no converged value: s slides on its switching surface in the "
+            "window (ideal sliding mode), where an ideal relay switches "
+            "infinitely often")
+_CHATTER = ("chatters at the step (the switches were not located): the value "
+            "follows the step, and its converged value is not reached at "
+            "these settings (the compiled engine's adaptive methods locate "
+            "the switches)")
+
+
+class Figures(dict):
+    """Figures of one run with their error estimates.
+
+    A dict of the figure values (what :func:`summary` returned before
+    error estimates), plus:
+
+    Attributes
+    ----------
+    error : dict
+        Estimated absolute error of each figure: its gap to the companion
+        run's figure (doubled for a fixed step); NaN without a companion.
+    resolution : dict
+        Smallest difference the figure resolves on this grid.
+    note : dict
+        Why a figure has no converged value, or other caveats.
+    rtol : float
+        The tolerance asked for.
+    """
+
+    def __init__(self, values, error, resolution, note, rtol):
+        super().__init__(values)
+        self.error = error
+        self.resolution = resolution
+        self.note = note
+        self.rtol = rtol
+
+    @property
+    def within_tolerance(self) -> dict:
+        """Per figure: True if its error estimate is within
+        ``max(rtol |value|, resolution)``, False if not, None where it has
+        no estimate or no converged value."""
+        out = {}
+        for name, value in self.items():
+            err = self.error.get(name, np.nan)
+            if name in self.note and self.note[name].startswith(
+                    "no converged value") or not np.isfinite(err):
+                out[name] = None
+            else:
+                # a gap of one resolution step is agreement (the slack
+                # absorbs the rounding of t[i+1] - t[i])
+                bound = max(self.rtol * abs(value),
+                            self.resolution[name] * (1.0 + 1e-9))
+                out[name] = bool(err <= bound) if np.isfinite(value) \
+                    else bool(err == 0.0)
+        return out
+
+    def exceeding(self) -> list:
+        """Names of the figures whose error estimate exceeds the tolerance."""
+        return [k for k, ok in self.within_tolerance.items() if ok is False]
+
+    def to_frame(self):
+        """A pandas DataFrame: value, error, relative error, within
+        tolerance, note (one row per figure)."""
+        import pandas as pd
+
+        ok = self.within_tolerance
+        rows = []
+        for name, value in self.items():
+            err = self.error.get(name, np.nan)
+            rel = err / abs(value) if value and np.isfinite(value) else np.nan
+            rows.append({"figure": name, "value": value, "error": err,
+                         "relative_error": rel, "within_tolerance": ok[name],
+                         "note": self.note.get(name, "")})
+        return pd.DataFrame(rows).set_index("figure")
+
+    def as_record(self) -> dict:
+        """JSON-ready: ``{name: {'value', 'error', 'within_tolerance',
+        'note'}}``."""
+        ok = self.within_tolerance
+        return {name: {"value": value, "error": self.error.get(name),
+                       "within_tolerance": ok[name],
+                       "note": self.note.get(name)}
+                for name, value in self.items()}
+
+
 def summary(response, window: float = 20.0, delta: float = 0.1,
-            s_tol: float = 1e-2) -> dict:
-    """All figures of one run of a loop.
+            s_tol: float = 1e-2, *, rtol: float = DEFAULT_RTOL,
+            reference=None, warn: bool = True) -> Figures:
+    """All figures of one run of a loop, each with its error estimate.
 
     Parameters
     ----------
@@ -110,26 +307,75 @@ def summary(response, window: float = 20.0, delta: float = 0.1,
         Radius of the capture ball.
     s_tol : float
         ``||s||`` below which the surface counts as reached.
+    rtol : float
+        Relative tolerance of the figures (default 2 %): a figure whose
+        error estimate exceeds ``max(rtol |value|, resolution)`` raises a
+        :class:`ConvergenceWarning`.
+    reference : control.TimeResponseData, optional
+        The run that estimates the error (default: ``response.companion``,
+        attached by ``simulate(..., error_estimate=True)``).
+    warn : bool
+        Whether to warn about figures beyond the tolerance.
 
     Returns
     -------
-    dict
-        ``final_distance``, ``steady_state_max_distance``,
+    Figures
+        A dict of ``final_distance``, ``steady_state_max_distance``,
         ``steady_state_mean_distance``, ``capture_time``, ``reaching_time``,
-        ``switch_rate``, ``s_rms``, ``control_energy``.
+        ``switch_rate``, ``s_rms``, ``control_energy``, with ``error``,
+        ``resolution``, ``note`` and ``within_tolerance``.
     """
-    t = np.asarray(response.time)
-    d = signal(response, "distance")[0]
-    s = signal(response, "s")
-    u = signal(response, "u")
-    ss_max, ss_mean = steady_state(t, d, window)
-    return {
-        "final_distance": float(d[-1]),
-        "steady_state_max_distance": ss_max,
-        "steady_state_mean_distance": ss_mean,
-        "capture_time": capture_time(t, d, delta),
-        "reaching_time": reaching_time(t, s, s_tol),
-        "switch_rate": sign_switch_rate(t, s, window),
-        "s_rms": rms(t, s, window),
-        "control_energy": control_energy(t, u),
-    }
+    if not (np.isfinite(rtol) and rtol > 0):
+        raise ValueError(f"parameter 'rtol' = {rtol!r} must be finite and > 0")
+    values = _values(response, window, delta, s_tol)
+    resolution = _resolutions(response, window, values["control_energy"])
+    note = {}
+    if values["switch_rate"] == np.inf:
+        note["switch_rate"] = _SLIDING
+    elif getattr(response, "switching", None) is None and \
+            _chatters(response, window):
+        for name in ("steady_state_max_distance",
+                     "steady_state_mean_distance", "final_distance",
+                     "switch_rate", "s_rms"):
+            note[name] = _CHATTER
+    if np.isnan(values["capture_time"]):
+        note.setdefault("capture_time", "not captured: the last sample is "
+                        "outside the capture ball")
+    if reference is None:
+        reference = getattr(response, "companion", None)
+    if reference is None:
+        error = {name: np.nan for name in values}
+        for name in values:
+            note.setdefault(name, "no error estimate (simulate with "
+                                  "error_estimate=True)")
+    else:
+        twin = _values(reference, window, delta, s_tol)
+        factor = 2.0 if _fixed_step(response) else 1.0
+        error = {name: _gap(values[name], twin[name]) * factor
+                 for name in values}
+    figures = Figures(values, error, resolution, note, rtol)
+    beyond = figures.exceeding()
+    if warn and beyond:
+        warnings.warn(
+            "figure(s) " + ", ".join(
+                f"{k} = {values[k]:.4g} (error estimate {error[k]:.2g})"
+                for k in beyond)
+            + f" exceed the tolerance rtol = {rtol:g}: tighten the "
+              f"integration (rtol, or a smaller step) or accept the "
+              f"estimate", ConvergenceWarning, stacklevel=2)
+    return figures
+
+
+def _gap(a: float, b: float) -> float:
+    if np.isnan(a) and np.isnan(b):
+        return 0.0
+    if a == b:
+        return 0.0
+    return abs(a - b) if np.isfinite(a) and np.isfinite(b) else np.inf
+
+
+def _fixed_step(response) -> bool:
+    from .numerics import is_fixed
+
+    solver = getattr(response, "solver", None) or {}
+    return is_fixed(str(solver.get("method", "")))

@@ -1,10 +1,11 @@
 """Reproduce the paper's Figures 1-8 and the numbers it quotes.
 
 :func:`reproduce` simulates the scenarios behind the requested figures
-(always also ``alpha10``, which the paper quotes in words), each at its step
-``dt`` and, for the convergence evidence, at ``dt / 2``; it writes one PNG per
-figure, ``metrics.json`` (rewritten after every scenario, so a failure later
-keeps what finished) and ``report.md``.
+(always also ``alpha10``, which the paper quotes in words) with the
+engine's converged defaults and, for every figure's error estimate, the
+companion run of :func:`~smtrack_blocks.simulate.simulate`; it writes one
+PNG per figure, ``metrics.json`` (rewritten after every scenario, so a
+failure later keeps what finished) and ``report.md``.
 """
 
 from __future__ import annotations
@@ -44,12 +45,31 @@ def _check_figures(figures) -> list[int]:
     return figures
 
 
-def _run(scenario, engine: str, dt: float):
-    response = simulate(scenario, engine=engine, dt=dt)
-    figures = metrics.summary(response, window=scenario.window, delta=DELTA)
-    figures["wall_seconds"] = response.solver["wall_seconds"]
-    figures["solver"] = dict(response.solver)
-    return response, figures
+def _run(scenario, engine: str, estimate: bool):
+    """The response and the metrics.json record of one scenario: the
+    figures (as before), their ``errors``, ``within_tolerance`` verdicts and
+    ``notes``, the solver settings, the wall time and what the switches
+    did."""
+    response = simulate(scenario, engine=engine, error_estimate=estimate)
+    figures = metrics.summary(response, window=scenario.window, delta=DELTA,
+                              warn=False)
+    record = dict(figures)
+    record["errors"] = dict(figures.error)
+    record["within_tolerance"] = figures.within_tolerance
+    record["notes"] = dict(figures.note)
+    record["rtol"] = figures.rtol
+    solver = dict(response.solver)
+    record["wall_seconds"] = solver["wall_seconds"] + solver.get(
+        "companion", {}).get("wall_seconds", 0.0)
+    record["solver"] = solver
+    log = getattr(response, "switching", None)
+    if log is not None:
+        starts = [t for t, _, kind in log.events if kind == "sliding starts"]
+        record["switching"] = {
+            "events": log.nevents,
+            "first_sliding": min(starts) if starts else None,
+            "sliding_seconds": log.sliding_time(response.time)}
+    return response, record
 
 
 def _save_figure(number: int, scenario, response, out: Path) -> Path:
@@ -85,7 +105,8 @@ def reproduce(figures=None, out="smtrack-figures", engine: str = "auto",
         Simulation engine; 'auto' takes the compiled one when numba is
         installed.
     convergence : bool
-        Also run every scenario at half its step and report the change.
+        Also run every scenario's companion, which estimates the error of
+        each figure (see :func:`smtrack_blocks.metrics.summary`).
     progress : bool
         Show a progress bar.
 
@@ -109,13 +130,7 @@ def reproduce(figures=None, out="smtrack-figures", engine: str = "auto",
     from tqdm.auto import tqdm
     for key in tqdm(keys, desc="scenarios", disable=not progress):
         scenario = scenarios.get(key)
-        response, figs = _run(scenario, engine, scenario.dt)
-        if convergence:
-            _, half = _run(scenario, engine, scenario.dt / 2)
-            figs["half_step"] = {k: half[k] for k in (
-                "final_distance", "steady_state_max_distance",
-                "steady_state_mean_distance", "capture_time", "s_rms",
-                "switch_rate", "wall_seconds")}
+        response, figs = _run(scenario, engine, convergence)
         figs["scenario"] = key
         figs["window"] = scenario.window
         figs["capture_delta"] = DELTA
@@ -134,11 +149,21 @@ def reproduce(figures=None, out="smtrack-figures", engine: str = "auto",
 
 
 def _write_json(path: Path, data: dict) -> None:
+    # JSON has no inf or NaN: an infinite figure (the switch rate of a
+    # sliding law) is written "inf", a missing one null.
     def plain(value):
         if isinstance(value, dict):
             return {k: plain(v) for k, v in value.items()}
+        if isinstance(value, (list, tuple)):
+            return [plain(v) for v in value]
+        if isinstance(value, (bool, np.bool_)):
+            return bool(value)
         if isinstance(value, (np.floating, float)):
-            return None if not np.isfinite(value) else float(value)
+            if np.isnan(value):
+                return None
+            if np.isinf(value):
+                return "inf" if value > 0 else "-inf"
+            return float(value)
         if isinstance(value, np.integer):
             return int(value)
         return value

@@ -15,6 +15,7 @@ bound.
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from dataclasses import dataclass, field, replace
 from typing import Mapping
 
@@ -71,10 +72,30 @@ class Scenario:
     params: Mapping = field(default_factory=dict)
 
     def build(self):
-        """The loop as a ``ct.interconnect`` system."""
+        """The loop as a new ``ct.interconnect`` system."""
         builder = {"kinematic": loops.kinematic_loop,
                    "dynamic": loops.dynamic_loop}[self.loop]
         return builder(**self.options)
+
+    def system(self):
+        """The loop, built once per loop kind and options and then shared.
+
+        What :func:`~smtrack_blocks.simulate.simulate`, the batch and the
+        sweeps run: building a loop costs about a millisecond and a new
+        object would be compiled (or looked up) again.  Options that are
+        not plain values (a target or plant block) are built every time.
+        Use :meth:`build` for a system of your own to change.
+        """
+        key = _plain_key((self.loop, self.options))
+        if key is None:
+            return self.build()
+        hit = _BUILT.get(key)
+        if hit is None:
+            hit = _BUILT[key] = self.build()
+            while len(_BUILT) > 32:
+                _BUILT.popitem(last=False)
+        _BUILT.move_to_end(key)
+        return hit
 
     def initial_state(self, sys=None) -> np.ndarray:
         """Initial state vector for ``sys`` (default: a fresh build)."""
@@ -88,6 +109,30 @@ class Scenario:
     def with_params(self, **params) -> "Scenario":
         """Copy with parameter overrides for the simulation."""
         return replace(self, params={**self.params, **params})
+
+
+_BUILT: "OrderedDict[str, object]" = OrderedDict()
+
+
+def _plain_key(value):
+    """``repr`` of a value made of numbers, strings, None and containers of
+    them (dicts sorted by key); None for anything else."""
+    if value is None or isinstance(value, (bool, int, float, str)):
+        return repr(value)
+    if isinstance(value, np.ndarray) and value.dtype.kind in "biuf":
+        return repr(value.tolist())
+    if isinstance(value, np.generic):
+        return repr(value.item())
+    if isinstance(value, Mapping):
+        items = [(_plain_key(k), _plain_key(v)) for k, v in
+                 sorted(value.items(), key=lambda kv: str(kv[0]))]
+        return None if any(a is None or b is None for a, b in items) \
+            else "{" + ",".join(f"{a}:{b}" for a, b in items) + "}"
+    if isinstance(value, (list, tuple)):
+        parts = [_plain_key(v) for v in value]
+        return None if any(p is None for p in parts) \
+            else "(" + ",".join(parts) + ")"
+    return None
 
 
 _DYNAMIC = dict(alpha=0.01, beta=2.0, eta=10.0, switch="tanh",

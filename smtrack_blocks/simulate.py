@@ -6,16 +6,22 @@
 
 Why the defaults are what they are
 ----------------------------------
-The paper's laws switch: ``sign`` in (7), (8) and at the filter input.  An
-adaptive solver (scipy's default RK45) takes steps as long as its error
-estimate allows, and on a switching right-hand side the estimate is fooled:
-on the Fig. 1 set-up it settles on a steady-state distance of ~0.40, about a
-hundred times the converged band.  A fixed step bounds the chattering band by
-the step itself (``~beta h`` per axis), so the default is classical RK4 with
-a fixed step ``dt = 1e-3`` s, evaluated on the step grid.  The convergence
-study in the tests halves ``dt`` and checks which figures stay put (the
-smooth tanh loops) and which shrink with ``dt`` (sign chattering, whose
-converged value is zero).
+The paper's laws switch: ``sign`` in (7), (8) and at the filter input.  A
+fixed step puts each switch on the step grid, a first-order error at every
+crossing whatever the method's order; an adaptive solver that does not know
+about the switches has its error estimate fooled by them (scipy's default
+RK45 settles on a band ~100 times too wide on Fig. 1).  The compiled
+engine's adaptive methods lock every switch between located zero crossings
+and slide where the law slides (Filippov), so their steps follow the smooth
+field; python-control's solvers cannot, and LSODA at a tight tolerance is
+the cheapest of them that converges.  The settings and their measurements
+are in :mod:`smtrack_blocks.numerics`.
+
+Every run can carry its error: with ``error_estimate=True`` (the default)
+a companion run at a looser tolerance (half the step for a fixed-step
+method) is attached as ``response.companion``, and
+:func:`smtrack_blocks.metrics.summary` reports each figure with the gap
+between the two.
 """
 
 from __future__ import annotations
@@ -28,14 +34,12 @@ from typing import Mapping
 import control as ct
 import numpy as np
 
-from . import diagram, solvers
+from . import diagram, numerics, solvers
 
-__all__ = ["simulate", "DEFAULT_DT", "DEFAULT_METHOD", "time_grid",
-           "evaluation_times",
-           "check_params", "check_initial_state"]
+__all__ = ["simulate", "DEFAULT_DT", "time_grid", "evaluation_times",
+           "check_params", "check_initial_state", "check_tolerances"]
 
-DEFAULT_DT = 1e-3
-DEFAULT_METHOD = "rk4"
+DEFAULT_DT = numerics.OUTPUT_DT
 ENGINES = ("python-control", "compiled")
 
 
@@ -174,11 +178,26 @@ def _check_method(method: str) -> str:
     return method
 
 
+def check_tolerances(rtol, atol, max_step) -> tuple:
+    """``(rtol, atol, max_step)`` of an adaptive method, validated (None
+    keeps a default)."""
+    for name, value in (("rtol", rtol), ("atol", atol)):
+        if value is not None and not (
+                isinstance(value, numbers.Real) and np.isfinite(value)
+                and value > 0):
+            raise ValueError(f"parameter {name!r} = {value!r} must be a "
+                             f"finite number > 0")
+    if max_step is not None and not (isinstance(max_step, numbers.Real)
+                                     and max_step > 0):
+        raise ValueError(f"parameter 'max_step' = {max_step!r} must be > 0")
+    return rtol, atol, max_step
+
+
 def simulate(system, timepts=None, initial_state=None, params=None, *,
              engine: str = "python-control", method: str | None = None,
              dt: float | None = None, rtol: float | None = None,
              atol: float | None = None, max_step: float | None = None,
-             inputs=0.0) -> ct.TimeResponseData:
+             inputs=0.0, error_estimate: bool = True) -> ct.TimeResponseData:
     """Simulate a system or a paper scenario with converged defaults.
 
     Parameters
@@ -188,9 +207,9 @@ def simulate(system, timepts=None, initial_state=None, params=None, *,
         :class:`~smtrack_blocks.scenarios.Scenario` (which supplies the
         time grid, initial state and parameters).
     timepts : array_like or float, optional
-        Time points, or a horizon in seconds (then the step grid is used).
-        Default: the scenario's horizon.  For fixed-step methods the points
-        must lie on the step grid.
+        Time points, or a horizon in seconds (then a grid of spacing
+        ``dt``).  Default: the scenario's horizon.  For fixed-step methods
+        the points must lie on the step grid.
     initial_state : array_like, optional
         Initial state (see :func:`~smtrack_blocks.loops.initial_state`).
     params : dict, optional
@@ -199,23 +218,36 @@ def simulate(system, timepts=None, initial_state=None, params=None, *,
         ``'python-control'``: ``control.input_output_response`` (an
         interconnection is evaluated in feed-through order, see
         :mod:`smtrack_blocks.diagram`: same answers, 2-3x fewer calls).
-        ``'compiled'``: the fused numba kernel (extra ``fast``).
+        ``'compiled'``: the fused numba kernel (extra ``fast``), whose
+        adaptive methods locate the switching instants.
     method : str, optional
-        ``'rk4'`` (default), ``'heun'``, ``'euler'`` (fixed step ``dt``), or
-        an adaptive ``solve_ivp`` method name (``'RK45'``, ``'LSODA'``, ...)
-        used with ``rtol``, ``atol``, ``max_step``.
+        Default: the engine's (``numerics.DEFAULTS``: ``'RK45'`` on the
+        compiled engine, ``'LSODA'`` on python-control).  ``'rk4'``,
+        ``'heun'``, ``'euler'`` take a fixed step ``dt``; the compiled
+        engine's adaptive ``'RK45'`` and ``'RK23'`` lock and locate the
+        switches; python-control takes any ``solve_ivp`` method.
     dt : float, optional
-        Fixed step (default 1e-3 s, or the scenario's).
+        Fixed step, or the spacing of a horizon's output grid (default 1e-3
+        s, or the scenario's).
     rtol, atol, max_step : float, optional
-        Tolerances of an adaptive method.
+        Tolerances of an adaptive method (default: the engine's for its
+        default method, solve_ivp's otherwise).
     inputs : array_like
         External inputs (the loops have none).
+    error_estimate : bool
+        Also run the companion (``numerics.companion``: tolerances ten times
+        looser, or half the step) and attach it as ``response.companion``;
+        :func:`~smtrack_blocks.metrics.summary` then reports every figure
+        with its error.
 
     Returns
     -------
     control.TimeResponseData
-        With ``states``, ``params`` and an extra attribute ``solver``: a dict
-        of the engine, method, step/tolerances and wall time.
+        With ``states``, ``params`` and the extra attributes ``solver`` (a
+        dict of the engine, method, step/tolerances, wall time and the
+        companion's settings), ``companion`` (or None) and, from the
+        compiled engine's adaptive methods, ``switching`` (a
+        :class:`~smtrack_blocks.switchlog.SwitchLog`).
     """
     from .scenarios import Scenario  # late import: scenarios builds loops
 
@@ -225,7 +257,7 @@ def simulate(system, timepts=None, initial_state=None, params=None, *,
     merged = {}
     if isinstance(system, Scenario):
         scenario = system
-        system = scenario.build()
+        system = scenario.system()
         merged.update(scenario.params)
         if timepts is None:
             timepts = scenario.horizon
@@ -243,17 +275,15 @@ def simulate(system, timepts=None, initial_state=None, params=None, *,
     params = check_params(system, merged)
     warn_shared_defaults(system)
     x0 = check_initial_state(system, initial_state)
-    method = _check_method(method or DEFAULT_METHOD)
-    fixed = method.lower() in solvers.METHODS
+    if method is not None:
+        _check_method(method)
+    check_tolerances(rtol, atol, max_step)
+    method, rtol, atol = numerics.default_settings(engine, method, rtol, atol)
     dt = DEFAULT_DT if dt is None else dt
     T = evaluation_times(timepts, dt, method)
-
-    settings = {"engine": engine, "method": method}
-    if fixed:
-        settings["dt"] = float(dt)
-    else:
-        settings.update(rtol=rtol, atol=atol, max_step=max_step)
-
+    if engine == "compiled":
+        from .compiled.engine import resolve_method
+        resolve_method(method)      # an unknown method fails before any run
     if engine == "compiled" and np.any(np.asarray(inputs, dtype=float) != 0):
         # The fused kernel holds external inputs at zero: refuse rather than
         # silently simulate something else.
@@ -261,6 +291,28 @@ def simulate(system, timepts=None, initial_state=None, params=None, *,
                          "engine='compiled' (the fused kernel holds external "
                          "inputs at zero); use engine='python-control' to "
                          "drive a system's inputs")
+
+    run = (system, T, x0, params, engine, inputs, max_step)
+    response = _run(*run, method, dt, rtol, atol)
+    response.companion = None
+    if error_estimate:
+        twin = numerics.companion(method, dt, rtol, atol)
+        response.companion = _run(*run, twin["method"], twin["dt"],
+                                  twin["rtol"], twin["atol"])
+        response.solver["companion"] = response.companion.solver
+    return response
+
+
+def _run(system, T, x0, params, engine, inputs, max_step, method, dt, rtol,
+         atol) -> ct.TimeResponseData:
+    """One run; ``response.solver`` says how it was made."""
+    fixed = numerics.is_fixed(method)
+    settings = {"engine": engine, "method": method}
+    if fixed:
+        settings["dt"] = float(dt)
+    else:
+        settings.update(rtol=rtol, atol=atol, max_step=max_step,
+                        output_dt=float(dt))
     start = time.perf_counter()
     if engine == "compiled":
         from .compiled import simulate_compiled

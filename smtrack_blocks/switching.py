@@ -12,7 +12,7 @@ import math
 import numpy as np
 
 __all__ = ["SIGN", "TANH", "SATURATION", "KINDS", "kind_code", "switch",
-           "switch_value", "sign", "sign_value"]
+           "switch_value", "sign", "sign_value", "locked_sign"]
 
 SIGN = 0
 TANH = 1
@@ -76,6 +76,20 @@ def sign_value(v):
     if v < 0.0:
         return -1.0
     return v * 0.0      # 0 for 0, NaN for NaN
+
+
+def locked_sign(v, mode):
+    """``sign(v)``, or the switch's locked value ``mode`` unless it is NaN.
+
+    The compiled engine's adaptive methods lock a switch between located
+    zero crossings of ``v`` (``mode`` = +1 or -1) and while ``v`` slides on
+    zero (``mode`` = the equivalent value in [-1, 1]); elsewhere the mode
+    slot is NaN and the sign is computed (see
+    :mod:`smtrack_blocks.contract`).
+    """
+    if mode == mode:
+        return mode
+    return sign_value(v)
 
 
 def switch_value(v, kind, eta, phi):

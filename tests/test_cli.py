@@ -17,14 +17,23 @@ def test_reproduce_writes_figures_metrics_and_report(tmp_path, capsys):
     data = json.loads((out / "metrics.json").read_text())
     assert set(data) == {"fig1", "fig2", "alpha10"}
     for key in ("final_distance", "steady_state_max_distance",
-                "capture_time", "wall_seconds", "solver"):
+                "capture_time", "wall_seconds", "solver", "errors",
+                "within_tolerance", "notes", "switching"):
         assert key in data["fig1"]
-    assert data["fig1"]["solver"]["method"] == "rk4"
-    # Law (7) chattering band: about beta * dt, far below the RK45 figure.
-    assert data["fig1"]["steady_state_max_distance"] < 0.01
+    assert data["fig1"]["solver"]["method"] == "RK45"
+    # Law (7) slides (Filippov): no chattering band, no converged switch
+    # rate (written "inf": JSON has no infinity).
+    assert data["fig1"]["steady_state_max_distance"] < 1e-6
+    assert data["fig1"]["switch_rate"] == "inf"
+    assert data["fig1"]["within_tolerance"]["switch_rate"] is None
+    assert data["fig1"]["switching"]["first_sliding"] < 1.0
     report = (out / "report.md").read_text()
     assert "Bound (16), alpha = 0.01 | 400 | 400" in report
     assert "Steady-state distance, alpha = 10 | <= 0.0015" in report
+    assert "* **Sliding.** Law (7) slides on grad J = 0 from t = " in report
+    # --no-convergence: no companion, so no error estimates, and it says so
+    assert data["fig1"]["errors"]["capture_time"] is None
+    assert "No error estimates were computed" in report
 
 
 def test_reproduce_rejects_a_figure_the_paper_does_not_have(tmp_path, capsys):

@@ -1,116 +1,119 @@
-"""The paper's numbers, with tolerances justified by a step-halving study.
+"""The paper's numbers, with tolerances justified by the convergence study.
 
-Every scenario runs at its default step and at one half and one quarter of
-it (full 60 s / 300 s horizons, on the compiled engine; the python-control
-engine gives the same numbers, see tests/compiled).  The study asserts two
-kinds of behaviour:
+Every scenario runs with the compiled engine's defaults (RK45 with located
+switching instants, rtol 1e-7, and its companion at 1e-6 for the error
+estimate) and once more at rtol 1e-10, the converged reference (two
+integrators agree with it to 5e-5 on every figure of the convergence map,
+``benchmarks/convergence_map.py``).  Asserted:
 
-* smooth (filtered) loops: the figures stay put when the step is halved,
-  within a measured spread that the paper comparisons then allow for;
-* the sign-switched kinematic loop: the steady-state band is a chattering
-  band proportional to the step (its converged value is zero).
-
-The paper's values are read off its plots ("about 0.06"), so they are
-compared within their one significant digit plus the measured spread, or as
-the inequalities the paper states.
+* every figure with a converged value is within 2 % of the reference (the
+  map measured at most 0.7 % over 53 points of the parameter box);
+* the error estimate brackets the true error;
+* law (7) slides: the distance band has converged to zero, the switch rate
+  has no converged value and says so, the energy is the chattering relay's;
+* the paper's comparisons, which it states to one significant digit.
 """
-
-import math
 
 import numpy as np
 import pytest
 
 import smtrack_blocks as sb
-from smtrack_blocks import gains, scenarios
+from smtrack_blocks import gains, metrics, scenarios
 
 pytest.importorskip("numba")
 
-HALVINGS = (1.0, 0.5, 0.25)
 SS = "steady_state_max_distance"
 MEAN = "steady_state_mean_distance"
 
 
+def _figures(scenario, **kwargs):
+    resp = sb.simulate(scenario, engine="compiled", **kwargs)
+    return metrics.summary(resp, window=scenario.window, warn=False), resp
+
+
 @pytest.fixture(scope="module")
 def study():
-    """metrics[key][k] at step dt * HALVINGS[k] for every scenario."""
+    """key -> (default Figures, reference Figures, default response)."""
     out = {}
     for key, scenario in scenarios.SCENARIOS.items():
-        runs = []
-        for factor in HALVINGS:
-            resp = sb.simulate(scenario, engine="compiled",
-                               dt=scenario.dt * factor)
-            runs.append(sb.metrics.summary(resp, window=scenario.window))
-        out[key] = runs
+        default, resp = _figures(scenario)
+        reference, _ = _figures(scenario, rtol=1e-10, atol=1e-12,
+                                error_estimate=False)
+        out[key] = (default, reference, resp)
     return out
 
 
-def spread(runs, name):
-    """(max - min) / median of a figure over the step sizes."""
-    values = np.array([r[name] for r in runs])
-    return float((values.max() - values.min()) / np.median(values))
+@pytest.mark.parametrize("key", sorted(scenarios.SCENARIOS))
+def test_defaults_are_within_2_percent_of_the_converged_figures(study, key):
+    default, reference, _ = study[key]
+    for name, value in default.items():
+        ref = reference[name]
+        if default.within_tolerance[name] is None and np.isinf(value):
+            assert np.isinf(ref), name          # no converged value: both
+            continue
+        gap = abs(value - ref)
+        assert gap <= max(0.02 * abs(ref), 1.0001 * default.resolution[name]), \
+            (name, value, ref)
 
 
-def test_sign_chattering_band_is_proportional_to_the_step(study):
-    runs = study["fig1"]
-    for coarse, fine in zip(runs, runs[1:]):
-        assert coarse[SS] / fine[SS] == pytest.approx(2.0, rel=0.15)
-        assert coarse["switch_rate"] / fine["switch_rate"] == pytest.approx(
-            0.5, rel=0.15)
-    # The band is the step's doing: about beta * dt per axis.
-    dt = scenarios.get("fig1").dt
-    assert runs[0][SS] <= 2.0 * math.sqrt(2) * 2.0 * dt
-    # Capture itself does not depend on the step.
-    assert spread(runs, "capture_time") < 0.01
+@pytest.mark.parametrize("key", sorted(scenarios.SCENARIOS))
+def test_error_estimates_bracket_the_true_error(study, key):
+    default, reference, _ = study[key]
+    for name, value in default.items():
+        if not np.isfinite(value):
+            continue
+        true = abs(value - reference[name])
+        assert true <= max(default.error[name],
+                           1.0001 * default.resolution[name]), name
+    assert not default.exceeding()
 
 
-@pytest.mark.parametrize("key", ["fig3", "fig5", "fig7", "alpha10"])
-def test_filtered_loops_converge_when_the_step_is_halved(study, key):
-    runs = study[key]
-    assert spread(runs, MEAN) < 0.05
-    assert spread(runs, SS) < 0.25
-    assert spread(runs, "s_rms") < 0.01
-    assert spread(runs, "capture_time") < 0.01
-
-
-def within_paper(ours_runs, name, paper, digit):
-    """|ours - paper| <= half a unit of the paper's digit + our spread."""
-    ours = ours_runs[0][name]
-    allowance = digit / 2 + spread(ours_runs, name) * ours
-    return abs(ours - paper) <= allowance, ours, allowance
+def test_law_7_slides_and_the_band_has_converged_to_zero(study):
+    default, reference, resp = study["fig1"]
+    # grad J = 0 is a sliding manifold: what is left is the drift of the
+    # sliding solve, not a chattering band of the step (2e-3 at RK4 1 ms).
+    assert default[SS] < 1e-7 and default[MEAN] < 1e-7
+    assert default["switch_rate"] == np.inf
+    assert "no converged value" in default.note["switch_rate"]
+    assert default.within_tolerance["switch_rate"] is None
+    assert {kind for _, _, kind in resp.switching.events} == {"sliding starts"}
+    # |u_i| = beta all along (before capture and, as the relay's
+    # chattering, while sliding): the energy is n beta^2 T.
+    assert default["control_energy"] == pytest.approx(2 * 2.0 ** 2 * 60.0,
+                                                      rel=1e-4)
 
 
 def test_fig5_steady_state_is_about_0_01(study):
-    ok, ours, allowance = within_paper(study["fig5"], SS, 0.01, 0.01)
-    assert ok, (ours, allowance)
+    default = study["fig5"][0]
+    # the paper's one significant digit: 0.01 means [0.005, 0.015)
+    assert abs(default[SS] - 0.01) <= 0.005 - default.error[SS]
 
 
 def test_fig3_steady_state_is_of_the_order_0_06(study):
-    # Ours is ~0.045-0.054 (max over the last 20 s), below the paper's
-    # "about 0.06": the paper's variable-step Matlab solver rides the
-    # chattering of the sign at the filter input, which widens the band.
-    # Asserted: same order (within a factor 1.5), and below the paper's.
-    ours = study["fig3"][0][SS]
-    assert 0.06 / 1.5 <= ours <= 0.06 * 1.5
-    assert max(r[SS] for r in study["fig3"]) < 0.06
+    # Ours is 0.0454 (max over the last 20 s), below the paper's "about
+    # 0.06", read off a plot of a run with an unstated solver and step.
+    # Asserted: same order (within a factor 1.5) and below the paper's.
+    default = study["fig3"][0]
+    assert 0.06 / 1.5 <= default[SS] <= 0.06
+    assert default[SS] + default.error[SS] < 0.06
 
 
 def test_smaller_filter_constant_tracks_several_times_better(study):
     # The paper: "about 0.01 ..., which is six times less".  We measure a
-    # ratio of 4-5.5 over the step sizes; asserted: more than three times.
-    ratios = [a[SS] / b[SS] for a, b in zip(study["fig3"], study["fig5"])]
-    assert min(ratios) > 3.0
-    assert max(ratios) < 9.0
+    # ratio of 4.3; asserted: more than three times, less than nine.
+    ratio = study["fig3"][0][SS] / study["fig5"][0][SS]
+    assert 3.0 < ratio < 9.0
 
 
 def test_alpha_10_is_at_most_0_0015(study):
-    runs = study["alpha10"]
-    assert max(r[SS] for r in runs) <= 0.0015
+    default = study["alpha10"][0]
+    assert default[SS] + default.error[SS] <= 0.0015
 
 
 def test_obstacle_case_captures_within_300_s(study):
-    runs = study["fig7"]
-    assert all(r["capture_time"] < 300.0 for r in runs)
-    assert runs[0]["final_distance"] < 0.1
+    default = study["fig7"][0]
+    assert default["capture_time"] + default.error["capture_time"] < 300.0
+    assert default["final_distance"] < 0.1
 
 
 @pytest.mark.parametrize("key,alpha", [("fig3", 0.01), ("fig5", 0.01),
@@ -118,13 +121,15 @@ def test_obstacle_case_captures_within_300_s(study):
 def test_steady_state_is_within_bound_16(study, key, alpha):
     bound = gains.tracking_bound(alpha, 2.0, scenarios.PAPER_GAMMA_T)
     assert bound == pytest.approx({0.01: 400.0, 10.0: 0.4}[alpha])
-    assert all(r[SS] <= bound for r in study[key])
+    assert study[key][0][SS] <= bound
 
 
-def test_default_settings_beat_the_adaptive_solver_on_the_sign_law(study):
-    # The reason for the fixed-step default: scipy's RK45 at its default
-    # tolerances rides the chattering of law (7) and settles on a band about
-    # a hundred times wider (~0.40 here) than the converged one.
-    adaptive = sb.simulate(scenarios.get("fig1"), method="RK45", dt=1e-2)
-    band = sb.metrics.summary(adaptive, window=20.0)[SS]
-    assert band > 50 * study["fig1"][0][SS]
+def test_an_adaptive_solver_that_ignores_the_switches_rides_the_chattering(
+        study):
+    # scipy's RK45 at its default tolerances, which do not know where sign
+    # switches, settles on a band ~0.4 on law (7) (the located, sliding
+    # default: < 1e-7).
+    naive = sb.simulate(scenarios.get("fig1"), method="RK45", dt=1e-2,
+                        error_estimate=False)
+    band = metrics.summary(naive, window=20.0, warn=False)[SS]
+    assert band > 0.1

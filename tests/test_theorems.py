@@ -62,8 +62,13 @@ def gradient(n, xp, xt):
 
 def target_velocity(kind, box, g, gamma):
     if kind == "worst":
-        norm = np.linalg.norm(g)
-        return -gamma * g / norm if norm > 0 else np.zeros_like(g)
+        # scaled first: the square of a tiny g (1e-155) loses precision,
+        # and g / ||g|| would exceed 1 by thousands of ulps
+        scale = np.max(np.abs(g), initial=0.0)
+        if scale == 0:
+            return np.zeros_like(g)
+        unit_g = g / scale
+        return -gamma * unit_g / np.linalg.norm(unit_g)
     if kind == "box-corner":
         return -gamma * np.sign(g)
     return box

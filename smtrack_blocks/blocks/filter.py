@@ -7,20 +7,24 @@ With ``switch=None`` the block is the plain first-order lag
 
 from __future__ import annotations
 
-from ..contract import BlockDefinition, BlockSystem, ParamSpec, vector_labels
-from ..switching import kind_code, switch_value
+from ..contract import (BlockDefinition, BlockSystem, ParamSpec, mode_offset,
+                        vector_labels)
+from ..switching import SIGN, kind_code, locked_sign, switch_value
 from ._common import check_dimension
 
 LINEAR = -1
 
 
-def filter_kernels(n, kind):
-    """``(update, output)``; ``p = [kind, mu, beta, eta, phi]``, kind -1
-    meaning a linear input.  (n, kind) are fixed in the closures."""
+def filter_kernels(n, kind, modes):
+    """``(update, output)``; ``p = [kind, mu, beta, eta, phi]`` then, for
+    sign, one mode slot per axis from ``p[modes]``; kind -1 means a linear
+    input.  (n, kind, modes) are fixed in the closures."""
     def filter_update(t, x, u, p, dx):
         for i in range(n):
             if kind == LINEAR:
                 drive = u[i]
+            elif kind == SIGN:
+                drive = p[2] * locked_sign(u[i], p[modes + i])
             else:
                 drive = p[2] * switch_value(u[i], kind, p[3], p[4])
             dx[i] = (drive - x[i]) / p[1]
@@ -59,18 +63,20 @@ def lowpass_filter(n: int = 2, mu: float = 0.5, beta: float = 2.0,
     """
     n = check_dimension(n)
     kind = LINEAR if switch is None else kind_code(switch)
-    update, output = filter_kernels(n, kind)
+    params = (ParamSpec("mu", (), mu, rule="positive",
+                        doc="filter time constant"),
+              ParamSpec("beta", (), beta, rule="positive",
+                        doc="switching gain"),
+              ParamSpec("filter_eta", (), filter_eta, rule="positive",
+                        doc="tanh slope of the filter input"),
+              ParamSpec("filter_phi", (), filter_phi, rule="positive",
+                        doc="boundary layer of the filter input"))
+    config = (float(kind),)
+    update, output = filter_kernels(n, kind, mode_offset(config, params))
     definition = BlockDefinition(
         kind="lowpass_filter", update=update, output=output,
         inputs=vector_labels("w" if kind == LINEAR else "grad", n),
         outputs=vector_labels("z", n), states=vector_labels("z", n),
-        params=(ParamSpec("mu", (), mu, rule="positive",
-                          doc="filter time constant"),
-                ParamSpec("beta", (), beta, rule="positive",
-                          doc="switching gain"),
-                ParamSpec("filter_eta", (), filter_eta, rule="positive",
-                          doc="tanh slope of the filter input"),
-                ParamSpec("filter_phi", (), filter_phi, rule="positive",
-                          doc="boundary layer of the filter input")),
-        config=(float(kind),), feedthrough=False)
+        params=params, config=config, feedthrough=False,
+        switches=tuple(range(n)) if kind == SIGN else ())
     return BlockSystem(definition, name=name)

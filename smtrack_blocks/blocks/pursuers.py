@@ -10,20 +10,22 @@ block (output ``u[i]``, the commanded velocity), so a loop can report it.
 
 from __future__ import annotations
 
-from ..contract import BlockDefinition, BlockSystem, ParamSpec, vector_labels
-from ..switching import sign_value
+from ..contract import (BlockDefinition, BlockSystem, ParamSpec, mode_offset,
+                        vector_labels)
+from ..switching import locked_sign
 from ._common import check_dimension
 
 LAWS = (7, 8)
 
 
-def pursuer_kernels(n, law):
+def pursuer_kernels(n, law, modes):
     """``(velocity, output)``: the law as ``f(t, x, u, p, v)`` (``u`` is
-    grad J, ``p = [law, alpha, beta]``) and the position output.  (n, law)
-    are fixed in the closures."""
+    grad J, ``p = [law, alpha, beta]`` then one mode slot per axis from
+    ``p[modes]``) and the position output.  (n, law, modes) are fixed in the
+    closures."""
     def kinematic_velocity(t, x, u, p, v):
         for i in range(n):
-            v[i] = -p[2] * sign_value(u[i])
+            v[i] = -p[2] * locked_sign(u[i], p[modes + i])
             if law == 7:
                 v[i] -= p[1] * u[i]
 
@@ -62,13 +64,15 @@ def kinematic_pursuer(n: int = 2, law: int = 7, alpha: float = 0.01,
         System name.
     """
     n = check_dimension(n)
-    velocity, output = pursuer_kernels(n, _check_law(law))
+    params, config = _params(alpha, beta), (float(_check_law(law)),)
+    velocity, output = pursuer_kernels(n, _check_law(law),
+                                       mode_offset(config, params))
     definition = BlockDefinition(
         kind="kinematic_pursuer", update=velocity,
         output=output, inputs=vector_labels("grad", n),
         outputs=vector_labels("xp", n), states=vector_labels("xp", n),
-        params=_params(alpha, beta), config=(float(_check_law(law)),),
-        feedthrough=False)
+        params=params, config=config, feedthrough=False,
+        switches=tuple(range(n)))
     return BlockSystem(definition, name=name)
 
 
@@ -76,10 +80,12 @@ def kinematic_law(n: int = 2, law: int = 7, alpha: float = 0.01,
                   beta: float = 2.0, name: str = "law"):
     """Static block ``u = law(grad)``: the commanded velocity of (7) or (8)."""
     n = check_dimension(n)
-    velocity, _ = pursuer_kernels(n, _check_law(law))
+    params, config = _params(alpha, beta), (float(_check_law(law)),)
+    velocity, _ = pursuer_kernels(n, _check_law(law),
+                                  mode_offset(config, params))
     definition = BlockDefinition(
         kind="kinematic_law", update=None, output=velocity,
         inputs=vector_labels("grad", n), outputs=vector_labels("u", n),
-        params=_params(alpha, beta), config=(float(_check_law(law)),),
-        feedthrough=True)
+        params=params, config=config, feedthrough=True,
+        switches=tuple(range(n)))
     return BlockSystem(definition, name=name)

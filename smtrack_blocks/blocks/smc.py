@@ -16,8 +16,9 @@ import warnings
 
 from .. import gains
 from ..gains import jbar_distance, jbar_s, jbar_velocity, switching_gain
-from ..contract import BlockDefinition, BlockSystem, ParamSpec, vector_labels
-from ..switching import kind_code, switch_value
+from ..contract import (BlockDefinition, BlockSystem, ParamSpec, mode_offset,
+                        vector_labels)
+from ..switching import SIGN, kind_code, locked_sign, switch_value
 from ._common import check_dimension
 
 FIXED, JBAR_12, JBAR_13 = 0, 1, 2
@@ -42,11 +43,12 @@ def smc_gain(mode, rule, u0_fixed, mass_min, mass_max, fbar, eps, alpha,
                           eps, rule)
 
 
-def smc_kernel(n, kind, mode, rule):
+def smc_kernel(n, kind, mode, rule, modes):
     """``output(t, x, u, p, y)`` with ``p = [n, kind, u0_mode, rule, u0, eta,
     phi, mass_min, mass_max, fbar, eps, alpha, beta, gamma_t, mu,
-    damping_known (n)]``, ``u = [s (n), v (n), grad (n)]``, ``y = [u (n),
-    u0]``.  The structure (n, kind, mode, rule) is fixed in the closure."""
+    damping_known (n)]`` then, for sign, one mode slot per axis from
+    ``p[modes]``; ``u = [s (n), v (n), grad (n)]``, ``y = [u (n), u0]``.
+    The structure (n, kind, mode, rule, modes) is fixed in the closure."""
     def smc_output(t, x, u, p, y):
         s2 = v2 = g2 = 0.0
         for i in range(n):
@@ -57,8 +59,11 @@ def smc_kernel(n, kind, mode, rule):
                       p[12], p[13], p[14], math.sqrt(s2), math.sqrt(v2),
                       math.sqrt(g2))
         for i in range(n):
-            y[i] = (-u0 * switch_value(u[i], kind, p[5], p[6])
-                    + p[15 + i] * u[n + i])
+            if kind == SIGN:
+                w = locked_sign(u[i], p[modes + i])
+            else:
+                w = switch_value(u[i], kind, p[5], p[6])
+            y[i] = -u0 * w + p[15 + i] * u[n + i]
         y[n] = u0
     return smc_output
 
@@ -115,34 +120,33 @@ def smc_law(n: int = 2, u0="13", switch="tanh", eta: float = 10.0,
     if gain_rule not in _RULES:
         raise ValueError(f"parameter 'gain_rule' = {gain_rule!r} must be "
                          f"'conservative' or 'paper'")
+    kind = kind_code(switch)
+    params = (
+        ParamSpec("u0", (), u0_value, rule="nonnegative", doc="fixed gain"),
+        ParamSpec("eta", (), eta, rule="positive", doc="tanh slope"),
+        ParamSpec("phi", (), phi, rule="positive", doc="boundary layer"),
+        ParamSpec("mass_min", (), mass_min, rule="positive",
+                  doc="lower mass bound"),
+        ParamSpec("mass_max", (), mass_max, rule="positive",
+                  doc="upper mass bound"),
+        ParamSpec("fbar", (), fbar, rule="nonnegative",
+                  doc="disturbance bound"),
+        ParamSpec("eps", (), eps, rule="positive", doc="reaching margin"),
+        ParamSpec("alpha", (), alpha, rule="positive", doc="potential gain"),
+        ParamSpec("beta", (), beta, rule="positive", doc="switching gain"),
+        ParamSpec("gamma_t", (), gamma_t, rule="nonnegative",
+                  doc="target speed bound"),
+        ParamSpec("mu", (), mu, rule="positive", doc="filter time constant"),
+        ParamSpec("damping_known", (n,), damping_known, doc="known damping"),
+    )
+    config = (float(n), float(kind), float(mode), float(_RULES[gain_rule]))
     definition = BlockDefinition(
         kind="smc_law", update=None,
-        output=smc_kernel(n, kind_code(switch), mode, _RULES[gain_rule]),
+        output=smc_kernel(n, kind, mode, _RULES[gain_rule],
+                          mode_offset(config, params)),
         inputs=vector_labels("s", n) + vector_labels("vp", n)
         + vector_labels("grad", n),
         outputs=vector_labels("u", n) + ("u0",),
-        params=(
-            ParamSpec("u0", (), u0_value, rule="nonnegative", doc="fixed gain"),
-            ParamSpec("eta", (), eta, rule="positive", doc="tanh slope"),
-            ParamSpec("phi", (), phi, rule="positive", doc="boundary layer"),
-            ParamSpec("mass_min", (), mass_min, rule="positive",
-                      doc="lower mass bound"),
-            ParamSpec("mass_max", (), mass_max, rule="positive",
-                      doc="upper mass bound"),
-            ParamSpec("fbar", (), fbar, rule="nonnegative",
-                      doc="disturbance bound"),
-            ParamSpec("eps", (), eps, rule="positive", doc="reaching margin"),
-            ParamSpec("alpha", (), alpha, rule="positive",
-                      doc="potential gain"),
-            ParamSpec("beta", (), beta, rule="positive", doc="switching gain"),
-            ParamSpec("gamma_t", (), gamma_t, rule="nonnegative",
-                      doc="target speed bound"),
-            ParamSpec("mu", (), mu, rule="positive",
-                      doc="filter time constant"),
-            ParamSpec("damping_known", (n,), damping_known,
-                      doc="known damping"),
-        ),
-        config=(float(n), float(kind_code(switch)), float(mode),
-                float(_RULES[gain_rule])),
-        feedthrough=True, check=_check_bounds)
+        params=params, config=config, feedthrough=True, check=_check_bounds,
+        switches=tuple(range(n)) if kind == SIGN else ())
     return BlockSystem(definition, name=name)

@@ -2,23 +2,26 @@
 
 from __future__ import annotations
 
-from ..contract import BlockDefinition, BlockSystem, ParamSpec, vector_labels
-from ..switching import sign_value
+from ..contract import (BlockDefinition, BlockSystem, ParamSpec, mode_offset,
+                        vector_labels)
+from ..switching import locked_sign
 from ._common import check_dimension
 
 FILTERED, IDEAL = 0, 1
 
 
-def surface_kernel(n, mode):
-    """``output(t, x, u, p, y)``; ``p = [n, mode, alpha, beta]``; inputs v,
-    grad (, z when filtered).  (n, mode) are fixed in the closure."""
+def surface_kernel(n, mode, modes):
+    """``output(t, x, u, p, y)``; ``p = [n, mode, alpha, beta]`` then, for
+    the ideal surface, one mode slot per axis from ``p[modes]``; inputs v,
+    grad (, z when filtered).  (n, mode, modes) are fixed in the closure."""
     def surface_output(t, x, u, p, y):
         for i in range(n):
             grad = u[n + i]
             if mode == FILTERED:
                 y[i] = u[i] + p[2] * grad + u[2 * n + i]
             else:
-                y[i] = u[i] + p[2] * grad + p[3] * sign_value(grad)
+                y[i] = (u[i] + p[2] * grad
+                        + p[3] * locked_sign(grad, p[modes + i]))
     return surface_output
 
 
@@ -47,14 +50,16 @@ def sliding_surface(n: int = 2, alpha: float = 0.01, beta: float = 2.0,
     inputs = vector_labels("vp", n) + vector_labels("grad", n)
     if not ideal:
         inputs += vector_labels("z", n)
+    mode = IDEAL if ideal else FILTERED
+    params = (ParamSpec("alpha", (), alpha, rule="positive",
+                        doc="potential gain"),
+              ParamSpec("beta", (), beta, rule="positive",
+                        doc="switching gain"))
+    config = (float(n), float(mode))
     definition = BlockDefinition(
         kind="sliding_surface", update=None,
-        output=surface_kernel(n, IDEAL if ideal else FILTERED),
+        output=surface_kernel(n, mode, mode_offset(config, params)),
         inputs=inputs, outputs=vector_labels("s", n),
-        params=(ParamSpec("alpha", (), alpha, rule="positive",
-                          doc="potential gain"),
-                ParamSpec("beta", (), beta, rule="positive",
-                          doc="switching gain")),
-        config=(float(n), float(IDEAL if ideal else FILTERED)),
-        feedthrough=True)
+        params=params, config=config, feedthrough=True,
+        switches=tuple(range(n, 2 * n)) if ideal else ())
     return BlockSystem(definition, name=name)

@@ -6,20 +6,25 @@ clip(v / phi, -1, 1); see :mod:`smtrack_blocks.switching`.
 
 from __future__ import annotations
 
-from ..contract import BlockDefinition, BlockSystem, ParamSpec, vector_labels
-from ..switching import kind_code, switch_value
+from ..contract import (BlockDefinition, BlockSystem, ParamSpec, mode_offset,
+                        vector_labels)
+from ..switching import SIGN, kind_code, locked_sign, switch_value
 from ._common import check_dimension
 
 
-def switching_kernel(n, kind):
-    """``output(t, x, u, p, y)`` with ``p = [kind, gain, eta, phi]``.
+def switching_kernel(n, kind, modes):
+    """``output(t, x, u, p, y)`` with ``p = [kind, gain, eta, phi]`` then,
+    for sign, one mode slot per element from ``p[modes]``.
 
-    The structure (n, kind) is fixed in the closure, so numba folds it into
-    constants (see :mod:`smtrack_blocks.contract`).
+    The structure (n, kind, modes) is fixed in the closure, so numba folds
+    it into constants (see :mod:`smtrack_blocks.contract`).
     """
     def switching_output(t, x, u, p, y):
         for i in range(n):
-            y[i] = p[1] * switch_value(u[i], kind, p[2], p[3])
+            if kind == SIGN:
+                y[i] = p[1] * locked_sign(u[i], p[modes + i])
+            else:
+                y[i] = p[1] * switch_value(u[i], kind, p[2], p[3])
     return switching_output
 
 
@@ -53,14 +58,17 @@ def switching_block(n: int = 2, kind="sign", gain: float = 1.0,
         raise ValueError(f"param_names: unknown parameter(s) {sorted(unknown)}; "
                          f"renamable are {sorted(names)}")
     names.update(param_names or {})
+    code = kind_code(kind)
+    params = (ParamSpec(names["gain"], (), gain, doc="switching gain"),
+              ParamSpec(names["eta"], (), eta, rule="positive",
+                        doc="tanh slope"),
+              ParamSpec(names["phi"], (), phi, rule="positive",
+                        doc="boundary-layer width"))
+    config = (float(code),)
     definition = BlockDefinition(
         kind="switching", update=None,
-        output=switching_kernel(n, kind_code(kind)),
+        output=switching_kernel(n, code, mode_offset(config, params)),
         inputs=vector_labels(input, n), outputs=vector_labels(output, n),
-        params=(ParamSpec(names["gain"], (), gain, doc="switching gain"),
-                ParamSpec(names["eta"], (), eta, rule="positive",
-                          doc="tanh slope"),
-                ParamSpec(names["phi"], (), phi, rule="positive",
-                          doc="boundary-layer width")),
-        config=(float(kind_code(kind)),), feedthrough=True)
+        params=params, config=config, feedthrough=True,
+        switches=tuple(range(n)) if code == SIGN else ())
     return BlockSystem(definition, name=name)

@@ -5,19 +5,27 @@ Python first (errors name the run, the parameter, the value and the rule),
 then hands all of them to one numba ``prange`` kernel that integrates the
 runs on all cores and accumulates the figures of
 :func:`smtrack_blocks.metrics.summary` as it goes, so no trajectory has to
-be kept unless asked for.
+be kept unless asked for.  The default method is the engine's (adaptive,
+with located switching instants; see :mod:`smtrack_blocks.numerics`), and
+with ``error_estimate=True`` (the default) every run also runs its
+companion, so every row carries the error of each figure.
 """
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 from typing import Mapping, Sequence
 
 import control as ct
 import numpy as np
 
-from .engine import CompiledSystem, _nacc, compiled_for, resolve_method
-from .metrics_kernel import METRIC_NAMES
+from .. import numerics
+from .adaptive import METHODS as ADAPTIVE_METHODS
+from .cache import quiet_first_class
+from .engine import (CompiledSystem, _nacc, _tolerances, compiled_for,
+                     resolve_method)
+from .metrics_kernel import METRIC_NAMES, SCALE_NAMES
 
 __all__ = ["simulate_batch", "BatchTrajectories", "DEFAULT_MAX_MEMORY"]
 
@@ -89,14 +97,15 @@ def _initial_states(compiled: CompiledSystem, initial_states, nruns: int,
     nx = compiled.nstates
     if initial_states is None:
         x = np.zeros(nx) if default is None else np.asarray(default, float)
-        return np.ascontiguousarray(np.broadcast_to(x, (nruns, nx)))
+        # a copy: the kernels take writable arrays
+        return np.array(np.broadcast_to(x, (nruns, nx)))
     try:
         X0 = np.asarray(initial_states, dtype=float)
     except (TypeError, ValueError):
         raise TypeError(f"parameter 'initial_states' must be an array of "
                         f"numbers, shape (R, {nx})") from None
     if X0.ndim == 1 and X0.shape[0] == nx:
-        X0 = np.broadcast_to(X0, (nruns, nx))
+        X0 = np.array(np.broadcast_to(X0, (nruns, nx)))
     if X0.ndim != 2 or X0.shape[1] != nx:
         raise ValueError(
             f"parameter 'initial_states' has shape {X0.shape}; it must be "
@@ -107,13 +116,16 @@ def _initial_states(compiled: CompiledSystem, initial_states, nruns: int,
         raise ValueError(
             f"parameter 'initial_states' row {r}, state "
             f"{compiled.state_labels[j]!r} = {X0[r, j]!r} must be finite")
-    return np.ascontiguousarray(X0)
+    return np.array(X0, dtype=float, order="C")
 
 
 def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
-                   horizon: float | None = None, method: str = "rk4",
-                   dt: float | None = None, window: float | None = None,
-                   delta: float = 0.1, s_tol: float = 1e-2,
+                   horizon: float | None = None, method: str | None = None,
+                   dt: float | None = None, rtol: float | None = None,
+                   atol: float | None = None, max_step: float | None = None,
+                   window: float | None = None, delta: float = 0.1,
+                   s_tol: float = 1e-2, error_estimate: bool = True,
+                   figure_rtol: float = 0.02,
                    return_trajectories: bool = False,
                    max_memory: float = DEFAULT_MAX_MEMORY,
                    progress: bool | None = None):
@@ -130,14 +142,27 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
     initial_states : array_like, shape (R, nstates) or (nstates,), optional
         Initial state per run (default: the scenario's, else zeros).
     timepts, horizon : array_like or float
-        Evaluation times, or a horizon in seconds on the ``dt`` grid.
-    method : {'rk4', 'heun', 'euler'}
-        Fixed-step method.
+        Output times, or a horizon in seconds (a grid of spacing ``dt``).
+    method : {'RK45', 'RK23', 'rk4', 'heun', 'euler'}, optional
+        Default: the compiled engine's (``numerics.DEFAULTS``); the adaptive
+        methods locate the switching instants, on an output grid
+        independent of their steps.
     dt : float, optional
-        Step (default 1e-3 s, or the scenario's).
+        Fixed step, or the output spacing of a horizon (default 1e-3 s, or
+        the scenario's).
+    rtol, atol, max_step : float, optional
+        Adaptive tolerances (default: the engine's).
     window, delta, s_tol : float
         As in :func:`smtrack_blocks.metrics.summary` (window default 20 s,
         or the scenario's).
+    error_estimate : bool
+        Also run every run's companion (``numerics.companion``) and add a
+        ``<figure>_error`` column per figure and ``within_tolerance``.
+    figure_rtol : float
+        Tolerance of the figures: rows with an error estimate beyond
+        ``max(figure_rtol |value|, resolution)`` have ``within_tolerance``
+        False, and a :class:`~smtrack_blocks.metrics.ConvergenceWarning`
+        counts them.
     return_trajectories : bool
         Also return a :class:`BatchTrajectories`.
     max_memory : float
@@ -149,14 +174,16 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
     -------
     pandas.DataFrame or (pandas.DataFrame, BatchTrajectories)
         One row per run: the override columns, ``success`` (False when the
-        state became non-finite; its metrics are NaN) and the metrics of
-        :func:`~smtrack_blocks.metrics.summary`.
+        state became non-finite; its metrics are NaN), the metrics of
+        :func:`~smtrack_blocks.metrics.summary` and, with
+        ``error_estimate``, their ``_error`` columns and
+        ``within_tolerance``.
 
     Raises
     ------
     ValueError, TypeError
-        For a bad row, initial state, grid or memory estimate, before any
-        run starts.
+        For a bad row, initial state, grid, tolerance or memory estimate,
+        before any run starts.
     """
     import pandas as pd
 
@@ -166,7 +193,7 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
     scenario_params: dict = {}
     if isinstance(system, Scenario):
         scenario = system
-        system = scenario.build()
+        system = scenario.system()
         default_x0 = scenario.initial_state(system)
         scenario_params = dict(scenario.params)
         horizon = scenario.horizon if horizon is None and timepts is None \
@@ -176,10 +203,15 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
     window = 20.0 if window is None else window
     compiled = system if isinstance(system, CompiledSystem) else \
         compiled_for(system)
+    method, rtol, atol = numerics.default_settings("compiled", method, rtol,
+                                                   atol)
     kind = resolve_method(method)
-    if kind == "dopri5":
-        raise ValueError(f"parameter 'method' = {method!r}: the batch kernel "
-                         f"runs fixed-step methods ('rk4', 'heun', 'euler')")
+    adaptive = kind in ADAPTIVE_METHODS
+    if adaptive:
+        rtol, atol, max_step = _tolerances(rtol, atol, max_step)
+    if not (np.isfinite(figure_rtol) and figure_rtol > 0):
+        raise ValueError(f"parameter 'figure_rtol' = {figure_rtol!r} must be "
+                         f"finite and > 0")
     runs_given = None
     if initial_states is not None and np.ndim(initial_states) == 2:
         runs_given = np.shape(initial_states)[0]
@@ -194,8 +226,8 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
     X0 = _initial_states(compiled, initial_states, nruns, default_x0)
     if timepts is None and horizon is None:
         raise ValueError("give 'timepts' or 'horizon'")
+    dt = numerics.OUTPUT_DT if dt is None else dt
     T = compiled.time_points(horizon if timepts is None else timepts, kind, dt)
-    h, rec = compiled._grid(T, dt)
     for name, value in (("delta", delta), ("s_tol", s_tol)):
         if not (np.isscalar(value) and np.isfinite(value) and value >= 0):
             raise ValueError(f"parameter {name!r} = {value!r} must be finite "
@@ -216,10 +248,28 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
     else:
         XS = np.zeros((nruns, 0, 0))
         YS = np.zeros((nruns, 0, 0))
-    M = np.full((nruns, len(METRIC_NAMES)), np.nan)
+    ncols = len(METRIC_NAMES) + len(SCALE_NAMES)
+    M = np.full((nruns, ncols), np.nan)
     OK = np.zeros(nruns, dtype=np.bool_)
-    kernel = compiled.kernel(f"_batch_{kind}")
+    if error_estimate:
+        twin = numerics.companion(method, dt, rtol, atol)
+        Mc = np.full((nruns, ncols), np.nan)
+        OKc = np.zeros(nruns, dtype=np.bool_)
     nacc = _nacc(mi)
+
+    def run(a, b, rtol_, atol_, h, store, XS_, YS_, M_, OK_):
+        if adaptive:
+            with quiet_first_class():
+                compiled.kernel("adaptive_batch")(
+                    ADAPTIVE_METHODS[kind], compiled.model, T, X0[a:b],
+                    PP[a:b], rtol_, atol_, max_step, store, XS_[a:b],
+                    YS_[a:b], mi, mf, nacc, M_[a:b], OK_[a:b],
+                    np.zeros((b - a, 8), dtype=np.int64))
+        else:
+            hh, rec = compiled._grid(T, h)
+            compiled.kernel(f"_batch_{kind}")(
+                T[0], hh, T[-1], int(rec[-1]), rec, X0[a:b], PP[a:b], store,
+                XS_[a:b], YS_[a:b], T, mi, mf, nacc, M_[a:b], OK_[a:b])
 
     import numba
     chunk = max(8 * numba.get_num_threads(), 64)
@@ -228,9 +278,12 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
     with tqdm(total=nruns, disable=not show, desc="runs", unit="run") as bar:
         for a in range(0, nruns, chunk):
             b = min(a + chunk, nruns)
-            kernel(T[0], h, T[-1], int(rec[-1]), rec, X0[a:b], PP[a:b],
-                   bool(return_trajectories), XS[a:b], YS[a:b], T, mi, mf,
-                   nacc, M[a:b], OK[a:b])
+            run(a, b, rtol, atol, dt, bool(return_trajectories), XS, YS, M,
+                OK)
+            if error_estimate:
+                run(a, b, twin["rtol"], twin["atol"], twin["dt"], False,
+                    np.zeros((nruns, 0, 0)), np.zeros((nruns, 0, 0)), Mc,
+                    OKc)
             bar.update(b - a)
 
     table = pd.DataFrame(rows) if any(rows) else pd.DataFrame(index=range(nruns))
@@ -238,6 +291,8 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
     table["success"] = OK
     for j, name in enumerate(METRIC_NAMES):
         table[name] = M[:, j]
+    if error_estimate:
+        _add_errors(table, M, Mc, twin["factor"], T, window, figure_rtol)
     table.index.name = "run"
     if not return_trajectories:
         return table
@@ -245,3 +300,43 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
                              YS[:, :, :compiled.noutputs].transpose(0, 2, 1),
                              compiled, [dict(r) for r in rows])
     return table, traj
+
+
+def _add_errors(table, M, Mc, factor, T, window, figure_rtol) -> None:
+    """``<figure>_error`` and ``within_tolerance`` columns, as
+    :class:`smtrack_blocks.metrics.Figures` has them per run."""
+    from ..metrics import ConvergenceWarning
+
+    spacing = float(np.max(np.diff(T))) if T.size > 1 else 0.0
+    n = len(METRIC_NAMES)
+    length = 1e-6 * M[:, n]
+    s_scale = 1e-6 * M[:, n + 1]
+    resolution = {"final_distance": length,
+                  "steady_state_max_distance": length,
+                  "steady_state_mean_distance": length,
+                  "capture_time": spacing, "reaching_time": spacing,
+                  "switch_rate": 1.0 / window, "s_rms": s_scale,
+                  "control_energy": 1e-9 * np.abs(M[:, n - 1])}
+    ok = np.ones(M.shape[0], dtype=bool)
+    with np.errstate(invalid="ignore"):
+        for j, name in enumerate(METRIC_NAMES):
+            a, b = M[:, j], Mc[:, j]
+            both_nan = np.isnan(a) & np.isnan(b)
+            same = (a == b) | both_nan
+            gap = np.where(same, 0.0, np.where(
+                np.isfinite(a) & np.isfinite(b), np.abs(a - b), np.inf))
+            error = gap * factor
+            table[f"{name}_error"] = error
+            bound = np.maximum(figure_rtol * np.abs(np.nan_to_num(a)),
+                               resolution[name] * (1.0 + 1e-9))
+            # an infinite switch rate (sliding) has no converged value
+            counts = ~((name == "switch_rate") & np.isinf(a) & same)
+            ok &= ~counts | (error <= bound)
+    table["within_tolerance"] = ok & table["success"].to_numpy()
+    beyond = int((~table["within_tolerance"]).sum())
+    if beyond:
+        warnings.warn(
+            f"{beyond} of {len(table)} runs have figures whose error estimate "
+            f"exceeds figure_rtol = {figure_rtol:g} (column "
+            f"'within_tolerance'); tighten rtol or the step",
+            ConvergenceWarning, stacklevel=3)

@@ -15,6 +15,7 @@ The directory is ``$SMTRACK_CACHE_DIR`` if set, else
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import importlib.machinery
 import os
@@ -22,11 +23,13 @@ import platform
 import sys
 import tempfile
 import types
+import warnings
 from pathlib import Path
 
 from .jitlib import JIT_OPTIONS, function_fingerprint, jitted
 
-__all__ = ["cache_dir", "kernel_key", "load_kernel"]
+__all__ = ["cache_dir", "kernel_key", "load_kernel", "load_library",
+           "quiet_first_class"]
 
 _LOADED: dict[str, types.ModuleType] = {}
 
@@ -91,3 +94,29 @@ def load_kernel(source: str, functions: dict) -> tuple[types.ModuleType, Path]:
     exec(code, module.__dict__)
     _LOADED[key] = module
     return module, path
+
+
+@contextlib.contextmanager
+def quiet_first_class():
+    """Silence numba's 'first-class function type feature is experimental'
+    (diagrams reach the library through that feature, available since
+    numba 0.49), and nothing else."""
+    from numba.core.errors import NumbaExperimentalFeatureWarning
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", NumbaExperimentalFeatureWarning)
+        yield
+
+
+def load_library() -> types.ModuleType:
+    """The diagram-independent adaptive integrators (:mod:`.adaptive`).
+
+    Written to the cache directory like a diagram's kernel, so numba
+    compiles it once per machine and every diagram reuses it; its file
+    name is a hash of its text, so a change to it is a new file.
+    """
+    from . import adaptive, metrics_kernel
+
+    with quiet_first_class():
+        module, _ = load_kernel(adaptive.source(metrics_kernel.SOURCE), {})
+    return module

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import time
 import warnings
 from collections import OrderedDict
@@ -11,8 +12,8 @@ from typing import Mapping
 import control as ct
 import numpy as np
 
-from . import integrators
-from .cache import load_kernel
+from . import adaptive, integrators
+from .cache import load_kernel, load_library, quiet_first_class
 from .codegen import generate
 from .graph import Graph, UnsupportedBlockError, analyse
 
@@ -21,10 +22,14 @@ __all__ = ["compile", "CompiledSystem", "simulate_compiled", "resolve_method"]
 DEFAULT_DT = 1e-3
 # scipy.integrate.solve_ivp's defaults, the python-control path's rule.
 DEFAULT_RTOL, DEFAULT_ATOL = 1e-3, 1e-6
+# Events kept per run in the switching record (all are counted).
+MAX_EVENTS = 100_000
+
 
 
 def resolve_method(method: str) -> str:
-    """Kernel name of ``method`` ('rk4', 'heun', 'euler' or 'dopri5')."""
+    """Kernel name of ``method``: 'rk4', 'heun', 'euler' (fixed step),
+    'dopri5' or 'bs3' (adaptive, with located switching instants)."""
     if not isinstance(method, str):
         raise TypeError(f"parameter 'method' = {method!r} must be a string")
     key = method.lower()
@@ -34,8 +39,9 @@ def resolve_method(method: str) -> str:
         return integrators.ADAPTIVE[key]
     raise ValueError(
         f"parameter 'method' = {method!r} is not available in the compiled "
-        f"engine, which has {list(integrators.FIXED)} (fixed step) and "
-        f"'RK45' (Dormand-Prince 5(4), adaptive); run other solve_ivp "
+        f"engine, which has {list(integrators.FIXED)} (fixed step), 'RK45' "
+        f"(Dormand-Prince 5(4)) and 'RK23' (Bogacki-Shampine 3(2)), both "
+        f"adaptive with located switching instants; run other solve_ivp "
         f"methods with engine='python-control'")
 
 
@@ -62,7 +68,8 @@ class CompiledSystem:
     """
 
     def __init__(self, system, graph: Graph, module, path: Path,
-                 slices: list, nparams: int, setup_seconds: float):
+                 slices: list, nparams: int, setup_seconds: float,
+                 switches=None):
         self.system = system
         self.graph = graph
         self.module = module
@@ -75,6 +82,8 @@ class CompiledSystem:
         self.input_labels = list(system.input_labels)
         self._slices = slices
         self.nparams = nparams
+        self.switches = switches
+        self._model = None
         self.compile_seconds = setup_seconds
         self.compile_log: dict[str, dict] = {}
         self._default_packed = self.pack({})
@@ -117,13 +126,52 @@ class CompiledSystem:
         return out
 
     # -- kernels ----------------------------------------------------------
-    def kernel(self, name: str):
-        """Entry point ``name`` of the generated module, compiled.
+    def _rebind(self, system, graph: Graph,
+                seconds: float) -> "CompiledSystem":
+        """This system's kernels for ``system``, of equal structure (its own
+        labels and parameter defaults).  ``compile_log`` is shared: the
+        kernels are."""
+        other = CompiledSystem(system, graph, self.module, self.source_path,
+                               self._slices, self.nparams, seconds,
+                               self.switches)
+        other._model = self.model
+        other.compile_log = self.compile_log
+        return other
 
-        The first use compiles (or loads from the disk cache) with a tiny
-        problem, so compile time is measured apart from run time.
+    def _unbound(self) -> "CompiledSystem":
+        """A copy that keeps the kernels but no system (for the structure
+        cache: it must not keep user systems alive)."""
+        other = object.__new__(CompiledSystem)
+        other.__dict__.update(self.__dict__)
+        other.system = other.graph = other._default_packed = None
+        other._model = self.model
+        return other
+
+    @property
+    def model(self) -> tuple:
+        """The diagram as the adaptive integrators take it: its evaluation
+        functions, switch signal rows and mode slots, buffer sizes."""
+        if self._model is None:
+            m, sw = self.module, self.switches
+            self._model = (m.eval_dx_entry, m.eval_all_entry, m.outputs_entry,
+                           sw.rows, sw.slot_ptr, sw.slot_idx,
+                           np.array([m.NY, m.NU, m.NO], dtype=np.int64))
+        return self._model
+
+    def kernel(self, name: str):
+        """Entry point ``name``, compiled.
+
+        ``'_fixed_<method>'`` and ``'_batch_<method>'`` live in the
+        diagram's generated module; ``'adaptive_run'`` and
+        ``'adaptive_batch'`` in the library shared by all diagrams
+        (:func:`.cache.load_library`).  The first use compiles (or loads
+        from the disk cache) with a tiny problem, so compile time is
+        measured apart from run time.
         """
-        func = getattr(self.module, name)
+        if name.startswith("adaptive_"):
+            func = getattr(load_library(), name)
+        else:
+            func = getattr(self.module, name)
         if name in self.compile_log:
             return func
         start = time.perf_counter()
@@ -148,18 +196,26 @@ class CompiledSystem:
         T = np.array([0.0, DEFAULT_DT])
         rec = np.array([0, 1], dtype=np.int64)
         with warnings.catch_warnings(), np.errstate(all="ignore"):
-            warnings.simplefilter("ignore")
+            warnings.simplefilter("ignore")     # incl. numba's first-class
             if name.startswith("_fixed_"):
                 func(0.0, DEFAULT_DT, DEFAULT_DT, 1, rec, x0, P, True,
                      np.zeros((2, nx)), np.zeros((2, max(ny, 1))), False, acc,
                      T, mi, mf)
-            elif name == "_dopri5":
-                func(T, x0, P, 1e-3, 1e-6, np.inf, True, np.zeros((2, nx)),
-                     np.zeros((2, max(ny, 1))), False, acc, mi, mf)
+            elif name == "adaptive_run":
+                store = self._record_arrays(2, True)
+                func(0, self.model, T, x0, P, 1e-3, 1e-6, np.inf, True,
+                     *store, False, acc, mi, mf, np.zeros((4, 3)),
+                     np.zeros(8, dtype=np.int64))
+            elif name == "adaptive_batch":
+                func(0, self.model, T, x0[None, :], P[None, :], 1e-3, 1e-6,
+                     np.inf, False, np.zeros((1, 0, 0)), np.zeros((1, 0, 0)),
+                     mi, mf, nacc, np.zeros((1, 10)),
+                     np.zeros(1, dtype=np.bool_),
+                     np.zeros((1, 8), dtype=np.int64))
             elif name.startswith("_batch_"):
                 func(0.0, DEFAULT_DT, DEFAULT_DT, 1, rec, x0[None, :],
                      P[None, :], False, np.zeros((1, 0, 0)),
-                     np.zeros((1, 0, 0)), T, mi, mf, nacc, np.zeros((1, 8)),
+                     np.zeros((1, 0, 0)), T, mi, mf, nacc, np.zeros((1, 10)),
                      np.zeros(1, dtype=np.bool_))
             else:
                 raise KeyError(name)
@@ -173,6 +229,13 @@ class CompiledSystem:
                     if lab.startswith(base + "[")]
 
         s_rows, u_rows = rows("s"), rows("u")
+        # the switch whose own signal each s component is (-1: none)
+        s_switch = [-1] * len(s_rows)
+        for k, outs in enumerate(self.switches.output_rows
+                                 if self.switches is not None else []):
+            for j, row in enumerate(s_rows):
+                if row in outs:
+                    s_switch[j] = k
         if "distance" in labels:
             d_row = labels.index("distance")
         else:
@@ -191,7 +254,7 @@ class CompiledSystem:
                                  f"finite and > 0")
         itail = int(np.flatnonzero(T >= T[-1] - window - 1e-12)[0])
         mi = np.array([itail, max(d_row, 0), len(s_rows), len(u_rows)]
-                      + s_rows + u_rows, dtype=np.int64)
+                      + s_rows + u_rows + s_switch, dtype=np.int64)
         if not required and d_row < 0:
             mi[2] = mi[3] = 0
         mf = np.array([float(delta), float(s_tol)])
@@ -199,7 +262,7 @@ class CompiledSystem:
 
     # -- runs -------------------------------------------------------------
     def run(self, timepts, initial_state=None, params: Mapping | None = None,
-            method: str = "rk4", dt: float | None = None,
+            method: str | None = None, dt: float | None = None,
             rtol: float | None = None, atol: float | None = None,
             max_step: float | None = None) -> ct.TimeResponseData:
         """One simulation.
@@ -207,55 +270,111 @@ class CompiledSystem:
         Parameters
         ----------
         timepts : float or array_like
-            Horizon in seconds (the step grid is used) or increasing times
-            (on the step grid for a fixed-step method).
+            Horizon in seconds (the grid of spacing ``dt``) or increasing
+            times (on the step grid for a fixed-step method).
         initial_state : array_like, optional
             Initial state (default zeros).
         params : dict, optional
             Parameter overrides (python-control's global names).
-        method : {'rk4', 'heun', 'euler', 'RK45'}
-            Fixed-step method with step ``dt``, or adaptive Dormand-Prince.
+        method : {'RK45', 'RK23', 'rk4', 'heun', 'euler'}, optional
+            Adaptive Dormand-Prince 5(4) / Bogacki-Shampine 3(2), which
+            locate the switching instants (see :mod:`.adaptive`) and whose
+            output times are independent of their steps, or a fixed-step
+            method with step ``dt``.  Default: ``numerics.DEFAULTS``.
         dt : float, optional
-            Fixed step (default 1e-3 s).
+            Fixed step, or the spacing of a horizon's output grid (default
+            1e-3 s).
         rtol, atol, max_step : float, optional
-            Adaptive tolerances (defaults: solve_ivp's 1e-3, 1e-6, inf).
+            Adaptive tolerances (default: ``numerics.DEFAULTS`` for the
+            default method, solve_ivp's 1e-3, 1e-6 otherwise; no step
+            limit).
 
         Returns
         -------
         control.TimeResponseData
             Same labels, shapes and ``params`` as
             ``ct.input_output_response(..., return_states=True)``.  External
-            inputs, if the diagram has any, are held at zero.
+            inputs, if the diagram has any, are held at zero.  Adaptive runs
+            carry ``switching``, a :class:`~smtrack_blocks.switchlog.SwitchLog`.
         """
+        from .. import numerics
         from ..simulate import check_initial_state
 
+        method, rtol, atol = numerics.default_settings("compiled", method,
+                                                       rtol, atol)
         kind = resolve_method(method)
         params = dict(params or {})
         P = self.pack(params)
         x0 = check_initial_state(self.system, initial_state)
         T = self.time_points(timepts, kind, dt)
         nT = T.shape[0]
-        Xo = np.zeros((nT, self.nstates))
-        Yo = np.zeros((nT, max(self.noutputs, 1)))
         acc = np.zeros(1)
         mi = np.zeros(4, dtype=np.int64)
         mf = np.zeros(2)
-        if kind == "dopri5":
+        if kind in adaptive.METHODS:
             rtol, atol, max_step = _tolerances(rtol, atol, max_step)
-            ok = self.kernel("_dopri5")(T, x0, P, rtol, atol, max_step, True,
-                                        Xo, Yo, False, acc, mi, mf)
+            Xo, Yo, So, Lo, Ro = self._record_arrays(nT, True)
+            EV = np.zeros((MAX_EVENTS, 3))
+            info = np.zeros(8, dtype=np.int64)
+            with quiet_first_class():
+                status = self.kernel("adaptive_run")(
+                    adaptive.METHODS[kind], self.model, T, x0, P, rtol, atol,
+                    max_step, True, Xo, Yo, So, Lo, Ro, False, acc, mi, mf,
+                    EV, info)
+            ok = status == 0
+            message = None if ok else (
+                f"compiled engine ({method}): {adaptive.STATUS[int(status)]} "
+                f"at t = {T[max(int(info[4]) - 1, 0)]:.6g}; rows after that "
+                f"are NaN")
+            response = self._response(T, Xo, Yo, params, ok, message)
+            response.switching = self._switch_log(T, So, Lo, Ro, EV, info)
         else:
+            Xo = np.zeros((nT, self.nstates))
+            Yo = np.zeros((nT, max(self.noutputs, 1)))
             h, rec = self._grid(T, dt)
             ok = self.kernel(f"_fixed_{kind}")(
                 T[0], h, T[-1], int(rec[-1]), rec, x0, P, True, Xo, Yo, False,
                 acc, T, mi, mf)
-        message = None if ok else (
-            "compiled engine: the state became non-finite (or the adaptive "
-            "step fell below the spacing of floating-point numbers); rows "
-            "after that are NaN")
+            message = None if ok else (
+                "compiled engine: the state became non-finite; rows after "
+                "that are NaN")
+            response = self._response(T, Xo, Yo, params, ok, message)
         if not ok:
             warnings.warn(message, RuntimeWarning, stacklevel=2)
-        return self._response(T, Xo, Yo, params, ok, message)
+        return response
+
+    def _record_arrays(self, nT: int, store: bool):
+        """States, outputs, switch values, sliding flags and ripple."""
+        nsw = len(self.switches) if self.switches is not None else 0
+        rows = nT if store else 0
+        ny = max(self.noutputs, 1)
+        return (np.zeros((rows, self.nstates)), np.zeros((rows, ny)),
+                np.zeros((rows if nsw else 0, max(nsw, 1))),
+                np.zeros((rows if nsw else 0, max(nsw, 1)), dtype=np.bool_),
+                np.zeros((rows if nsw else 0, ny)))
+
+    def _switch_log(self, T, So, Lo, Ro, EV, info):
+        from ..switchlog import SwitchLog
+
+        sw = self.switches
+        nsw = len(sw)
+        nT = T.shape[0]
+        ny = self.noutputs
+        # views, not copies: the arrays belong to this run only
+        values = So[:, :nsw].T if nsw else np.zeros((0, nT))
+        sliding = Lo[:, :nsw].T if nsw else np.zeros((0, nT), bool)
+        ripple = Ro[:, :ny].T if nsw else np.zeros((ny, nT))
+        out_sliding = np.zeros((ny, nT), dtype=bool)
+        if sliding.any():
+            for k, outs in enumerate(sw.output_rows):
+                for i in outs:
+                    out_sliding[i] |= sliding[k]
+        kept = min(int(info[3]), EV.shape[0])
+        events = [(float(EV[j, 0]), sw.labels[int(EV[j, 1])],
+                   adaptive.EVENT_KINDS[int(EV[j, 2])]) for j in range(kept)]
+        return SwitchLog(list(sw.labels), values, sliding, events,
+                         int(info[3]), ripple, out_sliding, int(info[1]),
+                         int(info[2]))
 
     def time_points(self, timepts, kind: str, dt: float | None) -> np.ndarray:
         """Evaluation times from a horizon or an array (validated as by
@@ -289,16 +408,12 @@ def _nacc(mi: np.ndarray) -> int:
 
 
 def _tolerances(rtol, atol, max_step):
-    rtol = DEFAULT_RTOL if rtol is None else rtol
-    atol = DEFAULT_ATOL if atol is None else atol
-    max_step = np.inf if max_step is None else max_step
-    for name, value in (("rtol", rtol), ("atol", atol)):
-        if not (np.isscalar(value) and np.isfinite(value) and value > 0):
-            raise ValueError(f"parameter {name!r} = {value!r} must be a "
-                             f"finite number > 0")
-    if not (np.isscalar(max_step) and max_step > 0):
-        raise ValueError(f"parameter 'max_step' = {max_step!r} must be > 0")
-    return float(rtol), float(atol), float(max_step)
+    from ..simulate import check_tolerances
+
+    rtol, atol, max_step = check_tolerances(rtol, atol, max_step)
+    return (DEFAULT_RTOL if rtol is None else float(rtol),
+            DEFAULT_ATOL if atol is None else float(atol),
+            np.inf if max_step is None else float(max_step))
 
 
 class _IndexOnlyParams:
@@ -355,11 +470,51 @@ def _check_kernels(graph: Graph) -> None:
                         f"{size} values into its output buffer")
 
 
-# The systems simulate() compiled most recently, by id (each entry holds its
-# system, so an id is not reused while cached).  Bounded: a session that
-# builds many systems does not keep them all alive.
+# Compiled systems by diagram structure (see _structure_key): a diagram
+# built again, or built with other parameter defaults, reuses the kernels
+# of an equal one instead of generating, hashing and warming them again.
+_STRUCTURES: "OrderedDict[str, CompiledSystem]" = OrderedDict()
+# (holds a copy bound to no system: see CompiledSystem._unbound)
+# The systems simulate() used most recently, by id (each entry holds its
+# system, so an id is not reused while cached).  Both are bounded: a session
+# that builds many systems does not keep them all alive.
 _COMPILED: "OrderedDict[int, tuple[object, CompiledSystem]]" = OrderedDict()
 _COMPILED_MAX = 32
+
+
+def _structure_key(graph: Graph) -> str:
+    """Hash of everything the generated kernel depends on: each leaf's
+    kernel functions (code and closure), structural constants, parameter
+    sizes and switches, LTI matrices, and the connection maps.  Names and
+    parameter defaults are not part of it."""
+    from .jitlib import function_fingerprint
+
+    digest = hashlib.sha256()
+    for leaf in graph.leaves:
+        digest.update(f"{leaf.kind} {leaf.nstates} {leaf.ninputs} "
+                      f"{leaf.noutputs} {leaf.feedthrough}".encode())
+        if leaf.kind == "block":
+            d = leaf.definition
+            for func in (d.update, d.output):
+                if func is not None:
+                    digest.update(function_fingerprint(func).encode())
+            digest.update(repr((d.config, d.switches, [
+                spec.size for spec in d.params])).encode())
+        else:
+            for M in (leaf.A, leaf.B, leaf.C, leaf.D):
+                digest.update(np.ascontiguousarray(M).tobytes())
+    for M in (graph.G, graph.H, graph.P, graph.Q):
+        digest.update(repr(M.shape).encode())
+        digest.update(np.ascontiguousarray(M).tobytes())
+    digest.update(repr(graph.order).encode())
+    return digest.hexdigest()
+
+
+def _remember(table: OrderedDict, key, value) -> None:
+    table[key] = value
+    table.move_to_end(key)
+    while len(table) > _COMPILED_MAX:
+        table.popitem(last=False)
 
 
 def compile(system) -> CompiledSystem:  # noqa: A001 - the public name
@@ -376,9 +531,11 @@ def compile(system) -> CompiledSystem:  # noqa: A001 - the public name
     Returns
     -------
     CompiledSystem
-        Reusable; ``compile_seconds`` says what compiling cost (a second
-        Python process loads the kernel from the disk cache, see
-        :mod:`.cache`).
+        Reusable; ``compile_seconds`` says what compiling cost.  A diagram
+        equal in structure to one compiled before in this process (built
+        again, or with other parameter defaults) reuses its kernels and
+        costs about a millisecond; a second Python process loads them from
+        the disk cache (see :mod:`.cache`).
 
     Raises
     ------
@@ -395,6 +552,11 @@ def compile(system) -> CompiledSystem:  # noqa: A001 - the public name
                           "or use engine='python-control'") from None
     start = time.perf_counter()
     graph = analyse(system)
+    key = _structure_key(graph)
+    known = _STRUCTURES.get(key)
+    if known is not None:
+        _STRUCTURES.move_to_end(key)
+        return known._rebind(system, graph, time.perf_counter() - start)
     _check_kernels(graph)
     sizes = [None if leaf.kind != "block" else
              leaf.definition.pack(leaf.merged_params({}),
@@ -404,8 +566,9 @@ def compile(system) -> CompiledSystem:  # noqa: A001 - the public name
     module, path = load_kernel(generated.source, generated.functions)
     compiled = CompiledSystem(system, graph, module, path,
                               generated.param_slices, generated.nparams,
-                              time.perf_counter() - start)
-    compiled.kernel("_fixed_rk4")     # the default method, compiled eagerly
+                              time.perf_counter() - start, generated.switches)
+    compiled.kernel("adaptive_run")   # the default method, compiled eagerly
+    _remember(_STRUCTURES, key, compiled._unbound())
     return compiled
 
 
@@ -416,9 +579,7 @@ def compiled_for(system) -> CompiledSystem:
         _COMPILED.move_to_end(id(system))
         return hit[1]
     compiled = compile(system)
-    _COMPILED[id(system)] = (system, compiled)
-    while len(_COMPILED) > _COMPILED_MAX:
-        _COMPILED.popitem(last=False)
+    _remember(_COMPILED, id(system), (system, compiled))
     return compiled
 
 

@@ -101,8 +101,28 @@ def reachable_functions(func) -> list:
     return list(seen.values())
 
 
+_FINGERPRINTS: dict[tuple, tuple] = {}
+
+
 def function_fingerprint(func) -> str:
-    """Hash of the code of ``func`` and everything it calls (cache key part)."""
+    """Hash of the code of ``func`` and everything it calls (cache key part).
+
+    Memoized per code object, globals and closure values: the block
+    factories make a new closure per block from one code object, and
+    reading the sources again cost ~7 ms per diagram.
+    """
+    closure = repr([c.cell_contents for c in func.__closure__ or ()])
+    key = (id(func.__code__), id(func.__globals__), closure)
+    hit = _FINGERPRINTS.get(key)
+    if hit is not None and hit[0] is func.__code__:
+        return hit[1]
+    value = _fingerprint(func)
+    # the code object is kept so that its id is not reused
+    _FINGERPRINTS[key] = (func.__code__, value)
+    return value
+
+
+def _fingerprint(func) -> str:
     digest = hashlib.sha256()
     for f in sorted(reachable_functions(func),
                     key=lambda g: (g.__module__ or "", g.__qualname__)):

@@ -8,48 +8,67 @@ same definitions as :mod:`smtrack_blocks.metrics`: the same tail window
 trapezoid rule.  Only summation order differs (numpy sums pairwise), so
 the figures agree to rounding.
 
+While switches slide (see :mod:`.adaptive`) the squared figures add the
+ripple an ideal relay puts on the outputs (``ro``), and a component of s
+that is a sliding switch's own signal makes the switch rate infinite: it
+has no converged value there.
+
 Layout of the integer description ``mi``:
-``[itail, index of distance, ns, nu, s indices..., u indices...]``;
-of ``mf``: ``[delta, s_tol]``.  The accumulator ``acc`` holds
-``ACC_FIXED`` slots then the last sign of every component of s.
+``[itail, index of distance, ns, nu, s indices..., u indices..., switch of
+each s component (-1 for none)...]``; of ``mf``: ``[delta, s_tol]``.  The
+accumulator ``acc`` holds ``ACC_FIXED`` slots then the last sign of every
+component of s.
 """
 
 from __future__ import annotations
 
-__all__ = ["SOURCE", "ACC_FIXED", "METRIC_NAMES"]
+__all__ = ["SOURCE", "ACC_FIXED", "METRIC_NAMES", "SCALE_NAMES"]
 
-ACC_FIXED = 11
+ACC_FIXED = 14
 
 METRIC_NAMES = ("final_distance", "steady_state_max_distance",
                 "steady_state_mean_distance", "capture_time",
                 "reaching_time", "switch_rate", "s_rms", "control_energy")
+# written after the figures: the run's largest distance and ||s||, the
+# scales of the figures' resolutions (see metrics._resolutions)
+SCALE_NAMES = ("max_distance", "max_s")
 
 SOURCE = '''
 @njit(cache=True, error_model="numpy")
-def _metric_add(acc, i, t, yo, mi, mf):
+def _metric_add(acc, i, t, yo, ro, slide, mi, mf):
     # acc: 0 d, 1 tail max, 2 tail sum, 3 tail count, 4 last i with d > delta,
     # 5 first i with |s| <= tol, 6 sign changes, 7 tail sum |s|^2,
-    # 8 energy, 9 previous |u|^2, 10 previous t, 11.. previous signs
+    # 8 energy, 9 previous |u|^2, 10 previous t, 11 s slid in the tail,
+    # 12 max d, 13 max |s|, 14.. previous signs
     itail = mi[0]
     d = yo[mi[1]]
     ns = mi[2]
     nu = mi[3]
     acc[0] = d
     s2 = 0.0
+    r2 = 0.0
     for j in range(ns):
         v = yo[mi[4 + j]]
         s2 += v * v
+        r2 += ro[mi[4 + j]]
     if i >= itail:
         if i == itail or d > acc[1] or d != d:
             acc[1] = d
         acc[2] += d
         acc[3] += 1.0
-        acc[7] += s2
+        acc[7] += s2 + r2
         for j in range(ns):
             sg = np.sign(yo[mi[4 + j]])
-            if i > itail and sg != acc[11 + j]:
+            if i > itail and sg != acc[14 + j]:
                 acc[6] += 1.0
-            acc[11 + j] = sg
+            acc[14 + j] = sg
+            k = mi[4 + ns + nu + j]
+            if k >= 0 and slide[k]:
+                acc[11] = 1.0
+    if d > acc[12]:
+        acc[12] = d
+    if s2 > acc[13]:
+        acc[13] = s2
     if d > mf[0]:
         acc[4] = i
     if acc[5] < 0.0 and np.sqrt(s2) <= mf[1]:
@@ -57,7 +76,7 @@ def _metric_add(acc, i, t, yo, mi, mf):
     power = 0.0
     for j in range(nu):
         v = yo[mi[4 + ns + j]]
-        power += v * v
+        power += v * v + ro[mi[4 + ns + j]]
     if i > 0:
         acc[8] += 0.5 * (power + acc[9]) * (t - acc[10])
     acc[9] = power
@@ -90,7 +109,12 @@ def _metric_finish(acc, T, mi, out, ok):
         out[3] = T[last + 1]
     out[4] = T[int(acc[5])] if acc[5] >= 0.0 else np.nan
     span = T[nT - 1] - T[itail]
-    out[5] = acc[6] / span if span > 0 else 0.0
+    if acc[11] > 0.0:
+        out[5] = np.inf
+    else:
+        out[5] = acc[6] / span if span > 0 else 0.0
     out[6] = np.sqrt(acc[7] / acc[3])
     out[7] = acc[8]
+    out[8] = acc[12]
+    out[9] = np.sqrt(acc[13])
 '''

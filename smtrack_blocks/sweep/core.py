@@ -50,8 +50,9 @@ def _settings(scenario, horizon, method, dt, window, delta, s_tol) -> dict:
     if window > horizon:
         raise ValueError(f"parameter 'window' = {window} must be <= horizon "
                          f"= {horizon}")
-    if not isinstance(method, str):
-        raise ValueError(f"parameter 'method' = {method!r} must be a string")
+    if method is not None and not isinstance(method, str):
+        raise ValueError(f"parameter 'method' = {method!r} must be a string "
+                         f"or None (the engine's default)")
     return {"timepts": horizon, "method": method, "dt": dt, "window": window,
             "delta": _positive("delta", delta),
             "s_tol": _positive("s_tol", s_tol)}
@@ -168,7 +169,7 @@ def sweep(scenario, grid: Mapping | None = None,
           samples: Mapping | None = None, runs: int | None = None,
           seed: int = 0, scheduler=None, out=None,
           chunk_size: int = DEFAULT_CHUNK_SIZE, progress: bool = True, *,
-          horizon: float | None = None, method: str = "rk4",
+          horizon: float | None = None, method: str | None = None,
           dt: float | None = None, window: float | None = None,
           delta: float = 0.1, s_tol: float = 1e-2,
           runner: Callable | None = None) -> pd.DataFrame:
@@ -205,10 +206,11 @@ def sweep(scenario, grid: Mapping | None = None,
     progress : bool
         tqdm progress bar (terminal or Jupyter).
     horizon, dt, window : float, optional
-        Simulated time, fixed step and steady-state window (default: the
-        scenario's).
-    method : str
-        Fixed-step integrator of the batch engine (``'rk4'``).
+        Simulated time, output spacing (the step of a fixed-step method)
+        and steady-state window (default: the scenario's).
+    method : str, optional
+        Integrator of the batch engine (default: the engine's, adaptive with
+        located switching instants; see ``smtrack_blocks.numerics``).
     delta, s_tol : float
         Capture radius and ``||s||`` tolerance of the metrics.
     runner : callable, optional
@@ -244,7 +246,7 @@ def sweep(scenario, grid: Mapping | None = None,
     settings = _settings(scenario, horizon, method, dt, window, delta, s_tol)
     chunk_size = _check_chunk_size(chunk_size)
     _check_scheduler(scheduler)
-    system = scenario.build()
+    system = scenario.system()
     info = ParameterInfo(system, scenario.params)
     grid, dists, runs, seed = check_space(info, grid, samples, runs, seed)
     table = run_table(grid, dists, runs, seed)

@@ -20,13 +20,16 @@ import pandas as pd
 
 from .space import RUN_ID
 
-__all__ = ["RESULT_COLUMNS", "ChunkTask", "run_chunk", "iter_local", "iter_distributed",
-           "default_runner", "runner_name"]
+__all__ = ["RESULT_COLUMNS", "ERROR_COLUMNS", "ChunkTask", "run_chunk",
+           "iter_local", "iter_distributed", "default_runner", "runner_name"]
 
-RESULT_COLUMNS = ("final_distance", "steady_state_max_distance",
-                  "steady_state_mean_distance", "capture_time",
-                  "reaching_time", "switch_rate", "s_rms", "control_energy",
-                  "success")
+_FIGURES = ("final_distance", "steady_state_max_distance",
+            "steady_state_mean_distance", "capture_time", "reaching_time",
+            "switch_rate", "s_rms", "control_energy")
+RESULT_COLUMNS = _FIGURES + ("success",)
+# what simulate_batch adds with error_estimate=True (a runner may omit them)
+ERROR_COLUMNS = tuple(f"{name}_error" for name in _FIGURES) + (
+    "within_tolerance",)
 
 # One loop (and compiled kernel) per process and scenario: workers run many
 # chunks of the same sweep.
@@ -64,7 +67,7 @@ def _prepare(scenario, runner: Callable):
     from ..scenarios import Scenario
     key = json.dumps([runner_name(runner), repr(scenario)])
     if key not in _PREPARED:
-        system = scenario.build()
+        system = scenario.system()
         compiled = system
         if runner_name(runner).startswith("smtrack_blocks.compiled."):
             try:
@@ -134,8 +137,10 @@ def run_chunk(task: ChunkTask) -> pd.DataFrame:
     if missing:
         raise RuntimeError(f"runner {runner_name(runner)} returned no "
                            f"column(s) {missing}; it has {list(result)}")
-    # Only the figures: the parameters are the sweep table's own columns.
-    result = result[list(RESULT_COLUMNS)].copy()
+    # Only the figures (and their error estimates, when the runner gives
+    # them): the parameters are the sweep table's own columns.
+    extra = [c for c in ERROR_COLUMNS if c in result]
+    result = result[list(RESULT_COLUMNS) + extra].copy()
     result.insert(0, RUN_ID, np.asarray(task.run_ids, dtype=np.int64))
     if task.s0_norm:
         result["s0_norm"] = [_s0_norm(system, x0, p) for p in task.params]

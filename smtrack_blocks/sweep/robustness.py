@@ -149,7 +149,7 @@ def plot_robustness(table: pd.DataFrame, summary: dict | None = None,
 def robustness(scenario="fig3", runs: int = 200, seed: int = 0,
                scheduler=None, out=None,
                chunk_size: int = DEFAULT_CHUNK_SIZE, progress: bool = True, *,
-               horizon: float | None = None, method: str = "rk4",
+               horizon: float | None = None, method: str | None = None,
                dt: float | None = None, window: float | None = None,
                delta: float = 0.1, s_tol: float = 1e-2,
                runner: Callable | None = None) -> RobustnessResult:
@@ -186,7 +186,7 @@ def robustness(scenario="fig3", runs: int = 200, seed: int = 0,
     settings = _settings(scenario, horizon, method, dt, window, delta, s_tol)
     chunk_size = _check_chunk_size(chunk_size)
     _check_scheduler(scheduler)
-    system = scenario.build()
+    system = scenario.system()
     info = ParameterInfo(system, scenario.params)
     needed = ["mass", "mass_min", "mass_max", "fbar", "gamma_t", "eps",
               "alpha", "beta", "disturbance_amplitude", "disturbance_phase",

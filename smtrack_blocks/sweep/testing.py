@@ -35,7 +35,7 @@ def _fingerprint(params: Mapping, x0: np.ndarray) -> float:
 
 
 def formula_runner(system, params: Sequence[Mapping] | pd.DataFrame,
-                   initial_states=None, timepts=60.0, method: str = "rk4",
+                   initial_states=None, timepts=60.0, method=None,
                    dt: float = 1e-3, window: float = 20.0, delta: float = 0.1,
                    s_tol: float = 1e-2, return_trajectories: bool = False,
                    delay: float = 0.0) -> pd.DataFrame:

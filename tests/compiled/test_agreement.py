@@ -92,16 +92,26 @@ def test_sign_loop_steady_state_band(sign_loop, sign_compiled):
     assert cc["s_rms"] == pytest.approx(py["s_rms"], rel=0.1, abs=1e-3)
 
 
-def test_kinematic_sign_law_band():
+def test_kinematic_sign_law_band_on_rk4_and_sliding_by_default():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         sys = sb.kinematic_loop(law=7, alpha=0.01, beta=2.0)
     x0 = _x0(sys)
     cc_sys = compile_system(sys)
-    py = summary(sb.simulate(sys, 3.0, x0), window=1.0)
-    cc = summary(cc_sys.run(3.0, x0), window=1.0)
+    py = summary(sb.simulate(sys, 3.0, x0, error_estimate=False), window=1.0,
+                 warn=False)
+    # On the same fixed step both engines chatter in the same band ...
+    cc = summary(cc_sys.run(3.0, x0, method="rk4"), window=1.0, warn=False)
     for key in ("steady_state_max_distance", "steady_state_mean_distance"):
         assert cc[key] == pytest.approx(py[key], rel=0.05, abs=2e-3), key
+    assert py["steady_state_max_distance"] > 1e-3
+    # ... which the default (located, sliding) run does not have: the band
+    # is gone, and the energy of the chattering relay is kept as ripple.
+    slid = summary(cc_sys.run(3.0, x0), window=1.0, warn=False)
+    assert slid["steady_state_max_distance"] < 1e-7
+    assert slid["switch_rate"] == np.inf
+    assert slid["control_energy"] == pytest.approx(py["control_energy"],
+                                                   rel=2e-3)
 
 
 def _linear_plant():
@@ -125,12 +135,17 @@ def test_statespace_plant_mixed_with_blocks(fig3_options):
     np.testing.assert_array_equal(x0, _x0(ours))
     compiled = compile_system(mixed)
     assert {leaf.kind for leaf in compiled.graph.leaves} == {"block", "lti"}
-    cc = compiled.run(1.0, x0)
-    py = sb.simulate(mixed, 1.0, x0)
+    cc = compiled.run(1.0, x0, method="rk4")
+    py = sb.simulate(mixed, 1.0, x0, method="rk4", error_estimate=False)
     assert np.max(np.abs(cc.states - py.states)) < 1e-9
     # ... and the same motion as our plant block without disturbance.
-    same = sb.simulate(ours, 1.0, x0, engine="compiled")
+    same = sb.simulate(ours, 1.0, x0, engine="compiled", method="rk4",
+                       error_estimate=False)
     assert np.max(np.abs(_position(cc) - _position(same))) < 1e-9
+    # The defaults of the two engines (adaptive, and RK4 at 1 ms) agree to
+    # the fixed step's accuracy on this smooth loop (4e-7 measured).
+    default = compiled.run(1.0, x0)
+    assert np.max(np.abs(default.states - py.states)) < 2e-6
 
 
 def test_gains_and_summing_junction_nested():
@@ -150,7 +165,7 @@ def test_gains_and_summing_junction_nested():
         outputs=["y", "e", "x"], name="nested")
     compiled = compile_system(sys)
     x0 = np.array([0.5, 0.0])
-    cc = compiled.run(1.0, x0)
-    py = sb.simulate(sys, 1.0, x0)
+    cc = compiled.run(1.0, x0, method="rk4")
+    py = sb.simulate(sys, 1.0, x0, error_estimate=False)
     assert np.max(np.abs(cc.outputs - py.outputs)) < 1e-12
     assert np.max(np.abs(cc.states - py.states)) < 1e-12

@@ -56,9 +56,9 @@ def test_dataframe_rows_and_failure_flag(sign_compiled, sign_loop):
     table = simulate_batch(sign_compiled, frame, _x0(sign_loop, 2)[0],
                            horizon=0.5, window=0.2)
     assert len(table) == 2 and table["success"].all()
-    # A blow-up (huge step of a stiff filter) is reported, not raised.
+    # A blow-up (huge fixed step of a stiff filter) is reported, not raised.
     bad = simulate_batch(sign_compiled, [{"mu": 1e-9}], None, horizon=0.5,
-                         window=0.2, dt=0.01)
+                         window=0.2, dt=0.01, method="rk4")
     assert not bad["success"].iloc[0]
     assert np.isnan(bad["s_rms"].iloc[0])
 
@@ -72,7 +72,9 @@ def test_dataframe_rows_and_failure_flag(sign_compiled, sign_loop):
     (dict(initial_states=np.full((1, 8), np.nan)), r"row 0.*finite"),
     (dict(params={"mu": 0.5}), r"list of dicts"),
     (dict(params=[], initial_states=None), r"empty"),
-    (dict(method="RK45"), r"fixed-step"),
+    (dict(method="LSODA"), r"'LSODA' is not available in the compiled"),
+    (dict(rtol=-1.0), r"'rtol' = -1.0 must be a finite number > 0"),
+    (dict(figure_rtol=0.0), r"'figure_rtol' = 0.0 must be finite and > 0"),
     (dict(window=-1.0), r"'window'"),
     (dict(return_trajectories=True, max_memory=1000), r"max_memory"),
 ])

@@ -38,11 +38,13 @@ def test_sweep_rows_are_the_batch_engine_rows():
     params = [info.overrides(r) for r in table[list(grid)].to_dict("records")]
     direct = _engine()(system, params=params,
                        initial_states=np.tile(sc.initial_state(system), (4, 1)),
-                       timepts=10.0, method="rk4", dt=sc.dt, window=5.0,
+                       timepts=10.0, dt=sc.dt, window=5.0,
                        delta=0.1, s_tol=1e-2)
-    pd.testing.assert_frame_equal(table[METRICS], direct[METRICS].reset_index(
+    columns = METRICS + [f"{m}_error" for m in METRICS[:-1]] + [
+        "within_tolerance"]
+    pd.testing.assert_frame_equal(table[columns], direct[columns].reset_index(
         drop=True), check_exact=True)
-    assert table["success"].all()
+    assert table["success"].all() and table["within_tolerance"].all()
 
 
 def test_robustness_on_the_engine():
