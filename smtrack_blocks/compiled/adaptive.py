@@ -89,6 +89,14 @@ MODEL = types.Tuple((EVAL, EVAL, OUT, i1, i1, i1, i1))
 
 DOPRI5 = 0
 BS3 = 1
+# second-order sliding: g'' = -K1 g' - K0 g (two poles at -SLIDE_OMEGA 1/s),
+# entered once the excursions between crossings are below SLIDE_EXCURSION
+# times the integration tolerance (atol + rtol |x|): no finer than that
+# can the integrator follow them
+SLIDE_OMEGA = 20.0
+SLIDE_K1 = 2.0 * SLIDE_OMEGA
+SLIDE_K0 = SLIDE_OMEGA * SLIDE_OMEGA
+SLIDE_EXCURSION = 10.0
 '''
 
 _TABLEAUS = '''
@@ -234,24 +242,33 @@ def _step_scale(x, v):
 def _slide_rhs(model, t, x, pk, st, ws, dx):
     """Field with the sliding switches at their equivalent values.
 
-    The field is affine in each switch value, so the signals' derivative
-    along it is ``a + B sigma``: ``a`` from the field at switch values 0 and
-    one directional difference, column j of ``B`` from the field at switch
-    value 1 and one more.  ``sig`` gets the unclipped solution (its leaving
+    A switch sliding at order 1 keeps its signal's derivative at zero, one
+    at order 2 (its signal's derivative does not feel it) keeps the second
+    derivative at ``-K1 g' - K0 g``: zero on the exact solution, a pull
+    (two poles at -SLIDE_OMEGA) that removes the differences' drift.  Both
+    rows are affine in the switch values: ``a + B sigma``, ``a`` from the
+    field at switch values 0, column j of ``B`` from the field at switch
+    value 1, each through directional differences (order 2 adds the
+    field's own derivative along itself, and the signal's curvature along
+    the field, once).  ``sig`` gets the unclipped solution (its leaving
     [-1, 1] ends sliding); the mode slots get it clipped, and ``dx`` and
     ``U`` come from a last evaluation there.  False if ``B`` is singular.
     """
     fdx = model[0]
     rows = model[3]
-    mode, sig, slide, band, gs = st
-    Y, U, W, F, B, r, g0, iw, left = ws
+    mode, sig, slide, band, gs, rd = st
+    Y, U, W, F, B, r, g0, iw, left, V = ws
     nx = x.shape[0]
     m = 0
+    second = False
     for k in range(rows.shape[0]):
         if slide[k]:
             iw[m] = k
             m += 1
             _set_mode(model, pk, k, 0.0)
+            if rd[k] == 2:
+                second = True
+    # the field at switch values 0 and the signals' derivatives along it
     fdx(t, x, pk, Y, U, W[0])
     for q in range(m):
         g0[q] = U[rows[iw[q]]]
@@ -261,19 +278,60 @@ def _slide_rhs(model, t, x, pk, st, ws, dx):
         W[1, i] = x[i] + e * W[0, i]
     fdx(t + e, W[1], pk, Y, U, W[2])
     for q in range(m):
-        r[q] = -(U[rows[iw[q]]] - g0[q]) / e
+        gd = (U[rows[iw[q]]] - g0[q]) / e
+        # order 1: a = g'; order 2: the target -K1 g' - K0 g, minus a below
+        r[q] = -gd if rd[iw[q]] == 1 else -SLIDE_K1 * gd - SLIDE_K0 * g0[q]
+    if second:
+        # g'' = (curvature of g along (1, f)) + grad g . f', at values 0
+        for i in range(nx):
+            W[4, i] = (W[2, i] - W[0, i]) / e
+        e3 = 1e3 * _step_scale(x, W[0])
+        for i in range(nx):
+            W[3, i] = x[i] + e3 * W[0, i]
+        fdx(t + e3, W[3], pk, Y, U, W[5])
+        for q in range(m):
+            F[q, 0] = U[rows[iw[q]]]
+        for i in range(nx):
+            W[3, i] = x[i] - e3 * W[0, i]
+        fdx(t - e3, W[3], pk, Y, U, W[5])
+        for q in range(m):
+            F[q, 0] = (F[q, 0] - 2.0 * g0[q] + U[rows[iw[q]]]) / (e3 * e3)
+        e2 = _step_scale(x, W[4])
+        for i in range(nx):
+            W[3, i] = x[i] + e2 * W[4, i]
+        fdx(t, W[3], pk, Y, U, W[5])
+        for q in range(m):
+            if rd[iw[q]] == 2:
+                r[q] -= F[q, 0] + (U[rows[iw[q]]] - g0[q]) / e2
     for j in range(m):
         _set_mode(model, pk, iw[j], 1.0)
-        fdx(t, x, pk, Y, U, F[j])
-        _set_mode(model, pk, iw[j], 0.0)
+        fdx(t, x, pk, Y, U, W[5])
+        # order 1: grad g . (f_j - f_0)
         for i in range(nx):
-            F[j, i] -= W[0, i]
-        e = _step_scale(x, F[j])
+            W[6, i] = W[5, i] - W[0, i]
+        e1 = _step_scale(x, W[6])
         for i in range(nx):
-            W[1, i] = x[i] + e * F[j, i]
-        fdx(t, W[1], pk, Y, U, W[2])
+            W[3, i] = x[i] + e1 * W[6, i]
+        fdx(t, W[3], pk, Y, U, W[7])
         for q in range(m):
-            B[q, j] = (U[rows[iw[q]]] - g0[q]) / e
+            B[q, j] = (U[rows[iw[q]]] - g0[q]) / e1
+        if second:
+            # order 2: grad g . (f_j' - f_0'), f' along the field itself
+            ej = _step_scale(x, W[5])
+            ej = (t + ej) - t
+            for i in range(nx):
+                W[3, i] = x[i] + ej * W[5, i]
+            fdx(t + ej, W[3], pk, Y, U, W[7])
+            for i in range(nx):
+                W[8, i] = (W[7, i] - W[5, i]) / ej - W[4, i]
+            e2 = _step_scale(x, W[8])
+            for i in range(nx):
+                W[3, i] = x[i] + e2 * W[8, i]
+            fdx(t, W[3], pk, Y, U, W[7])
+            for q in range(m):
+                if rd[iw[q]] == 2:
+                    B[q, j] = (U[rows[iw[q]]] - g0[q]) / e2
+        _set_mode(model, pk, iw[j], 0.0)
     ok = _solve_small(B, r, m)
     for j in range(m):
         v = r[j] if ok else 0.0
@@ -300,16 +358,16 @@ def _sample(model, t, x, pk, st, ws, nslide, yo, ro, yb):
     afterwards.  False if a sliding solve failed."""
     feval = model[1]
     fout = model[2]
-    mode, sig, slide, band, gs = st
-    Y, U, W = ws[0], ws[1], ws[2]
+    mode, sig, slide, band, gs, rd = st
+    Y, U, V = ws[0], ws[1], ws[9]
     for i in range(yo.shape[0]):
         ro[i] = 0.0
     if nslide == 0:
-        feval(t, x, pk, Y, U, W[3])
+        feval(t, x, pk, Y, U, V[0])
         fout(Y, yo)
         return True
-    ok = _slide_rhs(model, t, x, pk, st, ws, W[3])
-    feval(t, x, pk, Y, U, W[3])
+    ok = _slide_rhs(model, t, x, pk, st, ws, V[0])
+    feval(t, x, pk, Y, U, V[0])
     fout(Y, yo)
     # outputs are affine in each switch value: dy/dsigma from one more
     # evaluation per sliding switch
@@ -317,13 +375,13 @@ def _sample(model, t, x, pk, st, ws, nslide, yo, ro, yb):
         if slide[k]:
             v = min(1.0, max(-1.0, sig[k]))
             _set_mode(model, pk, k, v + 1.0)
-            feval(t, x, pk, Y, U, W[3])
+            feval(t, x, pk, Y, U, V[0])
             fout(Y, yb)
             _set_mode(model, pk, k, v)
             for i in range(yo.shape[0]):
                 d = yb[i] - yo[i]
                 ro[i] += d * d * (1.0 - v * v)
-    feval(t, x, pk, Y, U, W[3])
+    feval(t, x, pk, Y, U, V[0])
     return ok
 '''
 
@@ -335,7 +393,7 @@ def _margin(g, st, hyst):
     once one has switched.  A switch locked on a side its signal has not
     reached yet (just after sliding ends, or after a decision on a drift
     of rounding size) tolerates ``band`` to the wrong side."""
-    mode, sig, slide, band, gs = st
+    mode, sig, slide, band, gs, rd = st
     v = np.inf
     for k in range(g.shape[0]):
         if slide[k]:
@@ -356,24 +414,24 @@ def _derivs(model, k, t, x, g, pk, st, ws, nslide):
     switch directly (relative degree two or more: it cannot slide)."""
     fdx = model[0]
     rows = model[3]
-    Y, U, W = ws[0], ws[1], ws[2]
+    Y, U, V = ws[0], ws[1], ws[9]
     nx = x.shape[0]
     _set_mode(model, pk, k, -1.0)
-    _rhs(model, t, x, pk, st, ws, nslide, W[3])
-    e = _step_scale(x, W[3])
+    _rhs(model, t, x, pk, st, ws, nslide, V[0])
+    e = _step_scale(x, V[0])
     e = (t + e) - t
     for i in range(nx):
-        W[4, i] = x[i] + e * W[3, i]
-    fdx(t + e, W[4], pk, Y, U, W[5])
+        V[1, i] = x[i] + e * V[0, i]
+    fdx(t + e, V[1], pk, Y, U, V[2])
     dm = (U[rows[k]] - g) / e
     _set_mode(model, pk, k, 1.0)
-    _rhs(model, t, x, pk, st, ws, nslide, W[5])
+    _rhs(model, t, x, pk, st, ws, nslide, V[2])
     for i in range(nx):
-        W[5, i] -= W[3, i]
-    e = _step_scale(x, W[5])
+        V[2, i] -= V[0, i]
+    e = _step_scale(x, V[2])
     for i in range(nx):
-        W[4, i] = x[i] + e * W[5, i]
-    fdx(t, W[4], pk, Y, U, W[3])
+        V[1, i] = x[i] + e * V[2, i]
+    fdx(t, V[1], pk, Y, U, V[0])
     return dm, dm + (U[rows[k]] - g) / e
 
 
@@ -387,16 +445,71 @@ def _log(EV, n, t, k, kind):
 
 
 @njit(cache=True, error_model="numpy")
-def _decide(model, k, t, x, g, pk, st, ws, nslide, EV, nev, heading, hyst):
+def _second_derivs(model, k, value, t, x, g, pk, st, ws, nslide):
+    """First and second derivative of switch k's signal ``g`` at (t, x)
+    with the switch held at ``value`` (for a signal whose first derivative
+    does not feel the switch)."""
+    fdx = model[0]
+    rows = model[3]
+    Y, U, V = ws[0], ws[1], ws[9]
+    nx = x.shape[0]
+    _set_mode(model, pk, k, value)
+    _rhs(model, t, x, pk, st, ws, nslide, V[0])
+    e = _step_scale(x, V[0])
+    e = (t + e) - t
+    for i in range(nx):
+        V[1, i] = x[i] + e * V[0, i]
+    _rhs(model, t + e, V[1], pk, st, ws, nslide, V[2])
+    gdot = (U[rows[k]] - g) / e
+    # grad g . f' (f' the field's derivative along itself) ...
+    for i in range(nx):
+        V[3, i] = (V[2, i] - V[0, i]) / e
+    e2 = _step_scale(x, V[3])
+    for i in range(nx):
+        V[1, i] = x[i] + e2 * V[3, i]
+    fdx(t, V[1], pk, Y, U, V[4])
+    gdd = (U[rows[k]] - g) / e2
+    # ... plus the curvature of g along (1, f)
+    e3 = 1e3 * _step_scale(x, V[0])
+    for i in range(nx):
+        V[1, i] = x[i] + e3 * V[0, i]
+    fdx(t + e3, V[1], pk, Y, U, V[4])
+    gp = U[rows[k]]
+    for i in range(nx):
+        V[1, i] = x[i] - e3 * V[0, i]
+    fdx(t - e3, V[1], pk, Y, U, V[4])
+    return gdot, gdd + (gp - 2.0 * g + U[rows[k]]) / (e3 * e3)
+
+
+@njit(cache=True, error_model="numpy")
+def _decide(model, k, t, x, g, pk, st, ws, nslide, EV, nev, heading, hyst,
+            excursion):
     """Set switch k, whose signal ``g`` is at zero, where the field takes
     it: the side both fields point to, sliding if they point at each
-    other, ``heading`` if they point apart.  Returns (sliding, events)."""
-    mode, sig, slide, band, gs = st
+    other, ``heading`` if they point apart.  A signal whose derivative does
+    not feel the switch (both fields give the same one) slides at order 2
+    once its excursions between crossings are below ``excursion`` (what
+    the integration tolerances resolve) and its second derivatives point at
+    each other: the crossings then accumulate at this instant (a Zeno
+    point).  Returns (sliding, events)."""
+    mode, sig, slide, band, gs, rd = st
     dm, dp = _derivs(model, k, t, x, g, pk, st, ws, nslide)
     band[k] = 0.0
     if dp < 0.0 and dm > 0.0:
         slide[k] = True
+        rd[k] = 1
         return nslide + 1, _log(EV, nev, t, k, 1)
+    if dp == dm:
+        gd_m, gdd_m = _second_derivs(model, k, -1.0, t, x, g, pk, st, ws,
+                                     nslide)
+        gd_p, gdd_p = _second_derivs(model, k, 1.0, t, x, g, pk, st, ws,
+                                     nslide)
+        least = min(abs(gdd_m), abs(gdd_p))
+        if gdd_p < 0.0 and gdd_m > 0.0 and \
+                gd_m * gd_m <= 2.0 * least * excursion:
+            slide[k] = True
+            rd[k] = 2
+            return nslide + 1, _log(EV, nev, t, k, 1)
     if dp >= 0.0 and dm >= 0.0 and (dp > 0.0 or dm > 0.0):
         mode[k] = 1.0
     elif dp <= 0.0 and dm <= 0.0 and (dp < 0.0 or dm < 0.0):
@@ -412,20 +525,21 @@ def _decide(model, k, t, x, g, pk, st, ws, nslide, EV, nev, heading, hyst):
 
 
 @njit(cache=True, error_model="numpy")
-def _apply(model, t, x, pk, st, ws, nslide, EV, nev, hyst):
+def _apply(model, t, x, pk, st, ws, nslide, EV, nev, hyst, excursion):
     """Switch what has switched at the located instant (t, x): a sliding
     switch whose equivalent value has reached +-1 locks at that sign (its
     field is tangent there, so it is not decided again at this instant); a
     locked switch whose signal has changed sign is decided by
     :func:`_decide`.  Returns (number sliding, events, solvable)."""
-    mode, sig, slide, band, gs = st
-    ok = _rhs(model, t, x, pk, st, ws, nslide, ws[2][3])
+    mode, sig, slide, band, gs, rd = st
+    ok = _rhs(model, t, x, pk, st, ws, nslide, ws[9][0])
     _signals(model, ws[1], gs)
     left = ws[8]        # which switches left sliding here
     nleft = 0
     for k in range(gs.shape[0]):
         if slide[k] and abs(sig[k]) >= 1.0:
             slide[k] = False
+            rd[k] = 0
             nslide -= 1
             mode[k] = 1.0 if sig[k] > 0.0 else -1.0
             _set_mode(model, pk, k, mode[k])
@@ -445,7 +559,7 @@ def _apply(model, t, x, pk, st, ws, nslide, EV, nev, hyst):
         w = mode[k] * gs[k]
         if w < 0.0 and w < -band[k]:
             nslide, nev = _decide(model, k, t, x, gs[k], pk, st, ws, nslide,
-                                  EV, nev, -mode[k], hyst)
+                                  EV, nev, -mode[k], hyst, excursion)
     return nslide, nev, ok
 
 
@@ -453,8 +567,8 @@ def _apply(model, t, x, pk, st, ws, nslide, EV, nev, hyst):
 def _start_modes(model, t, x, pk, st, ws, EV):
     """Lock every switch on the side its signal starts on; one whose signal
     starts at zero is decided as at an event.  Returns (sliding, events)."""
-    mode, sig, slide, band, gs = st
-    model[0](t, x, pk, ws[0], ws[1], ws[2][3])
+    mode, sig, slide, band, gs, rd = st
+    model[0](t, x, pk, ws[0], ws[1], ws[9][0])
     _signals(model, ws[1], gs)
     for k in range(gs.shape[0]):
         mode[k] = 1.0 if gs[k] >= 0.0 else -1.0
@@ -464,14 +578,14 @@ def _start_modes(model, t, x, pk, st, ws, EV):
     for k in range(gs.shape[0]):
         if gs[k] == 0.0:
             nslide, nev = _decide(model, k, t, x, 0.0, pk, st, ws, nslide,
-                                  EV, nev, 1.0, 0.0)
+                                  EV, nev, 1.0, 0.0, 0.0)
     return nslide, nev
 
 
 @njit(cache=True, error_model="numpy")
 def _phi(model, th, t, h, x, Q, xd, pk, st, ws, nslide, hyst):
     _dense(x, Q, th, xd)
-    _rhs(model, t + th * h, xd, pk, st, ws, nslide, ws[2][3])
+    _rhs(model, t + th * h, xd, pk, st, ws, nslide, ws[9][0])
     _signals(model, ws[1], st[4])
     return _margin(st[4], st, hyst)
 
@@ -515,7 +629,7 @@ _KERNEL = '''
 @njit(cache=True, error_model="numpy", inline="always")
 def _record(ir, t, xd, yo, ro, st, ripple, store, Xo, Yo, So, Lo, Ro, metric,
             acc, mi, mf):
-    mode, sig, slide, band, gs = st
+    mode, sig, slide, band, gs, rd = st
     if store:
         Xo[ir, :] = xd
         Yo[ir, :yo.shape[0]] = yo
@@ -561,15 +675,15 @@ def _integrate(method, model, Tgrid, x0, params, rtol, atol, max_step,
     yb = np.zeros(no)
     ni = max(nind, 1)
     st = (np.ones(ni), np.zeros(ni), np.zeros(ni, dtype=np.bool_),
-          np.zeros(ni), np.zeros(ni))
-    mode, sig, slide, band, gs = st
-    ws = (np.zeros(dims[0]), np.zeros(dims[1]), np.zeros((6, nx)),
+          np.zeros(ni), np.zeros(ni), np.zeros(ni, dtype=np.int64))
+    mode, sig, slide, band, gs, rd = st
+    ws = (np.zeros(dims[0]), np.zeros(dims[1]), np.zeros((10, nx)),
           np.zeros((ni, nx)), np.zeros((ni, ni)), np.zeros(ni),
           np.zeros(ni), np.zeros(ni, dtype=np.int64),
-          np.zeros(ni, dtype=np.int64))
+          np.zeros(ni, dtype=np.int64), np.zeros((6, nx)))
     Y = ws[0]
     U = ws[1]
-    W3 = ws[2][3]
+    W3 = ws[9][0]
     fdx = model[0]
     feval = model[1]
     fout = model[2]
@@ -580,6 +694,7 @@ def _integrate(method, model, Tgrid, x0, params, rtol, atol, max_step,
     for i in range(nx):
         xscale = max(xscale, abs(x[i]))
     hyst = 1e-9 * xscale
+    excursion = SLIDE_EXCURSION * (atol + rtol * xscale)
     nev = 0
     nsteps = 0
     nrej = 0
@@ -732,7 +847,7 @@ def _integrate(method, model, Tgrid, x0, params, rtol, atol, max_step,
             t = t_ev
             x[:] = xd
             nslide, nev, ok = _apply(model, t, x, pk, st, ws, nslide, EV, nev,
-                                     hyst)
+                                     hyst, excursion)
             # an instant where switches keep switching without sliding
             if t - last_t <= 1e-9 * max(1.0, abs(t)):
                 repeats += 1

@@ -57,8 +57,10 @@ def test_dataframe_rows_and_failure_flag(sign_compiled, sign_loop):
                            horizon=0.5, window=0.2)
     assert len(table) == 2 and table["success"].all()
     # A blow-up (huge fixed step of a stiff filter) is reported, not raised.
-    bad = simulate_batch(sign_compiled, [{"mu": 1e-9}], None, horizon=0.5,
-                         window=0.2, dt=0.01, method="rk4")
+    with pytest.warns(sb.metrics.ConvergenceWarning, match="1 of 1 runs"):
+        bad = simulate_batch(sign_compiled, [{"mu": 1e-9}], None,
+                             horizon=0.5, window=0.2, dt=0.01, method="rk4")
+    assert not bad["within_tolerance"].iloc[0]
     assert not bad["success"].iloc[0]
     assert np.isnan(bad["s_rms"].iloc[0])
 
