@@ -1,17 +1,32 @@
-"""Speed of the compiled engine, measured in one run (medians of repeats).
+"""Speed of the compiled engine against honest baselines, in one run.
 
-(a) compiled engine at its defaults (RK4, 1 ms) vs
-    ``ct.input_output_response`` with python-control's defaults (RK45) on
-    the same plain ``ct.interconnect`` diagram, Fig. 3 loop, 60 s;
-(b) compiled engine vs the hand-fused kernel of ``fused_fig3.py`` recording
-    what the engine returns (states and the 19 outputs), and states only;
-(c) batch runs per second of the Fig. 3 loop (60 s, 1 ms RK4) on all cores,
-    beside the hand-fused kernel's batch and the cost of the step's sines
-    and tanh alone (what bounds any scalar kernel);
-(d) compile latency: cold (empty cache) vs warm (second process).
+Every ratio is measured in this run, on the Fig. 3 loop (60 s), and every
+baseline is labelled with its error against the converged reference (the
+compiled engine's located RK45 at rtol 1e-10, computed here too): the
+largest relative error over the figures of ``metrics.summary``.
 
-Run: ``python benchmarks/engine_speed.py [--repeats 15] [--python-repeats 3]
-[--batch-runs 64]``.
+(a) one run at the compiled engine's defaults (RK45 with located
+    switching instants, rtol 1e-7), alone and with its error-estimating
+    companion, against ``ct.input_output_response`` on the same plain
+    interconnect at python-control's cheapest setting within 2 % of the
+    converged figures (``--python-method``/``--python-rtol``, default LSODA
+    at 1e-6: ``benchmarks/python_control_settings.py`` measured it within
+    0.25 % on all eight figures, while RK23 at 1e-6 and RK45 at 1e-7 miss
+    the final distance by 2.0 and 2.3 %), at python-control's
+    defaults (RK45, rtol 1e-3) and at the python-control engine's default
+    (RK4, 1 ms);
+(b) per-call overhead: ``sb.simulate(scenario, engine='compiled')`` at
+    RK4 1 ms, warm and called repeatedly, against the hand-fused kernel of
+    ``fused_fig3.py`` recording the same states and 19 outputs on the same
+    grid; and the default ``sb.simulate(scenario, engine='compiled')``;
+(c) batch runs per second at the default accuracy, with and without the
+    error estimates, and the batch rows' error against the reference;
+(d) compile latency: the adaptive library (once per machine), a new
+    diagram, and a second process (warm cache).
+
+Run: ``python benchmarks/engine_speed.py [--repeats 9] [--python-repeats 2]
+[--batch-runs 32]``.  Ratios are medians of interleaved pairs (the
+machine's speed drifts by +-30 %).
 """
 
 from __future__ import annotations
@@ -35,6 +50,7 @@ warnings.filterwarnings("ignore")
 import control as ct  # noqa: E402
 
 import smtrack_blocks as sb  # noqa: E402
+from smtrack_blocks import metrics  # noqa: E402
 from smtrack_blocks.compiled import compile as compile_system  # noqa: E402
 from smtrack_blocks.compiled import simulate_batch  # noqa: E402
 from smtrack_blocks.simulate import time_grid  # noqa: E402
@@ -62,13 +78,34 @@ def interleaved(func, baseline, repeats: int) -> tuple[float, float, float]:
     return statistics.median(a), statistics.median(b), statistics.median(ratios)
 
 
+def worst_error(figures: dict, reference: metrics.Figures) -> float:
+    """Largest relative error over the figures (a gap within a figure's
+    resolution counts as zero)."""
+    worst = 0.0
+    for name, ref in reference.items():
+        value = figures[name]
+        if not (np.isfinite(ref) and np.isfinite(value)):
+            worst = max(worst, 0.0 if value == ref else np.inf)
+            continue
+        gap = abs(value - ref)
+        if gap > 1.0001 * reference.resolution[name]:
+            worst = max(worst, gap / max(abs(ref),
+                                         reference.resolution[name]))
+    return worst
+
+
 COLD_SCRIPT = """
-import json, warnings
+import json, time, warnings
 warnings.filterwarnings("ignore")
+start = time.perf_counter()
+from smtrack_blocks.compiled.cache import load_library
+load_library()
+library = time.perf_counter() - start
 import smtrack_blocks as sb
 from smtrack_blocks.compiled import compile
 c = compile(sb.scenarios.SCENARIOS["fig3"].build())
-print(json.dumps({"seconds": c.compile_seconds, "hit": c.cache_hit}))
+print(json.dumps({"library": library, "seconds": c.compile_seconds,
+                  "hit": c.cache_hit}))
 """
 
 
@@ -81,9 +118,13 @@ def compile_in_subprocess(cache: str) -> dict:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--repeats", type=int, default=9)
     parser.add_argument("--python-repeats", type=int, default=2)
-    parser.add_argument("--batch-runs", type=int, default=16)
+    parser.add_argument("--batch-runs", type=int, default=32)
+    parser.add_argument("--python-method", default="LSODA")
+    parser.add_argument("--python-rtol", type=float, default=1e-6)
+    parser.add_argument("--skip-cold", action="store_true",
+                        help="skip (d), which compiles the library anew")
     args = parser.parse_args()
 
     import fused_fig3
@@ -94,95 +135,121 @@ def main() -> None:
     x0 = scenario.initial_state(sys_)
     T = time_grid(HORIZON, 1e-3)
     compiled = compile_system(sys_)
+    window = scenario.window
     print(f"Fig. 3 loop, {HORIZON:.0f} s, {numba.get_num_threads()} threads; "
           f"medians of {args.repeats} repeats\n")
 
-    run_compiled = lambda: sb.simulate(sys_, HORIZON, x0,  # noqa: E731
-                                       engine="compiled")
-    run_compiled()
+    def figures(resp):
+        return metrics.summary(resp, window=window, warn=False)
 
-    # (a) python-control defaults on the plain interconnect; each python
-    # run is paired with the median of `repeats` compiled runs next to it.
-    run_python = lambda: ct.input_output_response(  # noqa: E731
-        sys_, T, 0.0, x0, return_states=True)
-    pairs = [(median_time(run_python, 1),
-              median_time(run_compiled, args.repeats))
-             for _ in range(args.python_repeats)]
-    t_python = statistics.median(p for p, _ in pairs)
-    t_compiled = statistics.median(c for _, c in pairs)
-    ratio_a = statistics.median(p / c for p, c in pairs)
-    print(f"(a) compiled engine (defaults: RK4, dt 1 ms)   {t_compiled*1e3:9.1f} ms")
-    print(f"    ct.input_output_response (defaults: RK45) {t_python*1e3:9.1f} ms")
-    print(f"    ratio python-control / compiled          {ratio_a:9.1f} x"
-          f"   (target >= 300 x; median of interleaved pairs)\n")
+    reference = figures(compiled.run(T, x0, rtol=1e-10, atol=1e-12))
 
-    # (b) hand-fused kernel.  The engine's run returns states and all 19
-    # outputs at every step (a TimeResponseData), so the like-for-like
-    # baseline records them too; the states-only kernel is shown beside it.
+    # (a) one run: ours at the defaults vs python-control's settings
+    ours = lambda: compiled.run(T, x0)  # noqa: E731
+    ours_estimated = lambda: sb.simulate(  # noqa: E731
+        sys_, HORIZON, x0, engine="compiled")
+    err_ours = worst_error(figures(ours()), reference)
+    est = figures(ours_estimated())
+    python = {
+        f"cheapest within 2 %: {args.python_method}, rtol "
+        f"{args.python_rtol:g}": dict(
+            solve_ivp_method=args.python_method,
+            solve_ivp_kwargs={"rtol": args.python_rtol,
+                              "atol": args.python_rtol * 1e-2}),
+        "python-control's defaults: RK45, rtol 1e-3": {},
+        "the python-control engine's default: RK4, 1 ms": dict(
+            solve_ivp_method=sb.solvers.METHODS["rk4"],
+            solve_ivp_kwargs={"first_step": 1e-3}),
+    }
+    t_ours = median_time(ours, args.repeats)
+    t_est = median_time(ours_estimated, args.repeats)
+    print(f"(a) compiled, defaults (RK45, rtol 1e-7, located switching) "
+          f"{t_ours * 1e3:8.1f} ms   error {err_ours:.1e}")
+    print(f"    ... with the error estimate (companion at 1e-6)      "
+          f"{t_est * 1e3:8.1f} ms   largest estimate "
+          f"{max(v / abs(est[k]) for k, v in est.error.items() if est[k] and np.isfinite(v)):.1e}")
+    plain = sb.ordered(sys_)
+    for label, kwargs in python.items():
+        run = lambda kw=kwargs: ct.input_output_response(  # noqa: E731
+            plain, T, 0.0, x0, return_states=True, **kw)
+        pairs, err = [], None
+        for _ in range(args.python_repeats):
+            start = time.perf_counter()
+            resp = run()
+            t_py = time.perf_counter() - start
+            pairs.append((t_py, median_time(ours, 3)))
+            err = worst_error(figures(resp), reference)
+        t_py = statistics.median(p for p, _ in pairs)
+        ratio = statistics.median(p / o for p, o in pairs)
+        print(f"    python-control, {label:<46} {t_py:8.2f} s    error "
+              f"{err:.1e}   ratio to ours {ratio:7.0f} x")
+    print()
+
+    # (b) per-call overhead on the same scheme as the hand-fused kernel
     nsteps = int(round(HORIZON / 1e-3))
-    fused_fig3.run(x0, fused_fig3.FIG3, 1e-3, 10)
     fused_fig3.run(x0, fused_fig3.FIG3, 1e-3, 10, True)
-    X, _, Y = fused_fig3.run(x0, fused_fig3.FIG3, 1e-3, nsteps, True)
-    ref = compiled.run(HORIZON, x0)
-    gap = np.max(np.abs(X.T - ref.states))
-    gap_y = np.max(np.abs(Y.T - ref.outputs))
-    t_run, t_fused_y, ratio_y = interleaved(
-        lambda: compiled.run(HORIZON, x0),
-        lambda: fused_fig3.run(x0, fused_fig3.FIG3, 1e-3, nsteps, True),
+    call = lambda: sb.simulate(scenario, engine="compiled",  # noqa: E731
+                               method="rk4", error_estimate=False)
+    call()
+    t_call, t_fused, ratio = interleaved(
+        call, lambda: fused_fig3.run(x0, fused_fig3.FIG3, 1e-3, nsteps, True),
         args.repeats)
-    _, t_fused, ratio = interleaved(
-        lambda: compiled.run(HORIZON, x0),
-        lambda: fused_fig3.run(x0, fused_fig3.FIG3, 1e-3, nsteps),
-        args.repeats)
-    print(f"(b) hand-fused kernel recording states and the 19 outputs "
-          f"(fused_fig3.py) {t_fused_y*1e3:6.1f} ms")
-    print(f"    compiled engine, CompiledSystem.run       {t_run*1e3:9.1f} ms"
-          f"   (max difference: states {gap:.1e}, outputs {gap_y:.1e})")
-    print(f"    ratio compiled / hand-fused              {ratio_y:9.2f} x"
-          f"   (target <= 1.5 x; median of interleaved pairs)")
-    print(f"    hand-fused kernel recording states only   {t_fused*1e3:9.1f} ms")
-    print(f"    ratio compiled / that kernel             {ratio:9.2f} x\n")
+    default_call = lambda: sb.simulate(scenario,  # noqa: E731
+                                       engine="compiled")
+    t_default = median_time(default_call, args.repeats)
+    print(f"(b) sb.simulate(scenarios.get('fig3'), engine='compiled', "
+          f"method='rk4', error_estimate=False) {t_call * 1e3:7.1f} ms")
+    print(f"    hand-fused RK4 kernel recording states and 19 outputs, "
+          f"same grid (fused_fig3.py)     {t_fused * 1e3:7.1f} ms")
+    print(f"    ratio                                                  "
+          f"                          {ratio:7.2f} x  (target <= 1.2 x)")
+    print(f"    sb.simulate(scenarios.get('fig3'), engine='compiled') at "
+          f"the defaults, with estimate {t_default * 1e3:7.1f} ms\n")
 
-    # (c) batch throughput, beside the hand-fused kernel on all cores
-    # recording nothing but the final state, and the rate of the step's
-    # sines and tanh alone (an upper bound for any kernel calling them).
-    rows = [{"mu": m} for m in np.linspace(0.2, 0.8, args.batch_runs)]
+    # (c) batch at the default accuracy
+    masses = np.linspace(0.5, 1.5, args.batch_runs)
+    rows = [{"mass": float(m)} for m in masses]
     simulate_batch(compiled, rows[:2], x0, horizon=1.0, progress=False)
-    X0 = np.tile(x0, (len(rows), 1))
-    fused_fig3.batch_final_states(X0[:2], fused_fig3.FIG3, 1e-3, 10)
-    t_batch, t_fused_batch, _ = interleaved(
-        lambda: simulate_batch(compiled, rows, x0, horizon=HORIZON,
-                               progress=False),
-        lambda: fused_fig3.batch_final_states(X0, fused_fig3.FIG3, 1e-3,
-                                              nsteps),
-        max(2, args.repeats // 3))
-    print(f"(c) batch of {len(rows)} runs (60 s, RK4 1 ms), metrics per run "
-          f"{t_batch:6.2f} s = {len(rows)/t_batch:7.1f} runs/s   "
-          f"(target >= 300/s)")
-    print(f"    hand-fused kernel, prange, final state only         "
-          f"{t_fused_batch:5.2f} s = {len(rows)/t_fused_batch:7.1f} runs/s")
-    t_bounds = []
-    for with_sines in (True, False):
-        fused_fig3.batch_transcendentals(2, 1e-3, 10, with_sines)
-        t_bounds.append(median_time(lambda: fused_fig3.batch_transcendentals(
-            len(rows), 1e-3, nsteps, with_sines), max(2, args.repeats // 3)))
-    print(f"    bound: the 9 sines and 8 tanh of each step alone, prange "
-          f"{t_bounds[0]:5.2f} s = {len(rows)/t_bounds[0]:7.1f} runs/s")
-    print(f"    bound: the 8 tanh of each step alone, prange          "
-          f"{t_bounds[1]:5.2f} s = {len(rows)/t_bounds[1]:7.1f} runs/s")
-    print(f"    single-run rate x threads                 "
-          f"{numba.get_num_threads()/t_run:9.1f} runs/s\n")
+    for estimate in (False, True):
+        t_batch = median_time(lambda: simulate_batch(
+            compiled, rows, x0, horizon=HORIZON, progress=False,
+            error_estimate=estimate), max(2, args.repeats // 3))
+        print(f"(c) batch of {len(rows)} runs at the defaults"
+              f"{' with error estimates' if estimate else '':<22} "
+              f"{t_batch:6.2f} s = {len(rows) / t_batch:6.1f} runs/s")
+    t_rk4 = median_time(lambda: simulate_batch(
+        compiled, rows, x0, horizon=HORIZON, progress=False, method="rk4",
+        error_estimate=False), max(2, args.repeats // 3))
+    print(f"    the same batch at RK4 1 ms (the old default)          "
+          f"{t_rk4:6.2f} s = {len(rows) / t_rk4:6.1f} runs/s")
+    table = simulate_batch(compiled, rows, x0, horizon=HORIZON,
+                           progress=False, window=window)
+    rk4 = simulate_batch(compiled, rows, x0, horizon=HORIZON, progress=False,
+                         window=window, method="rk4", error_estimate=False)
+    worst_rows, worst_rk4 = 0.0, 0.0
+    for i, row in enumerate(rows):
+        ref = figures(compiled.run(T, x0, row, rtol=1e-10, atol=1e-12))
+        worst_rows = max(worst_rows, worst_error(
+            {k: table.loc[i, k] for k in ref}, ref))
+        worst_rk4 = max(worst_rk4, worst_error(
+            {k: rk4.loc[i, k] for k in ref}, ref))
+    print(f"    largest relative error of a row (any figure) against the "
+          f"reference: defaults {worst_rows:.1e}, RK4 1 ms {worst_rk4:.1e}; "
+          f"rows within tolerance {int(table['within_tolerance'].sum())}/"
+          f"{len(rows)}\n")
 
+    if args.skip_cold:
+        return
     # (d) compile latency
     with tempfile.TemporaryDirectory() as cache:
         cold = compile_in_subprocess(cache)
         warm = compile_in_subprocess(cache)
-    print(f"(d) compile latency, cold cache (new process) {cold['seconds']:9.2f} s"
-          f"   (cache hit: {cold['hit']})")
-    print(f"    compile latency, warm cache (new process) {warm['seconds']:9.2f} s"
-          f"   (cache hit: {warm['hit']})")
-    print(f"    ratio cold / warm                        "
-          f"{cold['seconds']/warm['seconds']:9.1f} x")
+    print(f"(d) empty cache, new process: adaptive library "
+          f"{cold['library']:6.2f} s (once per machine), then the Fig. 3 "
+          f"diagram {cold['seconds']:6.2f} s")
+    print(f"    warm cache, new process:  adaptive library "
+          f"{warm['library']:6.2f} s, Fig. 3 diagram {warm['seconds']:6.2f} s"
+          f" (cache hit: {warm['hit']})")
 
 
 if __name__ == "__main__":

@@ -27,8 +27,9 @@ import numpy as np
 import smtrack_blocks as sb
 from smtrack_blocks import metrics, scenarios, solvers
 
-FIGURES = ("steady_state_max_distance", "steady_state_mean_distance",
-           "capture_time", "reaching_time", "s_rms", "control_energy")
+FIGURES = ("final_distance", "steady_state_max_distance",
+           "steady_state_mean_distance", "capture_time", "reaching_time",
+           "switch_rate", "s_rms", "control_energy")
 
 POINTS = [
     ("fig3", {}),
@@ -37,6 +38,14 @@ POINTS = [
     ("fig3", {"mass": 0.55, "mu": 0.1, "eta": 30.0}),
     ("fig1", {}),
 ]
+
+
+def _relative(value, ref, resolution):
+    if not (np.isfinite(value) and np.isfinite(ref)):
+        return 0.0 if value == ref else np.inf
+    gap = abs(value - ref)
+    return 0.0 if gap <= 1.0001 * resolution else gap / max(abs(ref),
+                                                           resolution)
 
 
 def python_control_run(system, T, x0, params, method, tol):
@@ -56,16 +65,21 @@ def python_control_run(system, T, x0, params, method, tol):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--settings", default="RK23:1e-4,RK23:3e-5,"
-                        "RK23:1e-5,RK45:1e-5,RK45:1e-6,LSODA:1e-6,"
+    parser.add_argument("--settings", default="RK23:1e-5,RK23:1e-6,"
+                        "RK45:1e-6,RK45:1e-7,LSODA:1e-6,LSODA:1e-7,"
                         "rk4:1e-3,rk4:5e-4")
+    parser.add_argument("--points", default=None,
+                        help="comma-separated indices into POINTS (default "
+                             "all)")
     args = parser.parse_args(argv)
     warnings.simplefilter("ignore")
     settings = [(m, float(t)) for m, t in
                 (item.split(":") for item in args.settings.split(","))]
     errors = {s: [] for s in settings}
     walls = {s: [] for s in settings}
-    for key, params in POINTS:
+    chosen = POINTS if args.points is None else [
+        POINTS[int(i)] for i in args.points.split(",")]
+    for key, params in chosen:
         scenario = scenarios.get(key)
         system = scenario.build()
         x0 = scenario.initial_state(system)
@@ -74,14 +88,14 @@ def main(argv=None):
         merged = {**scenario.params, **params}
         ref = metrics.summary(sb.compile(system).run(
             T, x0, merged, method="RK45", rtol=1e-10, atol=1e-12),
-            window=scenario.window)
+            window=scenario.window, warn=False)
         for setting in settings:
             resp, wall = python_control_run(system, T, x0, merged, *setting)
-            figs = metrics.summary(resp, window=scenario.window)
-            err = {k: abs(figs[k] - ref[k]) / max(abs(ref[k]), 1e-6)
+            figs = metrics.summary(resp, window=scenario.window, warn=False)
+            err = {k: _relative(figs[k], ref[k], ref.resolution[k])
                    for k in FIGURES}
-            if key == "fig1":       # its distances and s have limit 0
-                err = {k: v for k, v in err.items()
+            if key == "fig1":       # its distances, s and switch rate
+                err = {k: v for k, v in err.items()   # have no limit here
                        if k in ("capture_time", "reaching_time",
                                 "control_energy")}
             errors[setting].append(err)

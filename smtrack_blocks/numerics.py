@@ -17,10 +17,10 @@ figures are in the README):
 * python-control's solvers cannot lock the switches, and none of its
   settings is within 2 % everywhere in bounded time
   (``benchmarks/python_control_settings.py``): LSODA at rtol 1e-6 was
-  within 0.1 % on the filtered loops but took 116 s on a stiff one and did
-  not finish Fig. 1 (law (7) slides) in 10 minutes; RK45 at rtol 1e-6 took
-  17 minutes there and was 9 % off at a mass of 0.75; RK23 at 1e-5 was 10 %
-  off.  So that engine keeps fixed-step RK4 at 1 ms, which never stalls, and
+  within 0.25 % on the filtered loops (all eight figures) but took 116 s on
+  a stiff one and did not finish Fig. 1 (law (7) slides) in 10 minutes;
+  RK45 at rtol 1e-6 took 17 minutes there and was 9 % off at a mass of
+  0.75; RK23 at 1e-5 was 10 % off.  So that engine keeps fixed-step RK4 at 1 ms, which never stalls, and
   its half-step error estimate says where it is not converged (9 % at a
   mass of 0.75, unstable where eta u0 / M exceeds ~3000/s).
 

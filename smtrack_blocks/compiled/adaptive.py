@@ -44,13 +44,14 @@ are FSAL: the signals at the end of a step come with its last stage.
 ``adaptive_run`` records states, outputs, switch values, sliding flags and
 ripple at the requested times (``store``) and/or feeds the outputs to the
 metric accumulator (``metric``), logs events into ``EV`` and returns a
-status (``STATUS``); ``adaptive_batch`` runs many parameter sets over the
-cores with metrics only.
+status (``STATUS``); ``adaptive_batch`` (a module of its own, see
+:func:`batch_source`) runs many parameter sets over the cores with metrics
+only.
 """
 
 from __future__ import annotations
 
-__all__ = ["source", "METHODS", "STATUS", "EVENT_KINDS"]
+__all__ = ["source", "batch_source", "METHODS", "STATUS", "EVENT_KINDS"]
 
 # user-facing kernel name -> method code in the source
 METHODS = {"dopri5": 0, "bs3": 1}
@@ -890,6 +891,10 @@ def adaptive_run(method, model, Tgrid, x0, params, rtol, atol, max_step,
                       info)
 
 
+'''
+
+
+_BATCH = '''
 @njit(types.void(types.int64, MODEL, a1, a2, a2, f8, f8, f8, types.boolean,
                  a3, a3, i1, a1, types.int64, a2, b1, i2),
       parallel=True, cache=True, error_model="numpy")
@@ -915,3 +920,14 @@ def source(metrics_source: str) -> str:
     ``metrics_source`` (:data:`.metrics_kernel.SOURCE`)."""
     return "\n".join([_HEADER, metrics_source, _TABLEAUS, _SWITCHING,
                       _EVENTS, _KERNEL])
+
+
+def batch_source(library_key: str) -> str:
+    """Text of the batch module: ``adaptive_batch`` over the library's
+    ``_integrate`` (injected; the library's key makes the text, hence the
+    cached file, change with it).  Apart because its parallel loop costs
+    more than half the library's compile time, which only batches need."""
+    return "\n".join([_HEADER.replace("smtrack_blocks.compiled.adaptive",
+                                       "smtrack_blocks.compiled.adaptive "
+                                       f"(batch over library {library_key})"),
+                       _BATCH])

@@ -98,14 +98,14 @@ def _initial_states(compiled: CompiledSystem, initial_states, nruns: int,
     if initial_states is None:
         x = np.zeros(nx) if default is None else np.asarray(default, float)
         # a copy: the kernels take writable arrays
-        return np.array(np.broadcast_to(x, (nruns, nx)))
+        return np.array(np.broadcast_to(x, (nruns, nx)), order="C")
     try:
         X0 = np.asarray(initial_states, dtype=float)
     except (TypeError, ValueError):
         raise TypeError(f"parameter 'initial_states' must be an array of "
                         f"numbers, shape (R, {nx})") from None
     if X0.ndim == 1 and X0.shape[0] == nx:
-        X0 = np.array(np.broadcast_to(X0, (nruns, nx)))
+        X0 = np.array(np.broadcast_to(X0, (nruns, nx)), order="C")
     if X0.ndim != 2 or X0.shape[1] != nx:
         raise ValueError(
             f"parameter 'initial_states' has shape {X0.shape}; it must be "

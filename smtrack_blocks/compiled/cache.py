@@ -29,7 +29,7 @@ from pathlib import Path
 from .jitlib import JIT_OPTIONS, function_fingerprint, jitted
 
 __all__ = ["cache_dir", "kernel_key", "load_kernel", "load_library",
-           "quiet_first_class"]
+           "load_batch_library", "quiet_first_class"]
 
 _LOADED: dict[str, types.ModuleType] = {}
 
@@ -119,4 +119,18 @@ def load_library() -> types.ModuleType:
 
     with quiet_first_class():
         module, _ = load_kernel(adaptive.source(metrics_kernel.SOURCE), {})
+    return module
+
+
+def load_batch_library() -> types.ModuleType:
+    """``adaptive_batch`` over :func:`load_library`'s integrator, compiled
+    once per machine like it (see :func:`.adaptive.batch_source`)."""
+    from . import adaptive
+
+    library = load_library()
+    key = Path(library.__file__).stem
+    with quiet_first_class():
+        module, _ = load_kernel(adaptive.batch_source(key), {
+            name: getattr(library, name) for name in
+            ("_integrate", "_metric_start", "_metric_finish")})
     return module

@@ -13,7 +13,8 @@ import control as ct
 import numpy as np
 
 from . import adaptive, integrators
-from .cache import load_kernel, load_library, quiet_first_class
+from .cache import (load_batch_library, load_kernel, load_library,
+                    quiet_first_class)
 from .codegen import generate
 from .graph import Graph, UnsupportedBlockError, analyse
 
@@ -168,8 +169,10 @@ class CompiledSystem:
         from the disk cache) with a tiny problem, so compile time is
         measured apart from run time.
         """
-        if name.startswith("adaptive_"):
-            func = getattr(load_library(), name)
+        if name == "adaptive_run":
+            func = load_library().adaptive_run
+        elif name == "adaptive_batch":
+            func = load_batch_library().adaptive_batch
         else:
             func = getattr(self.module, name)
         if name in self.compile_log:
@@ -304,9 +307,11 @@ class CompiledSystem:
                                                        rtol, atol)
         kind = resolve_method(method)
         params = dict(params or {})
-        P = self.pack(params)
+        # the defaults were packed (and checked) once, at construction
+        P = self.pack(params) if params else self._default_packed
         x0 = check_initial_state(self.system, initial_state)
-        T = self.time_points(timepts, kind, dt)
+        T = timepts if isinstance(timepts, _Validated) else \
+            self.time_points(timepts, kind, dt)
         nT = T.shape[0]
         acc = np.zeros(1)
         mi = np.zeros(4, dtype=np.int64)
@@ -604,5 +609,11 @@ def simulate_compiled(system, T, x0, params=None, *, method: str = "rk4",
     """
     compiled = system if isinstance(system, CompiledSystem) else \
         compiled_for(system)
-    return compiled.run(T, x0, params, method=method, dt=dt, rtol=rtol,
-                        atol=atol, max_step=max_step)
+    # simulate() has validated T: mark it so that run() does not again
+    return compiled.run(np.asarray(T, dtype=float).view(_Validated), x0,
+                        params, method=method, dt=dt, rtol=rtol, atol=atol,
+                        max_step=max_step)
+
+
+class _Validated(np.ndarray):
+    """Evaluation times already checked by ``simulate``."""

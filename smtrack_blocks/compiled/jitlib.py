@@ -111,6 +111,7 @@ def function_fingerprint(func) -> str:
     factories make a new closure per block from one code object, and
     reading the sources again cost ~7 ms per diagram.
     """
+    func = getattr(func, "py_func", func)       # a numba dispatcher
     closure = repr([c.cell_contents for c in func.__closure__ or ()])
     key = (id(func.__code__), id(func.__globals__), closure)
     hit = _FINGERPRINTS.get(key)
