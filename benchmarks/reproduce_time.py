@@ -34,8 +34,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--convergence", action="store_true",
-                        help="include the half-step runs (the default of "
-                             "smtrack reproduce)")
+                        help="include the companion runs that estimate every "
+                             "figure's error (the default of smtrack "
+                             "reproduce)")
     parser.add_argument("--skip-python", action="store_true")
     args = parser.parse_args()
     label = "with" if args.convergence else "without"

@@ -32,12 +32,25 @@ def _fmt(value, digits: int = 4) -> str:
     return f"{value:.{digits}g}"
 
 
+def _resolved(f: dict, key: str) -> bool:
+    """Whether the error estimate of ``key`` exceeds the figure's
+    resolution (below it a relative error means nothing)."""
+    err = (f.get("errors") or {}).get(key)
+    res = (f.get("resolution") or {}).get(key, 0.0)
+    return err is not None and err == err and err > 1.0001 * res
+
+
 def _error(f: dict, key: str) -> str:
-    """'1.2e-05 (0.03 %)' or why there is none."""
+    """'1.2e-05 (0.03 %)', '3e-10 (below the resolution 1.4e-06)' or why
+    there is none."""
     err = (f.get("errors") or {}).get(key)
     if err is None or err != err:
         return "n/a"
     value = f[key]
+    if not _resolved(f, key):
+        res = (f.get("resolution") or {}).get(key, 0.0)
+        return f"{err:.2g} (within the resolution {res:.2g})" if res else \
+            f"{err:.2g}"
     if value and value == value and abs(value) != float("inf"):
         return f"{err:.2g} ({100 * err / abs(value):.2g} %)"
     return f"{err:.2g}"
@@ -137,7 +150,7 @@ def _integrator_note(per_scenario: dict) -> str:
             err, value = f["errors"].get(name), f[name]
             if ok is False:
                 beyond.append(f"{name} of {key}")
-            if ok is not None and err is not None and value:
+            if ok is not None and value and _resolved(f, name):
                 rel = err / abs(value)
                 if rel > worst:
                     worst, worst_at = rel, f"{name} of {key}"
@@ -146,10 +159,14 @@ def _integrator_note(per_scenario: dict) -> str:
     if beyond:
         text += (f" {len(beyond)} figure(s) exceed the {100 * rtol:g} % "
                  f"tolerance: {', '.join(beyond)}.")
-    else:
+    elif worst_at:
         text += (f" Every figure with a converged value is within its "
                  f"{100 * rtol:g} % tolerance; the largest estimate is "
                  f"{100 * worst:.2g} % ({worst_at}).")
+    else:
+        text += (f" Every figure with a converged value is within its "
+                 f"{100 * rtol:g} % tolerance, its estimate within the "
+                 f"figure's resolution.")
     return text
 
 

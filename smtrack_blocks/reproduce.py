@@ -47,14 +47,15 @@ def _check_figures(figures) -> list[int]:
 
 def _run(scenario, engine: str, estimate: bool):
     """The response and the metrics.json record of one scenario: the
-    figures (as before), their ``errors``, ``within_tolerance`` verdicts and
-    ``notes``, the solver settings, the wall time and what the switches
-    did."""
+    figures (as before), their ``errors``, ``resolution``,
+    ``within_tolerance`` verdicts and ``notes``, the solver settings, the
+    wall time and what the switches did."""
     response = simulate(scenario, engine=engine, error_estimate=estimate)
     figures = metrics.summary(response, window=scenario.window, delta=DELTA,
                               warn=False)
     record = dict(figures)
     record["errors"] = dict(figures.error)
+    record["resolution"] = dict(figures.resolution)
     record["within_tolerance"] = figures.within_tolerance
     record["notes"] = dict(figures.note)
     record["rtol"] = figures.rtol

@@ -90,7 +90,9 @@ MODEL = types.Tuple((EVAL, EVAL, OUT, i1, i1, i1, i1))
 
 DOPRI5 = 0
 BS3 = 1
-# second-order sliding: g'' = -K1 g' - K0 g (two poles at -SLIDE_OMEGA 1/s),
+# second-order sliding holds g'' = -K1 g' - K0 g (two poles at
+# -SLIDE_OMEGA 1/s): zero on the exact solution, a pull that keeps the
+# differences' drift off;
 # entered once the excursions between crossings are below SLIDE_EXCURSION
 # times the integration tolerance (atol + rtol |x|): no finer than that
 # can the integrator follow them
@@ -246,7 +248,11 @@ def _slide_rhs(model, t, x, pk, st, ws, dx):
     A switch sliding at order 1 keeps its signal's derivative at zero, one
     at order 2 (its signal's derivative does not feel it) keeps the second
     derivative at ``-K1 g' - K0 g``: zero on the exact solution, a pull
-    (two poles at -SLIDE_OMEGA) that removes the differences' drift.  Both
+    (poles at -SLIDE_OMEGA) without which the differences' error would
+    make the signal drift quadratically.  (At order 1 the drift is linear
+    and stays ~1e-9; a pull there measured worse: in smooth sliding the
+    steps outgrow its stability limit, which the error control does not
+    see while the signal is below atol.)  Both
     rows are affine in the switch values: ``a + B sigma``, ``a`` from the
     field at switch values 0, column j of ``B`` from the field at switch
     value 1, each through directional differences (order 2 adds the
@@ -280,8 +286,12 @@ def _slide_rhs(model, t, x, pk, st, ws, dx):
     fdx(t + e, W[1], pk, Y, U, W[2])
     for q in range(m):
         gd = (U[rows[iw[q]]] - g0[q]) / e
-        # order 1: a = g'; order 2: the target -K1 g' - K0 g, minus a below
-        r[q] = -gd if rd[iw[q]] == 1 else -SLIDE_K1 * gd - SLIDE_K0 * g0[q]
+        # order 1: minus a = g'; order 2: the target -K1 g' - K0 g, minus
+        # a (below)
+        if rd[iw[q]] == 1:
+            r[q] = -gd
+        else:
+            r[q] = -SLIDE_K1 * gd - SLIDE_K0 * g0[q]
     if second:
         # g'' = (curvature of g along (1, f)) + grad g . f', at values 0
         for i in range(nx):
