@@ -44,8 +44,9 @@ DEFAULT_RTOL = 0.02
 
 # Fraction of consecutive samples on which a sign changes, above which a
 # signal chatters at the step (no located switching: a fixed step or
-# python-control's solvers)
-CHATTER_FRACTION = 0.25
+# python-control's solvers).  Law (7) at RK4 1 ms: 14 %; the fastest real
+# zero crossings of s_new in the paper's set-ups: 4.6 % (46/s on 1 ms).
+CHATTER_FRACTION = 0.10
 
 
 class ConvergenceWarning(UserWarning):

@@ -207,3 +207,18 @@ def test_an_equal_diagram_built_again_reuses_the_kernels():
     # a scenario simulated again reuses its loop and compiled kernel
     scenario = sb.scenarios.get("fig5")
     assert scenario.system() is scenario.system()
+
+
+def test_a_fixed_step_that_chatters_says_so():
+    # Law (7) on RK4 at 1 ms: the band of the step, not a converged value.
+    scenario = sb.scenarios.get("fig1")
+    chattering = sb.simulate(scenario, engine="compiled", method="rk4")
+    figs = metrics.summary(chattering, window=20.0, warn=False)
+    assert figs.note["steady_state_max_distance"].startswith("chatters at "
+                                                               "the step")
+    assert "steady_state_max_distance" in figs.exceeding()
+    # the located run slides instead, and its figures are within tolerance
+    slid = metrics.summary(sb.simulate(scenario, engine="compiled"),
+                           window=20.0, warn=False)
+    assert "steady_state_max_distance" not in slid.note
+    assert not slid.exceeding()
