@@ -176,7 +176,11 @@ class BlockDefinition:
         the block's discontinuities).  Switch ``j`` of input
         ``switches[j]`` reads its mode from ``p[mode_offset + j]`` through
         :func:`~smtrack_blocks.switching.locked_sign`; :meth:`pack` leaves
-        the slots NaN, which computes the sign.
+        the slots NaN, which computes the sign.  The compiled engine's
+        adaptive methods assume a switch's input does not depend, at the
+        same instant, on the value of a switch (a sign that feeds another
+        sign through feed-through blocks only): there must be a state
+        between them.
     """
 
     kind: str

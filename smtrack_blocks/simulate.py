@@ -13,9 +13,10 @@ about the switches has its error estimate fooled by them (scipy's default
 RK45 settles on a band ~100 times too wide on Fig. 1).  The compiled
 engine's adaptive methods lock every switch between located zero crossings
 and slide where the law slides (Filippov), so their steps follow the smooth
-field; python-control's solvers cannot, and LSODA at a tight tolerance is
-the cheapest of them that converges.  The settings and their measurements
-are in :mod:`smtrack_blocks.numerics`.
+field.  python-control's solvers cannot; none of them converges everywhere
+in bounded time, so that engine keeps RK4 at 1 ms, whose half-step error
+estimate says where it is not converged.  The settings and their
+measurements are in :mod:`smtrack_blocks.numerics`.
 
 Every run can carry its error: with ``error_estimate=True`` (the default)
 a companion run at a looser tolerance (half the step for a fixed-step
@@ -221,8 +222,9 @@ def simulate(system, timepts=None, initial_state=None, params=None, *,
         ``'compiled'``: the fused numba kernel (extra ``fast``), whose
         adaptive methods locate the switching instants.
     method : str, optional
-        Default: the engine's (``numerics.DEFAULTS``: ``'RK45'`` on the
-        compiled engine, ``'LSODA'`` on python-control).  ``'rk4'``,
+        Default: the engine's (``numerics.DEFAULTS``: ``'RK45'`` at rtol
+        1e-7 on the compiled engine, ``'rk4'`` at 1 ms on python-control).
+        ``'rk4'``,
         ``'heun'``, ``'euler'`` take a fixed step ``dt``; the compiled
         engine's adaptive ``'RK45'`` and ``'RK23'`` lock and locate the
         switches; python-control takes any ``solve_ivp`` method.

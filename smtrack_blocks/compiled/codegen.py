@@ -163,10 +163,12 @@ def generate(graph: Graph, param_sizes: list[int | None]) -> Generated:
     full_body = body(everything)
     # The inner stages of a step need only the blocks that feed a state
     # derivative (not, say, the distance or the ideal surface, which are
-    # only recorded): _eval_dx skips the rest.  It keeps the blocks with
-    # switches, whose inputs the adaptive methods watch for crossings.
+    # only recorded): _eval_dx skips the rest.  It keeps the blocks whose
+    # inputs carry the switches' signals, which the adaptive methods watch
+    # for crossings.
     needed = {k for k, leaf in enumerate(graph.leaves) if leaf.nstates
-              or (leaf.kind == "block" and leaf.definition.switches)}
+              or any(leaf.input_offset <= row < leaf.input_offset
+                     + leaf.ninputs for row in found.rows)}
     frontier = list(needed)
     while frontier:
         for j in graph.sources(graph.leaves[frontier.pop()]):

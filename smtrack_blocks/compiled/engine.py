@@ -27,7 +27,6 @@ DEFAULT_RTOL, DEFAULT_ATOL = 1e-3, 1e-6
 MAX_EVENTS = 100_000
 
 
-
 def resolve_method(method: str) -> str:
     """Kernel name of ``method``: 'rk4', 'heun', 'euler' (fixed step),
     'dopri5' or 'bs3' (adaptive, with located switching instants)."""
@@ -478,8 +477,8 @@ def _check_kernels(graph: Graph) -> None:
 # Compiled systems by diagram structure (see _structure_key): a diagram
 # built again, or built with other parameter defaults, reuses the kernels
 # of an equal one instead of generating, hashing and warming them again.
+# It holds copies bound to no system (CompiledSystem._unbound).
 _STRUCTURES: "OrderedDict[str, CompiledSystem]" = OrderedDict()
-# (holds a copy bound to no system: see CompiledSystem._unbound)
 # The systems simulate() used most recently, by id (each entry holds its
 # system, so an id is not reused while cached).  Both are bounded: a session
 # that builds many systems does not keep them all alive.
@@ -588,7 +587,7 @@ def compiled_for(system) -> CompiledSystem:
     return compiled
 
 
-def simulate_compiled(system, T, x0, params=None, *, method: str = "rk4",
+def simulate_compiled(system, T, x0, params=None, *, method: str | None = None,
                       dt: float | None = None, rtol: float | None = None,
                       atol: float | None = None,
                       max_step: float | None = None) -> ct.TimeResponseData:
