@@ -104,6 +104,13 @@ def _solve_small(B, r, m):
     return True
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _shift(x, v, e, out):
+    """out = x + e v: the point of a directional difference."""
+    for i in range(x.shape[0]):
+        out[i] = x[i] + e * v[i]
+
+
 @njit(cache=True, error_model="numpy")
 def _step_scale(x, v):
     """A difference step that moves x by ~1e-7 of its size along v."""
@@ -155,8 +162,7 @@ def _slide_rhs(model, t, x, pk, st, ws, dx):
         g0[q] = U[rows[iw[q]]]
     e = _step_scale(x, W[0])
     e = (t + e) - t
-    for i in range(nx):
-        W[1, i] = x[i] + e * W[0, i]
+    _shift(x, W[0], e, W[1])
     fdx(t + e, W[1], pk, Y, U, W[2])
     for q in range(m):
         gd = (U[rows[iw[q]]] - g0[q]) / e
@@ -171,19 +177,16 @@ def _slide_rhs(model, t, x, pk, st, ws, dx):
         for i in range(nx):
             W[4, i] = (W[2, i] - W[0, i]) / e
         e3 = 1e3 * _step_scale(x, W[0])
-        for i in range(nx):
-            W[3, i] = x[i] + e3 * W[0, i]
+        _shift(x, W[0], e3, W[3])
         fdx(t + e3, W[3], pk, Y, U, W[5])
         for q in range(m):
             F[q, 0] = U[rows[iw[q]]]
-        for i in range(nx):
-            W[3, i] = x[i] - e3 * W[0, i]
+        _shift(x, W[0], -e3, W[3])
         fdx(t - e3, W[3], pk, Y, U, W[5])
         for q in range(m):
             F[q, 0] = (F[q, 0] - 2.0 * g0[q] + U[rows[iw[q]]]) / (e3 * e3)
         e2 = _step_scale(x, W[4])
-        for i in range(nx):
-            W[3, i] = x[i] + e2 * W[4, i]
+        _shift(x, W[4], e2, W[3])
         fdx(t, W[3], pk, Y, U, W[5])
         for q in range(m):
             if rd[iw[q]] == 2:
@@ -195,8 +198,7 @@ def _slide_rhs(model, t, x, pk, st, ws, dx):
         for i in range(nx):
             W[6, i] = W[5, i] - W[0, i]
         e1 = _step_scale(x, W[6])
-        for i in range(nx):
-            W[3, i] = x[i] + e1 * W[6, i]
+        _shift(x, W[6], e1, W[3])
         fdx(t, W[3], pk, Y, U, W[7])
         for q in range(m):
             B[q, j] = (U[rows[iw[q]]] - g0[q]) / e1
@@ -204,14 +206,12 @@ def _slide_rhs(model, t, x, pk, st, ws, dx):
             # order 2: grad g . (f_j' - f_0'), f' along the field itself
             ej = _step_scale(x, W[5])
             ej = (t + ej) - t
-            for i in range(nx):
-                W[3, i] = x[i] + ej * W[5, i]
+            _shift(x, W[5], ej, W[3])
             fdx(t + ej, W[3], pk, Y, U, W[7])
             for i in range(nx):
                 W[8, i] = (W[7, i] - W[5, i]) / ej - W[4, i]
             e2 = _step_scale(x, W[8])
-            for i in range(nx):
-                W[3, i] = x[i] + e2 * W[8, i]
+            _shift(x, W[8], e2, W[3])
             fdx(t, W[3], pk, Y, U, W[7])
             for q in range(m):
                 if rd[iw[q]] == 2:
@@ -305,8 +305,7 @@ def _derivs(model, k, t, x, g, pk, st, ws, nslide):
     _rhs(model, t, x, pk, st, ws, nslide, V[0])
     e = _step_scale(x, V[0])
     e = (t + e) - t
-    for i in range(nx):
-        V[1, i] = x[i] + e * V[0, i]
+    _shift(x, V[0], e, V[1])
     fdx(t + e, V[1], pk, Y, U, V[2])
     dm = (U[rows[k]] - g) / e
     _set_mode(model, pk, k, 1.0)
@@ -314,8 +313,7 @@ def _derivs(model, k, t, x, g, pk, st, ws, nslide):
     for i in range(nx):
         V[2, i] -= V[0, i]
     e = _step_scale(x, V[2])
-    for i in range(nx):
-        V[1, i] = x[i] + e * V[2, i]
+    _shift(x, V[2], e, V[1])
     fdx(t, V[1], pk, Y, U, V[0])
     return dm, dm + (U[rows[k]] - g) / e
 
@@ -342,26 +340,22 @@ def _second_derivs(model, k, value, t, x, g, pk, st, ws, nslide):
     _rhs(model, t, x, pk, st, ws, nslide, V[0])
     e = _step_scale(x, V[0])
     e = (t + e) - t
-    for i in range(nx):
-        V[1, i] = x[i] + e * V[0, i]
+    _shift(x, V[0], e, V[1])
     _rhs(model, t + e, V[1], pk, st, ws, nslide, V[2])
     gdot = (U[rows[k]] - g) / e
     # grad g . f' (f' the field's derivative along itself) ...
     for i in range(nx):
         V[3, i] = (V[2, i] - V[0, i]) / e
     e2 = _step_scale(x, V[3])
-    for i in range(nx):
-        V[1, i] = x[i] + e2 * V[3, i]
+    _shift(x, V[3], e2, V[1])
     fdx(t, V[1], pk, Y, U, V[4])
     gdd = (U[rows[k]] - g) / e2
     # ... plus the curvature of g along (1, f)
     e3 = 1e3 * _step_scale(x, V[0])
-    for i in range(nx):
-        V[1, i] = x[i] + e3 * V[0, i]
+    _shift(x, V[0], e3, V[1])
     fdx(t + e3, V[1], pk, Y, U, V[4])
     gp = U[rows[k]]
-    for i in range(nx):
-        V[1, i] = x[i] - e3 * V[0, i]
+    _shift(x, V[0], -e3, V[1])
     fdx(t - e3, V[1], pk, Y, U, V[4])
     return gdot, gdd + (gp - 2.0 * g + U[rows[k]]) / (e3 * e3)
 
