@@ -14,11 +14,12 @@ import sys as _sys
 import types as _types
 
 from .core import DEFAULT_CHUNK_SIZE, sweep
+from .execute import SweepError
 from .robustness import RobustnessResult, plot_robustness, robustness
 from .space import Distribution, run_rng
 
 __all__ = ["sweep", "robustness", "RobustnessResult", "plot_robustness",
-           "Distribution", "run_rng", "DEFAULT_CHUNK_SIZE"]
+           "Distribution", "run_rng", "DEFAULT_CHUNK_SIZE", "SweepError"]
 
 
 class _CallableModule(_types.ModuleType):

@@ -102,8 +102,6 @@ def run_sweep_table(scenario, table: pd.DataFrame, info: ParameterInfo,
     :func:`~smtrack_blocks.sweep.robustness`; see :func:`sweep` for the
     parameters.  ``spec`` identifies the sweep for resuming.
     """
-    from tqdm.auto import tqdm
-
     columns = [c for c in table.columns if c != RUN_ID]
     run_ids = table[RUN_ID].to_numpy()
     bounds = range(0, len(table), chunk_size)
@@ -115,33 +113,58 @@ def run_sweep_table(scenario, table: pd.DataFrame, info: ParameterInfo,
                  "runner": runner_id, "s0_norm": s0_norm,
                  "runs_total": len(table), "table_sha256": _table_hash(table)}
     store = SweepStore(out) if out is not None else None
-    finished: dict[int, pd.DataFrame] = {}
-    if store is not None:
+    token = full_spec["table_sha256"]
+
+    def tasks(finished):
+        records = table[columns].to_dict("records")
+        return [execute.ChunkTask(
+                    chunk=k, run_ids=ids,
+                    params=[info.overrides(r, columns) for r in
+                            records[k * chunk_size:k * chunk_size + len(ids)]],
+                    scenario=scenario, settings=dict(settings),
+                    runner=runner, s0_norm=s0_norm)
+                for k, ids in expected.items() if k not in finished]
+
+    if store is None:
+        results = _run_tasks(tasks({}), {}, len(table), None, scheduler,
+                             token, progress, desc)
+        return _merged(table, results)
+    store.preflight()
+    store.check_same(full_spec)
+    with store.locked(f"another sweep is running on out = {str(out)!r}; "
+                      f"waiting for it to finish (its lock: "
+                      f"{str(store.lock_path)!r})"):
         store.open(full_spec)
         finished = store.done(expected)
         table.to_csv(store.parts / "runs.csv", index=False)
+        results = _run_tasks(tasks(finished), finished, len(table), store,
+                             scheduler, token, progress, desc)
+        store.save_table(_merged(table, results))
+    return read_csv(store.csv)  # same values whether fresh or resumed
 
-    records = table[columns].to_dict("records")
-    tasks = []
-    for k, ids in expected.items():
-        if k in finished:
-            continue
-        start = k * chunk_size
-        tasks.append(execute.ChunkTask(
-            chunk=k, run_ids=ids,
-            params=[info.overrides(r, columns)
-                    for r in records[start:start + len(ids)]],
-            scenario=scenario, settings=dict(settings), runner=runner,
-            s0_norm=s0_norm))
 
-    bar = tqdm(total=len(table), initial=sum(len(f) for f in finished.values()),
+def _merged(table: pd.DataFrame, finished: Mapping[int, pd.DataFrame]
+            ) -> pd.DataFrame:
+    results = pd.concat([finished[k] for k in sorted(finished)],
+                        ignore_index=True)
+    return table.merge(results, on=RUN_ID, how="left", validate="one_to_one")
+
+
+def _run_tasks(tasks, finished: dict, runs_total: int, store, scheduler,
+               token: str, progress: bool, desc: str) -> dict:
+    """Run ``tasks``, saving each chunk as it arrives; ``finished`` (chunk
+    -> rows) gains them and is returned."""
+    from tqdm.auto import tqdm
+
+    chunks_total = len(finished) + len(tasks)
+    bar = tqdm(total=runs_total,
+               initial=sum(len(f) for f in finished.values()),
                unit="run", desc=desc, disable=not progress)
     client, owned, stream = None, False, iter(())
     try:
         if tasks and scheduler not in (None, "synchronous"):
             client, owned = execute.connect(scheduler)
-            stream = execute.iter_distributed(tasks, client,
-                                              full_spec["table_sha256"])
+            stream = execute.iter_distributed(tasks, client, token)
         else:
             stream = execute.iter_local(tasks)
         for k, result in stream:
@@ -149,20 +172,20 @@ def run_sweep_table(scenario, table: pd.DataFrame, info: ParameterInfo,
                 store.save_chunk(k, result)
             finished[k] = result
             bar.update(len(result))
+    except BaseException as exc:
+        if store is not None and hasattr(exc, "add_note"):
+            # what a user needs to resume: the work is not lost
+            exc.add_note(f"{len(finished)} of {chunks_total} chunks are "
+                         f"saved in {str(store.parts)!r}; run the same sweep "
+                         f"again to compute only the rest")
+        raise
     finally:
         if hasattr(stream, "close"):
             stream.close()  # cancels a cluster's unfinished chunks now
         bar.close()
         if owned:
             client.close()
-
-    results = pd.concat([finished[k] for k in sorted(finished)],
-                        ignore_index=True)
-    frame = table.merge(results, on=RUN_ID, how="left", validate="one_to_one")
-    if store is not None:
-        store.save_table(frame)
-        frame = read_csv(store.csv)  # same values whether fresh or resumed
-    return frame
+    return finished
 
 
 def sweep(scenario, grid: Mapping | None = None,

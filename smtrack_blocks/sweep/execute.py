@@ -21,7 +21,8 @@ import pandas as pd
 from .space import RUN_ID
 
 __all__ = ["RESULT_COLUMNS", "ERROR_COLUMNS", "ChunkTask", "run_chunk",
-           "iter_local", "iter_distributed", "default_runner", "runner_name"]
+           "iter_local", "iter_distributed", "default_runner", "runner_name",
+           "connect", "SweepError"]
 
 _FIGURES = ("final_distance", "steady_state_max_distance",
             "steady_state_mean_distance", "capture_time", "reaching_time",
@@ -158,31 +159,75 @@ def iter_local(tasks: Sequence[ChunkTask]) -> Iterator[tuple[int, pd.DataFrame]]
         yield task.chunk, result
 
 
-def connect(scheduler):
-    """``(client, owned)`` for an address or a ``distributed.Client``."""
+class SweepError(RuntimeError):
+    """A sweep could not go on (no workers, a lost scheduler); what was
+    saved stays saved."""
+
+
+# Seconds to reach a scheduler, and to go on without any worker.
+CONNECT_TIMEOUT = 10.0
+NO_WORKERS_TIMEOUT = 60.0
+
+
+def connect(scheduler, timeout: float | None = None):
+    """``(client, owned)`` for an address or a ``distributed.Client``.
+
+    Raises
+    ------
+    SweepError
+        If the address cannot be reached within ``timeout`` seconds
+        (default :data:`CONNECT_TIMEOUT`).
+    """
     from distributed import Client
+
+    timeout = CONNECT_TIMEOUT if timeout is None else timeout
 
     if isinstance(scheduler, Client):
         return scheduler, False
     if isinstance(scheduler, str):
-        return Client(scheduler, set_as_default=False), True
+        try:
+            return Client(scheduler, set_as_default=False,
+                          timeout=timeout), True
+        except (OSError, TimeoutError) as exc:
+            raise SweepError(
+                f"cannot reach the Dask scheduler at {scheduler!r} within "
+                f"{timeout:g} s ({type(exc).__name__}: {exc}); is "
+                f"'dask scheduler' running there?") from None
     raise ValueError(f"parameter 'scheduler' = {scheduler!r} must be None "
                      f"(in-process), 'synchronous', a scheduler address "
                      f"'tcp://host:port' or a distributed.Client")
 
 
-def iter_distributed(tasks: Sequence[ChunkTask], client, token: str
+def iter_distributed(tasks: Sequence[ChunkTask], client, token: str, *,
+                     no_workers_timeout: float | None = None,
+                     poll: float = 0.2
                      ) -> Iterator[tuple[int, pd.DataFrame]]:
     """Submit every chunk to the cluster; yield results as they complete.
 
     A chunk whose worker dies is recomputed by the scheduler on another
-    worker (``distributed.scheduler.allowed-failures`` deaths per task).  If
-    the caller stops iterating (error, interrupt), unfinished chunks are
-    cancelled.
-    """
-    import uuid
+    worker (``distributed.scheduler.allowed-failures`` deaths per task).
+    Once the caller has taken a result (and saved it) its future is
+    released, so the cluster forgets it: no worker's death recomputes a
+    saved chunk, and no result stays in cluster memory.  Without any
+    worker for ``no_workers_timeout`` seconds, or if the scheduler is lost,
+    it raises :class:`SweepError`.  If the caller stops iterating (error,
+    interrupt), unfinished chunks are cancelled.
 
+    ``no_workers_timeout`` defaults to the Dask configuration value
+    ``smtrack.sweep.no-workers-timeout`` (environment variable
+    ``DASK_SMTRACK__SWEEP__NO_WORKERS_TIMEOUT``), else
+    :data:`NO_WORKERS_TIMEOUT`.
+    """
+    import time
+    import uuid
+    from concurrent.futures import CancelledError
+
+    import dask.config
     from distributed import as_completed
+
+    if no_workers_timeout is None:
+        no_workers_timeout = float(dask.config.get(
+            "smtrack.sweep.no-workers-timeout", NO_WORKERS_TIMEOUT))
 
     # Keys name the sweep and chunk (readable on the dashboard); the uuid
     # keeps a resumed sweep clear of futures a cancelled one left behind.
@@ -190,10 +235,64 @@ def iter_distributed(tasks: Sequence[ChunkTask], client, token: str
     futures = {client.submit(run_chunk, task, key=f"{tag}-chunk-{task.chunk}",
                              pure=False): task.chunk
                for task in tasks}
+    # as_completed takes the default client's loop unless told: a sweep in
+    # a fresh process has no default client
+    queue = as_completed(list(futures), loop=client.loop)
+    idle_since = None
     try:
-        for future in as_completed(futures):
-            yield futures[future], future.result()
+        while not queue.is_empty():
+            batch = queue.next_batch(block=False)
+            if not batch:
+                idle_since = _check_workers(client, idle_since,
+                                            no_workers_timeout, len(futures))
+                time.sleep(poll)
+                continue
+            idle_since = None
+            for future in batch:
+                chunk = futures.pop(future)
+                try:
+                    result = future.result()
+                except CancelledError as exc:
+                    # the client cancels every future when it loses the
+                    # scheduler (reason 'scheduler-connection-lost')
+                    raise SweepError(
+                        f"lost the Dask scheduler at "
+                        f"{_address(client)!r} ({exc.__class__.__name__}: "
+                        f"{getattr(exc, 'reason', exc)}) with "
+                        f"{len(futures) + 1} chunk(s) not done") from None
+                yield chunk, result
+                future.release()      # saved by the caller: forget it
     finally:
-        pending = [f for f in futures if not f.done()]
-        if pending:
-            client.cancel(pending)
+        if futures:
+            client.cancel(list(futures))
+
+
+def _address(client) -> str:
+    try:
+        return client.scheduler.address
+    except AttributeError:  # pragma: no cover - a closed client
+        return "?"
+
+
+def _check_workers(client, idle_since, timeout: float, left: int):
+    """When the cluster has had no worker since ``idle_since`` (or now),
+    raise after ``timeout`` seconds."""
+    import time
+
+    try:
+        workers = len(client.nthreads())
+    except (OSError, TimeoutError) as exc:
+        raise SweepError(f"lost the Dask scheduler at {_address(client)!r} "
+                         f"({type(exc).__name__}: {exc}) with {left} "
+                         f"chunk(s) not done") from None
+    if workers:
+        return None
+    now = time.monotonic()
+    if idle_since is None:
+        return now
+    if now - idle_since > timeout:
+        raise SweepError(
+            f"the Dask cluster has had no worker for {timeout:g} s with "
+            f"{left} chunk(s) not done; start workers and run the same "
+            f"sweep again")
+    return idle_since

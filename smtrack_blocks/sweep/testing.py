@@ -38,7 +38,8 @@ def formula_runner(system, params: Sequence[Mapping] | pd.DataFrame,
                    initial_states=None, timepts=60.0, method=None,
                    dt: float = 1e-3, window: float = 20.0, delta: float = 0.1,
                    s_tol: float = 1e-2, return_trajectories: bool = False,
-                   delay: float = 0.0) -> pd.DataFrame:
+                   delay: float = 0.0, log: str | None = None
+                   ) -> pd.DataFrame:
     """Metrics as formulas of the parameters (signature of ``simulate_batch``).
 
     Parameters
@@ -55,6 +56,10 @@ def formula_runner(system, params: Sequence[Mapping] | pd.DataFrame,
     delay : float
         Seconds to sleep per call (to make a chunk last, e.g. to kill a
         worker while it runs).
+    log : str, optional
+        A file to which each call appends one line, its number of runs
+        (``O_APPEND``, so processes and workers may share it): tests count
+        the runs a sweep computed, wherever they ran.
 
     Returns
     -------
@@ -68,6 +73,9 @@ def formula_runner(system, params: Sequence[Mapping] | pd.DataFrame,
            else np.asarray(initial_states, float))
     if delay:
         time.sleep(delay)
+    if log is not None:
+        with open(log, "a") as file:       # one short write: atomic
+            file.write(f"{len(params)}\n")
     horizon = float(np.max(timepts))
     rows = []
     for p, x0 in zip(params, x0s):

@@ -48,7 +48,9 @@ def test_a_torn_chunk_file_is_recomputed(tmp_path, counting):
     path.write_text(path.read_text().splitlines()[0] + "\n")  # header only
     out.unlink()
     runner = counting()
-    table = sweep("fig3", runner=runner, out=out, **KW)
+    with pytest.warns(RuntimeWarning, match="chunk-000003.csv does not "
+                      "match its checksum"):
+        table = sweep("fig3", runner=runner, out=out, **KW)
     assert (runner.calls, runner.runs) == (1, 4)
     assert len(table) == 21
 
@@ -72,9 +74,10 @@ def test_resume_refuses_a_different_sweep(tmp_path):
 def test_refuses_to_overwrite_a_foreign_file(tmp_path):
     out = tmp_path / "mine.csv"
     out.write_text("precious\n")
-    with pytest.raises(ValueError, match="no sweep folder"):
+    with pytest.raises(ValueError, match="exists but no sweep wrote it"):
         sweep("fig3", runner=formula_runner, out=out, **KW)
     assert out.read_text() == "precious\n"
+    assert not SweepStore(out).parts.exists()  # refused before any write
 
 
 def test_robustness_resumes_too(tmp_path, counting):
