@@ -11,6 +11,15 @@ itself does not notice changes in called functions.
 
 The directory is ``$SMTRACK_CACHE_DIR`` if set, else
 ``$XDG_CACHE_HOME/smtrack_blocks`` (default ``~/.cache/smtrack_blocks``).
+
+Security: what is in that directory runs in this process (numba loads its
+pickled machine code from ``__pycache__``).  The source executed is the one
+generated in memory, never the file read back; and the directory, its
+``__pycache__`` and each kernel file must belong to this user and be
+writable by no one else, or :func:`cache_dir` / :func:`load_kernel` refuse
+with the path and the fix.  A directory shared with other users (``/tmp``,
+a team's scratch folder) would let any of them run code in every user's
+process.
 """
 
 from __future__ import annotations
@@ -29,20 +38,62 @@ from pathlib import Path
 from .jitlib import JIT_OPTIONS, function_fingerprint, jitted
 
 __all__ = ["cache_dir", "kernel_key", "load_kernel", "load_library",
-           "load_batch_library", "quiet_first_class"]
+           "load_batch_library", "quiet_first_class", "check_private",
+           "UnsafeCacheError"]
 
 _LOADED: dict[str, types.ModuleType] = {}
 
 
+class UnsafeCacheError(PermissionError):
+    """The kernel cache can be written by another user (see module doc)."""
+
+
+def check_private(path: Path) -> None:
+    """Refuse ``path`` unless this user owns it and no one else may write
+    it (POSIX; elsewhere the platform's ACLs are the user's business).
+
+    Raises
+    ------
+    UnsafeCacheError
+        Naming the path, what is wrong and the fix.
+    """
+    if os.name != "posix" or not path.exists():
+        return
+    info = path.stat()
+    me = os.geteuid()
+    fix = (f"make it private (chown {me} and chmod go-w {str(path)!r}) or "
+           f"point SMTRACK_CACHE_DIR at a directory only you can write")
+    if info.st_uid != me:
+        raise UnsafeCacheError(
+            f"kernel cache {str(path)!r} belongs to user id {info.st_uid}, "
+            f"not to this user ({me}); its code would run in this process: "
+            f"{fix}")
+    if info.st_mode & 0o022:
+        raise UnsafeCacheError(
+            f"kernel cache {str(path)!r} is writable by other users (mode "
+            f"{oct(info.st_mode & 0o777)}); its code would run in this "
+            f"process: {fix}")
+
+
 def cache_dir() -> Path:
-    """The kernel cache directory (created if missing)."""
+    """The kernel cache directory (created private if missing).
+
+    Raises
+    ------
+    UnsafeCacheError
+        If it, or its ``__pycache__``, can be written by another user.
+    """
     env = os.environ.get("SMTRACK_CACHE_DIR")
     if env:
         path = Path(env).expanduser()
     else:
         base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
         path = Path(base) / "smtrack_blocks"
-    path.mkdir(parents=True, exist_ok=True)
+    if not path.exists():
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.mkdir(mode=0o700, exist_ok=True)
+    check_private(path)
+    check_private(path / "__pycache__")
     return path
 
 
@@ -81,6 +132,7 @@ def load_kernel(source: str, functions: dict) -> tuple[types.ModuleType, Path]:
         return _LOADED[key], Path(_LOADED[key].__file__)
     path = cache_dir() / f"k_{key}.py"
     _write_once(path, source)
+    check_private(path)
     name = f"_smtrack_kernel_{key}"
     module = types.ModuleType(name)
     module.__file__ = str(path)
@@ -90,7 +142,9 @@ def load_kernel(source: str, functions: dict) -> tuple[types.ModuleType, Path]:
     # numba rebuilds a cached function's environment by importing its module
     # by name, so the module must be in sys.modules before the first call.
     sys.modules[name] = module
-    code = compile(path.read_text(), str(path), "exec")
+    # the source in memory, not the file read back: a file swapped since
+    # it was written cannot run
+    code = compile(source, str(path), "exec")
     exec(code, module.__dict__)
     _LOADED[key] = module
     return module, path

@@ -86,3 +86,75 @@ def test_simulate_reuses_compiled_systems_and_releases_old_ones():
     gc.collect()
     assert alive() is None
     assert len(engine._COMPILED) == engine._COMPILED_MAX
+
+
+# -- who may write the cache: its code runs in this process --------------------
+def _private_cache(tmp_path, monkeypatch, name="cache"):
+    folder = tmp_path / name
+    folder.mkdir(mode=0o700)
+    monkeypatch.setenv("SMTRACK_CACHE_DIR", str(folder))
+    return folder
+
+
+@pytest.mark.parametrize("where", [".", "__pycache__"])
+def test_a_cache_others_can_write_is_refused(tmp_path, monkeypatch, where):
+    from smtrack_blocks.compiled.cache import UnsafeCacheError, cache_dir
+
+    folder = _private_cache(tmp_path, monkeypatch)
+    target = folder / where
+    target.mkdir(exist_ok=True)
+    assert cache_dir() == folder                 # private: accepted
+    target.chmod(0o777)
+    with pytest.raises(UnsafeCacheError) as err:
+        cache_dir()
+    message = str(err.value)
+    assert f"kernel cache '{target}' is writable" in message  # "." drops
+    assert "is writable by other users (mode 0o777)" in message
+    assert "chmod go-w" in message and "SMTRACK_CACHE_DIR" in message
+
+
+@pytest.mark.skipif(os.name != "posix" or os.geteuid() != 0,
+                    reason="giving a folder to another user needs root")
+def test_a_cache_of_another_user_is_refused(tmp_path, monkeypatch):
+    from smtrack_blocks.compiled.cache import UnsafeCacheError, cache_dir
+
+    folder = _private_cache(tmp_path, monkeypatch)
+    os.chown(folder, 65534, 65534)               # nobody
+    with pytest.raises(UnsafeCacheError, match=r"belongs to user id 65534, "
+                       r"not to this user \(0\)"):
+        cache_dir()
+
+
+def test_a_new_cache_is_created_private(tmp_path, monkeypatch):
+    from smtrack_blocks.compiled.cache import cache_dir
+
+    monkeypatch.setenv("SMTRACK_CACHE_DIR", str(tmp_path / "a" / "new"))
+    assert cache_dir().stat().st_mode & 0o077 == 0
+
+
+def test_the_kernel_run_is_the_source_in_memory_not_the_file(tmp_path,
+                                                             monkeypatch):
+    from smtrack_blocks.compiled import cache
+
+    folder = _private_cache(tmp_path, monkeypatch)
+    source = f"VALUE = 1  # {tmp_path}\n"
+    path = folder / f"k_{cache.kernel_key(source, {})}.py"
+    # a file swapped after the cache wrote it
+    monkeypatch.setattr(cache, "_write_once", lambda path, text: None)
+    path.write_text("raise SystemExit('planted code ran')\n")
+    path.chmod(0o600)
+    module, where = cache.load_kernel(source, {})
+    assert module.VALUE == 1 and where == path
+
+
+def test_a_kernel_file_others_can_write_is_refused(tmp_path, monkeypatch):
+    from smtrack_blocks.compiled import cache
+
+    folder = _private_cache(tmp_path, monkeypatch)
+    source = f"VALUE = 2  # {tmp_path}\n"
+    path = folder / f"k_{cache.kernel_key(source, {})}.py"
+    path.write_text(source)
+    path.chmod(0o666)
+    with pytest.raises(cache.UnsafeCacheError, match=f"kernel cache "
+                       f"'{path}' is writable by other users"):
+        cache.load_kernel(source, {})
