@@ -53,6 +53,8 @@ from typing import Callable, Mapping
 import control as ct
 import numpy as np
 
+from .checks import number_array
+
 __all__ = [
     "ParamSpec",
     "BlockDefinition",
@@ -116,18 +118,18 @@ class ParamSpec:
     rule: str = "finite"
     doc: str = ""
 
+    def __post_init__(self):
+        # a factory's argument becomes the default: refuse "0.1" here,
+        # before defaults() would float() it
+        number_array(f"parameter {self.name!r}", self.default)
+
     @property
     def size(self) -> int:
         return int(math.prod(self.shape))
 
     def coerce(self, value, owner: str) -> np.ndarray:
         """Return ``value`` as a flat float array, or raise naming the rule."""
-        try:
-            arr = np.asarray(value, dtype=float)
-        except (TypeError, ValueError):
-            raise TypeError(
-                f"{owner}: parameter {self.name!r} = {value!r} must be a "
-                f"number or array of numbers") from None
+        arr = number_array(f"{owner}: parameter {self.name!r}", value)
         if arr.shape != self.shape:
             try:
                 arr = np.broadcast_to(arr, self.shape)

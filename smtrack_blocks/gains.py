@@ -1,7 +1,9 @@
 """The paper's bounds and gain formulas.
 
-All functions are plain scalar arithmetic (numba-compilable), so the
-sliding-mode law block calls the same code on line that a user calls by hand.
+The formulas are plain scalar arithmetic (numba-compilable), so the
+sliding-mode law block calls on line the same code that a user calls by
+hand; :func:`switching_gain` checks its arguments first and calls
+:func:`switching_gain_formula`, the unchecked form the compiled kernel uses.
 
 Equation numbers are the paper's.
 """
@@ -10,7 +12,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from .checks import check_number, check_positive
+
 __all__ = ["jbar_velocity", "jbar_distance", "jbar_s", "switching_gain",
+           "switching_gain_formula",
            "reaching_time_bound", "tracking_bound", "alpha_for_accuracy",
            "CONSERVATIVE", "PAPER"]
 
@@ -72,7 +77,36 @@ def switching_gain(mass_min, mass_max, fbar, jbar, jbar_s_value, eps,
     Returns
     -------
     float
+
+    Raises
+    ------
+    ValueError
+        If a bound is not finite and >= 0 (masses and eps > 0), if
+        ``mass_min > mass_max``, or if ``rule`` is unknown.
     """
+    for name, value in (("mass_min", mass_min), ("mass_max", mass_max),
+                        ("eps", eps)):
+        check_positive(name, value)
+    for name, value in (("fbar", fbar), ("jbar", jbar),
+                        ("jbar_s_value", jbar_s_value)):
+        if not check_number(name, value) >= 0 or not np.isfinite(value):
+            raise ValueError(f"parameter {name!r} = {value!r} must be "
+                             f"finite and >= 0 (a bound on a norm)")
+    if mass_min > mass_max:
+        raise ValueError(f"parameter 'mass_min' = {mass_min!r} > 'mass_max' "
+                         f"= {mass_max!r}; the bounds must satisfy mass_min "
+                         f"<= mass_max")
+    if rule not in (CONSERVATIVE, PAPER):
+        raise ValueError(f"parameter 'rule' = {rule!r} must be CONSERVATIVE "
+                         f"({CONSERVATIVE}) or PAPER ({PAPER})")
+    return switching_gain_formula(mass_min, mass_max, fbar, jbar,
+                                  jbar_s_value, eps, rule)
+
+
+def switching_gain_formula(mass_min, mass_max, fbar, jbar, jbar_s_value, eps,
+                           rule=CONSERVATIVE):
+    """:func:`switching_gain` without its checks (the compiled kernel calls
+    it on every step, with values the block has validated)."""
     divisor = mass_min if rule == CONSERVATIVE else mass_max
     return mass_max * (fbar / divisor + jbar + jbar_s_value + eps)
 

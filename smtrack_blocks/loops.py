@@ -27,7 +27,7 @@ import control as ct
 import numpy as np
 
 from . import blocks
-from .blocks._common import check_dimension, check_positive
+from .checks import check_dimension, check_positive
 from .contract import vector_labels
 
 __all__ = ["kinematic_loop", "dynamic_loop", "initial_state"]

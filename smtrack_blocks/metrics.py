@@ -32,9 +32,12 @@ import warnings
 
 import numpy as np
 
+from .checks import check_window
+
 __all__ = ["distance", "steady_state", "capture_time", "reaching_time",
            "sign_switch_rate", "rms", "control_energy", "signal", "summary",
-           "Figures", "ConvergenceWarning", "FIGURE_NAMES", "DEFAULT_RTOL"]
+           "Figures", "ConvergenceWarning", "FIGURE_NAMES", "DEFAULT_RTOL",
+           "first_non_finite"]
 
 FIGURE_NAMES = ("final_distance", "steady_state_max_distance",
                 "steady_state_mean_distance", "capture_time",
@@ -54,10 +57,33 @@ class ConvergenceWarning(UserWarning):
 
 
 def _tail(t: np.ndarray, window: float) -> np.ndarray:
-    """Boolean mask of the samples in the last ``window`` seconds."""
-    if not window > 0:
-        raise ValueError(f"parameter 'window' = {window!r} must be > 0")
+    """Boolean mask of the samples in the last ``window`` seconds (which
+    must be shorter than the run: a window covering the whole run would
+    report the transient as the steady state)."""
+    check_window(window, float(t[-1] - t[0]),
+                 horizon_name="the run's length t[-1] - t[0]")
     return t >= t[-1] - window - 1e-12
+
+
+def first_non_finite(response) -> tuple[float, str] | None:
+    """``(time, signal)`` of the first NaN or infinite sample of a
+    response's outputs or states, or None if all are finite."""
+    t = np.asarray(response.time)
+    first = None
+    for kind, labels in (("outputs", response.output_labels),
+                         ("states", response.state_labels)):
+        values = getattr(response, kind, None)
+        if values is None or np.size(values) == 0:
+            continue
+        values = np.atleast_2d(values)
+        bad = ~np.isfinite(values)
+        if not bad.any():
+            continue
+        column = int(np.flatnonzero(bad.any(axis=0))[0])
+        row = int(np.flatnonzero(bad[:, column])[0])
+        if first is None or t[column] < first[0]:
+            first = (float(t[column]), str(list(labels)[row]))
+    return first
 
 
 def _rows(response, base: str) -> list[int]:
@@ -94,7 +120,7 @@ def capture_time(t, d, delta: float) -> float:
     the run never leaves it.
     """
     t, d = np.asarray(t), np.asarray(d)
-    outside = np.flatnonzero(d > delta)
+    outside = np.flatnonzero(~(d <= delta))       # NaN is not inside
     if outside.size == 0:
         return float(t[0])
     last = outside[-1]
@@ -328,6 +354,10 @@ def summary(response, window: float = 20.0, delta: float = 0.1,
     """
     if not (np.isfinite(rtol) and rtol > 0):
         raise ValueError(f"parameter 'rtol' = {rtol!r} must be finite and > 0")
+    _tail(np.asarray(response.time), window)      # the window's rule first
+    broken = first_non_finite(response)
+    if broken is not None:
+        return _non_finite_figures(broken, rtol, warn)
     values = _values(response, window, delta, s_tol)
     resolution = _resolutions(response, window, values["control_energy"])
     note = {}
@@ -365,6 +395,22 @@ def summary(response, window: float = 20.0, delta: float = 0.1,
               f"integration (rtol, or a smaller step) or accept the "
               f"estimate", ConvergenceWarning, stacklevel=2)
     return figures
+
+
+def _non_finite_figures(broken: tuple[float, str], rtol: float,
+                        warn: bool) -> Figures:
+    """NaN figures of a run that went non-finite, and the warning."""
+    when, what = broken
+    why = (f"the run is not finite from t = {when:g} ({what!r} is the first "
+           f"NaN or infinite signal)")
+    if warn:
+        warnings.warn(f"{why}: every figure is NaN; the loop diverged or "
+                      f"the integration failed (try a smaller step or "
+                      f"tolerance, or check the parameters)",
+                      RuntimeWarning, stacklevel=3)
+    nan = {name: float("nan") for name in FIGURE_NAMES}
+    return Figures(nan, dict(nan), dict(nan),
+                   {name: why for name in FIGURE_NAMES}, rtol)
 
 
 def _gap(a: float, b: float) -> float:

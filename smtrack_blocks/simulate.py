@@ -36,6 +36,7 @@ import control as ct
 import numpy as np
 
 from . import diagram, numerics, solvers
+from .checks import check_memory, check_positive, number_array
 
 __all__ = ["simulate", "DEFAULT_DT", "time_grid", "evaluation_times",
            "check_params", "check_initial_state", "check_tolerances"]
@@ -78,9 +79,13 @@ def evaluation_times(timepts, dt: float, method: str) -> np.ndarray:
         raise ValueError("parameter 'timepts' is required for a system "
                          "(a horizon in seconds or an array of times)")
     if np.ndim(timepts) == 0:
-        return time_grid(float(timepts), dt) if fixed else np.linspace(
-            0.0, float(timepts), int(round(float(timepts) / dt)) + 1)
-    T = np.ascontiguousarray(timepts, dtype=float)
+        horizon = check_positive("timepts", timepts)
+        check_memory(8.0 * (horizon / dt + 1),
+                     f"the time grid of timepts = {timepts!r} s at dt = {dt!r}",
+                     "give a shorter horizon or a larger dt")
+        return time_grid(horizon, dt) if fixed else np.linspace(
+            0.0, horizon, int(round(horizon / dt)) + 1)
+    T = np.ascontiguousarray(number_array("parameter 'timepts'", timepts))
     if T.ndim != 1 or T.size < 2 or not np.all(np.isfinite(T)) \
             or not np.all(np.diff(T) > 0):
         raise ValueError("parameter 'timepts' must be increasing and finite "
@@ -135,7 +140,13 @@ def check_params(sys, params: Mapping | None) -> dict:
     python-control passes the whole dictionary to every subsystem and
     silently ignores a misspelt key; here it is an error.
     """
+    if params is not None and not isinstance(params, Mapping):
+        raise TypeError(f"parameter 'params' = {params!r} must be a dict of "
+                        f"parameter overrides {{name: value}}")
     params = dict(params or {})
+    for name, value in params.items():
+        if np.asarray(value).dtype.kind != "b":   # FMU booleans are values
+            number_array(f"params[{name!r}]", value)
     unknown = set(params) - _known_params(sys)
     if unknown:
         raise ValueError(
@@ -148,7 +159,7 @@ def check_initial_state(sys, x0) -> np.ndarray:
     """Initial state as a finite vector of length ``sys.nstates``."""
     if x0 is None:
         return np.zeros(sys.nstates)
-    arr = np.asarray(x0, dtype=float)
+    arr = number_array("initial_state", x0)
     if arr.ndim == 0:
         arr = np.full(sys.nstates, float(arr))
     arr = arr.reshape(-1)
@@ -273,6 +284,7 @@ def simulate(system, timepts=None, initial_state=None, params=None, *,
     elif not isinstance(system, ct.InputOutputSystem):
         raise TypeError(f"parameter 'system' = {system!r} must be a "
                         f"python-control system or a Scenario")
+    _refuse_control_argument_order(initial_state, params, inputs)
     merged.update(params or {})
     params = check_params(system, merged)
     warn_shared_defaults(system)
@@ -283,6 +295,12 @@ def simulate(system, timepts=None, initial_state=None, params=None, *,
     method, rtol, atol = numerics.default_settings(engine, method, rtol, atol)
     dt = DEFAULT_DT if dt is None else dt
     T = evaluation_times(timepts, dt, method)
+    signals = 1 + system.nstates + system.noutputs + system.ninputs
+    check_memory(8.0 * T.size * signals * (2 if error_estimate else 1),
+                 f"the response ({T.size} times x {signals} signals"
+                 f"{', and its companion' if error_estimate else ''})",
+                 "give a shorter horizon or a larger dt (the output grid's "
+                 "spacing)")
     if engine == "compiled":
         from .compiled.engine import resolve_method
         resolve_method(method)      # an unknown method fails before any run
@@ -303,6 +321,33 @@ def simulate(system, timepts=None, initial_state=None, params=None, *,
                                   twin["rtol"], twin["atol"])
         response.solver["companion"] = response.companion.solver
     return response
+
+
+def _refuse_control_argument_order(initial_state, params, inputs) -> None:
+    """``simulate(sys, T, U, X0)`` is python-control's order
+    (``input_output_response(sys, T, U, X0, params)``); here the third
+    argument is the initial state and the fourth the params."""
+    if params is not None and not isinstance(params, Mapping):
+        raise TypeError(
+            f"parameter 'params' = {params!r} is not a dict: this looks like "
+            f"python-control's argument order input_output_response(sys, T, "
+            f"U, X0). smtrack_blocks.simulate takes (system, timepts, "
+            f"initial_state, params); write simulate(sys, T, "
+            f"initial_state=X0, inputs=U, params={{...}})")
+
+
+def _warn_non_finite(response, engine: str, method: str) -> None:
+    from .metrics import first_non_finite
+
+    broken = first_non_finite(response)
+    if broken is not None:
+        when, what = broken
+        warnings.warn(
+            f"the simulation ({engine}, {method}) is not finite from t = "
+            f"{when:g}: {what!r} is the first NaN or infinite signal; the "
+            f"loop diverged or the integration failed (try a smaller step "
+            f"or tolerance, or check the parameters)", RuntimeWarning,
+            stacklevel=4)
 
 
 def _run(system, T, x0, params, engine, inputs, max_step, method, dt, rtol,
@@ -335,4 +380,5 @@ def _run(system, T, x0, params, engine, inputs, max_step, method, dt, rtol,
             solve_ivp_method=ivp_method, solve_ivp_kwargs=ivp_kwargs)
     settings["wall_seconds"] = time.perf_counter() - start
     response.solver = settings
+    _warn_non_finite(response, engine, method)
     return response

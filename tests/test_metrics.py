@@ -67,11 +67,11 @@ def test_sign_switch_rate_of_a_sinusoid():
 
 
 def test_sign_switch_rate_counts_zero_as_its_own_sign():
-    t = np.arange(5.0)
-    s = np.array([1.0, 0.0, -1.0, -1.0, 1.0])   # 1->0, 0->-1, -1->1
-    assert metrics.sign_switch_rate(t, s, window=10.0) == pytest.approx(3 / 4)
+    t = np.arange(6.0)
+    s = np.array([5.0, 1.0, 0.0, -1.0, -1.0, 1.0])  # 1->0, 0->-1, -1->1
+    assert metrics.sign_switch_rate(t, s, window=4.0) == pytest.approx(3 / 4)
     # A constant-sign signal never switches.
-    assert metrics.sign_switch_rate(t, np.ones(5), window=10.0) == 0.0
+    assert metrics.sign_switch_rate(t, np.ones(6), window=4.0) == 0.0
 
 
 def test_rms_of_norm_over_tail():

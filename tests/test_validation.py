@@ -242,7 +242,7 @@ def test_horizon_and_step(kin):
     with pytest.raises(ValueError, match=r"'horizon' = 0\.0015 must be a whole "
                                          r"number of steps dt = 0\.001"):
         sb.simulate(kin, 0.0015)
-    with pytest.raises(ValueError, match=r"'horizon' = -1\.0 must be finite and > 0"):
+    with pytest.raises(ValueError, match=r"'timepts' = -1\.0 must be finite and > 0"):
         sb.simulate(kin, -1.0)
     for dt in (0.0, -1e-3, np.nan):
         with pytest.raises(ValueError, match=r"'dt' = .* must be finite and > 0"):
@@ -342,3 +342,139 @@ def test_simulate_does_not_warn_for_consistent_shared_names():
         warnings.simplefilter("error")
         sb.simulate(sb.scenarios.get("fig3").build(), 0.002,
                     sb.scenarios.get("fig3").initial_state())
+
+
+# ------------------------------------- traps a python-control user falls in
+
+def test_python_control_argument_order_says_what_to_write(kin):
+    T = np.linspace(0.0, 0.01, 11)
+    with pytest.raises(TypeError, match=r"python-control's argument order "
+                       r"input_output_response\(sys, T, U, X0\).*write "
+                       r"simulate\(sys, T, initial_state=X0, inputs=U"):
+        sb.simulate(kin, T, 0.0, np.zeros(kin.nstates))
+
+
+@pytest.mark.parametrize("call, match", [
+    (lambda s: sb.simulate(s, "1.0"),
+     r"'timepts' = '1.0' must be a number, not str"),
+    (lambda s: sb.simulate(s, ["0", "1"]),
+     r"'timepts' = \['0', '1'\] must be a number or array of numbers"),
+    (lambda s: sb.simulate(s, 0.01, initial_state="abc"),
+     r"initial_state = 'abc' must be a number or array of numbers"),
+    (lambda s: sb.simulate(s, 0.01, initial_state={"x": 1}),
+     r"initial_state = \{'x': 1\} must be a number"),
+    (lambda s: sb.simulate(s, 0.01, params={"alpha": "0.1"}),
+     r"params\['alpha'\] = '0.1' must be a number"),
+    (lambda s: sb.simulate(s, 0.01, params="alpha=0.1"),
+     r"'params' = 'alpha=0.1' is not a dict"),
+])
+def test_wrongly_typed_arguments_name_the_parameter(kin, call, match):
+    with pytest.raises(TypeError, match=match):
+        call(kin)
+
+
+@pytest.mark.parametrize("build, match", [
+    (lambda: sb.dynamic_loop(mu="0.1"), r"'mu' = '0.1' must be a number, not str"),
+    (lambda: sb.dynamic_loop(eta=True), r"'eta' = True must be a number, not bool"),
+    (lambda: sb.kinematic_loop(alpha="1"), r"'alpha' = '1' must be a number"),
+    (lambda: sb.sliding_surface(beta="2"), r"'beta' = '2' must be a number"),
+])
+def test_strings_are_not_numbers(build, match):
+    with pytest.raises(TypeError, match=match):
+        build()
+
+
+def test_a_response_larger_than_the_memory_is_refused_before_allocating(kin):
+    # 1e8 s at 1 ms: the time grid alone is 745 GiB
+    with pytest.raises(MemoryError, match=r"timepts = 100000000.0 s at dt = "
+                       r"0.001 needs 745 GiB but this machine has .* GiB "
+                       r"available"):
+        sb.simulate(kin, 1e8, engine="compiled")
+
+
+def test_the_memory_check_reads_the_available_memory(kin, monkeypatch):
+    from smtrack_blocks import checks
+
+    monkeypatch.setattr(checks, "available_memory", lambda: 2**20)  # 1 MiB
+    with pytest.raises(MemoryError, match=r"the response \(10001 times x "
+                       r"\d+ signals, and its companion\) needs"):
+        sb.simulate(kin, 10.0)
+    sb.simulate(kin, 0.01)                    # small enough
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(mass_min=1.5, mass_max=0.5), r"'mass_min' = 1.5 > 'mass_max' = 0.5"),
+    (dict(mass_min=0.0), r"'mass_min' = 0.0 must be finite and > 0"),
+    (dict(eps=-1.0), r"'eps' = -1.0 must be finite and > 0"),
+    (dict(fbar=np.nan), r"'fbar' = nan must be finite and >= 0"),
+    (dict(jbar="1"), r"'jbar' = '1' must be a number"),
+    (dict(rule=7), r"'rule' = 7 must be CONSERVATIVE"),
+])
+def test_switching_gain_checks_its_bounds(kwargs, match):
+    args = dict(mass_min=0.5, mass_max=1.5, fbar=1.0, jbar=1.0,
+                jbar_s_value=8.0, eps=1.0)
+    assert sb.gains.switching_gain(**args) == pytest.approx(1.5 * (2 + 10))
+    with pytest.raises((ValueError, TypeError), match=match):
+        sb.gains.switching_gain(**{**args, **kwargs})
+
+
+def test_adaptive_tolerances_are_checked_on_every_engine(kin):
+    with pytest.raises(ValueError, match=r"'rtol' = -1 must be a finite "
+                       r"number > 0"):
+        sb.simulate(kin, 0.01, method="RK45", rtol=-1)
+
+
+# ------------------------------------------ figures that would lie
+
+def test_a_window_as_long_as_the_run_is_an_error(kin):
+    response = sb.simulate(kin, 5.0, error_estimate=False)
+    with pytest.raises(ValueError, match=r"'window' = 5 must be shorter "
+                       r"than the run's length t\[-1\] - t\[0\] = 5"):
+        sb.metrics.summary(response, window=5.0)
+    with pytest.raises(ValueError, match=r"'window' = 20 must be shorter"):
+        sb.metrics.summary(response)          # the default 20 s window
+    assert np.isfinite(sb.metrics.summary(response, window=2.0)[
+        "steady_state_mean_distance"])
+
+
+def _blowing_up():
+    # x' = x^2 from x(0) = 1: x = 1 / (1 - t), infinite at t = 1
+    return ct.nlsys(lambda t, x, u, p: x ** 2, lambda t, x, u, p: x,
+                    states=["x"], outputs=["x"], inputs=0, name="blowup")
+
+
+def test_simulate_warns_when_the_states_go_non_finite():
+    with pytest.warns(RuntimeWarning, match=r"not finite from t = 1\.\d+: "
+                      r"'x' is the first NaN or infinite signal"), \
+            np.errstate(over="ignore", invalid="ignore"):
+        response = sb.simulate(_blowing_up(), 2.0, 1.0, error_estimate=False)
+    assert not np.all(np.isfinite(response.states))
+
+
+def test_non_finite_runs_give_nan_figures_and_say_when(kin):
+    response = sb.simulate(kin, 5.0, error_estimate=False)
+    outputs = np.array(response.outputs)
+    k = int(np.searchsorted(response.time, 3.0))
+    outputs[:, k:] = np.nan
+    broken = ct.TimeResponseData(response.time, outputs, response.states,
+                                 output_labels=response.output_labels,
+                                 state_labels=response.state_labels,
+                                 issiso=False)
+    with pytest.warns(RuntimeWarning, match=r"not finite from t = 3 .*every "
+                      r"figure is NaN"):
+        figures = sb.metrics.summary(broken, window=2.0)
+    assert all(np.isnan(v) for v in figures.values())   # not capture 0.0
+    assert figures.note["capture_time"].startswith("the run is not finite")
+    assert np.isnan(sb.metrics.capture_time([0.0, 1.0], [np.nan, np.nan],
+                                            0.1))
+
+
+def test_crosscheck_names_the_horizon_not_the_window():
+    pytest.importorskip("fmpy")
+    from smtrack_blocks.fmu.crosscheck import crosscheck
+
+    with pytest.raises(ValueError, match=r"'horizon' = -1 must be finite"):
+        crosscheck(horizon=-1)
+    with pytest.raises(ValueError, match=r"'window' = 10 must be shorter "
+                       r"than horizon = 10"):
+        crosscheck(horizon=10.0, window=10.0)

@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 
 from ..contract import BlockDefinition, BlockSystem, ParamSpec, vector_labels
-from ._common import check_dimension
+from ..checks import check_dimension
 
 
 def disturbance(t, amplitude, frequency, phase):

@@ -14,7 +14,7 @@ import numpy as np
 
 from .. import potentials
 from ..contract import BlockDefinition, BlockSystem, ParamSpec, vector_labels
-from ._common import check_dimension
+from ..checks import check_dimension
 
 
 def distance_kernel(n):

@@ -15,11 +15,12 @@ import math
 import warnings
 
 from .. import gains
-from ..gains import jbar_distance, jbar_s, jbar_velocity, switching_gain
+from ..gains import (jbar_distance, jbar_s, jbar_velocity,
+                     switching_gain_formula)
 from ..contract import (BlockDefinition, BlockSystem, ParamSpec, mode_offset,
                         vector_labels)
 from ..switching import SIGN, kind_code, locked_sign, switch_value
-from ._common import check_dimension
+from ..checks import check_dimension
 
 FIXED, JBAR_12, JBAR_13 = 0, 1, 2
 _U0_MODES = {"fixed": FIXED, "12": JBAR_12, "13": JBAR_13}
@@ -39,8 +40,8 @@ def smc_gain(mode, rule, u0_fixed, mass_min, mass_max, fbar, eps, alpha,
         jbar = jbar_velocity(alpha, v_norm, gamma_t)
     else:
         jbar = jbar_distance(alpha, beta, gamma_t, grad_norm, s_norm)
-    return switching_gain(mass_min, mass_max, fbar, jbar, jbar_s(beta, mu),
-                          eps, rule)
+    return switching_gain_formula(mass_min, mass_max, fbar, jbar,
+                                  jbar_s(beta, mu), eps, rule)
 
 
 def smc_kernel(n, kind, mode, rule, modes):

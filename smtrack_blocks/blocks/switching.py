@@ -9,7 +9,7 @@ from __future__ import annotations
 from ..contract import (BlockDefinition, BlockSystem, ParamSpec, mode_offset,
                         vector_labels)
 from ..switching import SIGN, kind_code, locked_sign, switch_value
-from ._common import check_dimension
+from ..checks import check_dimension
 
 
 def switching_kernel(n, kind, modes):

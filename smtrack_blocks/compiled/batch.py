@@ -21,6 +21,7 @@ import control as ct
 import numpy as np
 
 from .. import numerics
+from ..checks import check_memory, check_number
 from .adaptive import METHODS as ADAPTIVE_METHODS
 from .cache import quiet_first_class
 from .engine import (CompiledSystem, _nacc, _tolerances, compiled_for,
@@ -212,6 +213,9 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
     if not (np.isfinite(figure_rtol) and figure_rtol > 0):
         raise ValueError(f"parameter 'figure_rtol' = {figure_rtol!r} must be "
                          f"finite and > 0")
+    if not check_number("max_memory", max_memory) > 0:   # inf is allowed
+        raise ValueError(f"parameter 'max_memory' = {max_memory!r} must be "
+                         f"> 0 bytes")
     runs_given = None
     if initial_states is not None and np.ndim(initial_states) == 2:
         runs_given = np.shape(initial_states)[0]
@@ -237,12 +241,16 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
     ny = max(compiled.noutputs, 1)
     if return_trajectories:
         need = nruns * nT * (compiled.nstates + ny) * 8
+        what = (f"return_trajectories ({nruns} runs x {nT} times x "
+                f"{compiled.nstates + ny} signals)")
         if need > max_memory:
             raise ValueError(
-                f"return_trajectories needs ~{need / 1e6:.1f} MB for {nruns} "
-                f"runs x {nT} times x {compiled.nstates + ny} signals; "
-                f"parameter 'max_memory' = {max_memory!r} bytes is smaller. "
-                f"Raise it, or use fewer runs or a coarser 'timepts'")
+                f"{what} needs ~{need / 1e6:.1f} MB; parameter 'max_memory' "
+                f"= {max_memory!r} bytes is smaller. Raise it, or use fewer "
+                f"runs or a coarser 'timepts'")
+        # max_memory=inf must not mean "until the machine swaps"
+        check_memory(need, what, "use fewer runs per call, a coarser "
+                     "'timepts', or no trajectories")
         XS = np.full((nruns, nT, compiled.nstates), np.nan)
         YS = np.full((nruns, nT, ny), np.nan)
     else:

@@ -12,6 +12,7 @@ from typing import Mapping
 import control as ct
 import numpy as np
 
+from ..checks import check_window
 from . import adaptive, integrators
 from .cache import (load_batch_library, load_kernel, load_library,
                     quiet_first_class)
@@ -251,9 +252,8 @@ class CompiledSystem:
                     f"system {self.name!r} lacks output(s) {missing} that the "
                     f"batch metrics need (a loop of smtrack_blocks.loops has "
                     f"them); its outputs are {labels}")
-            if not (np.isfinite(window) and window > 0):
-                raise ValueError(f"parameter 'window' = {window!r} must be "
-                                 f"finite and > 0")
+            check_window(window, float(T[-1] - T[0]),
+                         horizon_name="the run's length")
         itail = int(np.flatnonzero(T >= T[-1] - window - 1e-12)[0])
         mi = np.array([itail, max(d_row, 0), len(s_rows), len(u_rows)]
                       + s_rows + u_rows + s_switch, dtype=np.int64)

@@ -28,6 +28,8 @@ from pathlib import Path
 import control as ct
 import numpy as np
 
+from ..checks import check_positive, check_window
+
 __all__ = ["crosscheck", "SETUPS", "run_setup"]
 
 SETUPS = {"fig3": {"mu": 0.5, "gamma_t": 2.0},
@@ -118,9 +120,8 @@ def crosscheck(fmu_path=None, setups=("fig3", "fig5"), horizon: float = 60.0,
     import pandas as pd
     from tqdm.auto import tqdm
 
-    if not (0 < window <= horizon):
-        raise ValueError(f"window = {window!r} must be > 0 and <= horizon = "
-                         f"{horizon!r}")
+    check_positive("dt", dt)
+    check_window(window, horizon)       # names the horizon's own mistake
     bad = set(interfaces) - {"ME", "CS"}
     if bad or not interfaces:
         raise ValueError(f"interfaces = {interfaces!r} must be a non-empty "

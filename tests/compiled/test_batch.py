@@ -87,4 +87,25 @@ def test_bad_batch_inputs_rejected_before_work(sign_compiled, kwargs, match,
 
     monkeypatch.setattr(sign_compiled, "kernel", no_work)
     with pytest.raises((ValueError, TypeError), match=match):
-        simulate_batch(sign_compiled, **{"horizon": 1.0, **kwargs})
+        simulate_batch(sign_compiled, **{"horizon": 1.0, "window": 0.5,
+                                         **kwargs})
+
+
+def test_unbounded_max_memory_is_still_bounded_by_the_machine(
+        sign_compiled, monkeypatch):
+    from smtrack_blocks import checks
+
+    def no_work(name):
+        raise AssertionError(f"kernel {name} reached")
+
+    monkeypatch.setattr(sign_compiled, "kernel", no_work)
+    monkeypatch.setattr(checks, "available_memory", lambda: 10 * 2**20)
+    with pytest.raises(MemoryError, match=r"return_trajectories \(100 runs x "
+                       r"1001 times x \d+ signals\) needs .* GiB but this "
+                       r"machine has 0.00977 GiB available"):
+        simulate_batch(sign_compiled, params=[{}] * 100, horizon=1.0,
+                       window=0.5, return_trajectories=True,
+                       max_memory=float("inf"))
+    with pytest.raises(ValueError, match=r"'max_memory' = nan must be > 0"):
+        simulate_batch(sign_compiled, horizon=1.0, window=0.5,
+                       max_memory=float("nan"))
