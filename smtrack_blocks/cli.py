@@ -1,4 +1,22 @@
-"""Command line: ``smtrack reproduce``, ``smtrack fmu ...``, ``smtrack sweep``."""
+"""Command line: ``smtrack reproduce``, ``smtrack fmu ...``, ``smtrack sweep``.
+
+Exit codes (the same for every command):
+
+``0``
+    Done.
+``1``
+    The run failed: a file could not be read or written, the Dask
+    scheduler was lost or unreachable, no worker was left.  What was
+    finished is saved; a sweep says where, and how to resume.
+``2``
+    Bad input (an argument, a parameter, a file that is not what it should
+    be), found before any work.
+``130``
+    Interrupted (Ctrl-C); a sweep says how to resume.
+
+Every failure ends in one line on stderr, ``smtrack <command>: error:
+...``.
+"""
 
 from __future__ import annotations
 
@@ -27,7 +45,10 @@ def build_parser() -> argparse.ArgumentParser:
     """The ``smtrack`` argument parser."""
     parser = argparse.ArgumentParser(
         prog="smtrack",
-        description="Sliding-mode target pursuit blocks for python-control.")
+        description="Sliding-mode target pursuit blocks for python-control.",
+        epilog="exit codes: 0 done; 1 the run failed (I/O, lost scheduler), "
+               "finished work saved; 2 bad input, before any work; 130 "
+               "interrupted (Ctrl-C)")
     sub = parser.add_subparsers(dest="command", required=True)
     rep = sub.add_parser("reproduce", help="reproduce the paper's Figures 1-8")
     rep.add_argument("--figure", type=int, action="append", metavar="N",
@@ -63,14 +84,37 @@ def _missing(sub, name: str, extra: str, exc: Exception) -> None:
     cmd.set_defaults(func=fail)
 
 
+def _one_line(exc: BaseException) -> str:
+    """The message of ``exc`` and its notes (e.g. what a sweep saved), on
+    one line."""
+    parts = [str(exc).strip() or type(exc).__name__,
+             *getattr(exc, "__notes__", ())]
+    return "; ".join(" ".join(p.split()) for p in parts).replace(
+        "run the same sweep again", "run the same command again")
+
+
 def main(argv=None) -> int:
-    """Entry point of the ``smtrack`` console script."""
+    """Entry point of the ``smtrack`` console script (exit codes in the
+    module docs)."""
     args = build_parser().parse_args(argv)
+    name = " ".join(filter(None, [args.command,
+                                  getattr(args, "fmu_command", None)]))
+    try:
+        from .sweep.execute import SweepError
+    except ImportError:  # pragma: no cover - the 'dist' extra is missing
+        SweepError = RuntimeError
     try:
         return int(args.func(args) or 0)
-    except (ValueError, TypeError) as exc:
-        print(f"smtrack {args.command}: error: {exc}", file=sys.stderr)
+    except (ValueError, TypeError, MemoryError) as exc:
+        print(f"smtrack {name}: error: {_one_line(exc)}", file=sys.stderr)
         return 2
+    except (OSError, SweepError) as exc:
+        print(f"smtrack {name}: error: {_one_line(exc)}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt as exc:
+        exc.args = ("interrupted",)
+        print(f"smtrack {name}: error: {_one_line(exc)}", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

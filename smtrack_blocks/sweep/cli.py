@@ -7,7 +7,9 @@ Examples
     smtrack sweep fig3 --grid mu=0.1,0.2,0.5 --grid eta=5,10,20 --out mu_eta.csv
     smtrack sweep fig3 --sample mass=0.5:1.5 --sample eta=log:1:100 \\
         --samples 1000 --seed 1 --scheduler tcp://10.0.0.5:8786 --out mc.csv
-    smtrack robustness --scenario fig3 --runs 500 --seed 0 --out robust.csv
+    smtrack robustness fig3 --runs 500 --seed 0 --out robust.csv
+
+Both commands take the scenario as their first (positional) argument.
 """
 
 from __future__ import annotations
@@ -82,11 +84,14 @@ def _runner(text: str | None):
 
 def _common(cmd: argparse.ArgumentParser) -> None:
     cmd.add_argument("--seed", type=int, default=0, help="seed (default 0)")
+    cmd.add_argument("--window", type=float, default=None,
+                     help="steady-state window: the last WINDOW seconds "
+                          "(default: the scenario's; must be < horizon)")
     cmd.add_argument("--scheduler", default=None,
                      help="Dask scheduler address tcp://host:port (default: "
                           "in this process)")
     cmd.add_argument("--chunk-size", type=int, default=None,
-                     help="runs per task (default 64)")
+                     help="runs per task, >= 1 (default 64)")
     cmd.add_argument("--horizon", type=float, default=None,
                      help="simulated seconds (default: the scenario's)")
     cmd.add_argument("--dt", type=float, default=None,
@@ -98,10 +103,12 @@ def _common(cmd: argparse.ArgumentParser) -> None:
 
 def _options(args) -> dict:
     from .core import DEFAULT_CHUNK_SIZE
+    chunk_size = (DEFAULT_CHUNK_SIZE if args.chunk_size is None
+                  else args.chunk_size)       # 0 is an error, not 64
     return dict(seed=args.seed, scheduler=args.scheduler,
-                chunk_size=args.chunk_size or DEFAULT_CHUNK_SIZE,
-                progress=not args.no_progress, horizon=args.horizon,
-                dt=args.dt, runner=_runner(args.runner))
+                chunk_size=chunk_size, progress=not args.no_progress,
+                horizon=args.horizon, dt=args.dt, window=args.window,
+                runner=_runner(args.runner))
 
 
 def _sweep(args) -> int:
@@ -118,7 +125,8 @@ def _robustness(args) -> int:
     import matplotlib
     matplotlib.use("Agg")
     from .robustness import robustness
-    result = robustness(args.scenario, runs=args.runs, out=args.out,
+    scenario = args.scenario_option or args.scenario
+    result = robustness(scenario, runs=args.runs, out=args.out,
                         **_options(args))
     png = Path(args.out).with_suffix(".png")
     result.plot().savefig(png, dpi=120)
@@ -156,7 +164,11 @@ def add_sweep_commands(subparsers) -> None:
         description="Mass, disturbance and target motion drawn within the "
                     "controller's bounds; counts runs reaching s_new = 0 by "
                     "t_max and staying within bound (16); CSV and histogram.")
-    rob.add_argument("--scenario", default="fig3", help="default fig3")
+    rob.add_argument("scenario", nargs="?", default="fig3",
+                     help="fig1, fig3, fig5, fig7 or alpha10 (default fig3)")
+    # the option form of earlier releases, kept working but not advertised
+    rob.add_argument("--scenario", dest="scenario_option", default=None,
+                     help=argparse.SUPPRESS)
     rob.add_argument("--runs", type=int, default=200, help="default 200")
     rob.add_argument("--out", default="smtrack-robustness.csv",
                      help="result CSV; the histogram goes next to it as .png")

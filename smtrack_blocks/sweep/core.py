@@ -11,6 +11,7 @@ import numpy as np
 import pandas as pd
 
 from .. import scenarios as _scenarios
+from ..checks import check_positive, check_window
 from . import execute
 from .params import ParameterInfo
 from .space import RUN_ID, check_space, run_table
@@ -33,29 +34,18 @@ def _scenario(scenario) -> "_scenarios.Scenario":
                      f"or one of {sorted(_scenarios.SCENARIOS)}")
 
 
-def _positive(name: str, value) -> float:
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not (
-            np.isfinite(value) and value > 0):
-        raise ValueError(f"parameter {name!r} = {value!r} must be a finite "
-                         f"number > 0")
-    return float(value)
-
-
 def _settings(scenario, horizon, method, dt, window, delta, s_tol) -> dict:
-    horizon = _positive("horizon", scenario.horizon if horizon is None
-                        else horizon)
-    dt = _positive("dt", scenario.dt if dt is None else dt)
-    window = _positive("window", scenario.window if window is None
-                       else window)
-    if window > horizon:
-        raise ValueError(f"parameter 'window' = {window} must be <= horizon "
-                         f"= {horizon}")
+    horizon = check_positive("horizon", scenario.horizon if horizon is None
+                             else horizon)
+    dt = check_positive("dt", scenario.dt if dt is None else dt)
+    window = check_window(scenario.window if window is None else window,
+                          horizon)
     if method is not None and not isinstance(method, str):
         raise ValueError(f"parameter 'method' = {method!r} must be a string "
                          f"or None (the engine's default)")
     return {"timepts": horizon, "method": method, "dt": dt, "window": window,
-            "delta": _positive("delta", delta),
-            "s_tol": _positive("s_tol", s_tol)}
+            "delta": check_positive("delta", delta),
+            "s_tol": check_positive("s_tol", s_tol)}
 
 
 def _check_chunk_size(chunk_size) -> int:
@@ -125,21 +115,29 @@ def run_sweep_table(scenario, table: pd.DataFrame, info: ParameterInfo,
                     runner=runner, s0_norm=s0_norm)
                 for k, ids in expected.items() if k not in finished]
 
-    if store is None:
-        results = _run_tasks(tasks({}), {}, len(table), None, scheduler,
-                             token, progress, desc)
-        return _merged(table, results)
-    store.preflight()
-    store.check_same(full_spec)
-    with store.locked(f"another sweep is running on out = {str(out)!r}; "
-                      f"waiting for it to finish (its lock: "
-                      f"{str(store.lock_path)!r})"):
-        store.open(full_spec)
-        finished = store.done(expected)
-        table.to_csv(store.parts / "runs.csv", index=False)
-        results = _run_tasks(tasks(finished), finished, len(table), store,
-                             scheduler, token, progress, desc)
-        store.save_table(_merged(table, results))
+    if store is not None:
+        store.preflight()
+        store.check_same(full_spec)
+    # an unreachable scheduler fails here, before any file is written
+    client, owned = None, False
+    if scheduler not in (None, "synchronous"):
+        client, owned = execute.connect(scheduler)
+    try:
+        if store is None:
+            return _merged(table, _run_tasks(tasks({}), {}, len(table), None,
+                                             client, token, progress, desc))
+        with store.locked(f"another sweep is running on out = {str(out)!r}; "
+                          f"waiting for it to finish (its lock: "
+                          f"{str(store.lock_path)!r})"):
+            store.open(full_spec)
+            finished = store.done(expected)
+            table.to_csv(store.parts / "runs.csv", index=False)
+            results = _run_tasks(tasks(finished), finished, len(table),
+                                 store, client, token, progress, desc)
+            store.save_table(_merged(table, results))
+    finally:
+        if owned:
+            client.close()
     return read_csv(store.csv)  # same values whether fresh or resumed
 
 
@@ -150,20 +148,20 @@ def _merged(table: pd.DataFrame, finished: Mapping[int, pd.DataFrame]
     return table.merge(results, on=RUN_ID, how="left", validate="one_to_one")
 
 
-def _run_tasks(tasks, finished: dict, runs_total: int, store, scheduler,
+def _run_tasks(tasks, finished: dict, runs_total: int, store, client,
                token: str, progress: bool, desc: str) -> dict:
-    """Run ``tasks``, saving each chunk as it arrives; ``finished`` (chunk
-    -> rows) gains them and is returned."""
+    """Run ``tasks`` (on ``client``'s cluster, else here), saving each chunk
+    as it arrives; ``finished`` (chunk -> rows) gains them and is
+    returned."""
     from tqdm.auto import tqdm
 
     chunks_total = len(finished) + len(tasks)
     bar = tqdm(total=runs_total,
                initial=sum(len(f) for f in finished.values()),
                unit="run", desc=desc, disable=not progress)
-    client, owned, stream = None, False, iter(())
+    stream = iter(())
     try:
-        if tasks and scheduler not in (None, "synchronous"):
-            client, owned = execute.connect(scheduler)
+        if tasks and client is not None:
             stream = execute.iter_distributed(tasks, client, token)
         else:
             stream = execute.iter_local(tasks)
@@ -183,8 +181,6 @@ def _run_tasks(tasks, finished: dict, runs_total: int, store, scheduler,
         if hasattr(stream, "close"):
             stream.close()  # cancels a cluster's unfinished chunks now
         bar.close()
-        if owned:
-            client.close()
     return finished
 
 

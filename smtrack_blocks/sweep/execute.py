@@ -252,9 +252,12 @@ def iter_distributed(tasks: Sequence[ChunkTask], client, token: str, *,
                 chunk = futures.pop(future)
                 try:
                     result = future.result()
-                except CancelledError as exc:
+                except (CancelledError, OSError) as exc:
                     # the client cancels every future when it loses the
-                    # scheduler (reason 'scheduler-connection-lost')
+                    # scheduler (reason 'scheduler-connection-lost'), or
+                    # the gather's connection closes (CommClosedError)
+                    if future.status == "error":
+                        raise           # the chunk's own error, not the link
                     raise SweepError(
                         f"lost the Dask scheduler at "
                         f"{_address(client)!r} ({exc.__class__.__name__}: "

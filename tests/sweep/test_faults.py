@@ -56,6 +56,18 @@ def finish(out, log, reference, fault, delay=0.0, **kw):
     return recomputed
 
 
+def _saved_and_computed(out, log) -> tuple[int, int]:
+    return (len(list(SweepStore(out).parts.glob("chunk-*.csv"))),
+            runs_logged(log))
+
+
+def _assert_resume_computed_only_the_rest(log, saved, computed):
+    """The resumed sweep computed exactly the runs of the chunks that were
+    not saved: none saved was computed again (the runs recomputed are
+    those computed but not saved when the fault struck)."""
+    assert runs_logged(log) - computed == RUNS - 2 * saved
+
+
 @contextlib.contextmanager
 def read_only(path):
     """``path`` read-only even for root (``chattr +i``), else skip."""
@@ -90,13 +102,11 @@ def test_killed_sweep_resumes(tmp_path, reference, sig):
     if sig == signal.SIGINT:
         assert "KeyboardInterrupt" in err
         assert "run the same sweep again to compute only the rest" in err
-    saved = len(list(SweepStore(out).parts.glob("chunk-*.csv")))
-    computed_before = runs_logged(log)
+    resumed_from = _saved_and_computed(out, log)
     recomputed = finish(out, log, reference, f"sweep {sig.name}, resumed",
                         delay=0.15)
-    # only a chunk computed but not yet saved at the kill is computed again
-    assert runs_logged(log) - computed_before == RUNS - 2 * saved
-    assert recomputed <= 2
+    _assert_resume_computed_only_the_rest(log, *resumed_from)
+    assert recomputed <= 2      # one chunk computed, not yet saved, at most
 
 
 # -- files of the sweep damaged or missing ----------------------------------
@@ -287,9 +297,10 @@ def test_no_worker_left_stops_with_what_was_saved(tmp_path, reference,
     assert "chunks are saved in" in err and "run the same sweep again" in err
     cluster.workers = [cluster.add_worker() for _ in range(2)]
     cluster.wait_for_workers(2)
-    recomputed = finish(out, log, reference, "both workers killed, resumed",
-                        delay=0.3, scheduler=cluster.address)
-    assert recomputed <= 2 * 2
+    resumed_from = _saved_and_computed(out, log)
+    finish(out, log, reference, "both workers killed, resumed", delay=0.3,
+           scheduler=cluster.address)
+    _assert_resume_computed_only_the_rest(log, *resumed_from)
 
 
 def test_a_killed_scheduler_stops_with_what_was_saved(tmp_path, reference,
@@ -300,11 +311,12 @@ def test_a_killed_scheduler_stops_with_what_was_saved(tmp_path, reference,
     cluster.kill(cluster.scheduler)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 1
-    assert "SweepError: lost the Dask scheduler at" in err
+    assert "SweepError: lost the Dask scheduler at" in err, err
     assert "run the same sweep again" in err
-    recomputed = finish(out, log, reference, "scheduler killed, resumed "
-                        "locally", delay=0.3)
-    assert recomputed <= 2 * 2
+    resumed_from = _saved_and_computed(out, log)
+    finish(out, log, reference, "scheduler killed, resumed locally",
+           delay=0.3)
+    _assert_resume_computed_only_the_rest(log, *resumed_from)
 
 
 def test_scheduler_address_from_a_fresh_process(tmp_path, reference,
