@@ -17,9 +17,11 @@ from .core import DEFAULT_CHUNK_SIZE, sweep
 from .execute import SweepError
 from .robustness import RobustnessResult, plot_robustness, robustness
 from .space import Distribution, run_rng
+from .trajectories import read_trajectories
 
 __all__ = ["sweep", "robustness", "RobustnessResult", "plot_robustness",
-           "Distribution", "run_rng", "DEFAULT_CHUNK_SIZE", "SweepError"]
+           "Distribution", "run_rng", "DEFAULT_CHUNK_SIZE", "SweepError",
+           "read_trajectories"]
 
 
 class _CallableModule(_types.ModuleType):

@@ -96,6 +96,13 @@ def _common(cmd: argparse.ArgumentParser) -> None:
                      help="simulated seconds (default: the scenario's)")
     cmd.add_argument("--dt", type=float, default=None,
                      help="fixed step (default: the scenario's)")
+    cmd.add_argument("--trajectories", action="store_true",
+                     help="also keep every run's states and outputs as "
+                          "Parquet chunks in OUT.parts/ (size estimated "
+                          "first; needs the 'traj' extra)")
+    cmd.add_argument("--trajectory-stride", type=int, default=1, metavar="K",
+                     help="keep every K-th sample of the trajectories "
+                          "(default 1)")
     cmd.add_argument("--no-progress", action="store_true",
                      help="no progress bar")
     cmd.add_argument("--runner", default=None, help=argparse.SUPPRESS)
@@ -105,10 +112,33 @@ def _options(args) -> dict:
     from .core import DEFAULT_CHUNK_SIZE
     chunk_size = (DEFAULT_CHUNK_SIZE if args.chunk_size is None
                   else args.chunk_size)       # 0 is an error, not 64
+    if args.trajectories:
+        _say_the_trajectory_estimate()
     return dict(seed=args.seed, scheduler=args.scheduler,
                 chunk_size=chunk_size, progress=not args.no_progress,
                 horizon=args.horizon, dt=args.dt, window=args.window,
-                runner=_runner(args.runner))
+                runner=_runner(args.runner), trajectories=args.trajectories,
+                trajectory_stride=args.trajectory_stride)
+
+
+def _say_the_trajectory_estimate() -> None:
+    """Print the sweep's size estimate of the trajectories (logged before
+    the first run) on stderr."""
+    import logging
+    import sys
+
+    class Stderr(logging.StreamHandler):
+        """Writes to the sys.stderr of the moment (a test swaps it)."""
+
+        stream = property(lambda self: sys.stderr, lambda self, value: None)
+
+    logger = logging.getLogger("smtrack_blocks.sweep.core")
+    logger.setLevel(logging.INFO)
+    if not any(getattr(h, "smtrack_cli", False) for h in logger.handlers):
+        handler = Stderr()
+        handler.setFormatter(logging.Formatter("smtrack: %(message)s"))
+        handler.smtrack_cli = True
+        logger.addHandler(handler)
 
 
 def _sweep(args) -> int:

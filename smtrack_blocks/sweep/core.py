@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
+import logging
 import numbers
 from typing import Callable, Mapping
 
@@ -17,7 +19,10 @@ from .params import ParameterInfo
 from .space import RUN_ID, check_space, run_table
 from .store import SweepStore, read_csv, to_jsonable
 
-__all__ = ["sweep", "run_sweep_table", "DEFAULT_CHUNK_SIZE"]
+__all__ = ["sweep", "run_sweep_table", "DEFAULT_CHUNK_SIZE",
+           "check_trajectory_options"]
+
+_LOG = logging.getLogger(__name__)
 
 # Big enough that the batch kernel's prange keeps both cores busy and the
 # per-chunk Python work (task, CSV) stays small; small enough for progress
@@ -75,6 +80,25 @@ def _check_scheduler(scheduler) -> None:
                          f"distributed.Client")
 
 
+def check_trajectory_options(trajectories, stride, runner) -> int:
+    """The stride to keep (0: no trajectories), or an error naming the
+    argument."""
+    if not isinstance(trajectories, (bool, np.bool_)):
+        raise TypeError(f"parameter 'trajectories' = {trajectories!r} must "
+                        f"be True or False")
+    if isinstance(stride, bool) or not isinstance(
+            stride, numbers.Integral) or stride < 1:
+        raise ValueError(f"parameter 'trajectory_stride' = {stride!r} must "
+                         f"be an integer >= 1")
+    if isinstance(runner, functools.partial) and \
+            runner.keywords.get("return_trajectories"):
+        raise ValueError("parameter 'runner' has return_trajectories=True; "
+                         "a sweep asks its runner for trajectories itself: "
+                         "pass trajectories=True (and out=) to the sweep "
+                         "instead")
+    return int(stride) if trajectories else 0
+
+
 def _table_hash(table: pd.DataFrame) -> str:
     hashed = pd.util.hash_pandas_object(table, index=False).to_numpy()
     return hashlib.sha256(hashed.tobytes()).hexdigest()
@@ -84,13 +108,14 @@ def run_sweep_table(scenario, table: pd.DataFrame, info: ParameterInfo,
                     spec: Mapping, settings: Mapping, *, scheduler=None,
                     out=None, chunk_size: int = DEFAULT_CHUNK_SIZE,
                     progress: bool = True, runner: Callable | None = None,
-                    s0_norm: bool = False, desc: str = "sweep"
-                    ) -> pd.DataFrame:
+                    s0_norm: bool = False, desc: str = "sweep",
+                    trajectory_stride: int = 0) -> pd.DataFrame:
     """Run every row of ``table`` (validated), chunked, saved, resumable.
 
     The shared back end of :func:`sweep` and
     :func:`~smtrack_blocks.sweep.robustness`; see :func:`sweep` for the
-    parameters.  ``spec`` identifies the sweep for resuming.
+    parameters.  ``spec`` identifies the sweep for resuming;
+    ``trajectory_stride`` > 0 keeps the trajectories (every k-th sample).
     """
     columns = [c for c in table.columns if c != RUN_ID]
     run_ids = table[RUN_ID].to_numpy()
@@ -102,8 +127,15 @@ def run_sweep_table(scenario, table: pd.DataFrame, info: ParameterInfo,
                  "settings": dict(settings), "chunk_size": chunk_size,
                  "runner": runner_id, "s0_norm": s0_norm,
                  "runs_total": len(table), "table_sha256": _table_hash(table)}
+    if trajectory_stride:
+        full_spec["trajectory_stride"] = trajectory_stride
     store = SweepStore(out) if out is not None else None
     token = full_spec["table_sha256"]
+    samples_per_run = None
+    if trajectory_stride:
+        samples_per_run = _check_trajectories(scenario, settings, store,
+                                              len(table), chunk_size,
+                                              trajectory_stride)
 
     def tasks(finished):
         records = table[columns].to_dict("records")
@@ -112,7 +144,8 @@ def run_sweep_table(scenario, table: pd.DataFrame, info: ParameterInfo,
                     params=[info.overrides(r, columns) for r in
                             records[k * chunk_size:k * chunk_size + len(ids)]],
                     scenario=scenario, settings=dict(settings),
-                    runner=runner, s0_norm=s0_norm)
+                    runner=runner, s0_norm=s0_norm,
+                    trajectory_stride=trajectory_stride)
                 for k, ids in expected.items() if k not in finished]
 
     if store is not None:
@@ -130,7 +163,7 @@ def run_sweep_table(scenario, table: pd.DataFrame, info: ParameterInfo,
                           f"waiting for it to finish (its lock: "
                           f"{str(store.lock_path)!r})"):
             store.open(full_spec)
-            finished = store.done(expected)
+            finished = store.done(expected, samples_per_run)
             table.to_csv(store.parts / "runs.csv", index=False)
             results = _run_tasks(tasks(finished), finished, len(table),
                                  store, client, token, progress, desc)
@@ -139,6 +172,35 @@ def run_sweep_table(scenario, table: pd.DataFrame, info: ParameterInfo,
         if owned:
             client.close()
     return read_csv(store.csv)  # same values whether fresh or resumed
+
+
+def _check_trajectories(scenario, settings, store, runs: int,
+                        chunk_size: int, stride: int) -> int:
+    """Check that trajectories can be kept, before any run; return the
+    samples kept per run."""
+    from . import trajectories
+
+    if store is None:
+        raise ValueError("trajectories=True needs out= (the trajectories "
+                         "are written beside the result CSV, in Parquet)")
+    try:
+        import pyarrow  # noqa: F401
+    except ImportError:
+        raise ImportError("trajectories=True writes Parquet and needs "
+                          "pyarrow: pip install 'smtrack_blocks[traj]'"
+                          ) from None
+    system = scenario.system()
+    samples = int(round(settings["timepts"] / settings["dt"])) + 1
+    sizes = trajectories.estimate(runs, chunk_size, samples,
+                                  system.nstates + system.noutputs, stride)
+    trajectories.check_estimate(sizes, store.parts)
+    kept = np.arange(0, samples, stride)
+    kept = int(len(np.unique(np.r_[kept, samples - 1])))
+    _LOG.info("trajectories: %d samples x %d signals per run, %.3g MiB per "
+              "run, up to %.3g GiB uncompressed in %s", kept,
+              system.nstates + system.noutputs, sizes["per_run"] / 2**20,
+              sizes["total"] / 2**30, store.parts / "traj-*.parquet")
+    return kept
 
 
 def _merged(table: pd.DataFrame, finished: Mapping[int, pd.DataFrame]
@@ -166,6 +228,9 @@ def _run_tasks(tasks, finished: dict, runs_total: int, store, client,
         else:
             stream = execute.iter_local(tasks)
         for k, result in stream:
+            if isinstance(result, tuple):      # (rows, trajectories)
+                result, trajectories = result
+                store.save_trajectories(k, trajectories)
             if store is not None:
                 store.save_chunk(k, result)
             finished[k] = result
@@ -191,7 +256,8 @@ def sweep(scenario, grid: Mapping | None = None,
           horizon: float | None = None, method: str | None = None,
           dt: float | None = None, window: float | None = None,
           delta: float = 0.1, s_tol: float = 1e-2,
-          runner: Callable | None = None) -> pd.DataFrame:
+          runner: Callable | None = None, trajectories: bool = False,
+          trajectory_stride: int = 1) -> pd.DataFrame:
     """Sweep block parameters of a paper scenario on the compiled engine.
 
     Parameters
@@ -236,6 +302,13 @@ def sweep(scenario, grid: Mapping | None = None,
         Batch runner with the signature of
         ``smtrack_blocks.compiled.simulate_batch`` (the default); it must be
         importable on the workers when a cluster runs the sweep.
+    trajectories : bool
+        Also keep every run's states and outputs, as Parquet chunks beside
+        ``out`` (required); read them with
+        :func:`~smtrack_blocks.sweep.read_trajectories`.  Their size is
+        estimated first: a chunk beyond the available memory is an error.
+    trajectory_stride : int
+        Keep every k-th sample of the trajectories (and the last).
 
     Returns
     -------
@@ -265,6 +338,7 @@ def sweep(scenario, grid: Mapping | None = None,
     settings = _settings(scenario, horizon, method, dt, window, delta, s_tol)
     chunk_size = _check_chunk_size(chunk_size)
     _check_scheduler(scheduler)
+    stride = check_trajectory_options(trajectories, trajectory_stride, runner)
     system = scenario.system()
     info = ParameterInfo(system, scenario.params)
     grid, dists, runs, seed = check_space(info, grid, samples, runs, seed)
@@ -275,4 +349,5 @@ def sweep(scenario, grid: Mapping | None = None,
     return run_sweep_table(scenario, table, info, spec, settings,
                            scheduler=scheduler, out=out,
                            chunk_size=chunk_size, progress=progress,
-                           runner=runner, desc=f"sweep {scenario.key}")
+                           runner=runner, desc=f"sweep {scenario.key}",
+                           trajectory_stride=stride)

@@ -104,6 +104,9 @@ class ChunkTask:
         the compiled engine (resolved on the worker).
     s0_norm : bool
         Also report ``||s(0)||`` of each run (for the reaching-time bound).
+    trajectory_stride : int
+        0: metrics only.  k >= 1: also the trajectories, every k-th sample
+        (see :mod:`.trajectories`).
     """
 
     chunk: int
@@ -113,6 +116,7 @@ class ChunkTask:
     settings: Mapping
     runner: Callable | None = None
     s0_norm: bool = False
+    trajectory_stride: int = 0
     extra: dict = field(default_factory=dict)
 
 
@@ -123,13 +127,39 @@ def _s0_norm(system, x0: np.ndarray, params: Mapping) -> float:
     return float(np.linalg.norm(np.asarray(y)[rows]))
 
 
-def run_chunk(task: ChunkTask) -> pd.DataFrame:
-    """Run one chunk: ``run_id``, the runner's metrics and ``success``."""
+def run_chunk(task: ChunkTask):
+    """Run one chunk: ``run_id``, the runner's metrics and ``success``
+    (and, with ``task.trajectory_stride``, ``(rows, trajectories)``)."""
+    from .trajectories import chunk_frame, signal_columns
+
     runner = task.runner or default_runner()
     system, compiled, x0 = _prepare(task.scenario, runner)
     n = len(task.run_ids)
+    extra = {"return_trajectories": True} if task.trajectory_stride else {}
     result = runner(compiled, params=list(task.params),
-                    initial_states=np.tile(x0, (n, 1)), **task.settings)
+                    initial_states=np.tile(x0, (n, 1)), **task.settings,
+                    **extra)
+    if isinstance(result, tuple) != bool(task.trajectory_stride):
+        raise RuntimeError(
+            f"runner {runner_name(runner)} returned "
+            f"{'a tuple' if isinstance(result, tuple) else 'one table'}; "
+            f"a sweep's runner returns its table, and (table, "
+            f"trajectories) only when the sweep asks for them: use "
+            f"sweep(..., trajectories=True) rather than a runner with "
+            f"return_trajectories=True")
+    trajectories = None
+    if task.trajectory_stride:
+        result, traj = result
+        trajectories = chunk_frame(
+            task.run_ids, traj.time, traj.states, traj.outputs,
+            signal_columns(compiled.state_labels, compiled.output_labels),
+            task.trajectory_stride)
+    rows = _result_rows(task, runner, system, x0, result)
+    return rows if trajectories is None else (rows, trajectories)
+
+
+def _result_rows(task: ChunkTask, runner, system, x0, result) -> pd.DataFrame:
+    n = len(task.run_ids)
     result = pd.DataFrame(result).reset_index(drop=True)
     if len(result) != n:
         raise RuntimeError(f"runner {runner_name(runner)} returned "

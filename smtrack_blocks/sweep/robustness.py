@@ -29,7 +29,8 @@ import pandas as pd
 
 from .. import gains
 from .core import (DEFAULT_CHUNK_SIZE, _check_chunk_size, _check_scheduler,
-                   _scenario, _settings, run_sweep_table)
+                   _scenario, _settings, check_trajectory_options,
+                   run_sweep_table)
 from .params import TARGET_SPEED, ParameterInfo
 from .space import RUN_ID, _check_count, run_rng
 
@@ -152,7 +153,8 @@ def robustness(scenario="fig3", runs: int = 200, seed: int = 0,
                horizon: float | None = None, method: str | None = None,
                dt: float | None = None, window: float | None = None,
                delta: float = 0.1, s_tol: float = 1e-2,
-               runner: Callable | None = None) -> RobustnessResult:
+               runner: Callable | None = None, trajectories: bool = False,
+               trajectory_stride: int = 1) -> RobustnessResult:
     """Monte Carlo of the uncertain plant: reaching time and bound (16).
 
     Parameters
@@ -166,7 +168,7 @@ def robustness(scenario="fig3", runs: int = 200, seed: int = 0,
     seed : int
         Seed; run ``r`` depends on ``(seed, r)`` only.
     scheduler, out, chunk_size, progress, horizon, method, dt, window, delta,
-    s_tol, runner
+    s_tol, runner, trajectories, trajectory_stride
         As :func:`~smtrack_blocks.sweep.sweep` (resume works the same way).
 
     Returns
@@ -186,6 +188,7 @@ def robustness(scenario="fig3", runs: int = 200, seed: int = 0,
     settings = _settings(scenario, horizon, method, dt, window, delta, s_tol)
     chunk_size = _check_chunk_size(chunk_size)
     _check_scheduler(scheduler)
+    stride = check_trajectory_options(trajectories, trajectory_stride, runner)
     system = scenario.system()
     info = ParameterInfo(system, scenario.params)
     needed = ["mass", "mass_min", "mass_max", "fbar", "gamma_t", "eps",
@@ -203,7 +206,8 @@ def robustness(scenario="fig3", runs: int = 200, seed: int = 0,
                             scheduler=scheduler, out=out,
                             chunk_size=chunk_size, progress=progress,
                             runner=runner, s0_norm=True,
-                            desc=f"robustness {scenario.key}")
+                            desc=f"robustness {scenario.key}",
+                            trajectory_stride=stride)
     eps = _scalar(info, "eps")
     bound = gains.tracking_bound(_scalar(info, "alpha"), _scalar(info, "beta"),
                                  _scalar(info, "gamma_t"))

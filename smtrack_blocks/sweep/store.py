@@ -15,6 +15,10 @@ For ``out = 'runs.csv'`` the sweep writes
     rows=<n> sha256=<hash of the rest>``, says which sweep wrote it: a
     chunk of another sweep, a torn or undecodable one is recomputed, with
     a warning naming the file.
+``runs.csv.parts/traj-000042.parquet``
+    With ``trajectories=True``, chunk 42's trajectories (see
+    :mod:`.trajectories`), written just before its CSV; a chunk whose
+    Parquet file is missing, torn or another sweep's is recomputed.
 ``runs.csv.parts/.lock``
     Held (``filelock``) while a sweep runs on ``out``: a second identical
     sweep waits and then finds every chunk done; a different sweep, once it
@@ -231,10 +235,17 @@ class SweepStore:
     def chunk_path(self, chunk: int) -> Path:
         return self.parts / f"chunk-{chunk:06d}.csv"
 
-    def done(self, expected: Mapping[int, np.ndarray]) -> dict[int, pd.DataFrame]:
+    def trajectory_path(self, chunk: int) -> Path:
+        return self.parts / f"traj-{chunk:06d}.parquet"
+
+    def done(self, expected: Mapping[int, np.ndarray],
+             trajectory_rows: int | None = None) -> dict[int, pd.DataFrame]:
         """Saved chunks of this sweep whose run ids are exactly the expected
-        ones.  Any other chunk file is left to be recomputed, with a
-        warning naming it."""
+        ones (and, if ``trajectory_rows`` (rows per run) is given, whose
+        trajectories are saved whole).  Any other chunk file is left to be
+        recomputed, with a warning naming it."""
+        from . import trajectories
+
         out, unusable = {}, []
         if not self.parts.exists():
             return out
@@ -244,6 +255,13 @@ class SweepStore:
                 continue
             chunk = int(match.group(1))
             frame, why = self._read_chunk(path, expected[chunk])
+            if frame is not None and trajectory_rows is not None:
+                traj = self.trajectory_path(chunk)
+                why = trajectories.problem(
+                    traj, self.fingerprint,
+                    trajectory_rows * len(expected[chunk]))
+                if why is not None:
+                    frame, path = None, traj
             if frame is None:
                 unusable.append(f"{path.name} {why}")
             else:
@@ -285,6 +303,14 @@ class SweepStore:
         _atomic_write_text(f"# smtrack-sweep {self.fingerprint} "
                            f"rows={len(frame)} sha256={digest}\n{body}",
                            self.chunk_path(chunk))
+
+    def save_trajectories(self, chunk: int, frame: pd.DataFrame) -> None:
+        """Write a chunk's trajectories (before its CSV: the CSV marks the
+        chunk done)."""
+        from . import trajectories
+
+        trajectories.write(frame, self.trajectory_path(chunk),
+                           self.fingerprint)
 
     def save_table(self, frame: pd.DataFrame) -> None:
         _atomic_write_text(frame.to_csv(index=False), self.csv)

@@ -11,6 +11,7 @@ mean nothing physically.
 from __future__ import annotations
 
 import time
+from types import SimpleNamespace
 from typing import Mapping, Sequence
 
 import numpy as np
@@ -52,7 +53,9 @@ def formula_runner(system, params: Sequence[Mapping] | pd.DataFrame,
         Initial states.
     timepts, method, dt, window, delta, s_tol, return_trajectories
         As ``simulate_batch``; ``timepts``, ``dt``, ``window`` enter the
-        formulas.
+        formulas.  With ``return_trajectories``, also an object with
+        ``time``, ``states`` and ``outputs`` shaped as
+        ``simulate_batch``'s, sinusoids of the run's fingerprint.
     delay : float
         Seconds to sleep per call (to make a chunk last, e.g. to kill a
         worker while it runs).
@@ -63,8 +66,9 @@ def formula_runner(system, params: Sequence[Mapping] | pd.DataFrame,
 
     Returns
     -------
-    pandas.DataFrame
-        The metric columns and ``success``, one row per run.
+    pandas.DataFrame or (pandas.DataFrame, SimpleNamespace)
+        The metric columns and ``success``, one row per run (and the
+        trajectories with ``return_trajectories``).
     """
     if isinstance(params, pd.DataFrame):
         params = params.to_dict("records")
@@ -91,4 +95,15 @@ def formula_runner(system, params: Sequence[Mapping] | pd.DataFrame,
             "control_energy": f * f,
             "success": bool(np.sin(f) < 0.9),
         })
-    return pd.DataFrame(rows, columns=[*METRICS, "success"])
+    table = pd.DataFrame(rows, columns=[*METRICS, "success"])
+    if not return_trajectories:
+        return table
+    # trajectories as formulas too: signal j of run r at time t is
+    # sin(f_r + t + j), on the grid of spacing dt
+    t = np.linspace(0.0, horizon, int(round(horizon / dt)) + 1)
+    f = np.array([_fingerprint(p, x0) for p, x0 in zip(params, x0s)])
+    nx, ny = system.nstates, system.noutputs
+    signals = np.sin(f[:, None, None] + t[None, None, :]
+                     + np.arange(nx + ny)[None, :, None])
+    return table, SimpleNamespace(time=t, states=signals[:, :nx],
+                                  outputs=signals[:, nx:])

@@ -103,3 +103,18 @@ def test_cluster_sweep_on_the_compiled_engine_equals_local(client):
     remote = sweep("fig3", scheduler=client, **kw)
     pd.testing.assert_frame_equal(remote, local, check_exact=True)
     assert local["success"].all()
+
+
+def test_cluster_sweep_keeps_the_same_trajectories(client, tmp_path):
+    pytest.importorskip("pyarrow")
+    from smtrack_blocks.sweep import read_trajectories
+
+    kw = {**KW, "horizon": 2.0, "window": 1.0, "dt": 0.01,
+          "trajectories": True, "trajectory_stride": 20}
+    local = sweep("fig3", runner=formula_runner, out=tmp_path / "l.csv", **kw)
+    remote = sweep("fig3", runner=formula_runner, scheduler=client,
+                   out=tmp_path / "r.csv", **kw)
+    pd.testing.assert_frame_equal(remote, local, check_exact=True)
+    pd.testing.assert_frame_equal(read_trajectories(tmp_path / "r.csv"),
+                                  read_trajectories(tmp_path / "l.csv"),
+                                  check_exact=True)
