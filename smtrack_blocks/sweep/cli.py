@@ -109,7 +109,18 @@ def _common(cmd: argparse.ArgumentParser) -> None:
 
 
 def _options(args) -> dict:
+    import logging
+
     from .core import DEFAULT_CHUNK_SIZE
+
+    # The client logs a traceback per reconnection attempt when it loses
+    # the scheduler; the command ends in its own one-line error instead.
+    # (After the import: distributed sets its loggers' levels on import.)
+    try:
+        import distributed  # noqa: F401
+    except ImportError:  # pragma: no cover - a local sweep needs no cluster
+        pass
+    logging.getLogger("distributed.client").setLevel(logging.CRITICAL)
     chunk_size = (DEFAULT_CHUNK_SIZE if args.chunk_size is None
                   else args.chunk_size)       # 0 is an error, not 64
     if args.trajectories:

@@ -7,6 +7,7 @@ import functools
 import hashlib
 import logging
 import numbers
+import warnings
 from typing import Callable, Mapping
 
 import numpy as np
@@ -207,7 +208,17 @@ def _merged(table: pd.DataFrame, finished: Mapping[int, pd.DataFrame]
             ) -> pd.DataFrame:
     results = pd.concat([finished[k] for k in sorted(finished)],
                         ignore_index=True)
-    return table.merge(results, on=RUN_ID, how="left", validate="one_to_one")
+    frame = table.merge(results, on=RUN_ID, how="left", validate="one_to_one")
+    if "within_tolerance" in frame:
+        beyond = int((frame["within_tolerance"] == False).sum())  # noqa: E712
+        if beyond:
+            from ..metrics import ConvergenceWarning
+            warnings.warn(
+                f"{beyond} of {len(frame)} runs have figures whose error "
+                f"estimate exceeds the tolerance (column "
+                f"'within_tolerance'); tighten rtol or the step",
+                ConvergenceWarning, stacklevel=4)
+    return frame
 
 
 def _run_tasks(tasks, finished: dict, runs_total: int, store, client,

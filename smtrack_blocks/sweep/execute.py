@@ -12,12 +12,14 @@ from __future__ import annotations
 
 import functools
 import json
+import warnings
 from dataclasses import dataclass, field
 from typing import Callable, Iterator, Mapping, Sequence
 
 import numpy as np
 import pandas as pd
 
+from ..metrics import ConvergenceWarning
 from .space import RUN_ID
 
 __all__ = ["RESULT_COLUMNS", "ERROR_COLUMNS", "ChunkTask", "run_chunk",
@@ -136,9 +138,13 @@ def run_chunk(task: ChunkTask):
     system, compiled, x0 = _prepare(task.scenario, runner)
     n = len(task.run_ids)
     extra = {"return_trajectories": True} if task.trajectory_stride else {}
-    result = runner(compiled, params=list(task.params),
-                    initial_states=np.tile(x0, (n, 1)), **task.settings,
-                    **extra)
+    with warnings.catch_warnings():
+        # one warning per chunk would flood a sweep: the column
+        # 'within_tolerance' keeps it, and the sweep counts it once
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        result = runner(compiled, params=list(task.params),
+                        initial_states=np.tile(x0, (n, 1)), **task.settings,
+                        **extra)
     if isinstance(result, tuple) != bool(task.trajectory_stride):
         raise RuntimeError(
             f"runner {runner_name(runner)} returned "
@@ -326,6 +332,5 @@ def _check_workers(client, idle_since, timeout: float, left: int):
     if now - idle_since > timeout:
         raise SweepError(
             f"the Dask cluster has had no worker for {timeout:g} s with "
-            f"{left} chunk(s) not done; start workers and run the same "
-            f"sweep again")
+            f"{left} chunk(s) not done (start workers for it)")
     return idle_since

@@ -8,8 +8,8 @@ metadata with the sweep's fingerprint.  A chunk counts as done only when
 both files are this sweep's and whole.  :func:`read_trajectories` reads
 them back.
 
-Trajectories are large (a 60 s run at 1 ms with 8 states and 9 outputs is
-8.6 MB), so the sweep estimates them before the first run
+Trajectories are large (a 60 s run of the dynamic loop at 1 ms, 27 signals,
+is 13 MiB), so the sweep estimates them before the first run
 (:func:`estimate`): a chunk that would not fit in the available memory is
 an error, a total beyond the free disk space a warning.
 ``trajectory_stride`` keeps every k-th sample.

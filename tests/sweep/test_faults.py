@@ -201,7 +201,8 @@ def test_read_only_output_fails_before_any_work(tmp_path, reference):
         with pytest.raises(PermissionError, match="cannot be written"):
             sweep("fig3", runner=logged_runner(log), out=out, **SPACE)
         assert runs_logged(log) == before     # no chunk of work lost
-    recomputed = finish(out, log, reference, "read-only .parts, then fixed")
+    recomputed = finish(out, log, reference, "read-only .parts (2 chunks "
+                        "missing), then writable")
     assert recomputed == 4            # the two chunks deleted above
     folder = tmp_path / "ro"
     folder.mkdir()
