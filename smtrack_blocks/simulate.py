@@ -284,7 +284,7 @@ def simulate(system, timepts=None, initial_state=None, params=None, *,
     elif not isinstance(system, ct.InputOutputSystem):
         raise TypeError(f"parameter 'system' = {system!r} must be a "
                         f"python-control system or a Scenario")
-    _refuse_control_argument_order(initial_state, params, inputs)
+    _refuse_control_argument_order(params)
     merged.update(params or {})
     params = check_params(system, merged)
     warn_shared_defaults(system)
@@ -323,7 +323,7 @@ def simulate(system, timepts=None, initial_state=None, params=None, *,
     return response
 
 
-def _refuse_control_argument_order(initial_state, params, inputs) -> None:
+def _refuse_control_argument_order(params) -> None:
     """``simulate(sys, T, U, X0)`` is python-control's order
     (``input_output_response(sys, T, U, X0, params)``); here the third
     argument is the initial state and the fourth the params."""

@@ -195,8 +195,7 @@ def _check_trajectories(scenario, settings, store, runs: int,
     sizes = trajectories.estimate(runs, chunk_size, samples,
                                   system.nstates + system.noutputs, stride)
     trajectories.check_estimate(sizes, store.parts)
-    kept = np.arange(0, samples, stride)
-    kept = int(len(np.unique(np.r_[kept, samples - 1])))
+    kept = sizes["samples_kept"]
     _LOG.info("trajectories: %d samples x %d signals per run, %.3g MiB per "
               "run, up to %.3g GiB uncompressed in %s", kept,
               system.nstates + system.noutputs, sizes["per_run"] / 2**20,
@@ -239,8 +238,8 @@ def _run_tasks(tasks, finished: dict, runs_total: int, store, client,
         else:
             stream = execute.iter_local(tasks)
         for k, result in stream:
-            if isinstance(result, tuple):      # (rows, trajectories)
-                result, trajectories = result
+            if isinstance(result, tuple):      # (rows, trajectories): the
+                result, trajectories = result  # sweep made sure of a store
                 store.save_trajectories(k, trajectories)
             if store is not None:
                 store.save_chunk(k, result)
@@ -332,10 +331,20 @@ def sweep(scenario, grid: Mapping | None = None,
 
     Raises
     ------
-    ValueError
+    ValueError, TypeError
         Before any run, for an unknown parameter name, an empty grid, a
-        non-finite or rule-breaking value, ``low > high``, ``runs < 1``, a
-        bad scheduler, or an ``out`` that holds a different sweep.
+        non-finite, wrongly typed or rule-breaking value, ``low > high``,
+        ``runs < 1``, a window not shorter than the horizon, a bad
+        scheduler, or an ``out`` that holds a different sweep.
+    PermissionError
+        Before any run, if ``out`` cannot be written.
+    MemoryError
+        Before any run, if a chunk of trajectories would not fit in the
+        available memory.
+    SweepError
+        If the scheduler cannot be reached (before any file is written),
+        is lost, or the cluster has no worker for a while; the chunks
+        finished are saved and the same call resumes.
 
     Examples
     --------

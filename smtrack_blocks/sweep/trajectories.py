@@ -31,7 +31,7 @@ import pandas as pd
 from ..checks import check_memory
 from .space import RUN_ID
 
-__all__ = ["TIME", "signal_columns", "chunk_frame", "estimate",
+__all__ = ["TIME", "signal_columns", "kept_samples", "chunk_frame", "estimate",
            "check_estimate", "write", "problem", "read_trajectories"]
 
 TIME = "time"
@@ -45,6 +45,11 @@ def signal_columns(state_labels, output_labels) -> list[str]:
     taken = set(states)
     return states + [f"output:{o}" if o in taken else str(o)
                      for o in output_labels]
+
+
+def kept_samples(samples: int, stride: int) -> np.ndarray:
+    """Indices of the samples kept: every ``stride``-th, and the last."""
+    return np.unique(np.r_[np.arange(0, samples, stride), samples - 1])
 
 
 def chunk_frame(run_ids, time, states, outputs, columns, stride: int
@@ -61,7 +66,7 @@ def chunk_frame(run_ids, time, states, outputs, columns, stride: int
     stride : int
         Keep every ``stride``-th sample (the last one always).
     """
-    keep = np.unique(np.r_[np.arange(0, len(time), stride), len(time) - 1])
+    keep = kept_samples(len(time), stride)
     t = np.asarray(time)[keep]
     values = np.concatenate([np.asarray(states), np.asarray(outputs)],
                             axis=1)[:, :, keep]          # (R, signals, k)
@@ -78,7 +83,7 @@ def estimate(runs: int, chunk_size: int, samples: int, signals: int,
     """Bytes of the trajectories (uncompressed): ``per_run``, ``chunk``
     (one chunk, as the runner returns it and as the frame written) and
     ``total``."""
-    kept = -(-samples // stride) + 1
+    kept = len(kept_samples(samples, stride))
     per_run = kept * (signals + 2) * 8
     return {"per_run": per_run, "chunk": 3 * per_run * min(chunk_size, runs),
             "total": per_run * runs, "samples_kept": kept}
