@@ -19,7 +19,9 @@ from .contract import BlockDefinition, BlockSystem, ParamSpec
 from .diagram import ordered
 from .loops import dynamic_loop, initial_state, kinematic_loop
 from .scenarios import Scenario
-from .simulate import simulate
+from .simulate import EngineFallbackWarning, choose_engine, simulate
+from .responses import step_response
+from .equation import equation_block
 from . import plotting, reproduce  # noqa: E402  (reproduce uses simulate)
 
 __version__ = "0.1.0"

@@ -39,10 +39,64 @@ from . import diagram, numerics, solvers
 from .checks import check_memory, check_positive, number_array
 
 __all__ = ["simulate", "DEFAULT_DT", "time_grid", "evaluation_times",
-           "check_params", "check_initial_state", "check_tolerances"]
+           "check_params", "check_initial_state", "check_inputs",
+           "check_tolerances", "choose_engine", "EngineFallbackWarning"]
 
 DEFAULT_DT = numerics.OUTPUT_DT
-ENGINES = ("python-control", "compiled")
+ENGINES = ("auto", "python-control", "compiled")
+
+
+class EngineFallbackWarning(UserWarning):
+    """``engine='auto'`` ran a diagram on python-control: the message names
+    the block the compiled engine could not fuse, and why."""
+
+
+def choose_engine(system, engine: str = "auto") -> str:
+    """The engine ``engine='auto'`` means for ``system``.
+
+    The compiled engine when every block of the diagram compiles (it is
+    compiled here, once per system object, and reused by the run);
+    otherwise ``'python-control'``, with an :class:`EngineFallbackWarning`
+    of one line naming the block that forced it and why.
+
+    Parameters
+    ----------
+    system : control.InputOutputSystem
+        The diagram.
+    engine : {'auto', 'compiled', 'python-control'}
+        Anything but ``'auto'`` is returned as it is.
+    """
+    if engine not in ENGINES:
+        raise ValueError(f"parameter 'engine' = {engine!r} must be one of "
+                         f"{list(ENGINES)}")
+    if engine != "auto":
+        return engine
+    try:
+        import numba  # noqa: F401
+    except ImportError:
+        _fall_back(system, "numba is not installed (pip install "
+                           "'smtrack_blocks[fast]')")
+        return "python-control"
+    from .compiled.engine import compiled_for
+    from .compiled.graph import UnsupportedBlockError
+
+    try:
+        compiled_for(system)
+    except UnsupportedBlockError as err:
+        where = f"block {err.block!r} " if err.block else ""
+        _fall_back(system, f"{where}{err.reason}")
+        return "python-control"
+    except diagram.AlgebraicLoopError as err:
+        # python-control solves the loop at every evaluation; the kernel,
+        # which evaluates in one pass, cannot
+        _fall_back(system, str(err))
+        return "python-control"
+    return "compiled"
+
+
+def _fall_back(system, why: str) -> None:
+    warnings.warn(f"engine='auto' runs {system.name!r} on python-control "
+                  f"(slow): {why}", EngineFallbackWarning, stacklevel=4)
 
 
 def time_grid(horizon: float, dt: float, t0: float = 0.0) -> np.ndarray:
@@ -103,6 +157,10 @@ def evaluation_times(timepts, dt: float, method: str) -> np.ndarray:
 
 def _known_params(sys) -> set[str]:
     names = set(getattr(sys, "params", {}) or {})
+    from .compiled.nlsys_blocks import is_user_nlsys, params_read
+
+    if is_user_nlsys(sys):
+        names |= params_read(sys)        # params.get('k', d) has no default
     for sub in getattr(sys, "syslist", []):
         names |= _known_params(sub)
     return names
@@ -173,6 +231,40 @@ def check_initial_state(sys, x0) -> np.ndarray:
     return arr
 
 
+def check_inputs(sys, inputs, T: np.ndarray) -> np.ndarray:
+    """External inputs as python-control's ``U``, shape ``(ninputs, len(T))``.
+
+    A scalar is every input at all times; a list with one entry per input
+    broadcasts each (a scalar, or values at ``T``); an array gives the
+    values at ``T`` (shape ``(ninputs, len(T))``, or ``(len(T),)`` for one
+    input).  Between time points the engines interpolate linearly.
+    """
+    nin, nT = sys.ninputs, T.shape[0]
+    if isinstance(inputs, (list, tuple)) and nin > 1 and len(inputs) == nin \
+            and nT != nin:
+        inputs = [np.broadcast_to(number_array(f"inputs[{i}]", u), (nT,))
+                  if np.ndim(u) == 0 or np.shape(u) == (nT,) else u
+                  for i, u in enumerate(inputs)]
+    U = number_array("parameter 'inputs'", inputs)
+    if U.ndim == 0:
+        U = np.full((nin, nT), float(U))
+    elif U.shape == (nT,) and nin == 1:
+        U = U.reshape(1, nT)
+    elif U.shape != (nin, nT):
+        raise ValueError(
+            f"parameter 'inputs' has shape {U.shape}; system {sys.name!r} has "
+            f"{nin} input(s) {list(sys.input_labels)} and timepts has {nT} "
+            f"points: give a scalar, or an array of shape ({nin}, {nT})"
+            + (f" or ({nT},)" if nin == 1 else ""))
+    if not np.all(np.isfinite(U)):
+        i, k = np.argwhere(~np.isfinite(U))[0]
+        raise ValueError(
+            f"parameter 'inputs' must be finite; input "
+            f"{sys.input_labels[i]!r} is {float(U[i, k])!r} at t = "
+            f"{T[k]:g}")
+    return np.array(U, dtype=float)
+
+
 def _one_sweep(system):
     """The interconnection evaluated in feed-through order (same answers)."""
     if isinstance(system, ct.InterconnectedSystem) and not isinstance(
@@ -206,7 +298,7 @@ def check_tolerances(rtol, atol, max_step) -> tuple:
 
 
 def simulate(system, timepts=None, initial_state=None, params=None, *,
-             engine: str = "python-control", method: str | None = None,
+             engine: str = "auto", method: str | None = None,
              dt: float | None = None, rtol: float | None = None,
              atol: float | None = None, max_step: float | None = None,
              inputs=0.0, error_estimate: bool = True) -> ct.TimeResponseData:
@@ -226,12 +318,15 @@ def simulate(system, timepts=None, initial_state=None, params=None, *,
         Initial state (see :func:`~smtrack_blocks.loops.initial_state`).
     params : dict, optional
         Parameter overrides; every key must belong to some block.
-    engine : {'python-control', 'compiled'}
+    engine : {'auto', 'compiled', 'python-control'}
+        ``'compiled'``: the fused numba kernel (extra ``fast``), whose
+        adaptive methods locate the switching instants.
         ``'python-control'``: ``control.input_output_response`` (an
         interconnection is evaluated in feed-through order, see
         :mod:`smtrack_blocks.diagram`: same answers, 2-3x fewer calls).
-        ``'compiled'``: the fused numba kernel (extra ``fast``), whose
-        adaptive methods locate the switching instants.
+        ``'auto'`` (default): compiled when every block compiles,
+        otherwise python-control with an :class:`EngineFallbackWarning`
+        naming the block (see :func:`choose_engine`).
     method : str, optional
         Default: the engine's (``numerics.DEFAULTS``: ``'RK45'`` at rtol
         1e-7 on the compiled engine, ``'rk4'`` at 1 ms on python-control).
@@ -245,8 +340,11 @@ def simulate(system, timepts=None, initial_state=None, params=None, *,
     rtol, atol, max_step : float, optional
         Tolerances of an adaptive method (default: the engine's for its
         default method, solve_ivp's otherwise).
-    inputs : array_like
-        External inputs (the loops have none).
+    inputs : float or array_like
+        External inputs, as python-control's ``U``: a scalar for every
+        input at all times, or values at the time points (shape
+        ``(ninputs, len(timepts))``; ``(len(timepts),)`` for one input),
+        linearly interpolated between them on both engines.
     error_estimate : bool
         Also run the companion (``numerics.companion``: tolerances ten times
         looser, or half the step) and attach it as ``response.companion``;
@@ -267,7 +365,7 @@ def simulate(system, timepts=None, initial_state=None, params=None, *,
     if engine not in ENGINES:
         raise ValueError(f"parameter 'engine' = {engine!r} must be one of "
                          f"{list(ENGINES)}")
-    merged = {}
+    merged: dict = {}
     if isinstance(system, Scenario):
         scenario = system
         system = scenario.system()
@@ -292,9 +390,11 @@ def simulate(system, timepts=None, initial_state=None, params=None, *,
     if method is not None:
         _check_method(method)
     check_tolerances(rtol, atol, max_step)
+    engine = choose_engine(system, engine)
     method, rtol, atol = numerics.default_settings(engine, method, rtol, atol)
     dt = DEFAULT_DT if dt is None else dt
     T = evaluation_times(timepts, dt, method)
+    inputs = check_inputs(system, inputs, T)
     signals = 1 + system.nstates + system.noutputs + system.ninputs
     check_memory(8.0 * T.size * signals * (2 if error_estimate else 1),
                  f"the response ({T.size} times x {signals} signals"
@@ -304,13 +404,6 @@ def simulate(system, timepts=None, initial_state=None, params=None, *,
     if engine == "compiled":
         from .compiled.engine import resolve_method
         resolve_method(method)      # an unknown method fails before any run
-    if engine == "compiled" and np.any(np.asarray(inputs, dtype=float) != 0):
-        # The fused kernel holds external inputs at zero: refuse rather than
-        # silently simulate something else.
-        raise ValueError("parameter 'inputs' must be zero with "
-                         "engine='compiled' (the fused kernel holds external "
-                         "inputs at zero); use engine='python-control' to "
-                         "drive a system's inputs")
 
     run = (system, T, x0, params, engine, inputs, max_step)
     response = _run(*run, method, dt, rtol, atol)
@@ -365,7 +458,7 @@ def _run(system, T, x0, params, engine, inputs, max_step, method, dt, rtol,
         from .compiled import simulate_compiled
         response = simulate_compiled(
             system, T, x0, params, method=method.lower() if fixed else method,
-            dt=dt, rtol=rtol, atol=atol, max_step=max_step)
+            dt=dt, rtol=rtol, atol=atol, max_step=max_step, inputs=inputs)
     else:
         if fixed:
             ivp_method = solvers.METHODS[method.lower()]

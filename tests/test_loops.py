@@ -44,7 +44,8 @@ def test_kinematic_loop_n1_against_analytic_law_7():
     alpha, beta, vt, h = 1.0, 2.0, 0.5, 1e-2
     loop = sb.kinematic_loop(1, alpha=alpha, beta=beta,
                              target=sb.constant_velocity_target([vt]))
-    r = sb.simulate(loop, 1.0, sb.initial_state(loop, xt=[1.0]), dt=h)
+    r = sb.simulate(loop, 1.0, sb.initial_state(loop, xt=[1.0]), dt=h,
+                    engine="python-control")
     t = r.time
     e = metrics.signal(r, "xp")[0] - metrics.signal(r, "xt")[0]
     e_star = (beta - vt) / alpha
@@ -162,18 +163,23 @@ def test_simulate_evaluates_like_python_control_itself():
     ref = ct.input_output_response(loop, T, 0.0, x0, return_states=True,
                                    solve_ivp_method=FixedStepRK4,
                                    solve_ivp_kwargs={"first_step": h})
-    r = sb.simulate(loop, 0.2, x0, dt=h)
+    r = sb.simulate(loop, 0.2, x0, dt=h, engine="python-control")
     np.testing.assert_allclose(r.outputs, ref.outputs, rtol=0, atol=1e-12)
     np.testing.assert_allclose(r.states, ref.states, rtol=0, atol=1e-12)
 
 
 def test_simulate_result_and_scenario():
     sc = sb.scenarios.get("fig3")
-    r = sb.simulate(sc, 0.01)
+    r = sb.simulate(sc, 0.01, engine="python-control")
     assert isinstance(r, ct.TimeResponseData)
     np.testing.assert_allclose(r.time, np.arange(0, 0.0105, sc.dt))
     assert r.solver["method"] == "rk4" and r.solver["dt"] == sc.dt
     assert r.solver["engine"] == "python-control"
+    # the default engine ('auto') compiles every paper scenario
+    auto = sb.simulate(sc, 0.01, error_estimate=False)
+    assert auto.solver["engine"] == "compiled"
+    assert auto.solver["method"] == "RK45"
+    np.testing.assert_allclose(auto.time, r.time)
     np.testing.assert_allclose(metrics.signal(r, "xt")[:, 0], [1.0, 1.0])
     np.testing.assert_allclose(metrics.signal(r, "xp")[:, 0], [0.0, 0.0])
     df = r.to_pandas()

@@ -130,6 +130,6 @@ def test_an_adaptive_solver_that_ignores_the_switches_rides_the_chattering(
     # switches, settles on a band ~0.4 on law (7) (the located, sliding
     # default: < 1e-7).
     naive = sb.simulate(scenarios.get("fig1"), method="RK45", dt=1e-2,
-                        error_estimate=False)
+                        error_estimate=False, engine="python-control")
     band = metrics.summary(naive, window=20.0, warn=False)[SS]
     assert band > 0.1

@@ -82,12 +82,13 @@ def test_filter_step_with_mu_and_beta_overrides_through_params():
     tol = 3.0 * lin_mode_bound(T.size - 1, h, 1 / 0.2) + ROUND
     np.testing.assert_allclose(r.outputs[0], 3.0 * (1 - np.exp(-T / 0.2)),
                                atol=tol, rtol=0)
-    # The same through sb.simulate (default RK4).
-    r2 = sb.simulate(filt, 1.0, [0, 0], params={"mu": 0.2, "beta": 3.0},
-                     dt=h, inputs=g)
-    np.testing.assert_allclose(r2.outputs, r.outputs, atol=ROUND, rtol=0)
+    # The same through sb.simulate (RK4, on each engine).
+    for engine in ("python-control", "compiled"):
+        r2 = sb.simulate(filt, 1.0, [0, 0], params={"mu": 0.2, "beta": 3.0},
+                         dt=h, inputs=g, method="rk4", engine=engine)
+        np.testing.assert_allclose(r2.outputs, r.outputs, atol=ROUND, rtol=0)
     # And the defaults come back when no params are given.
-    r3 = sb.simulate(filt, 1.0, [0, 0], dt=h, inputs=g)
+    r3 = sb.simulate(filt, 1.0, [0, 0], dt=h, inputs=g, method="rk4")
     np.testing.assert_allclose(r3.outputs[0], 2.0 * (1 - np.exp(-T / 0.5)),
                                atol=2.0 * lin_mode_bound(T.size - 1, h, 2) + ROUND)
 

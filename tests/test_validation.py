@@ -230,9 +230,9 @@ def test_bad_params_fail_before_the_first_step():
 def test_timepts_off_the_step_grid(kin):
     with pytest.raises(ValueError, match=r"'timepts' has 0\.0015 off the step grid.*"
                                          r"dt = 0\.001 for fixed-step method 'rk4'"):
-        sb.simulate(kin, [0.0, 0.0015, 0.003])
+        sb.simulate(kin, [0.0, 0.0015, 0.003], method="rk4")
     with pytest.raises(ValueError, match=r"'timepts' has 0\.005 off.*dt = 0\.01"):
-        sb.simulate(kin, [0.0, 0.005, 0.01], dt=0.01)
+        sb.simulate(kin, [0.0, 0.005, 0.01], dt=0.01, method="rk4")
     # On the grid (not starting at 0, coarser than dt) is accepted.
     r = sb.simulate(kin, [0.0, 0.002, 0.004], dt=1e-3)
     np.testing.assert_allclose(r.time, [0.0, 0.002, 0.004])
@@ -241,7 +241,7 @@ def test_timepts_off_the_step_grid(kin):
 def test_horizon_and_step(kin):
     with pytest.raises(ValueError, match=r"'horizon' = 0\.0015 must be a whole "
                                          r"number of steps dt = 0\.001"):
-        sb.simulate(kin, 0.0015)
+        sb.simulate(kin, 0.0015, method="rk4")
     with pytest.raises(ValueError, match=r"'timepts' = -1\.0 must be finite and > 0"):
         sb.simulate(kin, -1.0)
     for dt in (0.0, -1e-3, np.nan):
@@ -260,16 +260,6 @@ def test_engine_method_and_system(kin):
         sb.simulate(kin, 0.01, method=4)
     with pytest.raises(TypeError, match=r"'system' = 'fig1' must be a python-control"):
         sb.simulate("fig1", 0.01)
-
-
-def test_compiled_engine_refuses_external_inputs():
-    lag = ct.tf([1.0], [0.5, 1.0], inputs="u", outputs="y", name="lag")
-    with pytest.raises(ValueError, match=r"'inputs' must be zero with "
-                                         r"engine='compiled'.*python-control"):
-        sb.simulate(lag, [0.0, 0.001], inputs=1.0, engine="compiled")
-    # Zero inputs (the default) run.
-    resp = sb.simulate(lag, [0.0, 0.001], inputs=0.0, engine="compiled")
-    assert np.all(resp.outputs == 0.0)
 
 
 def test_transfer_function_simulated_as_its_realization():

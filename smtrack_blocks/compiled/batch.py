@@ -54,7 +54,9 @@ class BatchTrajectories:
         """Run ``run`` as a :class:`control.TimeResponseData`."""
         c = self.compiled
         return c._response(self.time, self.states[run].T,
-                           self.outputs[run].T, self.params[run],
+                           self.outputs[run].T,
+                           np.zeros((c.ninputs, self.time.shape[0])),
+                           self.params[run],
                            bool(np.all(np.isfinite(self.states[run]))), None)
 
 
@@ -79,7 +81,7 @@ def _rows(params, nruns: int | None) -> list[dict]:
 
 
 def _pack_rows(compiled: CompiledSystem, rows: list[dict]) -> np.ndarray:
-    PP = np.empty((len(rows), max(compiled.nparams, 1)))
+    PP = np.empty((len(rows), compiled.packed_size))
     memo: dict = {}
     for i, row in enumerate(rows):
         key = repr(sorted((k, np.asarray(v).tolist()) for k, v in row.items()))

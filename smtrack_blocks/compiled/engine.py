@@ -18,8 +18,10 @@ from .cache import (load_batch_library, load_kernel, load_library,
                     quiet_first_class)
 from .codegen import generate
 from .graph import Graph, UnsupportedBlockError, analyse
+from .notice import compile_notice
 
-__all__ = ["compile", "CompiledSystem", "simulate_compiled", "resolve_method"]
+__all__ = ["compile", "CompiledSystem", "simulate_compiled", "resolve_method",
+           "input_table"]
 
 DEFAULT_DT = 1e-3
 # scipy.integrate.solve_ivp's defaults, the python-control path's rule.
@@ -81,6 +83,7 @@ class CompiledSystem:
         self.output_labels = list(system.output_labels)
         self.state_labels = list(system.state_labels)
         self.input_labels = list(system.input_labels)
+        self.ninputs = system.ninputs
         self._slices = slices
         self.nparams = nparams
         self.switches = switches
@@ -102,13 +105,28 @@ class CompiledSystem:
             for entry in self.compile_log.values())
 
     # -- parameters -------------------------------------------------------
-    def pack(self, params: Mapping | None = None) -> np.ndarray:
+    @property
+    def packed_size(self) -> int:
+        """Length of :meth:`pack`'s array for held (constant) inputs."""
+        return max(self.nparams + (input_table_size(self.ninputs, 2)
+                                   if self.ninputs else 0), 1)
+
+    def pack(self, params: Mapping | None = None,
+             inputs: np.ndarray | None = None) -> np.ndarray:
         """Flat parameter array of the whole diagram.
 
         Every block packs its share with its own
         :meth:`~smtrack_blocks.contract.BlockDefinition.pack` from the
         dictionary python-control would hand it, so the validation (and
-        its messages) are the python-control engine's.
+        its messages) are the python-control engine's.  A diagram with
+        external inputs gets their table after the parameters.
+
+        Parameters
+        ----------
+        params : dict, optional
+            Parameter overrides.
+        inputs : ndarray, optional
+            :func:`input_table` of the run's inputs (default: all zero).
 
         Raises
         ------
@@ -118,12 +136,17 @@ class CompiledSystem:
         from ..simulate import check_params
 
         params = check_params(self.system, params)
-        out = np.empty(max(self.nparams, 1))
+        if self.ninputs and inputs is None:
+            inputs = input_table(np.array([0.0, 1.0]),
+                                 np.zeros((self.ninputs, 2)))
+        table = inputs if self.ninputs else np.zeros(0)
+        out = np.empty(max(self.nparams + table.shape[0], 1))
         for leaf, sl in zip(self.graph.leaves, self._slices):
             if sl is None:
                 continue
             out[sl[0]:sl[1]] = leaf.definition.pack(
                 leaf.merged_params(params), owner=leaf.system.name)
+        out[self.nparams:self.nparams + table.shape[0]] = table
         return out
 
     # -- kernels ----------------------------------------------------------
@@ -178,7 +201,8 @@ class CompiledSystem:
         if name in self.compile_log:
             return func
         start = time.perf_counter()
-        self._warm(name, func)
+        with compile_notice(f"{name.lstrip('_')} for {self.name!r}"):
+            self._warm(name, func)
         seconds = time.perf_counter() - start
         self.compile_seconds += seconds
         self.compile_log[name] = {
@@ -266,7 +290,8 @@ class CompiledSystem:
     def run(self, timepts, initial_state=None, params: Mapping | None = None,
             method: str | None = None, dt: float | None = None,
             rtol: float | None = None, atol: float | None = None,
-            max_step: float | None = None) -> ct.TimeResponseData:
+            max_step: float | None = None, inputs=0.0
+            ) -> ct.TimeResponseData:
         """One simulation.
 
         Parameters
@@ -290,14 +315,19 @@ class CompiledSystem:
             Adaptive tolerances (default: ``numerics.DEFAULTS`` for the
             default method, solve_ivp's 1e-3, 1e-6 otherwise; no step
             limit).
+        inputs : float or array_like
+            External inputs as python-control's ``U``: a scalar for every
+            input at all times, or values at ``timepts`` (shape
+            ``(ninputs, len(timepts))``, or ``(len(timepts),)`` for one
+            input), linearly interpolated between them.
 
         Returns
         -------
         control.TimeResponseData
             Same labels, shapes and ``params`` as
-            ``ct.input_output_response(..., return_states=True)``.  External
-            inputs, if the diagram has any, are held at zero.  Adaptive runs
-            carry ``switching``, a :class:`~smtrack_blocks.switchlog.SwitchLog`.
+            ``ct.input_output_response(..., return_states=True)``.  Adaptive
+            runs carry ``switching``, a
+            :class:`~smtrack_blocks.switchlog.SwitchLog`.
         """
         from .. import numerics
         from ..simulate import check_initial_state
@@ -305,12 +335,18 @@ class CompiledSystem:
         method, rtol, atol = numerics.default_settings("compiled", method,
                                                        rtol, atol)
         kind = resolve_method(method)
+        from ..simulate import check_inputs
+
         params = dict(params or {})
-        # the defaults were packed (and checked) once, at construction
-        P = self.pack(params) if params else self._default_packed
         x0 = check_initial_state(self.system, initial_state)
         T = timepts if isinstance(timepts, _Validated) else \
             self.time_points(timepts, kind, dt)
+        T = np.asarray(T, dtype=float)
+        U = check_inputs(self.system, inputs, T)
+        if self.ninputs and np.any(U != 0):
+            P = self.pack(params, input_table(T, U))
+        else:   # the defaults were packed (and checked) at construction
+            P = self.pack(params) if params else self._default_packed
         nT = T.shape[0]
         acc = np.zeros(1)
         mi = np.zeros(4, dtype=np.int64)
@@ -330,7 +366,7 @@ class CompiledSystem:
                 f"compiled engine ({method}): {adaptive.STATUS[int(status)]} "
                 f"at t = {T[max(int(info[4]) - 1, 0)]:.6g}; rows after that "
                 f"are NaN")
-            response = self._response(T, Xo, Yo, params, ok, message)
+            response = self._response(T, Xo, Yo, U, params, ok, message)
             response.switching = self._switch_log(T, So, Lo, Ro, EV, info)
         else:
             Xo = np.zeros((nT, self.nstates))
@@ -342,7 +378,7 @@ class CompiledSystem:
             message = None if ok else (
                 "compiled engine: the state became non-finite; rows after "
                 "that are NaN")
-            response = self._response(T, Xo, Yo, params, ok, message)
+            response = self._response(T, Xo, Yo, U, params, ok, message)
         if not ok:
             warnings.warn(message, RuntimeWarning, stacklevel=2)
         return response
@@ -393,16 +429,36 @@ class CompiledSystem:
         h = float(DEFAULT_DT if dt is None else dt)
         return h, np.round((T - T[0]) / h).astype(np.int64)
 
-    def _response(self, T, Xo, Yo, params, ok, message):
+    def _response(self, T, Xo, Yo, U, params, ok, message):
         sys = self.system
         return ct.TimeResponseData(
-            T, Yo[:, :self.noutputs].T, Xo.T,
-            np.zeros((sys.ninputs, T.shape[0])), params=params,
+            T, Yo[:, :self.noutputs].T, Xo.T, U, params=params,
             issiso=sys.issiso(), output_labels=sys.output_labels,
             input_labels=sys.input_labels, state_labels=sys.state_labels,
             sysname=sys.name, title="Input/output response for " + sys.name,
             transpose=False, return_x=True, squeeze=None, success=bool(ok),
             message=message)
+
+
+def input_table_size(ninputs: int, ntimes: int) -> int:
+    """Length of :func:`input_table` for ``ninputs`` inputs at ``ntimes``."""
+    return 1 + ntimes * (1 + ninputs)
+
+
+def input_table(T: np.ndarray, U: np.ndarray) -> np.ndarray:
+    """The kernel's table of external inputs: ``[m, T, U row by row]``.
+
+    Parameters
+    ----------
+    T : ndarray, shape (m,)
+        Increasing times (``m >= 2``).
+    U : ndarray, shape (ninputs, m)
+        Input values at ``T`` (linearly interpolated between them, as
+        python-control does).
+    """
+    T = np.asarray(T, dtype=float)
+    U = np.asarray(U, dtype=float).reshape(-1, T.shape[0])
+    return np.concatenate([[float(T.shape[0])], T, U.ravel()])
 
 
 def _nacc(mi: np.ndarray) -> int:
@@ -424,8 +480,8 @@ class _IndexOnlyParams:
     """``p`` as the fused kernel hands it to a block: a tuple, read by
     integer index only (see :mod:`smtrack_blocks.contract`)."""
 
-    def __init__(self, values: np.ndarray, where: str):
-        self._values, self._where = values, where
+    def __init__(self, values: np.ndarray, where: str, block: str):
+        self._values, self._where, self._block = values, where, block
 
     def __len__(self):
         return len(self._values)
@@ -443,7 +499,9 @@ class _IndexOnlyParams:
             f"{self._where} uses {what}; the compiled engine passes p to "
             f"kernels as a tuple, read by integer index only (p[j]). Index "
             f"p element by element, or run this diagram with "
-            f"engine='python-control'")
+            f"engine='python-control'", block=self._block,
+            reason=f"{self._where.split(': ')[-1]} uses {what} (the "
+                   f"kernel reads p by integer index only)")
 
 
 def _check_kernels(graph: Graph) -> None:
@@ -466,7 +524,8 @@ def _check_kernels(graph: Graph) -> None:
                 # A kernel that leaves an entry unwritten is caught here,
                 # not as garbage in the fused kernel.
                 out = np.full(size, np.inf)
-                p = _IndexOnlyParams(packed, f"block {leaf.path!r}: {what}()")
+                p = _IndexOnlyParams(packed, f"block {leaf.path!r}: {what}()",
+                                    leaf.path)
                 func(0.0, x, u, p, out)
                 if np.isinf(out).any():
                     raise ValueError(
@@ -549,7 +608,7 @@ def compile(system) -> CompiledSystem:  # noqa: A001 - the public name
         For a cycle of feed-through blocks (named).
     """
     try:
-        import numba  # noqa: F401
+        import numba
     except ImportError:
         raise ImportError("the compiled engine needs numba: install the "
                           "'fast' extra (pip install smtrack_blocks[fast]) "
@@ -567,13 +626,78 @@ def compile(system) -> CompiledSystem:  # noqa: A001 - the public name
                                   owner=leaf.system.name).shape[0]
              for leaf in graph.leaves]
     generated = generate(graph, sizes)
-    module, path = load_kernel(generated.source, generated.functions)
-    compiled = CompiledSystem(system, graph, module, path,
-                              generated.param_slices, generated.nparams,
-                              time.perf_counter() - start, generated.switches)
-    compiled.kernel("adaptive_run")   # the default method, compiled eagerly
+    what = (f"the kernel of {system.name!r} ({len(graph.leaves)} block{'s' if len(graph.leaves) != 1 else ''}, "
+            f"{graph.nstates} states)")
+    with compile_notice(what):
+        try:
+            module, path = load_kernel(generated.source, generated.functions)
+        except numba.core.errors.NumbaError as err:
+            raise numba_refusal(graph, sizes, err) from None
+        compiled = CompiledSystem(system, graph, module, path,
+                                  generated.param_slices, generated.nparams,
+                                  time.perf_counter() - start,
+                                  generated.switches)
+        compiled.kernel("adaptive_run")   # the default method, eagerly
     _remember(_STRUCTURES, key, compiled._unbound())
     return compiled
+
+
+def numba_reason(err: Exception) -> str:
+    """numba's reason for refusing a function, in one line (its message
+    is a page of pipeline stages and source excerpts)."""
+    import re
+
+    skip = ("Failed in ", "- Resolution failure", "During:", "File ",
+            "Enable logging", "This error", "No implementation of",
+            "There are", "^", "- Of which", "raised from")
+    for line in re.sub(r"\x1b\[[0-9;]*m", "", str(err)).splitlines():
+        line = line.strip()
+        if line and not line.startswith(skip) and not line.startswith(">"):
+            return line.rstrip(":")
+    return type(err).__name__
+
+
+def numba_refusal(graph: Graph, sizes: list, err: Exception
+                  ) -> UnsupportedBlockError:
+    """Name the block and function numba refused, with numba's reason.
+
+    The fused kernel fails as a whole; each block function is compiled
+    alone (with the types the kernel gives it) to find the one at fault.
+    """
+    import numba
+    from numba import types
+
+    from .jitlib import jitted
+
+    array = types.float64[::1]
+    for leaf, size in zip(graph.leaves, sizes):
+        if leaf.kind != "block":
+            continue
+        p_type = types.UniTuple(types.float64, size) if size else \
+            types.Tuple(())
+        for what in ("output", "update"):
+            func = getattr(leaf.definition, what)
+            if func is None:
+                continue
+            try:
+                jitted(func).compile((types.float64, array, array, p_type,
+                                      array))
+            except numba.core.errors.NumbaError as one:
+                reason = numba_reason(one)
+                named = getattr(func, "user_function", func)
+                name = getattr(named, "__qualname__", repr(named))
+                return UnsupportedBlockError(
+                    f"block {leaf.path!r}: numba cannot compile its {what}() "
+                    f"function {name!r}: {reason}. Write it in the numpy "
+                    f"subset numba compiles, or run the diagram with "
+                    f"engine='python-control'", block=leaf.path,
+                    reason=f"numba cannot compile {what}() {name!r}: "
+                           f"{reason}")
+    reason = numba_reason(err)
+    return UnsupportedBlockError(
+        f"numba cannot compile the fused kernel of {graph.system.name!r}: "
+        f"{reason}; run it with engine='python-control'",
+        block=graph.system.name, reason=f"numba: {reason}")
 
 
 def compiled_for(system) -> CompiledSystem:
@@ -589,8 +713,8 @@ def compiled_for(system) -> CompiledSystem:
 
 def simulate_compiled(system, T, x0, params=None, *, method: str | None = None,
                       dt: float | None = None, rtol: float | None = None,
-                      atol: float | None = None,
-                      max_step: float | None = None) -> ct.TimeResponseData:
+                      atol: float | None = None, max_step: float | None = None,
+                      inputs=0.0) -> ct.TimeResponseData:
     """Engine ``'compiled'`` of :func:`smtrack_blocks.simulate`.
 
     Parameters
@@ -603,7 +727,7 @@ def simulate_compiled(system, T, x0, params=None, *, method: str | None = None,
         Initial state.
     params : dict, optional
         Parameter overrides.
-    method, dt, rtol, atol, max_step
+    method, dt, rtol, atol, max_step, inputs
         See :meth:`CompiledSystem.run`.
     """
     compiled = system if isinstance(system, CompiledSystem) else \
@@ -611,7 +735,7 @@ def simulate_compiled(system, T, x0, params=None, *, method: str | None = None,
     # simulate() has validated T: mark it so that run() does not again
     return compiled.run(np.asarray(T, dtype=float).view(_Validated), x0,
                         params, method=method, dt=dt, rtol=rtol, atol=atol,
-                        max_step=max_step)
+                        max_step=max_step, inputs=inputs)
 
 
 class _Validated(np.ndarray):

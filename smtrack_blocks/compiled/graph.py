@@ -28,7 +28,21 @@ __all__ = ["Leaf", "Graph", "analyse", "UnsupportedBlockError",
 
 
 class UnsupportedBlockError(TypeError):
-    """A subsystem the compiled engine cannot fuse (the message names it)."""
+    """A subsystem the compiled engine cannot fuse (the message names it).
+
+    Attributes
+    ----------
+    block : str or None
+        Dotted path of the subsystem in the diagram.
+    reason : str
+        Why, in a few words (``"is discrete-time (dt = 0.1)"``).
+    """
+
+    def __init__(self, message: str, block: str | None = None,
+                 reason: str | None = None):
+        super().__init__(message)
+        self.block = block
+        self.reason = message if reason is None else reason
 
 
 @dataclass
@@ -42,7 +56,9 @@ class Leaf:
     system : control.InputOutputSystem
         The subsystem itself.
     kind : {'block', 'lti'}
-        A :class:`~smtrack_blocks.contract.BlockSystem` or a state-space
+        A block of the contract (a
+        :class:`~smtrack_blocks.contract.BlockSystem`, or a user's
+        ``ct.nlsys`` rewritten by :mod:`.nlsys_blocks`) or a state-space
         system.
     ancestors : list
         Enclosing interconnects, innermost first (their ``params`` are
@@ -66,9 +82,13 @@ class Leaf:
     state_offset: int = 0
     input_offset: int = 0
     output_offset: int = 0
+    block_definition: object = None
 
     @property
     def definition(self):
+        """The block's :class:`~smtrack_blocks.contract.BlockDefinition`."""
+        if self.block_definition is not None:
+            return self.block_definition
         return self.system.definition
 
     def merged_params(self, overrides) -> dict:
@@ -113,8 +133,10 @@ def _unsupported(sys, path: str, why: str) -> UnsupportedBlockError:
     return UnsupportedBlockError(
         f"block {path!r} ({type(sys).__name__}) {why}; the compiled engine "
         f"fuses this project's blocks, StateSpace/TransferFunction systems, "
-        f"static gains, summing junctions and interconnects of them. Run "
-        f"this diagram with engine='python-control' instead")
+        f"ct.nlsys blocks numba compiles, static gains, summing junctions "
+        f"and interconnects of them. Run "
+        f"this diagram with engine='python-control' instead",
+        block=path, reason=f"({type(sys).__name__}) {why}")
 
 
 def _leaf(sys, path: str, ancestors: list) -> Leaf:
@@ -130,6 +152,13 @@ def _leaf(sys, path: str, ancestors: list) -> Leaf:
         return Leaf(path, sys, "block", sys.nstates, sys.ninputs,
                     sys.noutputs, bool(definition.feedthrough),
                     list(ancestors))
+    from .nlsys_blocks import definition_from_nlsys, is_user_nlsys
+
+    if is_user_nlsys(sys):
+        definition = definition_from_nlsys(sys, path)
+        return Leaf(path, sys, "block", sys.nstates, sys.ninputs,
+                    sys.noutputs, bool(definition.feedthrough),
+                    list(ancestors), block_definition=definition)
     if isinstance(sys, ct.TransferFunction):
         sys = ct.ss(sys)
     if isinstance(sys, ct.StateSpace):

@@ -283,6 +283,8 @@ def _margin(g, st, hyst):
     for k in range(g.shape[0]):
         if slide[k]:
             w = 1.0 - abs(sig[k])
+        elif mode[k] == 0.0:        # at rest on zero: until it leaves
+            w = hyst - abs(g[k])
         else:
             w = mode[k] * g[k]
             if w < 0.0 and w >= -band[k]:
@@ -389,6 +391,13 @@ def _decide(model, k, t, x, g, pk, st, ws, nslide, EV, nev, heading, hyst,
             slide[k] = True
             rd[k] = 2
             return nslide + 1, _log(EV, nev, t, k, 1)
+        if g == 0.0 and dp == 0.0 and gd_m == 0.0 and gd_p == 0.0 \
+                and gdd_m == 0.0 and gdd_p == 0.0:
+            # at rest on zero whatever the switch (an input held at 0): the
+            # sign of 0, as computed, until the signal leaves zero
+            mode[k] = 0.0
+            _set_mode(model, pk, k, 0.0)
+            return nslide, _log(EV, nev, t, k, 0)
     if dp >= 0.0 and dm >= 0.0 and (dp > 0.0 or dm > 0.0):
         mode[k] = 1.0
     elif dp <= 0.0 and dm <= 0.0 and (dp < 0.0 or dm < 0.0):
@@ -434,6 +443,13 @@ def _apply(model, t, x, pk, st, ws, nslide, EV, nev, hyst, excursion):
             if left[j] == k:
                 just_left = True
         if just_left:
+            continue
+        if mode[k] == 0.0:
+            if abs(gs[k]) > hyst:
+                nslide, nev = _decide(model, k, t, x, gs[k], pk, st, ws,
+                                      nslide, EV, nev,
+                                      1.0 if gs[k] > 0.0 else -1.0, hyst,
+                                      excursion)
             continue
         w = mode[k] * gs[k]
         if w < 0.0 and w < -band[k]:

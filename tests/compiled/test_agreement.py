@@ -98,7 +98,8 @@ def test_kinematic_sign_law_band_on_rk4_and_sliding_by_default():
         sys = sb.kinematic_loop(law=7, alpha=0.01, beta=2.0)
     x0 = _x0(sys)
     cc_sys = compile_system(sys)
-    py = summary(sb.simulate(sys, 3.0, x0, error_estimate=False), window=1.0,
+    py = summary(sb.simulate(sys, 3.0, x0, error_estimate=False,
+                             engine="python-control"), window=1.0,
                  warn=False)
     # On the same fixed step both engines chatter in the same band ...
     cc = summary(cc_sys.run(3.0, x0, method="rk4"), window=1.0, warn=False)
@@ -166,6 +167,7 @@ def test_gains_and_summing_junction_nested():
     compiled = compile_system(sys)
     x0 = np.array([0.5, 0.0])
     cc = compiled.run(1.0, x0, method="rk4")
-    py = sb.simulate(sys, 1.0, x0, error_estimate=False)
+    py = sb.simulate(sys, 1.0, x0, error_estimate=False,
+                     engine="python-control")
     assert np.max(np.abs(cc.outputs - py.outputs)) < 1e-12
     assert np.max(np.abs(cc.states - py.states)) < 1e-12

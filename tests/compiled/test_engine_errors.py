@@ -33,15 +33,22 @@ def test_algebraic_loop_of_blocks_named():
         compile(sys)
 
 
+def _pass_on(params):
+    return params["k"]
+
+
 def test_unknown_block_named_with_engine():
-    custom = ct.nlsys(lambda t, x, u, params: -x, lambda t, x, u, params: x,
-                      states=1, inputs=0, outputs=1, name="mine")
+    # params handed on to another function: no packed form to give it
+    custom = ct.nlsys(lambda t, x, u, params: -_pass_on(params) * x,
+                      lambda t, x, u, params: x, states=1, inputs=0,
+                      outputs=1, name="mine", params={"k": 1.0})
     sys = ct.interconnect([custom, ct.tf(1, 1, inputs="u", outputs="y",
                                          name="k")],
                           connections=[["k.u", "mine.y[0]"]], inplist=[],
                           outlist=["k.y"], name="with_custom")
     with pytest.raises(UnsupportedBlockError,
-                       match=r"'mine'.*NonlinearIOSystem.*python-control"):
+                       match=r"'mine'.*update function '.*<lambda>' uses params "
+                             r"other than.*python-control"):
         compile(sys)
 
 

@@ -1,0 +1,172 @@
+"""What a user composes runs compiled: ratios against python-control.
+
+Two diagrams, each run on the default engine (``engine='auto'``, which
+compiles them) and on ``engine='python-control'`` with the same call, in one
+process, warm kernel cache (the first compiled call is not timed; its
+compile time is printed):
+
+1. README's Jupyter snippet: the Fig. 5 loop of this project's blocks, 60 s,
+   ``sb.simulate(loop, 60.0, x0)`` as written (error estimate included).
+2. The Fig. 3 loop written the way a python-control user writes it: five
+   plain ``ct.nlsys`` blocks (target, potential gradient, filter, sliding
+   law with the on-line gain (13), plant) whose functions return arrays and
+   read ``params[...]``, wired by ``ct.interconnect``.  Both engines at
+   RK4, 1 ms (the python-control engine's default), so they do the same
+   arithmetic; the steady-state distance of both is printed.
+
+Run: ``python benchmarks/compose_speed.py [--repeats 5] [--python-repeats 1]``.
+Prints medians and the ratios.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import statistics
+import time
+
+import control as ct
+import numpy as np
+
+import smtrack_blocks as sb
+from smtrack_blocks.gains import jbar_distance, jbar_s, switching_gain_formula
+
+
+# -- the Fig. 3 loop as a python-control user writes it ----------------------
+
+def target_update(t, x, u, params):
+    return np.array([0.05 + 0.1 * math.sin(2.0 * t), 1.9 * math.sin(0.5 * t)])
+
+
+def gradient_output(t, x, u, params):
+    # J = |xp - xt|^2 / 2  ->  grad J = xp - xt; inputs [xp, xt]
+    return np.array([u[0] - u[2], u[1] - u[3]])
+
+
+def filter_update(t, x, u, params):
+    # mu z' = -z + beta sign(grad J)
+    mu, beta = params["mu"], params["beta"]
+    return np.array([(-x[0] + beta * np.sign(u[0])) / mu,
+                     (-x[1] + beta * np.sign(u[1])) / mu])
+
+
+def law_output(t, x, u, params):
+    # inputs [vp, grad, z]; s = vp + alpha grad + z; u = -u0 tanh(eta s)
+    alpha, beta = params["alpha"], params["beta"]
+    eta, gamma_t, mu = params["eta"], params["gamma_t"], params["mu"]
+    s0 = u[0] + alpha * u[2] + u[4]
+    s1 = u[1] + alpha * u[3] + u[5]
+    s_norm = math.sqrt(s0 * s0 + s1 * s1)
+    g_norm = math.sqrt(u[2] * u[2] + u[3] * u[3])
+    jbar = jbar_distance(alpha, beta, gamma_t, g_norm, s_norm)       # (13)
+    u0 = switching_gain_formula(params["mass_min"], params["mass_max"],
+                                params["fbar"], jbar, jbar_s(beta, mu),
+                                params["eps"], 0)
+    return np.array([-u0 * math.tanh(eta * s0), -u0 * math.tanh(eta * s1)])
+
+
+def plant_update(t, x, u, params):
+    # M v' = u - a sin(w t); states [xp (2), vp (2)]
+    m, a, w = params["mass"], params["amplitude"], params["frequency"]
+    d = a * math.sin(w * t)
+    return np.array([x[2], x[3], (u[0] - d) / m, (u[1] - d) / m])
+
+
+def user_fig3_loop() -> ct.InterconnectedSystem:
+    gains = dict(alpha=0.01, beta=2.0, eta=10.0, mu=0.5,
+                 gamma_t=math.hypot(0.15, 1.9), mass_min=0.5, mass_max=1.5,
+                 fbar=1.0, eps=1.0)
+    blocks = [
+        ct.nlsys(target_update, None, inputs=0, states=["xt[0]", "xt[1]"],
+                 name="target"),
+        ct.nlsys(None, gradient_output, inputs=["xp[0]", "xp[1]", "xt[0]",
+                                                "xt[1]"],
+                 outputs=["grad[0]", "grad[1]"], name="potential"),
+        ct.nlsys(filter_update, None, inputs=["grad[0]", "grad[1]"],
+                 states=["z[0]", "z[1]"], name="filter",
+                 params={k: gains[k] for k in ("mu", "beta")}),
+        ct.nlsys(None, law_output, inputs=["vp[0]", "vp[1]", "grad[0]",
+                                           "grad[1]", "z[0]", "z[1]"],
+                 outputs=["u[0]", "u[1]"], name="law", params=gains),
+        ct.nlsys(plant_update, lambda t, x, u, params: x,
+                 inputs=["u[0]", "u[1]"],
+                 states=["xp[0]", "xp[1]", "vp[0]", "vp[1]"],
+                 outputs=["xp[0]", "xp[1]", "vp[0]", "vp[1]"], name="plant",
+                 params={"mass": 1.0, "amplitude": 1.0, "frequency": 0.2}),
+    ]
+    return ct.interconnect(blocks, inputs=[],
+                           outputs=["xp[0]", "xp[1]", "xt[0]", "xt[1]"],
+                           name="user_fig3")
+
+
+def steady_distance(response, window: float = 20.0) -> float:
+    y = np.asarray(response.outputs)
+    d = np.hypot(y[0] - y[2], y[1] - y[3])
+    return float(d[response.time >= response.time[-1] - window].max())
+
+
+def median_seconds(call, repeats: int) -> tuple[float, object]:
+    times, result = [], None
+    for _ in range(repeats):
+        start = time.perf_counter()
+        result = call()
+        times.append(time.perf_counter() - start)
+    return statistics.median(times), result
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--python-repeats", type=int, default=1)
+    args = parser.parse_args()
+
+    # 1. README's snippet, as written
+    loop = sb.dynamic_loop(mu=0.1, gamma_t=2.0)
+    x0 = sb.initial_state(loop, xt=[1, 1])
+    start = time.perf_counter()
+    sb.simulate(loop, 60.0, x0)
+    print(f"snippet: first call (compile or cache load) "
+          f"{time.perf_counter() - start:.2f} s")
+    fast, r_fast = median_seconds(lambda: sb.simulate(loop, 60.0, x0),
+                                  args.repeats)
+    slow, r_slow = median_seconds(
+        lambda: sb.simulate(loop, 60.0, x0, engine="python-control"),
+        args.python_repeats)
+    d_fast = sb.metrics.summary(r_fast, warn=False)
+    d_slow = sb.metrics.summary(r_slow, warn=False)
+    key = "steady_state_max_distance"
+    print(f"snippet (Fig. 5 loop, 60 s, sb.simulate(loop, 60.0, x0)): "
+          f"default engine ({r_fast.solver['engine']}, "
+          f"{r_fast.solver['method']}) {fast * 1e3:.1f} ms, python-control "
+          f"engine ({r_slow.solver['method']}) {slow:.1f} s: "
+          f"{slow / fast:.0f}x; steady-state distance {d_fast[key]:.5f} vs "
+          f"{d_slow[key]:.5f}")
+
+    # 2. the Fig. 3 loop as plain ct.nlsys blocks
+    user = user_fig3_loop()
+    labels = list(user.state_labels)
+    x0 = np.zeros(user.nstates)
+    x0[labels.index("target_xt[0]")] = x0[labels.index("target_xt[1]")] = 1.0
+    run = dict(method="rk4", error_estimate=False)
+    start = time.perf_counter()
+    sb.simulate(user, 60.0, x0, **run)
+    print(f"user nlsys Fig. 3: first call (compile or cache load) "
+          f"{time.perf_counter() - start:.2f} s")
+    fast, r_fast = median_seconds(lambda: sb.simulate(user, 60.0, x0, **run),
+                                  args.repeats)
+    slow, r_slow = median_seconds(
+        lambda: sb.simulate(user, 60.0, x0, engine="python-control", **run),
+        args.python_repeats)
+    a, b = steady_distance(r_fast), steady_distance(r_slow)
+    print(f"user nlsys Fig. 3 (5 ct.nlsys blocks, 60 s, RK4 1 ms): default "
+          f"engine ({r_fast.solver['engine']}) {fast * 1e3:.1f} ms, "
+          f"python-control engine {slow:.1f} s: {slow / fast:.0f}x; "
+          f"steady-state distance {a:.6f} vs {b:.6f} "
+          f"({abs(a - b) / b:.1e} relative)")
+    ref = sb.simulate(sb.scenarios.get("fig3"), error_estimate=False)
+    print(f"   the project's Fig. 3 loop at the defaults: "
+          f"{sb.metrics.summary(ref, warn=False)[key]:.6f}")
+
+
+if __name__ == "__main__":
+    main()

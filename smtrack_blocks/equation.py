@@ -1,0 +1,205 @@
+"""A new block from one function that reads like its equation.
+
+The block contract (:mod:`smtrack_blocks.contract`) asks for kernels that
+write into a buffer and read parameters by index: right for speed, not for
+reading.  :func:`equation_block` takes the function a user would write on
+paper instead::
+
+    @sb.equation_block(states=["v"], inputs=["f"], params={"m": 1.0, "c": 0.1})
+    def cart(t, x, u, m, c):
+        "m v' = f - c v"
+        return (u[0] - c * x[0]) / m
+
+and returns a factory (``cart(m=2.0, name="cart2")``) of
+:class:`~smtrack_blocks.contract.BlockSystem` blocks: a python-control
+``nlsys`` with ``params`` defaults, and the compiled engine's fused kernel
+from the same function.  Parameters are the function's arguments after
+``(t, x, u)``, by name; the function returns the state derivative (or, for
+a block without states, its outputs) as a number or an array.
+"""
+
+from __future__ import annotations
+
+import dis
+import inspect
+from typing import Callable, Mapping, Sequence
+
+import numpy as np
+
+from .contract import BlockDefinition, BlockSystem, ParamSpec
+
+__all__ = ["equation_block"]
+
+
+def _labels(value, default: str, what: str) -> tuple[str, ...]:
+    if value is None:
+        return ()
+    if isinstance(value, int) and not isinstance(value, bool):
+        return tuple(f"{default}[{i}]" for i in range(value))
+    if isinstance(value, str) or not all(isinstance(v, str) for v in value):
+        raise TypeError(f"parameter {what!r} = {value!r} must be a number of "
+                        f"signals or a list of names")
+    return tuple(value)
+
+
+def _param_names(func: Callable, params: Mapping, role: str) -> list[str]:
+    """The function's parameter arguments, checked against ``params``."""
+    args = list(inspect.signature(func).parameters)
+    if len(args) < 3:
+        raise TypeError(f"equation_block: {role} function {func.__name__!r} "
+                        f"must take (t, x, u, <params...>), not {args}")
+    names = args[3:]
+    unknown = [n for n in names if n not in params]
+    if unknown:
+        raise TypeError(f"equation_block: {role} function {func.__name__!r} "
+                        f"takes {unknown}, which params= does not give "
+                        f"(it gives {sorted(params)})")
+    return names
+
+
+def _reads_input(func: Callable) -> bool:
+    """Whether ``func`` reads its third argument (u) at all."""
+    name = func.__code__.co_varnames[2]
+    return any(ins.opname.startswith("LOAD_FAST") and ins.argval == name
+               for ins in dis.get_instructions(func))
+
+
+def _kernel(func: Callable, names: list[str], offsets: dict, size: int,
+            role: str) -> Callable:
+    """``role(t, x, u, p, out)`` calling ``func`` with its parameters read
+    from ``p`` by index (a vector as an array of its entries)."""
+    args = []
+    for name in names:
+        start, shape = offsets[name]
+        if shape == ():
+            args.append(f"p[{start}]")
+        else:
+            count = int(np.prod(shape))
+            items = ", ".join(f"p[{start + j}]" for j in range(count))
+            args.append(f"np.array(({items},)).reshape({shape!r})")
+    source = (f"def {role}(t, x, u, p, out):\n"
+              f"    r = np.asarray(_equation(t, x, u, {', '.join(args)}),\n"
+              f"                   dtype=np.float64).reshape(-1)\n"
+              f"    for i in range({size}):\n"
+              f"        out[i] = r[i]\n")
+    namespace = {"np": np, "_equation": func}
+    exec(compile(source, f"<equation_block {role} of {func.__qualname__}>",
+                 "exec"), namespace)
+    kernel = namespace[role]
+    kernel.__qualname__ = f"{func.__qualname__}_{role}"
+    kernel.__module__ = func.__module__
+    kernel.user_function = func          # named in numba's refusals
+    return kernel
+
+
+def equation_block(*, inputs, states=None, outputs=None,
+                   params: Mapping | None = None,
+                   output: Callable | None = None,
+                   feedthrough: bool | None = None,
+                   rules: Mapping | None = None):
+    """Decorator: a block factory from the function of its equation.
+
+    Parameters
+    ----------
+    inputs : int or list of str
+        Input signals (a count gives ``u[0]``, ``u[1]``, ...).
+    states : int or list of str, optional
+        States; the decorated function returns their derivative.  Without
+        states the decorated function returns the outputs.
+    outputs : int or list of str, optional
+        Output signals (default: the states, with ``output`` None).
+    params : dict, optional
+        Parameter names and defaults (numbers or arrays), the function's
+        arguments after ``(t, x, u)``.
+    output : callable, optional
+        ``output(t, x, u, <params...>)`` for a block with states whose
+        outputs are not its states.
+    feedthrough : bool, optional
+        Whether the outputs depend on ``u`` at the same instant (default:
+        whether the output function reads ``u``).
+    rules : dict, optional
+        Parameter name -> ``'finite'`` (default), ``'positive'`` or
+        ``'nonnegative'``, checked before a run.
+
+    Returns
+    -------
+    callable
+        ``factory(name=<function name>, **param_overrides)`` returning a
+        :class:`~smtrack_blocks.contract.BlockSystem`.
+
+    Examples
+    --------
+    >>> import smtrack_blocks as sb
+    >>> @sb.equation_block(states=["x"], inputs=["u"], params={"tau": 0.5},
+    ...                    rules={"tau": "positive"})
+    ... def lag(t, x, u, tau):
+    ...     return (u[0] - x[0]) / tau
+    >>> lag(tau=0.2).params
+    {'tau': 0.2}
+    """
+    params = dict(params or {})
+    rules = dict(rules or {})
+    input_labels = _labels(inputs, "u", "inputs")
+    state_labels = _labels(states, "x", "states")
+
+    def decorate(func: Callable):
+        update = func if state_labels else None
+        out = output if state_labels else func
+        if state_labels and out is None:
+            out_labels = _labels(outputs, "y", "outputs") or state_labels
+            if len(out_labels) != len(state_labels):
+                raise ValueError(
+                    f"equation_block {func.__name__!r}: {len(out_labels)} "
+                    f"outputs need an output= function (the states are "
+                    f"{len(state_labels)})")
+        else:
+            out_labels = _labels(outputs, "y", "outputs")
+            if not out_labels:
+                raise ValueError(f"equation_block {func.__name__!r}: give "
+                                 f"outputs= (names or a count)")
+        specs, offsets, start = [], {}, 0
+        for name, default in params.items():
+            value = np.asarray(default, dtype=float)
+            specs.append(ParamSpec(name, value.shape, default,
+                                   rules.get(name, "finite")))
+            offsets[name] = (start, value.shape)
+            start += max(value.size, 1)
+        unknown = set(rules) - set(params)
+        if unknown:
+            raise ValueError(f"equation_block {func.__name__!r}: rules for "
+                             f"unknown parameter(s) {sorted(unknown)}")
+        update_kernel = None
+        if update is not None:
+            update_kernel = _kernel(update, _param_names(update, params,
+                                                         "update"),
+                                    offsets, len(state_labels), "update")
+        if out is None:
+            n = len(out_labels)
+
+            def output_kernel(t, x, u, p, y):
+                for i in range(n):
+                    y[i] = x[i]
+            through = False
+        else:
+            output_kernel = _kernel(out, _param_names(out, params, "output"),
+                                    offsets, len(out_labels), "output")
+            through = _reads_input(out)
+        definition = BlockDefinition(
+            kind=func.__name__, update=update_kernel, output=output_kernel,
+            inputs=input_labels, outputs=out_labels, states=state_labels,
+            params=tuple(specs),
+            feedthrough=through if feedthrough is None else bool(feedthrough))
+
+        def factory(name: str | None = None, **overrides) -> BlockSystem:
+            return BlockSystem(definition, name=name or func.__name__,
+                               params=overrides)
+
+        factory.__name__ = func.__name__
+        factory.__qualname__ = func.__qualname__
+        factory.__doc__ = (f"Block {func.__name__!r} (see "
+                           f"smtrack_blocks.equation_block).\n\n"
+                           + (func.__doc__ or ""))
+        factory.definition = definition
+        return factory
+
+    return decorate
