@@ -626,8 +626,13 @@ def compile(system) -> CompiledSystem:  # noqa: A001 - the public name
                                   owner=leaf.system.name).shape[0]
              for leaf in graph.leaves]
     generated = generate(graph, sizes)
-    what = (f"the kernel of {system.name!r} ({len(graph.leaves)} block{'s' if len(graph.leaves) != 1 else ''}, "
-            f"{graph.nstates} states)")
+    with compile_notice("the adaptive integrators (once per machine, "
+                        "then cached)"):
+        with quiet_first_class():
+            load_library()
+    blocks = len(graph.leaves)
+    what = (f"the kernel of {system.name!r} ({blocks} "
+            f"block{'s' if blocks != 1 else ''}, {graph.nstates} states)")
     with compile_notice(what):
         try:
             module, path = load_kernel(generated.source, generated.functions)

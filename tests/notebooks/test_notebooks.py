@@ -40,6 +40,15 @@ def test_notebook_01_reproduces_fig3_block_by_block(tmp_path):
     assert images_in(outputs) >= 1
 
 
+def test_notebook_02_composes_user_blocks_on_the_compiled_engine(tmp_path):
+    pytest.importorskip("numba")
+    outputs = run_notebook("02_compose_your_own.ipynb", tmp_path)
+    text = text_of(outputs)
+    assert "engine: compiled" in text and "final value 1.0000" in text
+    assert "engine compiled (RK45)" in text
+    assert images_in(outputs) >= 2     # the step response and the pursuit
+
+
 def test_notebook_03_fmu_cosimulation(tmp_path):
     pytest.importorskip("fmpy")
     text = text_of(run_notebook("03_fmu_cosimulation.ipynb", tmp_path))
