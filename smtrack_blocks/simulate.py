@@ -155,6 +155,62 @@ def evaluation_times(timepts, dt: float, method: str) -> np.ndarray:
     return T
 
 
+def is_discrete(sys) -> bool:
+    """Whether ``sys`` is a discrete-time system (python-control's ``dt``
+    is a period or True)."""
+    return bool(ct.isdtime(sys, strict=True))
+
+
+def discrete_times(timepts, sys, dt=None) -> np.ndarray:
+    """Time points of a discrete-time system, python-control's rules: equally
+    spaced, by the sampling period (any spacing for ``dt = True``).
+
+    Parameters
+    ----------
+    timepts : float or array_like
+        A horizon (then ``0, dt, ..., horizon``) or the sampling instants.
+    sys : control.InputOutputSystem
+        The discrete-time system.
+    dt : float, optional
+        Must be the system's period if given.
+    """
+    period = 1.0 if sys.dt is True else float(sys.dt)
+    if dt is not None and not (sys.dt is True or np.isclose(dt, period)):
+        raise ValueError(
+            f"parameter 'dt' = {dt!r} differs from the sampling period "
+            f"dt = {sys.dt} of discrete-time system {sys.name!r}; leave dt "
+            f"out (the system is iterated at its sampling instants)")
+    if timepts is None:
+        raise ValueError("parameter 'timepts' is required for a system "
+                         "(a horizon in seconds or an array of times)")
+    if np.ndim(timepts) == 0:
+        horizon = check_positive("timepts", timepts)
+        steps = int(round(horizon / period))
+        if steps < 1 or abs(steps * period - horizon) > 1e-9 * max(1.0,
+                                                                  horizon):
+            raise ValueError(
+                f"parameter 'timepts' = {timepts!r} must be a whole number "
+                f"of sampling periods dt = {sys.dt} of {sys.name!r}")
+        check_memory(8.0 * (steps + 1), f"the time grid of timepts = "
+                     f"{timepts!r}", "give a shorter horizon")
+        return period * np.arange(steps + 1)
+    T = np.ascontiguousarray(number_array("parameter 'timepts'", timepts))
+    if T.ndim != 1 or T.size < 2 or not np.all(np.isfinite(T)) \
+            or not np.all(np.diff(T) > 0):
+        raise ValueError("parameter 'timepts' must be increasing and finite "
+                         "with at least two points")
+    spacing = np.diff(T)
+    if not np.allclose(spacing, spacing[0]):
+        raise ValueError("parameter 'timepts' must be equally spaced for "
+                         f"discrete-time system {sys.name!r}")
+    if sys.dt is not True and not np.isclose(spacing[0], period):
+        raise ValueError(
+            f"parameter 'timepts' has spacing {spacing[0]:g}; it must be the "
+            f"sampling period dt = {sys.dt} of discrete-time system "
+            f"{sys.name!r}")
+    return T
+
+
 def _known_params(sys) -> set[str]:
     names = set(getattr(sys, "params", {}) or {})
     from .compiled.nlsys_blocks import is_user_nlsys, params_read
@@ -391,9 +447,20 @@ def simulate(system, timepts=None, initial_state=None, params=None, *,
         _check_method(method)
     check_tolerances(rtol, atol, max_step)
     engine = choose_engine(system, engine)
-    method, rtol, atol = numerics.default_settings(engine, method, rtol, atol)
-    dt = DEFAULT_DT if dt is None else dt
-    T = evaluation_times(timepts, dt, method)
+    if is_discrete(system):
+        if method not in (None, "discrete"):
+            raise ValueError(
+                f"parameter 'method' = {method!r} does not apply: "
+                f"{system.name!r} is discrete-time (dt = {system.dt}) and is "
+                f"iterated at its sampling instants")
+        T = discrete_times(timepts, system, dt)
+        method, rtol, atol, dt = "discrete", None, None, T[1] - T[0]
+        error_estimate = False     # a map has no step error to estimate
+    else:
+        method, rtol, atol = numerics.default_settings(engine, method, rtol,
+                                                       atol)
+        dt = DEFAULT_DT if dt is None else dt
+        T = evaluation_times(timepts, dt, method)
     inputs = check_inputs(system, inputs, T)
     signals = 1 + system.nstates + system.noutputs + system.ninputs
     check_memory(8.0 * T.size * signals * (2 if error_estimate else 1),
@@ -401,7 +468,7 @@ def simulate(system, timepts=None, initial_state=None, params=None, *,
                  f"{', and its companion' if error_estimate else ''})",
                  "give a shorter horizon or a larger dt (the output grid's "
                  "spacing)")
-    if engine == "compiled":
+    if engine == "compiled" and method != "discrete":
         from .compiled.engine import resolve_method
         resolve_method(method)      # an unknown method fails before any run
 
@@ -446,7 +513,7 @@ def _warn_non_finite(response, engine: str, method: str) -> None:
 def _run(system, T, x0, params, engine, inputs, max_step, method, dt, rtol,
          atol) -> ct.TimeResponseData:
     """One run; ``response.solver`` says how it was made."""
-    fixed = numerics.is_fixed(method)
+    fixed = method == "discrete" or numerics.is_fixed(method)
     settings = {"engine": engine, "method": method}
     if fixed:
         settings["dt"] = float(dt)
@@ -459,6 +526,10 @@ def _run(system, T, x0, params, engine, inputs, max_step, method, dt, rtol,
         response = simulate_compiled(
             system, T, x0, params, method=method.lower() if fixed else method,
             dt=dt, rtol=rtol, atol=atol, max_step=max_step, inputs=inputs)
+    elif method == "discrete":
+        response = ct.input_output_response(
+            _one_sweep(system), T, inputs, x0, params=params,
+            return_states=True)
     else:
         if fixed:
             ivp_method = solvers.METHODS[method.lower()]

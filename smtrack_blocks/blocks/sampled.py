@@ -26,22 +26,40 @@ from ..contract import BlockSystem
 __all__ = ["sampled_block", "sampled_loop", "point_mass_exact_step"]
 
 
-def _rk4(f, t, x, u, p, h, substeps):
-    """RK4 sub-steps of the block's ``update(t, x, u, p, dx)``, u held."""
-    def rate(s, y):
-        dy = np.empty_like(y)
-        f(s, y, u, p, dy)
-        return dy
-
+def _rk4_update(f, nx: int, h: float, substeps: int):
+    """``update(t, x, u, p, x_next)``: RK4 sub-steps of the block's
+    ``f(t, x, u, p, dx)`` over one period, the input held.  Written
+    element by element in the numpy subset numba compiles, so that the
+    sampled block runs in the fused kernel too (both faces, one
+    definition)."""
     k = h / substeps
-    for i in range(substeps):
-        s = t + i * k
-        k1 = rate(s, x)
-        k2 = rate(s + k / 2, x + k / 2 * k1)
-        k3 = rate(s + k / 2, x + k / 2 * k2)
-        k4 = rate(s + k, x + k * k3)
-        x = x + k / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    return x
+
+    def update(t, x, u, p, x_next):
+        y = np.empty(nx)
+        ys = np.empty(nx)
+        k1 = np.empty(nx)
+        k2 = np.empty(nx)
+        k3 = np.empty(nx)
+        k4 = np.empty(nx)
+        for j in range(nx):
+            y[j] = x[j]
+        for i in range(substeps):
+            s = t + i * k
+            f(s, y, u, p, k1)
+            for j in range(nx):
+                ys[j] = y[j] + k / 2 * k1[j]
+            f(s + k / 2, ys, u, p, k2)
+            for j in range(nx):
+                ys[j] = y[j] + k / 2 * k2[j]
+            f(s + k / 2, ys, u, p, k3)
+            for j in range(nx):
+                ys[j] = y[j] + k * k3[j]
+            f(s + k, ys, u, p, k4)
+            for j in range(nx):
+                y[j] = y[j] + k / 6 * (k1[j] + 2 * k2[j] + 2 * k3[j] + k4[j])
+        for j in range(nx):
+            x_next[j] = y[j]
+    return update
 
 
 def sampled_block(sys: BlockSystem, dt: float, *, substeps: int = 1,
@@ -75,16 +93,17 @@ def sampled_block(sys: BlockSystem, dt: float, *, substeps: int = 1,
                          f"integer >= 1")
     definition = sys.definition
     f = definition.update
+    compilable = definition.compilable
     if f is None:
         update = None
     elif step is not None:
         def update(t, x, u, p, x_next):
             x_next[:] = step(t, x, u, p, dt)
+        compilable = False        # a Python step function (scipy's expm)
     else:
-        def update(t, x, u, p, x_next):
-            x_next[:] = _rk4(f, t, np.asarray(x, float),
-                             np.asarray(u, float), p, dt, substeps)
-    sampled = dataclasses.replace(definition, update=update, compilable=False)
+        update = _rk4_update(f, len(definition.states), float(dt), substeps)
+    sampled = dataclasses.replace(definition, update=update,
+                                  compilable=compilable)
     params = {k: v for k, v in sys.params.items()}
     return BlockSystem(sampled, name=sys.name, params=params, dt=dt)
 

@@ -330,17 +330,28 @@ class CompiledSystem:
             :class:`~smtrack_blocks.switchlog.SwitchLog`.
         """
         from .. import numerics
-        from ..simulate import check_initial_state
+        from ..simulate import check_initial_state, check_inputs, \
+            discrete_times
 
-        method, rtol, atol = numerics.default_settings("compiled", method,
-                                                       rtol, atol)
-        kind = resolve_method(method)
-        from ..simulate import check_inputs
-
+        if self.graph.dt:
+            if method not in (None, integrators.DISCRETE):
+                raise ValueError(
+                    f"parameter 'method' = {method!r} does not apply: "
+                    f"{self.name!r} is discrete-time (dt = {self.graph.dt}) "
+                    f"and is iterated at its sampling instants")
+            kind = integrators.DISCRETE
+        else:
+            method, rtol, atol = numerics.default_settings(
+                "compiled", method, rtol, atol)
+            kind = resolve_method(method)
         params = dict(params or {})
         x0 = check_initial_state(self.system, initial_state)
-        T = timepts if isinstance(timepts, _Validated) else \
-            self.time_points(timepts, kind, dt)
+        if isinstance(timepts, _Validated):
+            T = timepts
+        elif kind == integrators.DISCRETE:
+            T = discrete_times(timepts, self.system, dt)
+        else:
+            T = self.time_points(timepts, kind, dt)
         T = np.asarray(T, dtype=float)
         U = check_inputs(self.system, inputs, T)
         if self.ninputs and np.any(U != 0):
@@ -371,7 +382,10 @@ class CompiledSystem:
         else:
             Xo = np.zeros((nT, self.nstates))
             Yo = np.zeros((nT, max(self.noutputs, 1)))
-            h, rec = self._grid(T, dt)
+            if kind == integrators.DISCRETE:
+                h, rec = float(T[1] - T[0]), np.arange(nT, dtype=np.int64)
+            else:
+                h, rec = self._grid(T, dt)
             ok = self.kernel(f"_fixed_{kind}")(
                 T[0], h, T[-1], int(rec[-1]), rec, x0, P, True, Xo, Yo, False,
                 acc, T, mi, mf)
@@ -570,6 +584,7 @@ def _structure_key(graph: Graph) -> str:
         digest.update(repr(M.shape).encode())
         digest.update(np.ascontiguousarray(M).tobytes())
     digest.update(repr(graph.order).encode())
+    digest.update(f"dt {graph.dt!r}".encode())     # a map, not a derivative
     return digest.hexdigest()
 
 

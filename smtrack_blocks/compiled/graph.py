@@ -114,6 +114,9 @@ class Graph:
     nstates: int
     ninputs: int
     noutputs: int
+    # 0: continuous; a period (or True, unspecified) for a discrete-time
+    # diagram, whose leaves' "derivatives" are their next states
+    dt: float | bool = 0
 
     def sources(self, leaf: Leaf) -> list[int]:
         """Indices of the leaves whose outputs feed ``leaf``'s inputs."""
@@ -147,8 +150,6 @@ def _leaf(sys, path: str, ancestors: list) -> Leaf:
         if not definition.compilable:
             raise _unsupported(sys, path, "calls back into Python "
                                "(compilable=False)")
-        if sys.dt not in (0, None):
-            raise _unsupported(sys, path, f"is sampled (dt = {sys.dt})")
         return Leaf(path, sys, "block", sys.nstates, sys.ninputs,
                     sys.noutputs, bool(definition.feedthrough),
                     list(ancestors))
@@ -162,8 +163,6 @@ def _leaf(sys, path: str, ancestors: list) -> Leaf:
     if isinstance(sys, ct.TransferFunction):
         sys = ct.ss(sys)
     if isinstance(sys, ct.StateSpace):
-        if not sys.isctime():
-            raise _unsupported(sys, path, f"is discrete-time (dt = {sys.dt})")
         A, B, C, D = (np.asarray(m, dtype=float) for m in
                       (sys.A, sys.B, sys.C, sys.D))
         A = A.reshape(sys.nstates, sys.nstates)
@@ -182,8 +181,6 @@ def _flatten(sys, path: str, ancestors: list):
         return ([leaf], np.zeros((leaf.ninputs, leaf.noutputs)),
                 np.eye(leaf.ninputs), np.eye(leaf.noutputs),
                 np.zeros((leaf.noutputs, leaf.ninputs)))
-    if not sys.isctime(strict=False):
-        raise _unsupported(sys, path, f"is discrete-time (dt = {sys.dt})")
     parts = [_flatten(sub, f"{path}.{sub.name}" if path else sub.name,
                       [sys] + ancestors) for sub in sys.syslist]
     leaves = [leaf for part in parts for leaf in part[0]]
@@ -259,11 +256,32 @@ def analyse(sys) -> Graph:
         xo += leaf.nstates
         io += leaf.ninputs
         oo += leaf.noutputs
-    graph = Graph(sys, leaves, G, H, P, Q, [], xo, sys.ninputs, sys.noutputs)
+    dt = _timebase(sys, leaves)
+    graph = Graph(sys, leaves, G, H, P, Q, [], xo, sys.ninputs, sys.noutputs,
+                  dt)
     if xo != sys.nstates:
         raise AssertionError(f"flattened {xo} states, system has {sys.nstates}")
     graph.order = _order(graph)
     return graph
+
+
+def _timebase(sys, leaves: list[Leaf]):
+    """The diagram's dt: 0 (continuous) or its sampling period.
+
+    python-control keeps one timebase per interconnect; a diagram of
+    discrete blocks runs in the kernel as a map x[k+1] = f(t_k, x_k, u_k)
+    at its sampling times.  Several periods, or discrete blocks inside a
+    continuous diagram, python-control cannot interconnect.
+    """
+    dt = getattr(sys, "dt", 0)
+    dt = 0 if dt in (0, None) else dt
+    for leaf in leaves:
+        own = getattr(leaf.system, "dt", 0)
+        own = 0 if own in (0, None) else own
+        if leaf.nstates and own != dt and not (own is True or dt is True):
+            raise _unsupported(leaf.system, leaf.path,
+                               f"has dt = {own} in a diagram of dt = {dt}")
+    return dt
 
 
 def _order(graph: Graph) -> list[int]:

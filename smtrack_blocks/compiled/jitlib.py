@@ -93,6 +93,9 @@ def reachable_functions(func) -> list:
             value = f.__globals__.get(name)
             if _is_plain(value):
                 stack.append(value)
+        for cell in f.__closure__ or ():
+            if _is_plain(cell.cell_contents):
+                stack.append(cell.cell_contents)
         for name, attr in attrs:
             value = f.__globals__.get(name)
             if _is_own_module(value, root) and _is_plain(
@@ -104,6 +107,15 @@ def reachable_functions(func) -> list:
 _FINGERPRINTS: dict[tuple, tuple] = {}
 
 
+def _closure_repr(func) -> str:
+    """The closure's values; a function among them by its own fingerprint
+    (code, closure and callees), not by its address."""
+    return repr([f"<function {function_fingerprint(c.cell_contents)}>"
+                 if _is_plain(c.cell_contents)
+                 and c.cell_contents is not func else c.cell_contents
+                 for c in func.__closure__ or ()])
+
+
 def function_fingerprint(func) -> str:
     """Hash of the code of ``func`` and everything it calls (cache key part).
 
@@ -112,7 +124,7 @@ def function_fingerprint(func) -> str:
     reading the sources again cost ~7 ms per diagram.
     """
     func = getattr(func, "py_func", func)       # a numba dispatcher
-    closure = repr([c.cell_contents for c in func.__closure__ or ()])
+    closure = _closure_repr(func)
     key = (id(func.__code__), id(func.__globals__), closure)
     hit = _FINGERPRINTS.get(key)
     if hit is not None and hit[0] is func.__code__:
@@ -133,8 +145,7 @@ def _fingerprint(func) -> str:
         except (OSError, TypeError):
             digest.update(marshal.dumps(f.__code__))
         if f.__closure__:
-            digest.update(repr([c.cell_contents for c in f.__closure__])
-                          .encode())
+            digest.update(_closure_repr(f).encode())
     return digest.hexdigest()
 
 
@@ -167,8 +178,14 @@ def jitted(func):
             namespace[name] = jitted(value)
         elif _is_own_module(value, root):
             namespace[name] = _proxy(value, {a for g, a in attrs if g == name})
+    # A kernel may call a function it closes over (a sampled block calls
+    # the continuous block's update): that one is jitted too.
+    closure = tuple(
+        types.CellType(jitted(cell.cell_contents))
+        if _is_plain(cell.cell_contents) and cell.cell_contents is not func
+        else cell for cell in func.__closure__ or ()) or None
     copy = types.FunctionType(func.__code__, namespace, func.__name__,
-                              func.__defaults__, func.__closure__)
+                              func.__defaults__, closure)
     copy.__qualname__ = func.__qualname__
     copy.__module__ = func.__module__
     copy.__doc__ = func.__doc__

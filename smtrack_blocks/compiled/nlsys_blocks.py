@@ -326,9 +326,9 @@ def definition_from_nlsys(sys, path: str):
     Parameters
     ----------
     sys : control.NonlinearIOSystem
-        Continuous-time, with ``updfcn(t, x, u, params)`` and
-        ``outfcn(t, x, u, params)`` returning arrays (or None for outputs
-        equal to the states).
+        With ``updfcn(t, x, u, params)`` (the derivative, or the next state
+        of a discrete-time system) and ``outfcn(t, x, u, params)`` returning
+        arrays (or None for outputs equal to the states).
     path : str
         Its name in the diagram (for messages).
 
@@ -339,11 +339,6 @@ def definition_from_nlsys(sys, path: str):
     """
     from ..contract import BlockDefinition, ParamSpec
 
-    if not sys.isctime(strict=False):
-        raise UnsupportedBlockError(
-            f"block {path!r} is discrete-time (dt = {sys.dt}); run it with "
-            f"engine='python-control'", block=path,
-            reason=f"is discrete-time (dt = {sys.dt})")
     sys_params = dict(sys.params or {})
     specs: dict = {}
     parts = {}

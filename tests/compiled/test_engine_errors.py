@@ -113,10 +113,17 @@ def test_kernel_indexing_params_runs():
     assert np.allclose(resp.outputs[1], 5.0 * (-3.0 * T), atol=1e-12)
 
 
-def test_discrete_time_refused():
-    d = ct.ss([[0.5]], [[1.0]], [[1.0]], [[0.0]], dt=0.1, name="disc")
-    with pytest.raises(UnsupportedBlockError, match=r"'disc'.*discrete"):
-        compile(d)
+def test_a_sampled_block_with_a_python_step_is_refused():
+    # discrete time compiles (tests/compiled/test_discrete.py); a step
+    # function in Python (scipy's expm) does not
+    from smtrack_blocks.blocks.sampled import (point_mass_exact_step,
+                                               sampled_block)
+
+    exact = sampled_block(sb.point_mass_plant(2), 0.01,
+                          step=point_mass_exact_step)
+    with pytest.raises(UnsupportedBlockError,
+                       match=r"'plant'.*calls back into Python"):
+        compile(exact)
 
 
 def test_unknown_method_and_param(tanh_compiled):
