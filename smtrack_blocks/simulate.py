@@ -269,10 +269,26 @@ def check_params(sys, params: Mapping | None) -> dict:
     return params
 
 
+def default_initial_state(sys) -> np.ndarray:
+    """The state a run starts from when none is given: each block's own
+    ``initial_state()`` where it has one (an FMU block: its start values),
+    zeros elsewhere, stacked as python-control stacks an interconnect's
+    states (in ``syslist`` order)."""
+    own = getattr(sys, "initial_state", None)
+    if callable(own):
+        return np.asarray(own(), dtype=float).reshape(-1)
+    subsystems = getattr(sys, "syslist", None)
+    if subsystems:
+        return np.concatenate([np.zeros(0)] + [default_initial_state(sub)
+                                               for sub in subsystems])
+    return np.zeros(sys.nstates)
+
+
 def check_initial_state(sys, x0) -> np.ndarray:
-    """Initial state as a finite vector of length ``sys.nstates``."""
+    """Initial state as a finite vector of length ``sys.nstates`` (default:
+    :func:`default_initial_state`)."""
     if x0 is None:
-        return np.zeros(sys.nstates)
+        return default_initial_state(sys)
     arr = number_array("initial_state", x0)
     if arr.ndim == 0:
         arr = np.full(sys.nstates, float(arr))

@@ -23,6 +23,7 @@ from __future__ import annotations
 import ctypes
 import math
 import re
+import warnings
 from typing import Mapping
 
 import control as ct
@@ -59,20 +60,85 @@ def _scalar_reals(inst, variables, role: str):
     return list(variables)
 
 
+def _param_keys(names: list[str], param_names) -> dict[str, str]:
+    """FMU parameter name -> its key in python-control's ``params``.
+
+    python-control passes one ``params`` dictionary to every block of an
+    interconnect, so two instances of one FMU need different keys to take
+    different values: a prefix (``'a.'`` gives ``'a.mass'``) or a mapping
+    of some names.
+    """
+    if param_names is None:
+        return {n: n for n in names}
+    if isinstance(param_names, str):
+        return {n: param_names + n for n in names}
+    if not isinstance(param_names, Mapping):
+        raise TypeError(f"fmu_block: param_names = {param_names!r} must be a "
+                        f"prefix (str) or a dict {{FMU parameter: key}}")
+    unknown = set(param_names) - set(names)
+    if unknown:
+        raise ValueError(f"fmu_block: param_names has {sorted(unknown)}, "
+                         f"which are not Real parameters of the FMU "
+                         f"({sorted(names)})")
+    keys = {n: param_names.get(n, n) for n in names}
+    bad = [k for k in keys.values() if not isinstance(k, str) or not k]
+    if bad or len(set(keys.values())) != len(keys):
+        raise ValueError(f"fmu_block: param_names must map to distinct, "
+                         f"non-empty strings; got {param_names!r}")
+    return keys
+
+
+def _reopen(spec: dict, name: str):
+    """A new block of the same FMU and settings, with its own instance
+    (what copies, ``ct.interconnect([b, b])`` and pickling give)."""
+    return fmu_block(spec["path"], spec["interface"], dt=spec.get("dt"),
+                     name=name, params=spec["params"], start=spec["start"],
+                     start_time=spec["start_time"],
+                     param_names=spec["param_names"])
+
+
 class _FMUSystem(ct.NonlinearIOSystem):
     """Shared set-up of the two faces (not used directly)."""
 
-    def _setup(self, inst, params, start, start_time):
+    # The instance (a C pointer and callbacks) cannot be copied or pickled,
+    # and a copy that shared it would free it under the original's feet when
+    # collected: every copy opens the FMU again and owns its instance.
+    def __copy__(self):
+        return self._copy_with_params()
+
+    def __deepcopy__(self, memo):
+        return self._copy_with_params()
+
+    def __reduce__(self):
+        spec = dict(self._spec, params=self._own_params())
+        return _reopen, (spec, self.name)
+
+    def _own_params(self) -> dict:
+        return {k: v for k, v in (self.params or {}).items()}
+
+    def _copy_with_params(self):
+        return _reopen(dict(self._spec, params=self._own_params()),
+                       self.name)
+
+    def _setup(self, inst, params, start, start_time, param_names=None,
+               **spec):
         self._inst = inst
+        # how to open the same FMU again: copies own their own instance
+        self._spec = dict(path=inst.path, interface=inst.interface,
+                          params=dict(params or {}), start=dict(start or {}),
+                          start_time=start_time, param_names=param_names,
+                          **spec)
         md = inst.description
         variables = md.modelVariables
         self._inputs = _scalar_reals(
             inst, [v for v in variables if v.causality == "input"], "input")
         self._outputs = _scalar_reals(
             inst, [v for v in variables if v.causality == "output"], "output")
-        self._param_vars = {v.name: v for v in variables
-                            if v.causality == "parameter" and v.type in _REAL
-                            and not v.dimensions and v.start is not None}
+        real_params = [v for v in variables
+                       if v.causality == "parameter" and v.type in _REAL
+                       and not v.dimensions and v.start is not None]
+        keys = _param_keys([v.name for v in real_params], param_names)
+        self._param_vars = {keys[v.name]: v for v in real_params}
         defaults = {name: float(v.start) for name, v in
                     self._param_vars.items()}
         unknown = set(params or {}) - set(defaults)
@@ -172,7 +238,8 @@ class FMUModelExchangeSystem(_FMUSystem):
     Build it with :func:`fmu_block`.
     """
 
-    def __init__(self, inst, name, params=None, start=None, start_time=0.0):
+    def __init__(self, inst, name, params=None, start=None, start_time=0.0,
+                 param_names=None):
         md = inst.description
         if md.numberOfEventIndicators or md.eventIndicators:
             count = md.numberOfEventIndicators or len(md.eventIndicators)
@@ -181,7 +248,7 @@ class FMUModelExchangeSystem(_FMUSystem):
                 f"handling is not supported yet, so its Model Exchange "
                 f"interface cannot be used (try interface='CS' if it has "
                 f"Co-Simulation)")
-        defaults = self._setup(inst, params, start, start_time)
+        defaults = self._setup(inst, params, start, start_time, param_names)
         self._states = [d.variable.derivative for d in md.derivatives]
         self._nx = len(self._states)
         self._x, self._x_p = _buffer(self._nx)
@@ -192,7 +259,8 @@ class FMUModelExchangeSystem(_FMUSystem):
             lambda t, x, u, params: self._out(t, x, u),
             inputs=[v.name for v in self._inputs],
             outputs=[v.name for v in self._outputs],
-            states=[v.name for v in self._states] or None,
+            # a list even when empty: None would leave nstates unset
+            states=[v.name for v in self._states],
             params=defaults, name=name, dt=0)
 
     def _bind(self):
@@ -241,6 +309,21 @@ class FMUModelExchangeSystem(_FMUSystem):
         inst.call("enterContinuousTimeMode", fmu.enterContinuousTimeMode)
         self._ready = True
 
+    def initial_state(self) -> np.ndarray:
+        """The continuous states after the FMU's initialization: its start
+        values, with ``start=`` and the current ``params`` applied (the
+        default initial state of :func:`smtrack_blocks.simulate`)."""
+        if not self._nx:
+            return np.zeros(0)
+        self._initialize()
+        v3 = self._inst.version == 3
+        get_x = self._inst.fn["fmi3GetContinuousStates" if v3
+                              else "fmi2GetContinuousStates"]
+        self._inst.check(get_x(self._inst.component, self._x_p, self._nx),
+                         "getContinuousStates")
+        self._ready = False        # the next run initializes again
+        return self._x[:self._nx].copy()
+
     def _load(self, t, x, u):
         if not self._ready:
             self._initialize()
@@ -276,8 +359,9 @@ class FMUCoSimulationSystem(_FMUSystem):
     """
 
     def __init__(self, inst, name, dt, params=None, start=None,
-                 start_time=0.0):
-        defaults = self._setup(inst, params, start, start_time)
+                 start_time=0.0, param_names=None):
+        defaults = self._setup(inst, params, start, start_time, param_names,
+                               dt=dt)
         if not self._outputs:
             raise FMUError(f"{inst.path!r} has no Real outputs; a "
                            f"Co-Simulation block needs them as its state")
@@ -286,6 +370,7 @@ class FMUCoSimulationSystem(_FMUSystem):
         self.comm_step = float(dt)
         self._last = self._prev_key = None
         self._time, self._x_now = None, None
+        self._t0, self._steps, self._terminated = 0.0, 0, None
         self._bind()
         super().__init__(
             lambda t, x, u, params: self._rhs(t, x, u),
@@ -339,11 +424,24 @@ class FMUCoSimulationSystem(_FMUSystem):
                 f"equal the FMU's initial outputs {y0.tolist()} "
                 f"({[v.name for v in self._outputs]}); only outputs with "
                 f"initial='exact' take their start from x0")
+        self._t0, self._steps = float(t), 0
         self._time = float(t)
         self._x_now = np.array(y0)
         self._prev_key = None
+        self._terminated, self._told = None, False
         self._last = None
         self._ready = True
+
+    def initial_state(self) -> np.ndarray:
+        """The outputs after the FMU's initialization at ``start_time``,
+        with ``start=`` and the current ``params`` applied: the state a
+        simulation must start from (the default initial state of
+        :func:`smtrack_blocks.simulate`)."""
+        self._reset_and_set()
+        self._enter_init(self._start_time)
+        y0 = self._read_outputs("reading the initial outputs")
+        self._ready = False        # the next run initializes again
+        return y0
 
     def _read_outputs(self, what):
         status = self._get_outputs()
@@ -363,14 +461,16 @@ class FMUCoSimulationSystem(_FMUSystem):
             return last[3].copy()          # the same call again
         if not self._ready:
             self._initialize(t, x)
+        if self._terminated is not None:
+            return self._after_termination(t)
         if self._same_time(t, self._time) and np.array_equal(x, self._x_now):
             if self._can_state:            # keep the state at t for re-calls
                 self._inst.check(self._save(), "getFMUstate")
-                self._prev_key = (self._time, self._x_now)
+                self._prev_key = (self._time, self._x_now, self._steps)
         elif (self._prev_key is not None and self._same_time(t, self._prev_key[0])
               and np.array_equal(x, self._prev_key[1])):
             self._inst.check(self._restore(), "setFMUstate")
-            self._time, self._x_now = self._prev_key
+            self._time, self._x_now, self._steps = self._prev_key
         else:
             reason = ("" if self._can_state else
                       "; this FMU cannot save and restore its state "
@@ -384,17 +484,50 @@ class FMUCoSimulationSystem(_FMUSystem):
                 f"the last step){reason}")
         self._u[:len(self._inputs)] = u
         status = self._set_inputs() | self._do_step(self._time)
+        if self._terminated_by(status):
+            # python-control also steps from the last time point (and drops
+            # the result): an FMU that stops there must not fail the run
+            self._terminated = self._time
+            return np.full(len(self._outputs), np.nan)
         if status > 1:
             self._inst.check(status, f"doStep at t = {self._time}")
-        if any(f.value for f in self._step_flags[:2]):
-            raise FMUError(f"{self.name}: the FMU asked for event handling or "
-                           f"termination at t = {self._time}; not supported",
+        if self._step_flags and self._step_flags[0].value:
+            raise FMUError(f"{self.name}: the FMU asked for event handling "
+                           f"at t = {self._time} (eventHandlingNeeded); "
+                           f"Co-Simulation event mode is not supported",
                            self._inst.log)
-        y = self._read_outputs(f"reading outputs at t = {self._time + self.comm_step}")
+        # communication points t0 + k h, not accumulated sums of h
+        next_time = self._t0 + (self._steps + 1) * self.comm_step
+        y = self._read_outputs(f"reading outputs at t = {next_time}")
         self._last = (t, x.copy(), u.copy(), y)
-        self._time = self._time + self.comm_step
+        self._steps += 1
+        self._time = next_time
         self._x_now = y
         return y.copy()
+
+    def _terminated_by(self, status: int) -> bool:
+        """Whether the last doStep ended the simulation: FMI 3's
+        terminateSimulation flag, or FMI 2's Discard with fmi2Terminated."""
+        if self._step_flags:
+            return bool(self._step_flags[1].value)
+        if status != 2:                     # fmi2Discard
+            return False
+        flag = ctypes.c_int(0)
+        query = self._inst.fn["fmi2GetBooleanStatus"]
+        if query(self._inst.component, 2, ctypes.byref(flag)) > 1:  # Terminated
+            return False
+        return bool(flag.value)
+
+    def _after_termination(self, t):
+        """States after the FMU ended the simulation: NaN, said once."""
+        if not getattr(self, "_told", False):
+            self._told = True
+            warnings.warn(
+                f"{self.name}: the FMU terminated the simulation at t = "
+                f"{self._terminated} (its log: {list(self._inst.log)[-3:]}); "
+                f"the states after that are NaN", RuntimeWarning,
+                stacklevel=3)
+        return np.full(len(self._outputs), np.nan)
 
     def __del__(self):
         inst = getattr(self, "_inst", None)
@@ -415,7 +548,8 @@ def _default_name(description) -> str:
 
 def fmu_block(path, interface: str | None = None, *, dt: float | None = None,
               name: str | None = None, params: Mapping | None = None,
-              start: Mapping | None = None, start_time: float = 0.0):
+              start: Mapping | None = None, start_time: float = 0.0,
+              param_names=None):
     """Load an FMU (FMI 2.0 or 3.0) as a python-control system.
 
     Parameters
@@ -440,6 +574,12 @@ def fmu_block(path, interface: str | None = None, *, dt: float | None = None,
     start_time : float
         Start time given to a Model Exchange FMU at initialization (the
         Co-Simulation FMU starts at the first time of the simulation).
+    param_names : str or dict, optional
+        Keys of the FMU's parameters in python-control's ``params``: a
+        prefix (``'left.'`` makes ``'left.mass'``) or ``{FMU name: key}``.
+        python-control passes one dictionary to every block of an
+        interconnect, so two instances of one FMU need this to take
+        different values.
 
     Returns
     -------
@@ -478,5 +618,7 @@ def fmu_block(path, interface: str | None = None, *, dt: float | None = None,
     name = name or _default_name(description)
     inst = open_fmu(path, interface, name)
     if interface == "ME":
-        return FMUModelExchangeSystem(inst, name, params, start, start_time)
-    return FMUCoSimulationSystem(inst, name, dt, params, start, start_time)
+        return FMUModelExchangeSystem(inst, name, params, start, start_time,
+                                      param_names)
+    return FMUCoSimulationSystem(inst, name, dt, params, start, start_time,
+                                 param_names)

@@ -131,6 +131,9 @@ class FMUInstance:
                (3, "ME"): "FMU3Model", (3, "CS"): "FMU3Slave"}[
                    (self.version, interface)]
         module = fmpy.fmi2 if self.version == 2 else fmpy.fmi3
+        # fmpy changes into the binary's folder to load it and does not
+        # change back when loading fails; that folder is deleted below
+        cwd = os.getcwd()
         try:
             self.fmu = getattr(module, cls)(
                 guid=token, unzipDirectory=self._unzip,
@@ -139,6 +142,8 @@ class FMUInstance:
         except Exception as exc:
             raise FMUError(f"{self.path!r}: the binary could not be loaded: "
                            f"{exc}") from exc
+        finally:
+            os.chdir(cwd)
         self.fn = self.fmu._functions
         self._instantiate()
         self.component = self.fmu.component
