@@ -14,7 +14,12 @@ compile time is printed):
    RK4, 1 ms (the python-control engine's default), so they do the same
    arithmetic; the steady-state distance of both is printed.
 
-Run: ``python benchmarks/compose_speed.py [--repeats 5] [--python-repeats 1]``.
+3. The Fig. 5 loop with the exported plant as a Model Exchange FMU (FMI 2
+   and 3): the same FMU block on both engines (RK4, 1 ms), and the cost of
+   one evaluation of the FMU block from compiled code.
+
+Run: ``python benchmarks/compose_speed.py [--repeats 5] [--python-repeats 1]
+[--fmu-horizon 10] [--only-fmu]``.
 Prints medians and the ratios.
 """
 
@@ -118,7 +123,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--python-repeats", type=int, default=1)
+    parser.add_argument("--fmu-horizon", type=float, default=10.0)
+    parser.add_argument("--only-fmu", action="store_true")
     args = parser.parse_args()
+    if args.only_fmu:
+        fmu_figures(args)
+        return
 
     # 1. README's snippet, as written
     loop = sb.dynamic_loop(mu=0.1, gamma_t=2.0)
@@ -166,6 +176,67 @@ def main() -> None:
     ref = sb.simulate(sb.scenarios.get("fig3"), error_estimate=False)
     print(f"   the project's Fig. 3 loop at the defaults: "
           f"{sb.metrics.summary(ref, warn=False)[key]:.6f}")
+
+    # 3. the Fig. 5 loop with the exported plant as a Model Exchange FMU
+    fmu_figures(args)
+
+
+def fmu_figures(args) -> None:
+    """The Fig. 5 loop with the exported plant FMU (ME): the same block on
+    both engines, RK4 at 1 ms over ``--fmu-horizon``; and the cost of one
+    evaluation of the FMU block from compiled code (four FMI calls)."""
+    import tempfile
+    import warnings
+
+    import numba
+
+    from smtrack_blocks.compiled.jitlib import jitted
+    from smtrack_blocks.fmu import export_plant, fmu_block
+
+    folder = tempfile.mkdtemp(prefix="smtrack_bench_")
+    for version in (2, 3):
+        path = export_plant(f"{folder}/plant{version}.fmu",
+                            fmi_version=version)
+        plant = fmu_block(path, "ME", name="plant")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)
+            loop = sb.dynamic_loop(mu=0.1, gamma_t=2.0, plant=plant,
+                                   plant_signals={"u": "u", "xp": "x",
+                                                  "vp": "v"})
+        x0 = sb.initial_state(loop, xt=[1, 1])
+        run = dict(method="rk4", error_estimate=False)
+        horizon = args.fmu_horizon
+        start = time.perf_counter()
+        sb.simulate(loop, horizon, x0, **run)
+        first = time.perf_counter() - start
+        fast, r_fast = median_seconds(
+            lambda: sb.simulate(loop, horizon, x0, **run), args.repeats)
+        slow, r_slow = median_seconds(
+            lambda: sb.simulate(loop, horizon, x0, engine="python-control",
+                                **run), args.python_repeats)
+        gap = float(np.max(np.abs(r_fast.outputs - r_slow.outputs)))
+        print(f"FMI {version} ME plant in the Fig. 5 loop ({horizon:g} s, RK4 "
+              f"1 ms): compiled {fast * 1e3:.1f} ms (first call, compiling: "
+              f"{first:.1f} s), python-control {slow:.1f} s: "
+              f"{slow / fast:.0f}x; largest difference {gap:.1e}")
+
+        update = jitted(plant.kernel_definition().update)
+
+        @numba.njit
+        def evaluations(count, x, u, dx):
+            for i in range(count):
+                update(1e-6 * i, x, u, (), dx)
+            return dx[0]
+
+        x, u, dx = np.zeros(4), np.zeros(2), np.zeros(4)
+        evaluations(10, x, u, dx)
+        count = 1_000_000
+        seconds, _ = median_seconds(lambda: evaluations(count, x, u, dx),
+                                    args.repeats)
+        print(f"   one evaluation of the FMU's derivatives from compiled "
+              f"code (SetTime, SetContinuousStates, SetReal/Float64, "
+              f"GetDerivatives): {seconds / count * 1e9:.0f} ns, "
+              f"{seconds / count / 4 * 1e9:.0f} ns per FMI call")
 
 
 if __name__ == "__main__":

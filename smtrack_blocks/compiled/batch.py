@@ -26,6 +26,7 @@ from .adaptive import METHODS as ADAPTIVE_METHODS
 from .cache import quiet_first_class
 from .engine import (CompiledSystem, _nacc, _tolerances, compiled_for,
                      resolve_method)
+from .graph import UnsupportedBlockError, analyse
 from .metrics_kernel import METRIC_NAMES, SCALE_NAMES
 
 __all__ = ["simulate_batch", "BatchTrajectories", "DEFAULT_MAX_MEMORY"]
@@ -204,6 +205,17 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
         dt = scenario.dt if dt is None else dt
         window = scenario.window if window is None else window
     window = 20.0 if window is None else window
+    graph = system.graph if isinstance(system, CompiledSystem) else \
+        analyse(system)
+    # before compiling: a refusal should not cost a compile
+    serial = [leaf.path for leaf in graph.leaves
+              if callable(getattr(leaf.system, "prepare_run", None))]
+    if serial:
+        raise UnsupportedBlockError(
+            f"simulate_batch: block(s) {serial} hold one FMU instance, which "
+            f"cannot run on several threads at once; run them one at a time "
+            f"with sb.simulate", block=serial[0],
+            reason="an FMU instance cannot run in parallel")
     compiled = system if isinstance(system, CompiledSystem) else \
         compiled_for(system)
     method, rtol, atol = numerics.default_settings("compiled", method, rtol,

@@ -145,7 +145,11 @@ def load_kernel(source: str, functions: dict) -> tuple[types.ModuleType, Path]:
     # the source in memory, not the file read back: a file swapped since
     # it was written cannot run
     code = compile(source, str(path), "exec")
-    exec(code, module.__dict__)
+    with warnings.catch_warnings():
+        # a diagram with an FMU block calls its instance's C functions by
+        # address: numba compiles it each time instead of caching, by design
+        warnings.filterwarnings("ignore", message="Cannot cache compiled")
+        exec(code, module.__dict__)
     _LOADED[key] = module
     return module, path
 

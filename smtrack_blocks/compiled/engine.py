@@ -346,6 +346,7 @@ class CompiledSystem:
             kind = resolve_method(method)
         params = dict(params or {})
         x0 = check_initial_state(self.system, initial_state)
+        self._prepare(params)
         if isinstance(timepts, _Validated):
             T = timepts
         elif kind == integrators.DISCRETE:
@@ -394,8 +395,26 @@ class CompiledSystem:
                 "that are NaN")
             response = self._response(T, Xo, Yo, U, params, ok, message)
         if not ok:
+            logs = self._fmu_logs()
+            if logs:
+                message += f"; FMU log: {logs}"
+                response.message = message
             warnings.warn(message, RuntimeWarning, stacklevel=2)
         return response
+
+    def _prepared_leaves(self):
+        return [leaf for leaf in self.graph.leaves
+                if callable(getattr(leaf.system, "prepare_run", None))]
+
+    def _prepare(self, params: dict) -> None:
+        """Blocks with state outside the kernel (an FMU instance) start each
+        run as python-control would start them."""
+        for leaf in self._prepared_leaves():
+            leaf.system.prepare_run(leaf.merged_params(params))
+
+    def _fmu_logs(self) -> list[str]:
+        return [line for leaf in self._prepared_leaves()
+                for line in list(getattr(leaf.system, "fmu_log", []))[-3:]]
 
     def _record_arrays(self, nT: int, store: bool):
         """States, outputs, switch values, sliding flags and ripple."""

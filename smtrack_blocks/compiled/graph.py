@@ -155,6 +155,12 @@ def _leaf(sys, path: str, ancestors: list) -> Leaf:
                     list(ancestors))
     from .nlsys_blocks import definition_from_nlsys, is_user_nlsys
 
+    if callable(getattr(sys, "kernel_definition", None)):
+        # a block that brings its own kernel functions (an FMU block)
+        definition = sys.kernel_definition()
+        return Leaf(path, sys, "block", sys.nstates, sys.ninputs,
+                    sys.noutputs, bool(definition.feedthrough),
+                    list(ancestors), block_definition=definition)
     if is_user_nlsys(sys):
         definition = definition_from_nlsys(sys, path)
         return Leaf(path, sys, "block", sys.nstates, sys.ninputs,

@@ -309,6 +309,24 @@ class FMUModelExchangeSystem(_FMUSystem):
         inst.call("enterContinuousTimeMode", fmu.enterContinuousTimeMode)
         self._ready = True
 
+    # -- the compiled engine's face (see .kernel) -------------------------
+    def kernel_definition(self):
+        """This block as the compiled engine fuses it: its FMI calls made
+        from the kernel through the FMU's function pointers."""
+        from .kernel import me_definition
+
+        if getattr(self, "_definition", None) is None:
+            if not self._ready:
+                self._initialize()      # the engine evaluates it to check
+            self._definition = me_definition(self)
+        return self._definition
+
+    def prepare_run(self, params) -> None:
+        """Before a compiled run: python-control's parameter update, then
+        the FMU's reset and initialization with them."""
+        self._update_params(params)
+        self._initialize()
+
     def initial_state(self) -> np.ndarray:
         """The continuous states after the FMU's initialization: its start
         values, with ``start=`` and the current ``params`` applied (the

@@ -43,11 +43,10 @@ def _loop_response(sys, timepts, x0):
         if ct.isdtime(sys, strict=True):
             return ct.input_output_response(sys, timepts, 0, x0)
         from ..simulate import simulate
-        # The FMU block runs on python-control only (its FMI calls are made
-        # from Python): the Python plant runs there too, so that the two
-        # differ by the plant alone, not by the integrator.
-        return simulate(sys, timepts, x0, dt=float(timepts[1] - timepts[0]),
-                        engine="python-control")
+        # the default engine: the compiled one for the Python plant and the
+        # Model Exchange FMU alike (its FMI calls made from the kernel), so
+        # that the two differ by the plant alone
+        return simulate(sys, timepts, x0, dt=float(timepts[1] - timepts[0]))
 
 
 def _xp_and_distance(response):

@@ -1,0 +1,132 @@
+"""A Model Exchange FMU block in the fused kernel.
+
+The python-control face of an ME block (:mod:`.block`) makes its FMI calls
+from Python: four ctypes calls and two array copies per evaluation, ~10 us,
+so a 60 s loop at the compiled engine's step counts spends seconds in
+them.  Here the same calls are made from the compiled kernel through the
+FMU's C function pointers: :func:`me_definition` gives the block a
+:class:`~smtrack_blocks.contract.BlockDefinition` whose ``update`` and
+``output`` call ``fmi*SetTime``, ``SetContinuousStates``, ``Set*`` of the
+inputs and ``GetDerivatives`` / ``Get*`` of the outputs on the block's own
+instance, with the component pointer, value references and function
+pointers fixed in the closure (numba calls a ctypes function with ``void*``
+arguments directly, ~20 ns a call measured here).
+
+What stays in Python: instantiation and initialization (each run starts
+with :meth:`prepare_run`, python-control's ``_update_params`` then the
+FMU's reset, parameters, start values and initialization), and the error
+message: a status worse than Warning makes the evaluation NaN, so the run
+stops as non-finite, and the engine reports the FMU's log.  One instance
+cannot be evaluated from several threads, so batches refuse FMU blocks.
+"""
+
+from __future__ import annotations
+
+import ctypes
+
+import numpy as np
+
+__all__ = ["me_definition", "feeds_through"]
+
+_VOID = ctypes.c_void_p
+_INT = ctypes.c_int
+
+
+def _pointer_function(function, *argtypes):
+    """``function`` (a ctypes function of the binary) with ``void*``
+    arguments, which numba passes arrays' data to."""
+    address = ctypes.cast(function, ctypes.c_void_p).value
+    return ctypes.CFUNCTYPE(_INT, *argtypes)(address)
+
+
+def feeds_through(description, inputs) -> bool:
+    """Whether an output depends on an input at the same instant, from the
+    model structure (an output without listed dependencies may depend on
+    anything)."""
+    names = {v.name for v in inputs}
+    for output in description.outputs:
+        if output.dependencies is None:
+            return True
+        if any(d.name in names for d in output.dependencies):
+            return True
+    return False
+
+
+def me_definition(block):
+    """The contract definition of ``block`` (an FMUModelExchangeSystem)."""
+    from ..contract import BlockDefinition
+
+    inst = block._inst
+    v3 = inst.version == 3
+    fn = inst.fn
+    size = ctypes.c_size_t
+    set_time = _pointer_function(fn["fmi3SetTime" if v3 else "fmi2SetTime"],
+                                 _VOID, ctypes.c_double)
+    set_x = _pointer_function(fn["fmi3SetContinuousStates" if v3
+                                 else "fmi2SetContinuousStates"],
+                              _VOID, _VOID, size)
+    get_dx = _pointer_function(fn["fmi3GetContinuousStateDerivatives" if v3
+                                  else "fmi2GetDerivatives"],
+                               _VOID, _VOID, size)
+    if v3:   # (c, vr, nvr, values, nvalues)
+        set_u = _pointer_function(fn["fmi3SetFloat64"], _VOID, _VOID, size,
+                                  _VOID, size)
+        get_y = _pointer_function(fn["fmi3GetFloat64"], _VOID, _VOID, size,
+                                  _VOID, size)
+    else:    # (c, vr, nvr, values)
+        set_u = _pointer_function(fn["fmi2SetReal"], _VOID, _VOID, size,
+                                  _VOID)
+        get_y = _pointer_function(fn["fmi2GetReal"], _VOID, _VOID, size,
+                                  _VOID)
+    component = int(ctypes.cast(inst.component, ctypes.c_void_p).value
+                    if not isinstance(inst.component, int)
+                    else inst.component)
+    nx, ni, no = block._nx, len(block._inputs), len(block._outputs)
+    vr_in = np.array([v.valueReference for v in block._inputs] or [0],
+                     dtype=np.uint32)
+    vr_out = np.array([v.valueReference for v in block._outputs] or [0],
+                      dtype=np.uint32)
+
+    # The FMI 2 and FMI 3 setters differ by one argument: two closures,
+    # chosen here, so that the kernel has no branch on the version.
+    if v3:
+        def load(t, x, u):
+            s = set_time(component, t)
+            if nx:
+                s = max(s, set_x(component, x.ctypes, nx))
+            if ni:
+                s = max(s, set_u(component, vr_in.ctypes, ni, u.ctypes, ni))
+            return s
+
+        def read_outputs(y):
+            return get_y(component, vr_out.ctypes, no, y.ctypes, no)
+    else:
+        def load(t, x, u):
+            s = set_time(component, t)
+            if nx:
+                s = max(s, set_x(component, x.ctypes, nx))
+            if ni:
+                s = max(s, set_u(component, vr_in.ctypes, ni, u.ctypes))
+            return s
+
+        def read_outputs(y):
+            return get_y(component, vr_out.ctypes, no, y.ctypes)
+
+    def fmu_update(t, x, u, p, dx):
+        s = max(load(t, x, u), get_dx(component, dx.ctypes, nx))
+        if s > 1:                  # Error, Fatal: stop the run (NaN)
+            for i in range(nx):
+                dx[i] = np.nan
+
+    def fmu_output(t, x, u, p, y):
+        s = max(load(t, x, u), read_outputs(y))
+        if s > 1:
+            for i in range(no):
+                y[i] = np.nan
+
+    return BlockDefinition(
+        kind=f"fmu {block.name}", update=fmu_update if nx else None,
+        output=fmu_output, inputs=tuple(block.input_labels),
+        outputs=tuple(block.output_labels),
+        states=tuple(block.state_labels),
+        feedthrough=feeds_through(inst.description, block._inputs))

@@ -1,0 +1,71 @@
+"""Model Exchange FMU blocks on the compiled engine: the FMI calls made from
+the fused kernel through the FMU's function pointers."""
+
+import warnings
+
+import control as ct
+import numpy as np
+import pytest
+
+import smtrack_blocks as sb
+from smtrack_blocks.compiled import UnsupportedBlockError
+from smtrack_blocks.fmu import fmu_block
+
+pytestmark = pytest.mark.filterwarnings("ignore::UserWarning")
+
+CASE = {"mass": 2.0, "damping": 0.3, "disturbance_amplitude[0]": 0.7,
+        "disturbance_frequency[0]": 1.3, "disturbance_phase[0]": 0.4}
+SIGNALS = {"u": "u", "xp": "x", "vp": "v"}
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_an_me_step_on_the_default_engine_is_analytic(fmus, version,
+                                                      analytic):
+    block = fmu_block(fmus[version], "ME", params=CASE)
+    T = np.linspace(0.0, 3.0, 301)
+    U = np.vstack([np.full_like(T, 1.5), np.zeros_like(T)])
+    r = sb.simulate(block, T, [0.5, 0.0, -0.2, 0.0], inputs=U, rtol=1e-12,
+                    atol=1e-13, error_estimate=False)
+    assert r.solver["engine"] == "compiled"
+    x, v = analytic(T, 0.5, -0.2, 1.5, 2.0, 0.3, 0.7, 1.3, 0.4)
+    assert np.abs(np.asarray(r.outputs)[0] - x).max() < 1e-8
+    assert np.abs(np.asarray(r.outputs)[2] - v).max() < 1e-8
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_the_fig5_loop_with_an_me_fmu_agrees_with_python_control(fmus,
+                                                                 version):
+    plant = fmu_block(fmus[version], "ME", name="plant")
+    loop = sb.dynamic_loop(mu=0.1, gamma_t=2.0, plant=plant,
+                           plant_signals=SIGNALS)
+    x0 = sb.initial_state(loop, xt=[1, 1])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", sb.EngineFallbackWarning)
+        assert sb.choose_engine(loop) == "compiled"
+    run = dict(method="rk4", error_estimate=False)
+    ours = sb.simulate(loop, 1.0, x0, **run)
+    theirs = sb.simulate(loop, 1.0, x0, engine="python-control", **run)
+    assert np.max(np.abs(ours.outputs - theirs.outputs)) <= 1e-9
+    # params reach the FMU on each compiled run (reset and initialized)
+    heavy = sb.simulate(loop, 1.0, x0, params={"mass": 3.0}, **run)
+    ref = sb.simulate(loop, 1.0, x0, params={"mass": 3.0},
+                      engine="python-control", **run)
+    assert np.max(np.abs(heavy.outputs - ref.outputs)) <= 1e-9
+    assert np.max(np.abs(heavy.outputs - ours.outputs)) > 1e-6
+    # and against the Python plant on the default (adaptive) engine
+    python = sb.simulate(sb.dynamic_loop(mu=0.1, gamma_t=2.0), 1.0, x0)
+    fmu = sb.simulate(loop, 1.0, x0)
+    i = list(loop.output_labels).index("xp[0]")
+    j = list(python.output_labels).index("xp[0]")
+    assert np.max(np.abs(np.asarray(fmu.outputs)[i:i + 2]
+                         - np.asarray(python.outputs)[j:j + 2])) <= 1e-9
+
+
+def test_a_batch_refuses_an_fmu_block_by_name(fmus):
+    plant = fmu_block(fmus[3], "ME", name="plant")
+    loop = sb.dynamic_loop(mu=0.1, gamma_t=2.0, plant=plant,
+                           plant_signals=SIGNALS)
+    with pytest.raises(UnsupportedBlockError, match=r"'plant'.*several "
+                                                    r"threads"):
+        sb.simulate_batch(loop, [{}, {}], sb.initial_state(loop, xt=[1, 1]),
+                          timepts=0.1)
