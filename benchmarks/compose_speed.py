@@ -15,8 +15,10 @@ compile time is printed):
    arithmetic; the steady-state distance of both is printed.
 
 3. The Fig. 5 loop with the exported plant as a Model Exchange FMU (FMI 2
-   and 3): the same FMU block on both engines (RK4, 1 ms), and the cost of
-   one evaluation of the FMU block from compiled code.
+   and 3): the same FMU block on both engines (RK4, 1 ms); the sampled
+   Fig. 5 loop with the plant as a Co-Simulation FMU (h = 1 ms), compiled
+   against python-control's discrete iteration; and the cost of one
+   evaluation of the ME block from compiled code.
 
 Run: ``python benchmarks/compose_speed.py [--repeats 5] [--python-repeats 1]
 [--fmu-horizon 10] [--only-fmu]``.
@@ -219,6 +221,27 @@ def fmu_figures(args) -> None:
               f"1 ms): compiled {fast * 1e3:.1f} ms (first call, compiling: "
               f"{first:.1f} s), python-control {slow:.1f} s: "
               f"{slow / fast:.0f}x; largest difference {gap:.1e}")
+
+        from smtrack_blocks.blocks.sampled import sampled_loop
+
+        python_loop = sb.dynamic_loop(mu=0.1, gamma_t=2.0)
+        cs_loop = sampled_loop(python_loop, 1e-3, replace={
+            "plant": fmu_block(path, "CS", dt=1e-3, name="plant")})
+        start = time.perf_counter()
+        sb.simulate(cs_loop, horizon, x0)
+        first = time.perf_counter() - start
+        fast, r_fast = median_seconds(
+            lambda: sb.simulate(cs_loop, horizon, x0), args.repeats)
+        slow, r_slow = median_seconds(
+            lambda: sb.simulate(cs_loop, horizon, x0,
+                                engine="python-control"),
+            args.python_repeats)
+        gap = float(np.max(np.abs(r_fast.outputs - r_slow.outputs)))
+        print(f"FMI {version} CS plant in the sampled Fig. 5 loop "
+              f"({horizon:g} s, h = 1 ms): compiled {fast * 1e3:.1f} ms "
+              f"(first call, compiling: {first:.1f} s), python-control "
+              f"{slow:.1f} s: {slow / fast:.0f}x; largest difference "
+              f"{gap:.1e}")
 
         update = jitted(plant.kernel_definition().update)
 

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import dis
 import inspect
-from typing import Callable, Mapping, Sequence
+from typing import Callable, Mapping
 
 import numpy as np
 

@@ -213,6 +213,9 @@ class CompiledSystem:
         return func
 
     def _warm(self, name: str, func) -> None:
+        # the tiny run calls FMU blocks too: from a freshly initialized state
+        for leaf in self._prepared_leaves():
+            leaf.system.initial_state()
         nx, ny = self.nstates, self.noutputs
         x0 = np.zeros(nx)
         P = self._default_packed
@@ -346,7 +349,6 @@ class CompiledSystem:
             kind = resolve_method(method)
         params = dict(params or {})
         x0 = check_initial_state(self.system, initial_state)
-        self._prepare(params)
         if isinstance(timepts, _Validated):
             T = timepts
         elif kind == integrators.DISCRETE:
@@ -369,7 +371,9 @@ class CompiledSystem:
             EV = np.zeros((MAX_EVENTS, 3))
             info = np.zeros(8, dtype=np.int64)
             with quiet_first_class():
-                status = self.kernel("adaptive_run")(
+                integrate = self.kernel("adaptive_run")
+                self._prepare(params, float(T[0]), x0)   # after any warm-up
+                status = integrate(
                     adaptive.METHODS[kind], self.model, T, x0, P, rtol, atol,
                     max_step, True, Xo, Yo, So, Lo, Ro, False, acc, mi, mf,
                     EV, info)
@@ -387,7 +391,9 @@ class CompiledSystem:
                 h, rec = float(T[1] - T[0]), np.arange(nT, dtype=np.int64)
             else:
                 h, rec = self._grid(T, dt)
-            ok = self.kernel(f"_fixed_{kind}")(
+            integrate = self.kernel(f"_fixed_{kind}")
+            self._prepare(params, float(T[0]), x0)       # after any warm-up
+            ok = integrate(
                 T[0], h, T[-1], int(rec[-1]), rec, x0, P, True, Xo, Yo, False,
                 acc, T, mi, mf)
             message = None if ok else (
@@ -406,11 +412,12 @@ class CompiledSystem:
         return [leaf for leaf in self.graph.leaves
                 if callable(getattr(leaf.system, "prepare_run", None))]
 
-    def _prepare(self, params: dict) -> None:
+    def _prepare(self, params: dict, t0: float, x0: np.ndarray) -> None:
         """Blocks with state outside the kernel (an FMU instance) start each
         run as python-control would start them."""
         for leaf in self._prepared_leaves():
-            leaf.system.prepare_run(leaf.merged_params(params))
+            own = x0[leaf.state_offset:leaf.state_offset + leaf.nstates]
+            leaf.system.prepare_run(leaf.merged_params(params), t0, own)
 
     def _fmu_logs(self) -> list[str]:
         return [line for leaf in self._prepared_leaves()
@@ -676,7 +683,8 @@ def compile(system) -> CompiledSystem:  # noqa: A001 - the public name
                                   generated.param_slices, generated.nparams,
                                   time.perf_counter() - start,
                                   generated.switches)
-        compiled.kernel("adaptive_run")   # the default method, eagerly
+        if not graph.dt:     # a discrete diagram never uses it
+            compiled.kernel("adaptive_run")   # the default method, eagerly
     _remember(_STRUCTURES, key, compiled._unbound())
     return compiled
 

@@ -321,7 +321,7 @@ class FMUModelExchangeSystem(_FMUSystem):
             self._definition = me_definition(self)
         return self._definition
 
-    def prepare_run(self, params) -> None:
+    def prepare_run(self, params, t0=None, x0=None) -> None:
         """Before a compiled run: python-control's parameter update, then
         the FMU's reset and initialization with them."""
         self._update_params(params)
@@ -430,7 +430,6 @@ class FMUCoSimulationSystem(_FMUSystem):
         self._restore = lambda: setter(c, self._saved)
 
     def _initialize(self, t, x):
-        inst = self._inst
         settable = {v.valueReference: x[k] for k, v in enumerate(self._outputs)
                     if v.initial in ("exact", "approx") and v.start is not None}
         self._reset_and_set(settable)
@@ -449,6 +448,28 @@ class FMUCoSimulationSystem(_FMUSystem):
         self._terminated, self._told = None, False
         self._last = None
         self._ready = True
+
+    # -- the compiled engine's face (see .kernel) -------------------------
+    def kernel_definition(self):
+        """This block as the compiled engine fuses it: one ``doStep`` per
+        step of the kernel's discrete map, called through the FMU's
+        function pointers."""
+        from .kernel import cs_definition
+
+        if getattr(self, "_definition", None) is None:
+            self.initial_state()        # initialized: the engine checks it
+            self._definition = cs_definition(self)
+        return self._definition
+
+    def prepare_run(self, params, t0=None, x0=None) -> None:
+        """Before a compiled run: python-control's parameter update, then the
+        FMU's reset and initialization at ``t0``, checked against ``x0``
+        (the outputs there)."""
+        self._update_params(params)
+        t0 = self._start_time if t0 is None else float(t0)
+        if x0 is None:
+            x0 = self.initial_state()
+        self._initialize(t0, np.asarray(x0, dtype=float))
 
     def initial_state(self) -> np.ndarray:
         """The outputs after the FMU's initialization at ``start_time``,

@@ -25,7 +25,6 @@ import tempfile
 import warnings
 from pathlib import Path
 
-import control as ct
 import numpy as np
 
 from ..checks import check_positive, check_window
@@ -40,12 +39,10 @@ SIGNALS = {"u": "u", "xp": "x", "vp": "v"}
 def _loop_response(sys, timepts, x0):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)   # unused target outputs
-        if ct.isdtime(sys, strict=True):
-            return ct.input_output_response(sys, timepts, 0, x0)
         from ..simulate import simulate
         # the default engine: the compiled one for the Python plant and the
-        # Model Exchange FMU alike (its FMI calls made from the kernel), so
-        # that the two differ by the plant alone
+        # FMU alike (its FMI calls made from the kernel), so that the two
+        # differ by the plant alone; a sampled loop runs as its map
         return simulate(sys, timepts, x0, dt=float(timepts[1] - timepts[0]))
 
 

@@ -1,4 +1,4 @@
-"""A Model Exchange FMU block in the fused kernel.
+"""FMU blocks in the fused kernel.
 
 The python-control face of an ME block (:mod:`.block`) makes its FMI calls
 from Python: four ctypes calls and two array copies per evaluation, ~10 us,
@@ -18,6 +18,13 @@ FMU's reset, parameters, start values and initialization), and the error
 message: a status worse than Warning makes the evaluation NaN, so the run
 stops as non-finite, and the engine reports the FMU's log.  One instance
 cannot be evaluated from several threads, so batches refuse FMU blocks.
+
+A Co-Simulation block (:func:`cs_definition`) is a discrete-time leaf: its
+update sets the inputs, makes one ``doStep`` from the communication point
+the kernel's time grid gives (``t0 + k h``) and reads the outputs, its new
+state; the kernel's discrete map calls it once per step, in order, so the
+Python face's cache and state restore are not needed.  An FMU that ends the
+simulation makes the rest of the run NaN.
 """
 
 from __future__ import annotations
@@ -26,7 +33,7 @@ import ctypes
 
 import numpy as np
 
-__all__ = ["me_definition", "feeds_through"]
+__all__ = ["me_definition", "cs_definition", "feeds_through"]
 
 _VOID = ctypes.c_void_p
 _INT = ctypes.c_int
@@ -130,3 +137,78 @@ def me_definition(block):
         outputs=tuple(block.output_labels),
         states=tuple(block.state_labels),
         feedthrough=feeds_through(inst.description, block._inputs))
+
+
+def cs_definition(block):
+    """The contract definition of ``block`` (an FMUCoSimulationSystem)."""
+    from ..contract import BlockDefinition
+
+    inst = block._inst
+    v3 = inst.version == 3
+    fn = inst.fn
+    size = ctypes.c_size_t
+    component = int(ctypes.cast(inst.component, ctypes.c_void_p).value
+                    if not isinstance(inst.component, int)
+                    else inst.component)
+    ni, no = len(block._inputs), len(block._outputs)
+    h = float(block.comm_step)
+    vr_in = np.array([v.valueReference for v in block._inputs] or [0],
+                     dtype=np.uint32)
+    vr_out = np.array([v.valueReference for v in block._outputs] or [0],
+                      dtype=np.uint32)
+    if v3:
+        set_u = _pointer_function(fn["fmi3SetFloat64"], _VOID, _VOID, size,
+                                  _VOID, size)
+        get_y = _pointer_function(fn["fmi3GetFloat64"], _VOID, _VOID, size,
+                                  _VOID, size)
+        # (c, t, h, noSetFMUStatePriorToCurrentPoint, eventHandlingNeeded*,
+        #  terminateSimulation*, earlyReturn*, lastSuccessfulTime*)
+        do_step = _pointer_function(fn["fmi3DoStep"], _VOID, ctypes.c_double,
+                                    ctypes.c_double, ctypes.c_bool, _VOID,
+                                    _VOID, _VOID, _VOID)
+        def advance(t, u):
+            # the flags the FMU writes, in memory of this call (bool = 1
+            # byte): eventHandlingNeeded, terminateSimulation, earlyReturn
+            flags = np.zeros(3, dtype=np.bool_)
+            last = np.zeros(1)
+            at = flags.ctypes.data
+            s = set_u(component, vr_in.ctypes, ni, u.ctypes, ni) if ni else 0
+            s = max(s, do_step(component, t, h, False, at, at + 1, at + 2,
+                               last.ctypes))
+            if flags[0] or flags[1]:     # events are not handled: stop
+                s = 5
+            return s
+
+        def read_outputs(y):
+            return get_y(component, vr_out.ctypes, no, y.ctypes, no)
+
+    else:
+        set_u = _pointer_function(fn["fmi2SetReal"], _VOID, _VOID, size,
+                                  _VOID)
+        get_y = _pointer_function(fn["fmi2GetReal"], _VOID, _VOID, size,
+                                  _VOID)
+        do_step = _pointer_function(fn["fmi2DoStep"], _VOID, ctypes.c_double,
+                                    ctypes.c_double, ctypes.c_int)
+
+        def advance(t, u):
+            s = set_u(component, vr_in.ctypes, ni, u.ctypes) if ni else 0
+            return max(s, do_step(component, t, h, 0))
+
+        def read_outputs(y):
+            return get_y(component, vr_out.ctypes, no, y.ctypes)
+
+    def fmu_step(t, x, u, p, x_next):
+        # > 1: Discard (an FMI 2 FMU that terminated), Error, Fatal, or
+        # an FMI 3 FMU that asked for events or to terminate
+        if advance(t, u) > 1 or read_outputs(x_next) > 1:
+            for i in range(no):
+                x_next[i] = np.nan
+
+    def fmu_state_output(t, x, u, p, y):
+        for i in range(no):
+            y[i] = x[i]
+
+    return BlockDefinition(
+        kind=f"fmu {block.name}", update=fmu_step, output=fmu_state_output,
+        inputs=tuple(block.input_labels), outputs=tuple(block.output_labels),
+        states=tuple(block.state_labels), feedthrough=False)

@@ -69,3 +69,23 @@ def test_a_batch_refuses_an_fmu_block_by_name(fmus):
                                                     r"threads"):
         sb.simulate_batch(loop, [{}, {}], sb.initial_state(loop, xt=[1, 1]),
                           timepts=0.1)
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_a_sampled_loop_with_a_cs_fmu_runs_compiled_and_agrees(fmus,
+                                                               version):
+    from smtrack_blocks.blocks.sampled import sampled_loop
+
+    dt = 1e-3
+    python_loop = sb.dynamic_loop(mu=0.1, gamma_t=2.0)
+    x0 = sb.initial_state(python_loop, xt=[1, 1])
+    loop = sampled_loop(python_loop, dt, replace={
+        "plant": fmu_block(fmus[version], "CS", dt=dt, name="plant")})
+    assert sb.choose_engine(loop) == "compiled"
+    T = dt * np.arange(1001)
+    ours = sb.simulate(loop, T, x0)
+    assert ours.solver["engine"] == "compiled"
+    theirs = ct.input_output_response(loop, T, 0, x0)
+    assert np.max(np.abs(ours.outputs - theirs.outputs)) <= 1e-12
+    again = sb.simulate(loop, T, x0)          # reset and initialized again
+    assert np.max(np.abs(again.outputs - ours.outputs)) == 0.0
