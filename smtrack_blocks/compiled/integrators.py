@@ -57,6 +57,14 @@ _STAGES = {
         for i in range(nx):
             x[i] = x[i] + h * k1[i]
 ''',
+    # A discrete-time diagram: its leaves' "derivatives" are their next
+    # states, x[k+1] = f(t_k, x_k, u_k), iterated at the time points as
+    # python-control's input_output_response does (outputs at t_k from x_k
+    # and u_k); the engine gives the sampling period as the step.
+    DISCRETE: '''
+        for i in range(nx):
+            x[i] = k1[i]
+''',
 }
 
 _FIXED = '''
@@ -127,54 +135,7 @@ def _batch_NAME(T0, hnom, tend, nsteps, rec, X0, PP, store, XS, YS, Tgrid, mi,
         _metric_finish(acc, Tgrid, mi, M[r], ok)
 '''
 
-# A discrete-time diagram: its leaves' "derivatives" are their next states,
-# x[k+1] = f(t_k, x_k, u_k) at the time points, as python-control's
-# input_output_response iterates them (outputs at t_k from x_k and u_k).
-_DISCRETE = '''
-@njit(cache=True, error_model="numpy")
-def _fixed_discrete(T0, hnom, tend, nsteps, rec, x0, params, store, Xo, Yo,
-                    metric, acc, Tgrid, mi, mf):
-    P = _param_tuple(params)
-    x = np.empty(NX)
-    x[:] = x0
-    xn = np.empty(NX)
-    Y = np.zeros(NY)
-    U = np.zeros(NU)
-    yo = np.zeros(NO)
-    ro = np.zeros(NO)
-    slide = np.zeros(max(NIND, 1), dtype=np.bool_)
-    nrec = rec.shape[0]
-    ir = 0
-    ok = True
-    # every time point is a sampling instant (the engine checks the spacing)
-    for k in range(nsteps + 1):
-        t = Tgrid[k]
-        _eval(t, x, P, Y, U, xn)
-        if ir < nrec and rec[ir] == k:
-            _outputs(Y, yo)
-            if store:
-                Xo[ir, :] = x
-                Yo[ir, :] = yo
-            if metric:
-                _metric_add(acc, ir, Tgrid[ir], yo, ro, slide, mi, mf)
-            ir += 1
-        if k == nsteps:
-            break
-        for i in range(NX):
-            x[i] = xn[i]
-            if not np.isfinite(x[i]):
-                ok = False
-        if not ok:
-            break
-    if store:
-        for j in range(ir, nrec):
-            Xo[j, :] = np.nan
-            Yo[j, :] = np.nan
-    return ok
-'''
-
 SOURCE = "\n".join(
-    [_FIXED.replace("NAME", name).replace("STAGES\n", stages.lstrip("\n"))
-     + _BATCH.replace("NAME", name)
-     for name, stages in _STAGES.items()]
-    + [_DISCRETE + _BATCH.replace("NAME", "discrete")])
+    _FIXED.replace("NAME", name).replace("STAGES\n", stages.lstrip("\n"))
+    + _BATCH.replace("NAME", name)
+    for name, stages in _STAGES.items())
