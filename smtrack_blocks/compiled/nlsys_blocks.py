@@ -9,9 +9,9 @@ each function once:
 
 * every ``params[<name>]`` and ``params.get(<name>, <default>)`` becomes a
   read of the packed parameter tuple ``p[j]`` (a vector parameter
-  ``np.array(p[j:j+k])``), each name a :class:`~smtrack_blocks.contract.
-  ParamSpec` whose default is the system's ``params`` value, or the
-  ``.get`` default;
+  ``np.array((p[j], ..., p[j+k-1]))``: by index, as the contract reads
+  ``p``), each name a :class:`~smtrack_blocks.contract.ParamSpec` whose
+  default is the system's ``params`` value, or the ``.get`` default;
 * numbers and arrays the function reads from its globals or closure become
   closure constants of the rewritten copy (numba folds them, and the kernel
   cache key sees their values);
