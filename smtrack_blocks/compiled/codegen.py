@@ -192,9 +192,30 @@ def generate(graph: Graph, param_sizes: list[int | None]) -> Generated:
             lines.append("    pass")      # e.g. _eval_dx of a static diagram
         return lines
 
+    def rest_body(rest: set[int]) -> list[str]:
+        """_eval as _eval_dx plus the outputs of the blocks it skips (they
+        have no states).  Calling _eval_dx, not repeating its body, has numba
+        type the blocks once per diagram instead of once per entry point:
+        measured 5.3 -> 3.x s for the Fig. 3 loop's first compile."""
+        lines = ["    _eval_dx(t, x, P, Y, U, dx)"]
+        if not rest:
+            return lines
+        through = set(graph.order)
+        lines.append("    # outputs only recorded, not needed by a derivative")
+        for k, leaf in enumerate(graph.leaves):
+            if k not in through and k in rest:
+                outputs(k, lines)
+        for k in graph.order:
+            if k in rest:
+                _assign_inputs(graph, graph.leaves[k], lines, nY)
+                outputs(k, lines)
+        for k, leaf in enumerate(graph.leaves):
+            if k not in through and k in rest:
+                _assign_inputs(graph, leaf, lines, nY)
+        return lines
+
     found = switches.find_switches(graph, slices)
     everything = set(range(len(graph.leaves)))
-    full_body = body(everything)
     # The inner stages of a step need only the blocks that feed a state
     # derivative (not, say, the distance or the ideal surface, which are
     # only recorded): _eval_dx skips the rest.  It keeps the blocks whose
@@ -210,6 +231,7 @@ def generate(graph: Graph, param_sizes: list[int | None]) -> Generated:
                 needed.add(j)
                 frontier.append(j)
     dx_body = body(needed)
+    full_body = rest_body(everything - needed)
 
     out_lines = [f"    yo[{i}] = {_signal_terms(graph.P[i], graph.Q[i], nY)}"
                  for i in range(graph.P.shape[0])]
