@@ -133,7 +133,7 @@ class CompiledSystem:
         ValueError
             For a name no block has, or a value breaking a block's rule.
         """
-        from ..simulate import check_params
+        from ..arguments import check_params
 
         params = check_params(self.system, params)
         if self.ninputs and inputs is None:
@@ -333,7 +333,7 @@ class CompiledSystem:
             :class:`~smtrack_blocks.switchlog.SwitchLog`.
         """
         from .. import numerics
-        from ..simulate import check_initial_state, check_inputs, \
+        from ..arguments import check_initial_state, check_inputs, \
             discrete_times
 
         if self.graph.dt:
@@ -458,8 +458,8 @@ class CompiledSystem:
 
     def time_points(self, timepts, kind: str, dt: float | None) -> np.ndarray:
         """Evaluation times from a horizon or an array (validated as by
-        :func:`smtrack_blocks.simulate.evaluation_times`)."""
-        from ..simulate import evaluation_times
+        :func:`smtrack_blocks.arguments.evaluation_times`)."""
+        from ..arguments import evaluation_times
 
         return evaluation_times(timepts, DEFAULT_DT if dt is None else dt,
                                 kind)
@@ -508,7 +508,7 @@ def _nacc(mi: np.ndarray) -> int:
 
 
 def _tolerances(rtol, atol, max_step):
-    from ..simulate import check_tolerances
+    from ..arguments import check_tolerances
 
     rtol, atol, max_step = check_tolerances(rtol, atol, max_step)
     return (DEFAULT_RTOL if rtol is None else float(rtol),

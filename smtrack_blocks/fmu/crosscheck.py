@@ -60,7 +60,7 @@ def run_setup(fmu_path, setup: str, horizon: float, dt: float,
     """The responses of one set-up: keys 'python', 'sampled', 'ME', 'CS'."""
     from .. import loops
     from ..blocks.sampled import point_mass_exact_step, sampled_loop
-    from ..simulate import time_grid
+    from ..arguments import time_grid
     from .block import fmu_block
 
     if setup not in SETUPS:
