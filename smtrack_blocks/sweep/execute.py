@@ -287,7 +287,8 @@ def iter_distributed(tasks: Sequence[ChunkTask], client, token: str, *,
             for future in batch:
                 chunk = futures.pop(future)
                 try:
-                    result = future.result()
+                    result = _gather(future, client, no_workers_timeout,
+                                     len(futures) + 1)
                 except (CancelledError, OSError) as exc:
                     # the client cancels every future when it loses the
                     # scheduler (reason 'scheduler-connection-lost'), or
@@ -304,6 +305,24 @@ def iter_distributed(tasks: Sequence[ChunkTask], client, token: str, *,
     finally:
         if futures:
             client.cancel(list(futures))
+
+
+def _gather(future, client, no_workers_timeout: float, left: int,
+            wait: float = 1.0):
+    """The result of a finished future, watching the workers meanwhile.
+
+    A worker killed after finishing a chunk but before its result is
+    fetched takes the result with it; the scheduler then computes the
+    chunk again, and with no worker left ``future.result()`` would wait
+    forever.
+    """
+    idle_since = None
+    while True:
+        try:
+            return future.result(timeout=wait)
+        except TimeoutError:
+            idle_since = _check_workers(client, idle_since,
+                                        no_workers_timeout, left)
 
 
 def _address(client) -> str:
