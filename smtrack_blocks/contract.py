@@ -62,6 +62,8 @@ __all__ = [
     "vector_labels",
     "mode_offset",
     "ParameterError",
+    "state_output",
+    "indexed_read",
 ]
 
 
@@ -72,6 +74,27 @@ class ParameterError(ValueError):
 def vector_labels(base: str, n: int) -> tuple[str, ...]:
     """Indexed signal labels ``base[0] ... base[n-1]`` (``base`` if n == 0)."""
     return tuple(f"{base}[{i}]" for i in range(n))
+
+
+def state_output(n: int):
+    """``output(t, x, u, p, y)`` of a block whose ``n`` outputs are its
+    states."""
+    def output(t, x, u, p, y):
+        for i in range(n):
+            y[i] = x[i]
+    return output
+
+
+def indexed_read(p: str, start: int, shape: tuple) -> str:
+    """Source of the value of a parameter packed at ``p[start]`` with
+    ``shape``, read by index as the contract asks: ``p[3]`` for a scalar,
+    ``np.array((p[3], p[4],)).reshape((2,))`` for a vector (the tuple the
+    kernel hands a block cannot be sliced into an array)."""
+    if shape == ():
+        return f"{p}[{start}]"
+    count = int(math.prod(shape))
+    items = ", ".join(f"{p}[{start + j}]" for j in range(count))
+    return f"np.array(({items},)).reshape({tuple(shape)!r})"
 
 
 def mode_offset(config, params) -> int:

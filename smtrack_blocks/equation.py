@@ -26,7 +26,8 @@ from typing import Callable, Mapping
 
 import numpy as np
 
-from .contract import BlockDefinition, BlockSystem, ParamSpec
+from .contract import (BlockDefinition, BlockSystem, ParamSpec, indexed_read,
+                       state_output)
 
 __all__ = ["equation_block"]
 
@@ -68,15 +69,7 @@ def _kernel(func: Callable, names: list[str], offsets: dict, size: int,
             role: str) -> Callable:
     """``role(t, x, u, p, out)`` calling ``func`` with its parameters read
     from ``p`` by index (a vector as an array of its entries)."""
-    args = []
-    for name in names:
-        start, shape = offsets[name]
-        if shape == ():
-            args.append(f"p[{start}]")
-        else:
-            count = int(np.prod(shape))
-            items = ", ".join(f"p[{start + j}]" for j in range(count))
-            args.append(f"np.array(({items},)).reshape({shape!r})")
+    args = [indexed_read("p", *offsets[name]) for name in names]
     source = (f"def {role}(t, x, u, p, out):\n"
               f"    r = np.asarray(_equation(t, x, u, {', '.join(args)}),\n"
               f"                   dtype=np.float64).reshape(-1)\n"
@@ -174,11 +167,7 @@ def equation_block(*, inputs, states=None, outputs=None,
                                                          "update"),
                                     offsets, len(state_labels), "update")
         if out is None:
-            n = len(out_labels)
-
-            def output_kernel(t, x, u, p, y):
-                for i in range(n):
-                    y[i] = x[i]
+            output_kernel = state_output(len(out_labels))
             through = False
         else:
             output_kernel = _kernel(out, _param_names(out, params, "output"),

@@ -256,6 +256,8 @@ def _build(func, argnames, body, offsets: dict, size: int, which: str,
            path: str):
     """Source of the contract kernel around the rewritten body, compiled
     with the function's globals and its constants as closure cells."""
+    from ..contract import indexed_read
+
     t, x, u, p = argnames
     constants = _constants(func, body, path, which)
 
@@ -264,13 +266,8 @@ def _build(func, argnames, body, offsets: dict, size: int, which: str,
             self.generic_visit(node)
             if isinstance(node.func, ast.Name) and \
                     node.func.id == "_smtrack_param":
-                start, stop = offsets[node.args[0].value]
-                if stop - start == 1 and not isinstance(
-                        offsets.get(("shape", node.args[0].value)), tuple):
-                    return ast.Subscript(ast.Name(p, ast.Load()),
-                                         ast.Constant(start), ast.Load())
-                return _vector_read(p, start, stop, offsets[
-                    ("shape", node.args[0].value)])
+                read = indexed_read(p, *offsets[node.args[0].value])
+                return ast.parse(read, mode="eval").body
             return node
 
     body = [_Reads().visit(stmt) for stmt in body]
@@ -306,19 +303,6 @@ def _build(func, argnames, body, offsets: dict, size: int, which: str,
     return made
 
 
-def _vector_read(p: str, start: int, stop: int, shape) -> ast.AST:
-    """``np.array((p[start], ..., p[stop - 1])).reshape(shape)``: read by
-    index, as the contract has it."""
-    items = ast.Tuple([ast.Subscript(ast.Name(p, ast.Load()), ast.Constant(j),
-                                     ast.Load()) for j in range(start, stop)],
-                      ast.Load())
-    arr = ast.Call(ast.Attribute(ast.Name("np", ast.Load()), "array",
-                                 ast.Load()), [items], [])
-    return ast.Call(ast.Attribute(arr, "reshape", ast.Load()),
-                    [ast.Tuple([ast.Constant(int(n)) for n in shape],
-                               ast.Load())], [])
-
-
 def definition_from_nlsys(sys, path: str):
     """A :class:`~smtrack_blocks.contract.BlockDefinition` of a user's
     ``ct.nlsys``.
@@ -337,7 +321,7 @@ def definition_from_nlsys(sys, path: str):
     UnsupportedBlockError
         Naming the block, the function and the reason.
     """
-    from ..contract import BlockDefinition, ParamSpec
+    from ..contract import BlockDefinition, ParamSpec, state_output
 
     sys_params = dict(sys.params or {})
     specs: dict = {}
@@ -363,8 +347,7 @@ def definition_from_nlsys(sys, path: str):
                 reason=f"parameter {key!r} is not a number") from None
         params.append(ParamSpec(key, arr.shape, arr if arr.ndim else
                                 float(arr)))
-        offsets[key] = (start, start + max(arr.size, 1))
-        offsets[("shape", key)] = arr.shape if arr.ndim else None
+        offsets[key] = (start, arr.shape)
         start += max(arr.size, 1)
     kernels = {}
     feedthrough = False
@@ -378,16 +361,10 @@ def definition_from_nlsys(sys, path: str):
                           f"({err})") from None
         feedthrough |= what == "output" and reads_u
     if "output" not in kernels:       # outputs are the states
-        kernels["output"] = _state_output(sys.noutputs)
+        kernels["output"] = state_output(sys.noutputs)
     return BlockDefinition(
         kind=sys.name, update=kernels.get("update"), output=kernels["output"],
         inputs=tuple(sys.input_labels), outputs=tuple(sys.output_labels),
         states=tuple(sys.state_labels), params=tuple(params),
         feedthrough=feedthrough)
 
-
-def _state_output(n: int):
-    def output(t, x, u, p, y):
-        for i in range(n):
-            y[i] = x[i]
-    return output

@@ -141,7 +141,7 @@ def me_definition(block):
 
 def cs_definition(block):
     """The contract definition of ``block`` (an FMUCoSimulationSystem)."""
-    from ..contract import BlockDefinition
+    from ..contract import BlockDefinition, state_output
 
     inst = block._inst
     v3 = inst.version == 3
@@ -204,11 +204,7 @@ def cs_definition(block):
             for i in range(no):
                 x_next[i] = np.nan
 
-    def fmu_state_output(t, x, u, p, y):
-        for i in range(no):
-            y[i] = x[i]
-
     return BlockDefinition(
-        kind=f"fmu {block.name}", update=fmu_step, output=fmu_state_output,
+        kind=f"fmu {block.name}", update=fmu_step, output=state_output(no),
         inputs=tuple(block.input_labels), outputs=tuple(block.output_labels),
         states=tuple(block.state_labels), feedthrough=False)
