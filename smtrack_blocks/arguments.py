@@ -23,6 +23,7 @@ from . import solvers
 from .checks import check_memory, check_positive, number_array
 
 __all__ = ["time_grid", "evaluation_times", "is_discrete", "discrete_times",
+           "check_discrete_method",
            "check_inputs", "check_params", "check_initial_state",
            "default_initial_state", "check_tolerances",
            "warn_shared_defaults"]
@@ -58,9 +59,7 @@ def evaluation_times(timepts, dt: float, method: str) -> np.ndarray:
     fixed = method.lower() in solvers.METHODS
     if not (isinstance(dt, numbers.Real) and np.isfinite(dt) and dt > 0):
         raise ValueError(f"parameter 'dt' = {dt!r} must be finite and > 0")
-    if timepts is None:
-        raise ValueError("parameter 'timepts' is required for a system "
-                         "(a horizon in seconds or an array of times)")
+    _require_timepts(timepts)
     if np.ndim(timepts) == 0:
         horizon = check_positive("timepts", timepts)
         check_memory(8.0 * (horizon / dt + 1),
@@ -68,11 +67,7 @@ def evaluation_times(timepts, dt: float, method: str) -> np.ndarray:
                      "give a shorter horizon or a larger dt")
         return time_grid(horizon, dt) if fixed else np.linspace(
             0.0, horizon, int(round(horizon / dt)) + 1)
-    T = np.ascontiguousarray(number_array("parameter 'timepts'", timepts))
-    if T.ndim != 1 or T.size < 2 or not np.all(np.isfinite(T)) \
-            or not np.all(np.diff(T) > 0):
-        raise ValueError("parameter 'timepts' must be increasing and finite "
-                         "with at least two points")
+    T = _time_array(timepts)
     if fixed:
         k = (T - T[0]) / dt
         off = np.abs(k - np.round(k)) > 1e-6
@@ -82,6 +77,31 @@ def evaluation_times(timepts, dt: float, method: str) -> np.ndarray:
                 f"grid; timepts must lie on the step grid of "
                 f"dt = {dt} for fixed-step method {method!r}")
     return T
+
+
+def _require_timepts(timepts) -> None:
+    if timepts is None:
+        raise ValueError("parameter 'timepts' is required for a system "
+                         "(a horizon in seconds or an array of times)")
+
+
+def _time_array(timepts) -> np.ndarray:
+    """``timepts`` given as times: increasing, finite, two or more."""
+    T = np.ascontiguousarray(number_array("parameter 'timepts'", timepts))
+    if T.ndim != 1 or T.size < 2 or not np.all(np.isfinite(T)) \
+            or not np.all(np.diff(T) > 0):
+        raise ValueError("parameter 'timepts' must be increasing and finite "
+                         "with at least two points")
+    return T
+
+
+def check_discrete_method(sys, method) -> None:
+    """A discrete-time system takes no integration method."""
+    if method not in (None, "discrete"):
+        raise ValueError(
+            f"parameter 'method' = {method!r} does not apply: {sys.name!r} "
+            f"is discrete-time (dt = {sys.dt}) and is iterated at its "
+            f"sampling instants")
 
 
 def is_discrete(sys) -> bool:
@@ -109,9 +129,7 @@ def discrete_times(timepts, sys, dt=None) -> np.ndarray:
             f"parameter 'dt' = {dt!r} differs from the sampling period "
             f"dt = {sys.dt} of discrete-time system {sys.name!r}; leave dt "
             f"out (the system is iterated at its sampling instants)")
-    if timepts is None:
-        raise ValueError("parameter 'timepts' is required for a system "
-                         "(a horizon in seconds or an array of times)")
+    _require_timepts(timepts)
     if np.ndim(timepts) == 0:
         horizon = check_positive("timepts", timepts)
         steps = int(round(horizon / period))
@@ -123,11 +141,7 @@ def discrete_times(timepts, sys, dt=None) -> np.ndarray:
         check_memory(8.0 * (steps + 1), f"the time grid of timepts = "
                      f"{timepts!r}", "give a shorter horizon")
         return period * np.arange(steps + 1)
-    T = np.ascontiguousarray(number_array("parameter 'timepts'", timepts))
-    if T.ndim != 1 or T.size < 2 or not np.all(np.isfinite(T)) \
-            or not np.all(np.diff(T) > 0):
-        raise ValueError("parameter 'timepts' must be increasing and finite "
-                         "with at least two points")
+    T = _time_array(timepts)
     spacing = np.diff(T)
     if not np.allclose(spacing, spacing[0]):
         raise ValueError("parameter 'timepts' must be equally spaced for "

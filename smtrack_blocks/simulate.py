@@ -34,9 +34,10 @@ from typing import Mapping
 import control as ct
 
 from . import diagram, numerics, solvers
-from .arguments import (check_initial_state, check_inputs, check_params,
-                        check_tolerances, discrete_times, evaluation_times,
-                        is_discrete, time_grid, warn_shared_defaults)
+from .arguments import (check_discrete_method, check_initial_state,
+                        check_inputs, check_params, check_tolerances,
+                        discrete_times, evaluation_times, is_discrete,
+                        time_grid, warn_shared_defaults)
 from .checks import check_memory
 
 # the argument checks are re-exported: they were defined here before
@@ -214,11 +215,7 @@ def simulate(system, timepts=None, initial_state=None, params=None, *,
     check_tolerances(rtol, atol, max_step)
     engine = choose_engine(system, engine)
     if is_discrete(system):
-        if method not in (None, "discrete"):
-            raise ValueError(
-                f"parameter 'method' = {method!r} does not apply: "
-                f"{system.name!r} is discrete-time (dt = {system.dt}) and is "
-                f"iterated at its sampling instants")
+        check_discrete_method(system, method)
         T = discrete_times(timepts, system, dt)
         method, rtol, atol, dt = "discrete", None, None, T[1] - T[0]
         error_estimate = False     # a map has no step error to estimate

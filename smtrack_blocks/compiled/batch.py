@@ -208,8 +208,7 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
     graph = system.graph if isinstance(system, CompiledSystem) else \
         analyse(system)
     # before compiling: a refusal should not cost a compile
-    serial = [leaf.path for leaf in graph.leaves
-              if callable(getattr(leaf.system, "prepare_run", None))]
+    serial = [leaf.path for leaf in graph.leaves if leaf.holds_instance]
     if serial:
         raise UnsupportedBlockError(
             f"simulate_batch: block(s) {serial} hold one FMU instance, which "

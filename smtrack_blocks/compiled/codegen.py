@@ -196,7 +196,7 @@ def generate(graph: Graph, param_sizes: list[int | None]) -> Generated:
         """_eval as _eval_dx plus the outputs of the blocks it skips (they
         have no states).  Calling _eval_dx, not repeating its body, has numba
         type the blocks once per diagram instead of once per entry point:
-        measured 5.3 -> 3.x s for the Fig. 3 loop's first compile."""
+        measured 5.3 -> 3.0 s for the Fig. 3 loop's first compile."""
         lines = ["    _eval_dx(t, x, P, Y, U, dx)"]
         if not rest:
             return lines

@@ -108,8 +108,7 @@ class CompiledSystem:
     @property
     def packed_size(self) -> int:
         """Length of :meth:`pack`'s array for held (constant) inputs."""
-        return max(self.nparams + (input_table_size(self.ninputs, 2)
-                                   if self.ninputs else 0), 1)
+        return self._default_packed.shape[0]
 
     def pack(self, params: Mapping | None = None,
              inputs: np.ndarray | None = None) -> np.ndarray:
@@ -333,15 +332,11 @@ class CompiledSystem:
             :class:`~smtrack_blocks.switchlog.SwitchLog`.
         """
         from .. import numerics
-        from ..arguments import check_initial_state, check_inputs, \
-            discrete_times
+        from ..arguments import check_discrete_method, \
+            check_initial_state, check_inputs, discrete_times
 
         if self.graph.dt:
-            if method not in (None, integrators.DISCRETE):
-                raise ValueError(
-                    f"parameter 'method' = {method!r} does not apply: "
-                    f"{self.name!r} is discrete-time (dt = {self.graph.dt}) "
-                    f"and is iterated at its sampling instants")
+            check_discrete_method(self.system, method)
             kind = integrators.DISCRETE
         else:
             method, rtol, atol = numerics.default_settings(
@@ -409,8 +404,7 @@ class CompiledSystem:
         return response
 
     def _prepared_leaves(self):
-        return [leaf for leaf in self.graph.leaves
-                if callable(getattr(leaf.system, "prepare_run", None))]
+        return [leaf for leaf in self.graph.leaves if leaf.holds_instance]
 
     def _prepare(self, params: dict, t0: float, x0: np.ndarray) -> None:
         """Blocks with state outside the kernel (an FMU instance) start each
@@ -478,11 +472,6 @@ class CompiledSystem:
             sysname=sys.name, title="Input/output response for " + sys.name,
             transpose=False, return_x=True, squeeze=None, success=bool(ok),
             message=message)
-
-
-def input_table_size(ninputs: int, ntimes: int) -> int:
-    """Length of :func:`input_table` for ``ninputs`` inputs at ``ntimes``."""
-    return 1 + ntimes * (1 + ninputs)
 
 
 def input_table(T: np.ndarray, U: np.ndarray) -> np.ndarray:

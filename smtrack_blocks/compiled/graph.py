@@ -85,6 +85,12 @@ class Leaf:
     block_definition: object = None
 
     @property
+    def holds_instance(self) -> bool:
+        """Whether the block has state outside the kernel (an FMU instance)
+        that each run must prepare and that no two threads may share."""
+        return callable(getattr(self.system, "prepare_run", None))
+
+    @property
     def definition(self):
         """The block's :class:`~smtrack_blocks.contract.BlockDefinition`."""
         if self.block_definition is not None:
@@ -158,11 +164,11 @@ def _leaf(sys, path: str, ancestors: list) -> Leaf:
     if callable(getattr(sys, "kernel_definition", None)):
         # a block that brings its own kernel functions (an FMU block)
         definition = sys.kernel_definition()
-        return Leaf(path, sys, "block", sys.nstates, sys.ninputs,
-                    sys.noutputs, bool(definition.feedthrough),
-                    list(ancestors), block_definition=definition)
-    if is_user_nlsys(sys):
+    elif is_user_nlsys(sys):
         definition = definition_from_nlsys(sys, path)
+    else:
+        definition = None
+    if definition is not None:
         return Leaf(path, sys, "block", sys.nstates, sys.ninputs,
                     sys.noutputs, bool(definition.feedthrough),
                     list(ancestors), block_definition=definition)
@@ -271,6 +277,12 @@ def analyse(sys) -> Graph:
     return graph
 
 
+def _period(sys):
+    """0 for continuous time (python-control's dt 0 or None), else dt."""
+    dt = getattr(sys, "dt", 0)
+    return 0 if dt in (0, None) else dt
+
+
 def _timebase(sys, leaves: list[Leaf]):
     """The diagram's dt: 0 (continuous) or its sampling period.
 
@@ -279,11 +291,9 @@ def _timebase(sys, leaves: list[Leaf]):
     at its sampling times.  Several periods, or discrete blocks inside a
     continuous diagram, python-control cannot interconnect.
     """
-    dt = getattr(sys, "dt", 0)
-    dt = 0 if dt in (0, None) else dt
+    dt = _period(sys)
     for leaf in leaves:
-        own = getattr(leaf.system, "dt", 0)
-        own = 0 if own in (0, None) else own
+        own = _period(leaf.system)
         if leaf.nstates and own != dt and not (own is True or dt is True):
             raise _unsupported(leaf.system, leaf.path,
                                f"has dt = {own} in a diagram of dt = {dt}")

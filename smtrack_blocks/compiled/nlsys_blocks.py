@@ -29,6 +29,7 @@ taken to feed its input through when the output function reads ``u`` at all.
 from __future__ import annotations
 
 import ast
+import copy
 import inspect
 import linecache
 import numbers
@@ -87,12 +88,26 @@ def _refuse(path: str, what: str, func, why: str) -> UnsupportedBlockError:
         reason=f"{what} function {name!r} {why}")
 
 
+# Function nodes by code object: check_params asks params_read on every
+# simulate() call (and per parameter row of a batch), and parsing the whole
+# file each time would put that on the hot path.  Copies are handed out,
+# because the rewriting transforms the tree in place.
+_NODES: dict[types.CodeType, ast.AST] = {}
+
+
 def _function_node(func, path: str, what: str):
-    """The ``def`` or ``lambda`` node of ``func`` in its source.
+    """The ``def`` or ``lambda`` node of ``func`` in its source (a copy).
 
     The whole file is parsed (a lambda is often one argument of a call
     that spans lines); a notebook cell's source is in ``linecache`` too.
     """
+    code = func.__code__
+    if code not in _NODES:
+        _NODES[code] = _find_node(func, path, what)
+    return copy.deepcopy(_NODES[code])
+
+
+def _find_node(func, path: str, what: str):
     code = func.__code__
     lines = linecache.getlines(code.co_filename)
     tree = None

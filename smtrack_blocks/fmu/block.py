@@ -103,22 +103,17 @@ class _FMUSystem(ct.NonlinearIOSystem):
     # The instance (a C pointer and callbacks) cannot be copied or pickled,
     # and a copy that shared it would free it under the original's feet when
     # collected: every copy opens the FMU again and owns its instance.
-    def __copy__(self):
-        return self._copy_with_params()
-
-    def __deepcopy__(self, memo):
-        return self._copy_with_params()
-
     def __reduce__(self):
-        spec = dict(self._spec, params=self._own_params())
+        # the current params (not those given at construction) go along
+        spec = dict(self._spec, params=dict(self.params or {}))
         return _reopen, (spec, self.name)
 
-    def _own_params(self) -> dict:
-        return {k: v for k, v in (self.params or {}).items()}
+    def __copy__(self):
+        rebuild, args = self.__reduce__()
+        return rebuild(*args)
 
-    def _copy_with_params(self):
-        return _reopen(dict(self._spec, params=self._own_params()),
-                       self.name)
+    def __deepcopy__(self, memo):
+        return self.__copy__()
 
     def _setup(self, inst, params, start, start_time, param_names=None,
                **spec):
