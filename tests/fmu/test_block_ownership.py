@@ -67,6 +67,11 @@ def test_param_names_give_two_instances_their_own_values(fmus):
     assert "m_plant" in renamed.params
     with pytest.raises(ValueError, match=r"param_names has \['weight'\]"):
         fmu_block(fmus[3], "ME", param_names={"weight": "w"})
+    with pytest.raises(ValueError, match=r"param_names must map to distinct, "
+                                         r"non-empty strings"):
+        fmu_block(fmus[3], "ME", param_names={"mass": "damping"})
+    with pytest.raises(TypeError, match=r"param_names = 3 must be a prefix"):
+        fmu_block(fmus[3], "ME", param_names=3)
 
 
 @pytest.mark.parametrize("interface", ["ME", "CS"])
