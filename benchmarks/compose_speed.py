@@ -147,12 +147,17 @@ def main() -> None:
     d_fast = sb.metrics.summary(r_fast, warn=False)
     d_slow = sb.metrics.summary(r_slow, warn=False)
     key = "steady_state_max_distance"
+    # Not the same accuracy: the default engine's figure is converged (its
+    # error estimate says so), the python-control engine's RK4 at 1 ms is
+    # not; the ratio is labelled with that engine's error.
+    error = abs(d_slow[key] - d_fast[key]) / d_fast[key]
     print(f"snippet (Fig. 5 loop, 60 s, sb.simulate(loop, 60.0, x0)): "
           f"default engine ({r_fast.solver['engine']}, "
           f"{r_fast.solver['method']}) {fast * 1e3:.1f} ms, python-control "
           f"engine ({r_slow.solver['method']}) {slow:.1f} s: "
-          f"{slow / fast:.0f}x; steady-state distance {d_fast[key]:.5f} vs "
-          f"{d_slow[key]:.5f}")
+          f"{slow / fast:.0f}x; steady-state distance {d_fast[key]:.5f} "
+          f"(estimated error {d_fast.error[key]:.1e}) vs {d_slow[key]:.5f} "
+          f"(python-control engine {100 * error:.1f} % off)")
 
     # 2. the Fig. 3 loop as plain ct.nlsys blocks
     user = user_fig3_loop()

@@ -104,8 +104,15 @@ library = time.perf_counter() - start
 import smtrack_blocks as sb
 from smtrack_blocks.compiled import compile
 c = compile(sb.scenarios.SCENARIOS["fig3"].build())
+# where numba spent the diagram's compile, per entry point (no metadata
+# when it came from the disk cache)
+timers = {}
+for name in ("eval_dx_entry", "eval_all_entry", "outputs_entry"):
+    entry = getattr(c.module, name)
+    timers[name] = (entry.get_metadata(entry.signatures[0]) or {}).get(
+        "timers", {})
 print(json.dumps({"library": library, "seconds": c.compile_seconds,
-                  "hit": c.cache_hit}))
+                  "hit": c.cache_hit, "timers": timers}))
 """
 
 
@@ -125,7 +132,12 @@ def main() -> None:
     parser.add_argument("--python-rtol", type=float, default=1e-6)
     parser.add_argument("--skip-cold", action="store_true",
                         help="skip (d), which compiles the library anew")
+    parser.add_argument("--only-cold", action="store_true",
+                        help="run (d) only")
     args = parser.parse_args()
+    if args.only_cold:
+        compile_latency()
+        return
 
     import fused_fig3
     import numba
@@ -238,9 +250,12 @@ def main() -> None:
           f"rows within tolerance {int(table['within_tolerance'].sum())}/"
           f"{len(rows)}\n")
 
-    if args.skip_cold:
-        return
-    # (d) compile latency
+    if not args.skip_cold:
+        compile_latency()
+
+
+def compile_latency() -> None:
+    """(d): an empty cache, then a warm one, each in a new process."""
     with tempfile.TemporaryDirectory() as cache:
         cold = compile_in_subprocess(cache)
         warm = compile_in_subprocess(cache)
@@ -250,6 +265,9 @@ def main() -> None:
     print(f"    warm cache, new process:  adaptive library "
           f"{warm['library']:6.2f} s, Fig. 3 diagram {warm['seconds']:6.2f} s"
           f" (cache hit: {warm['hit']})")
+    for name, timer in cold["timers"].items():
+        print(f"    {name}: {timer['compiler_lock']:.2f} s compiling, of "
+              f"which {timer['llvm_lock']:.2f} s in LLVM")
 
 
 if __name__ == "__main__":
