@@ -18,6 +18,8 @@ import inspect
 import marshal
 import types
 
+import numpy as np
+
 __all__ = ["jitted", "function_fingerprint", "reachable_functions"]
 
 # Libraries numba implements itself: never jit their Python functions.
@@ -107,13 +109,24 @@ def reachable_functions(func) -> list:
 _FINGERPRINTS: dict[tuple, tuple] = {}
 
 
+def _value_repr(value) -> str:
+    """A closure value as the cache key sees it: an array by its dtype,
+    shape and bytes (numpy's repr rounds to 8 digits and elides long
+    arrays, and numba freezes the array into the code as it is)."""
+    if isinstance(value, np.ndarray):
+        data = hashlib.sha256(np.ascontiguousarray(value).tobytes())
+        return f"<ndarray {value.dtype} {value.shape} {data.hexdigest()}>"
+    return repr(value)
+
+
 def _closure_repr(func) -> str:
     """The closure's values; a function among them by its own fingerprint
     (code, closure and callees), not by its address."""
-    return repr([f"<function {function_fingerprint(c.cell_contents)}>"
-                 if _is_plain(c.cell_contents)
-                 and c.cell_contents is not func else c.cell_contents
-                 for c in func.__closure__ or ()])
+    return "[" + ", ".join(
+        f"<function {function_fingerprint(c.cell_contents)}>"
+        if _is_plain(c.cell_contents) and c.cell_contents is not func
+        else _value_repr(c.cell_contents)
+        for c in func.__closure__ or ()) + "]"
 
 
 def function_fingerprint(func) -> str:

@@ -8,6 +8,7 @@ import sys
 import textwrap
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 SCRIPT = textwrap.dedent("""
@@ -158,3 +159,24 @@ def test_a_kernel_file_others_can_write_is_refused(tmp_path, monkeypatch):
     with pytest.raises(cache.UnsafeCacheError, match=f"kernel cache "
                        f"'{path}' is writable by other users"):
         cache.load_kernel(source, {})
+
+
+def _closing_over(values):
+    gains = np.array(values)
+
+    def output(t, x, u, p, y):
+        y[0] = gains[0] * u[0]
+    return output
+
+
+def test_the_cache_key_sees_every_digit_of_an_array_a_kernel_closes_over():
+    # numba freezes a closure's array into the code; numpy's repr rounds
+    # it to 8 digits, so the key must hash its bytes (a stale kernel with
+    # the old gain was loaded from the disk cache before)
+    from smtrack_blocks.compiled.jitlib import function_fingerprint
+
+    same = function_fingerprint(_closing_over([2.0, 0.0]))
+    assert function_fingerprint(_closing_over([2.0, 0.0])) == same
+    assert function_fingerprint(_closing_over([2.000000001, 0.0])) != same
+    assert function_fingerprint(_closing_over([2.0] * 2000)) != \
+        function_fingerprint(_closing_over([2.0] * 1999 + [3.0]))
