@@ -4,6 +4,8 @@ from .filter import lowpass_filter
 from .plant import point_mass_plant
 from .potential import distance, potential_gradient
 from .pursuers import kinematic_law, kinematic_pursuer
+from .rates import multirate_block, sampled_interconnect
+from .sampled import sampled_block, sampled_loop
 from .smc import smc_law
 from .surface import sliding_surface
 from .switching import switching_block
@@ -14,5 +16,6 @@ __all__ = [
     "lowpass_filter", "point_mass_plant", "distance", "potential_gradient",
     "kinematic_law", "kinematic_pursuer", "smc_law", "sliding_surface",
     "switching_block", "constant_velocity_target", "function_target",
-    "paper_target", "random_target", "sinusoidal_target",
+    "paper_target", "random_target", "sinusoidal_target", "sampled_block",
+    "sampled_loop", "multirate_block", "sampled_interconnect",
 ]

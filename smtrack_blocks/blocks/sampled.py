@@ -23,7 +23,8 @@ from scipy.linalg import expm
 
 from ..contract import BlockSystem
 
-__all__ = ["sampled_block", "sampled_loop", "point_mass_exact_step"]
+__all__ = ["sampled_block", "sampled_loop", "point_mass_exact_step",
+           "rebuild_interconnect"]
 
 
 def _rk4_update(f, nx: int, h: float, substeps: int):
@@ -177,17 +178,17 @@ def sampled_loop(loop: ct.InterconnectedSystem, dt: float, *,
     Returns
     -------
     control.InterconnectedSystem
-        Discrete time, same outputs (names and order) as ``loop``.
+        Discrete time, same inputs and outputs (names and order) and
+        connections (gains included) as ``loop``.
     """
+    from .rates import resample
+
     replace, steps = dict(replace or {}), dict(steps or {})
     names = [s.name for s in loop.syslist]
     unknown = (set(replace) | set(steps)) - set(names)
     if unknown:
         raise ValueError(f"sampled_loop: no subsystem named {sorted(unknown)}; "
                          f"the loop has {names}")
-    if loop.ninputs:
-        raise ValueError(f"sampled_loop: loop {loop.name!r} has external "
-                         f"inputs; only closed loops are supported")
     new = []
     for sub in loop.syslist:
         if sub.name in replace:
@@ -201,32 +202,38 @@ def sampled_loop(loop: ct.InterconnectedSystem, dt: float, *,
                 raise ValueError(f"sampled_loop: replacement for {sub.name!r} "
                                  f"has dt = {other.dt}; it needs dt = {dt}")
             new.append(other)
-        else:
+        elif sub.name in steps:
             new.append(sampled_block(sub, dt, substeps=substeps,
-                                     step=steps.get(sub.name)))
-    # Signal names by flat position, then the connection map read back.
-    ins, outs = [], []
-    for old, sub in zip(loop.syslist, new):
-        ins += [f"{sub.name}.{label}" for label in sub.input_labels]
-        outs += [f"{sub.name}.{label}" for label in sub.output_labels]
-    connections = []
-    for i in range(len(ins)):
-        sources = np.nonzero(loop.connect_map[i])[0]
-        if len(sources):
-            if len(sources) > 1 or loop.connect_map[i, sources[0]] != 1:
-                raise ValueError("sampled_loop: only one-to-one connections "
-                                 "with gain 1 are supported")
-            connections.append([ins[i], outs[sources[0]]])
-    outlist = []
-    for row in loop.output_map:
-        sources = np.nonzero(row)[0]
-        if len(sources) != 1 or row[sources[0]] != 1:
-            raise ValueError("sampled_loop: each loop output must be one "
-                             "subsystem output with gain 1")
-        outlist.append(outs[sources[0]])
+                                     step=steps[sub.name]))
+        else:
+            new.append(resample(sub, dt, substeps, owner="sampled_loop"))
+    return rebuild_interconnect(loop, new, dt,
+                                name=name or f"{loop.name}_sampled")
+
+
+def rebuild_interconnect(sys: ct.InterconnectedSystem, syslist: list, dt,
+                         name: str | None = None) -> ct.InterconnectedSystem:
+    """``sys`` with its subsystems replaced by ``syslist`` and timebase
+    ``dt``: the same connection, input and output maps (gains included), the
+    same external signal names.
+
+    Each new subsystem must have the signal counts of the one it replaces;
+    the maps are by position.
+    """
+    for old, sub in zip(sys.syslist, syslist, strict=True):
+        if (old.ninputs, old.noutputs) != (sub.ninputs, sub.noutputs):
+            raise ValueError(
+                f"subsystem {sub.name!r} has {sub.ninputs} inputs / "
+                f"{sub.noutputs} outputs; the one it replaces in "
+                f"{sys.name!r} has {old.ninputs} / {old.noutputs}")
     with warnings.catch_warnings():
-        # outputs the original loop left unconnected stay unconnected
-        warnings.filterwarnings("ignore", message="Unused output")
-        return ct.interconnect(new, connections=connections, inplist=[],
-                               outlist=outlist, outputs=list(loop.output_labels),
-                               name=name or f"{loop.name}_sampled", dt=dt)
+        # no connections are given here: the maps are copied below
+        warnings.filterwarnings("ignore", message="Unused")
+        new = ct.InterconnectedSystem(
+            syslist, inputs=list(sys.input_labels),
+            outputs=list(sys.output_labels), name=name or sys.name, dt=dt,
+            params=dict(sys.params or {}))
+    new.connect_map = np.array(sys.connect_map, dtype=float)
+    new.input_map = np.array(sys.input_map, dtype=float)
+    new.output_map = np.array(sys.output_map, dtype=float)
+    return new

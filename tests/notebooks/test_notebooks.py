@@ -46,7 +46,8 @@ def test_notebook_02_composes_user_blocks_on_the_compiled_engine(tmp_path):
     text = text_of(outputs)
     assert "engine: compiled" in text and "final value 1.0000" in text
     assert "engine compiled (RK45)" in text
-    assert images_in(outputs) >= 2     # the step response and the pursuit
+    assert "digital step response: final value 1.0000" in text
+    assert images_in(outputs) >= 3     # two step responses and the pursuit
 
 
 def test_notebook_03_fmu_cosimulation(tmp_path):

@@ -1,0 +1,263 @@
+"""Diagrams of several rates, and continuous parts driven by discrete ones.
+
+python-control keeps one timebase per interconnect: it refuses to connect a
+continuous system to a discrete one, or two discrete systems of different
+periods ("incompatible timebases").  A sampled-data controller of period
+``3 h`` driving a continuous plant, with a sensor filter at ``h``, is still
+one diagram.  :func:`sampled_interconnect` builds it as python-control's
+``interconnect`` at the fastest period ``dt``, with every subsystem turned
+into one of period ``dt``:
+
+* a continuous ``StateSpace``/``TransferFunction``: its exact zero-order-hold
+  discretisation (``ct.c2d(sys, dt, 'zoh')``);
+* a continuous block of this project, an ``equation_block`` or a user's
+  ``ct.nlsys``: :func:`~smtrack_blocks.blocks.sampled.sampled_block`, the
+  input held over the period and the state advanced by RK4 sub-steps;
+* a discrete system of period ``k dt``: :func:`multirate_block`, which
+  updates it at the instants ``t`` that are multiples of ``k dt`` and holds
+  its output in between.
+
+The result is a plain discrete-time interconnect: python-control simulates
+it, and the compiled engine runs it as the same map at the same instants.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import control as ct
+import numpy as np
+
+from ..contract import BlockDefinition, BlockSystem
+from .sampled import rebuild_interconnect, sampled_block
+
+__all__ = ["multirate_block", "sampled_interconnect", "resample"]
+
+
+def _lti_definition(sys: ct.StateSpace) -> BlockDefinition:
+    """The contract's kernels of a (discrete) state-space system.
+
+    The matrices are closure constants, which numba freezes into the code
+    (the kernel cache key hashes their bytes)."""
+    A, B, C, D = (np.array(m, dtype=float) for m in (sys.A, sys.B, sys.C,
+                                                     sys.D))
+    nx, nu, ny = sys.nstates, sys.ninputs, sys.noutputs
+    A, B = A.reshape(nx, nx), B.reshape(nx, nu)
+    C, D = C.reshape(ny, nx), D.reshape(ny, nu)
+
+    def update(t, x, u, p, x_next):
+        for i in range(nx):
+            acc = 0.0
+            for j in range(nx):
+                acc += A[i, j] * x[j]
+            for j in range(nu):
+                acc += B[i, j] * u[j]
+            x_next[i] = acc
+
+    def output(t, x, u, p, y):
+        for i in range(ny):
+            acc = 0.0
+            for j in range(nx):
+                acc += C[i, j] * x[j]
+            for j in range(nu):
+                acc += D[i, j] * u[j]
+            y[i] = acc
+
+    return BlockDefinition(
+        kind=sys.name, update=update if nx else None, output=output,
+        inputs=tuple(sys.input_labels), outputs=tuple(sys.output_labels),
+        states=tuple(sys.state_labels), feedthrough=bool(np.any(D != 0)))
+
+
+def _as_block(sys, owner: str) -> BlockSystem:
+    """``sys`` (a BlockSystem, LTI system or user ``ct.nlsys``) as a
+    BlockSystem with the same name, signals, period and parameters."""
+    from ..compiled.nlsys_blocks import definition_from_nlsys, is_user_nlsys
+
+    if isinstance(sys, BlockSystem):
+        return sys
+    if isinstance(sys, ct.TransferFunction):
+        sys = ct.ss(sys, name=sys.name)
+    if isinstance(sys, ct.StateSpace):
+        return BlockSystem(_lti_definition(sys), name=sys.name,
+                           dt=sys.dt)
+    if is_user_nlsys(sys):
+        definition = definition_from_nlsys(sys, sys.name)
+        return BlockSystem(definition, name=sys.name, dt=sys.dt)
+    raise TypeError(
+        f"{owner}: subsystem {getattr(sys, 'name', sys)!r} "
+        f"({type(sys).__name__}) cannot be resampled; it takes this "
+        f"project's blocks, StateSpace/TransferFunction systems, ct.nlsys "
+        f"blocks and interconnects of them")
+
+
+def _ratio(period: float, dt: float, name: str, owner: str) -> int:
+    k = round(period / dt)
+    if k < 1 or not math.isclose(k * dt, period, rel_tol=1e-9, abs_tol=0):
+        raise ValueError(
+            f"{owner}: subsystem {name!r} has dt = {period!r}, which is not "
+            f"a whole multiple of dt = {dt!r} (the diagram's period)")
+    return k
+
+
+def _check_dt(dt, owner: str) -> float:
+    if isinstance(dt, bool) or not (isinstance(dt, (int, float))
+                                    and math.isfinite(dt) and dt > 0):
+        raise ValueError(f"{owner}: dt = {dt!r} must be a finite number > 0 "
+                         f"(the diagram's sampling period)")
+    return float(dt)
+
+
+def multirate_block(sys, dt: float) -> BlockSystem:
+    """A discrete system of period ``k * dt`` as a system of period ``dt``.
+
+    It updates its state, and samples its output, at the instants ``t``
+    that are whole multiples of its own period ``k * dt`` (``t / dt``
+    rounded to the nearest integer, divisible by ``k``), and holds the
+    output in between (zero-order hold), as a block of that period behaves
+    in a diagram run at the faster rate ``dt``.  Until its first update
+    instant the output is the held value of the initial state (zero by
+    default).
+
+    Parameters
+    ----------
+    sys : BlockSystem, StateSpace, TransferFunction or control.NonlinearIOSystem
+        Discrete time, with ``sys.dt`` a whole multiple ``k >= 1`` of
+        ``dt``.
+    dt : float
+        Period of the diagram it is to run in.
+
+    Returns
+    -------
+    BlockSystem
+        Period ``dt``; same name, inputs, outputs and parameters.  Its states
+        are those of ``sys`` followed by the held outputs (``'<output> held'``).
+
+    Examples
+    --------
+    >>> ctrl = ct.ss([[1.0]], [[0.02]], [[4.0]], [[1.0]], dt=0.02, name="pi")
+    >>> fast = sb.multirate_block(ctrl, 0.005)   # updates every 4th step
+    """
+    owner = "multirate_block"
+    dt = _check_dt(dt, owner)
+    period = getattr(sys, "dt", None)
+    if period in (0, None, True) or isinstance(sys, ct.InterconnectedSystem):
+        raise ValueError(
+            f"{owner}: sys = {getattr(sys, 'name', sys)!r} has dt = "
+            f"{period!r}; it must be one discrete block with a period (use "
+            f"sampled_interconnect for continuous parts and interconnects)")
+    k = _ratio(float(period), dt, sys.name, owner)
+    block = _as_block(sys, owner)
+    inner = block.definition
+    nx, ny = len(inner.states), len(inner.outputs)
+    inner_update, inner_output = inner.update, inner.output
+
+    def output(t, x, u, p, y):
+        if math.floor(t / dt + 0.5) % k == 0:
+            inner_output(t, x[0:nx], u, p, y)
+        else:
+            for j in range(ny):
+                y[j] = x[nx + j]
+
+    if nx:
+        def update(t, x, u, p, x_next):
+            if math.floor(t / dt + 0.5) % k == 0:
+                inner_update(t, x[0:nx], u, p, x_next[0:nx])
+                inner_output(t, x[0:nx], u, p, x_next[nx:nx + ny])
+            else:
+                for j in range(nx + ny):
+                    x_next[j] = x[j]
+    else:
+        def update(t, x, u, p, x_next):
+            if math.floor(t / dt + 0.5) % k == 0:
+                inner_output(t, x[0:0], u, p, x_next)
+            else:
+                for j in range(ny):
+                    x_next[j] = x[j]
+
+    held = tuple(f"{label} held" for label in inner.outputs)
+    definition = dataclasses.replace(inner, update=update, output=output,
+                                     states=inner.states + held)
+    return BlockSystem(definition, name=block.name, params=block.params,
+                       dt=dt)
+
+
+def resample(sys, dt: float, substeps: int = 1,
+             owner: str = "sampled_interconnect"):
+    """``sys`` as a system of period ``dt`` (the rules of the module doc).
+
+    Parameters
+    ----------
+    sys : control.InputOutputSystem
+        Continuous, or discrete with a period that is a whole multiple of
+        ``dt``; an interconnect is resampled subsystem by subsystem.
+    dt : float
+        The new period.
+    substeps : int
+        RK4 sub-steps per period for continuous nonlinear blocks.
+    owner : str
+        The caller's name, for messages.
+    """
+    if isinstance(sys, ct.InterconnectedSystem):
+        subs = [resample(sub, dt, substeps, owner) for sub in sys.syslist]
+        return rebuild_interconnect(sys, subs, dt)
+    period = getattr(sys, "dt", 0)
+    if period in (0, None):
+        if isinstance(sys, (ct.StateSpace, ct.TransferFunction)):
+            return ct.c2d(ct.ss(sys), dt, "zoh", name=sys.name)
+        return sampled_block(_as_block(sys, owner), dt, substeps=substeps)
+    if period is True or _ratio(float(period), dt, sys.name, owner) == 1:
+        return sys
+    return multirate_block(sys, dt)
+
+
+def sampled_interconnect(syslist, dt: float, *, substeps: int = 1,
+                         **kwargs) -> ct.InterconnectedSystem:
+    """``ct.interconnect`` of systems of several rates, continuous or not.
+
+    Every system is turned into one of period ``dt`` (see the module doc:
+    continuous LTI systems by their exact zero-order-hold discretisation,
+    other continuous blocks by RK4 sub-steps with the input held, discrete
+    systems of period ``k dt`` by :func:`multirate_block`), then
+    interconnected by ``ct.interconnect(..., dt=dt, **kwargs)``.
+
+    Parameters
+    ----------
+    syslist : list of control.InputOutputSystem
+        As for ``ct.interconnect``; nested interconnects are resampled
+        subsystem by subsystem.
+    dt : float
+        The diagram's period: the fastest rate (every discrete period must
+        be a whole multiple of it).
+    substeps : int
+        RK4 sub-steps per period for the continuous nonlinear blocks.
+    **kwargs
+        ``connections``, ``inplist``, ``outlist``, ``inputs``, ``outputs``,
+        ``name`` ... as for ``ct.interconnect``.  Signal and system names
+        are unchanged, so the connections are written as for the
+        continuous diagram.
+
+    Returns
+    -------
+    control.InterconnectedSystem
+        Discrete time, period ``dt``.  Its states are the subsystems'
+        (multirate blocks add their held outputs).
+
+    Examples
+    --------
+    >>> plant = ct.tf([1.0], [1.0, 1.0], inputs="u", outputs="y", name="plant")
+    >>> ctrl = ct.ss([[1.0]], [[0.03]], [[2.0]], [[1.0]], dt=0.03,
+    ...              inputs="e", outputs="u", name="ctrl")   # PI at 30 ms
+    >>> loop = sb.sampled_interconnect(
+    ...     [plant, ctrl], 0.01, connections=[["ctrl.e", "-plant.y"]],
+    ...     inplist=["ctrl.e"], inputs="r", outlist=["plant.y"], outputs="y")
+    """
+    owner = "sampled_interconnect"
+    dt = _check_dt(dt, owner)
+    if isinstance(substeps, bool) or not isinstance(substeps, int) \
+            or substeps < 1:
+        raise ValueError(f"{owner}: substeps = {substeps!r} must be an "
+                         f"integer >= 1")
+    systems = [resample(sys, dt, substeps, owner) for sys in syslist]
+    return ct.interconnect(systems, dt=dt, **kwargs)
