@@ -225,19 +225,22 @@ def _integrate(method, model, Tgrid, x0, params, rtol, atol, max_step,
         xscale = max(xscale, abs(x[i]))
     hyst = 1e-9 * xscale
     excursion = SLIDE_EXCURSION * (atol + rtol * xscale)
-    nev = 0
+    # counters passed to callees start as np.int64, not the literal 0:
+    # numba compiles a callee once per literal argument type (the sliding
+    # helpers twice, ~13 s of the library's first compile)
+    nev = np.int64(0)
     nsteps = 0
     nrej = 0
     status = 0
-    nslide = 0
+    nslide = np.int64(0)
     if nind > 0:
         nslide, nev = _start_modes(model, t, x, pk, st, ws, EV)
     if not _rhs(model, t, x, pk, st, ws, nslide, K[0]):
         status = 4
     _sample(model, t, x, pk, st, ws, nslide, yo, ro, yb)
-    _record(0, t, x, yo, ro, st, nslide > 0, store, Xo, Yo, So, Lo, Ro,
+    _record(np.int64(0), t, x, yo, ro, st, nslide > 0, store, Xo, Yo, So, Lo, Ro,
             metric, acc, mi, mf)
-    ir = 1
+    ir = np.int64(1)
     # initial step: scipy's select_initial_step
     for i in range(nx):
         sc[i] = atol + abs(x[i]) * rtol

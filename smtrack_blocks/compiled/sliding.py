@@ -147,7 +147,7 @@ def _slide_rhs(model, t, x, pk, st, ws, dx):
     mode, sig, slide, band, gs, rd = st
     Y, U, W, F, B, r, g0, iw, left, V = ws
     nx = x.shape[0]
-    m = 0
+    m = np.int64(0)        # not a literal: one compile of _solve_small
     second = False
     for k in range(rows.shape[0]):
         if slide[k]:
@@ -379,7 +379,7 @@ def _decide(model, k, t, x, g, pk, st, ws, nslide, EV, nev, heading, hyst,
     if dp < 0.0 and dm > 0.0:
         slide[k] = True
         rd[k] = 1
-        return nslide + 1, _log(EV, nev, t, k, 1)
+        return nslide + 1, _log(EV, nev, t, k, 1.0)
     if dp == dm:
         gd_m, gdd_m = _second_derivs(model, k, -1.0, t, x, g, pk, st, ws,
                                      nslide)
@@ -390,14 +390,14 @@ def _decide(model, k, t, x, g, pk, st, ws, nslide, EV, nev, heading, hyst,
                 gd_m * gd_m <= 2.0 * least * excursion:
             slide[k] = True
             rd[k] = 2
-            return nslide + 1, _log(EV, nev, t, k, 1)
+            return nslide + 1, _log(EV, nev, t, k, 1.0)
         if g == 0.0 and dp == 0.0 and gd_m == 0.0 and gd_p == 0.0 \
                 and gdd_m == 0.0 and gdd_p == 0.0:
             # at rest on zero whatever the switch (an input held at 0): the
             # sign of 0, as computed, until the signal leaves zero
             mode[k] = 0.0
             _set_mode(model, pk, k, 0.0)
-            return nslide, _log(EV, nev, t, k, 0)
+            return nslide, _log(EV, nev, t, k, 0.0)
     if dp >= 0.0 and dm >= 0.0 and (dp > 0.0 or dm > 0.0):
         mode[k] = 1.0
     elif dp <= 0.0 and dm <= 0.0 and (dp < 0.0 or dm < 0.0):
@@ -409,7 +409,7 @@ def _decide(model, k, t, x, g, pk, st, ws, nslide, EV, nev, heading, hyst,
         # rounding-size drift): tolerate that until it gets there
         band[k] = 2.0 * abs(g) + hyst
     _set_mode(model, pk, k, mode[k])
-    return nslide, _log(EV, nev, t, k, 0)
+    return nslide, _log(EV, nev, t, k, 0.0)
 
 
 @njit(cache=True, error_model="numpy")
@@ -432,7 +432,7 @@ def _apply(model, t, x, pk, st, ws, nslide, EV, nev, hyst, excursion):
             mode[k] = 1.0 if sig[k] > 0.0 else -1.0
             _set_mode(model, pk, k, mode[k])
             band[k] = 2.0 * abs(gs[k]) + hyst
-            nev = _log(EV, nev, t, k, 2)
+            nev = _log(EV, nev, t, k, 2.0)
             left[nleft] = k
             nleft += 1
     for k in range(gs.shape[0]):
@@ -468,8 +468,8 @@ def _start_modes(model, t, x, pk, st, ws, EV):
     for k in range(gs.shape[0]):
         mode[k] = 1.0 if gs[k] >= 0.0 else -1.0
         _set_mode(model, pk, k, mode[k])
-    nslide = 0
-    nev = 0
+    nslide = np.int64(0)   # not literals (see _integrate)
+    nev = np.int64(0)
     for k in range(gs.shape[0]):
         if gs[k] == 0.0:
             nslide, nev = _decide(model, k, t, x, 0.0, pk, st, ws, nslide,
