@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass
-from typing import Mapping, Sequence
+from typing import Mapping
 
 import control as ct
 import numpy as np
@@ -43,16 +43,25 @@ class BatchTrajectories:
     time : ndarray, shape (nT,)
     states : ndarray, shape (R, nstates, nT)
     outputs : ndarray, shape (R, noutputs, nT)
+    compiled : CompiledSystem or None
+        None for a batch run one at a time (see ``runs``).
+    params : list of dict
+    runs : list of TimeResponseData, optional
+        The runs' own responses, for a batch run one at a time (None for a
+        run that raised).
     """
 
     time: np.ndarray
     states: np.ndarray
     outputs: np.ndarray
-    compiled: CompiledSystem
+    compiled: CompiledSystem | None
     params: list
+    runs: list | None = None
 
     def response(self, run: int) -> ct.TimeResponseData:
         """Run ``run`` as a :class:`control.TimeResponseData`."""
+        if self.runs is not None:
+            return self.runs[run]
         c = self.compiled
         return c._response(self.time, self.states[run].T,
                            self.outputs[run].T,
@@ -132,7 +141,7 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
                    figure_rtol: float = 0.02,
                    return_trajectories: bool = False,
                    max_memory: float = DEFAULT_MAX_MEMORY,
-                   progress: bool | None = None):
+                   progress: bool | None = None, engine: str = "auto"):
     """Run one diagram for many parameter sets and/or initial states.
 
     Parameters
@@ -173,6 +182,15 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
         Bytes the trajectories may take; checked before allocating.
     progress : bool, optional
         tqdm progress bar (default: when there is more than one chunk).
+    engine : {'auto', 'compiled', 'python-control'}
+        ``'compiled'``: all runs in one parallel kernel; a diagram it cannot
+        take raises.  ``'auto'`` (default): the same, or, for a diagram with
+        a block numba cannot compile, the runs one at a time on
+        python-control, and for one with an FMU block (one instance, one
+        thread) one at a time on the compiled single-run engine, with an
+        :class:`~smtrack_blocks.EngineFallbackWarning` saying which and
+        why (:mod:`.serial_batch`).  ``'python-control'``: one at a time
+        on python-control.
 
     Returns
     -------
@@ -205,16 +223,21 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
         dt = scenario.dt if dt is None else dt
         window = scenario.window if window is None else window
     window = 20.0 if window is None else window
-    graph = system.graph if isinstance(system, CompiledSystem) else \
-        analyse(system)
-    # before compiling: a refusal should not cost a compile
-    serial = [leaf.path for leaf in graph.leaves if leaf.holds_instance]
-    if serial:
-        raise UnsupportedBlockError(
-            f"simulate_batch: block(s) {serial} hold one FMU instance, which "
-            f"cannot run on several threads at once; run them one at a time "
-            f"with sb.simulate", block=serial[0],
-            reason="an FMU instance cannot run in parallel")
+    one_by_one = _one_by_one_engine(system, engine)
+    if one_by_one is not None:
+        from .serial_batch import run_one_by_one
+
+        if isinstance(system, CompiledSystem):
+            system = system.system
+        return run_one_by_one(
+            system, _rows(params, _given_runs(initial_states)),
+            initial_states, engine=one_by_one, timepts=timepts,
+            horizon=horizon, default_x0=default_x0,
+            scenario_params=scenario_params, method=method, dt=dt,
+            rtol=rtol, atol=atol, max_step=max_step, window=window,
+            delta=delta, s_tol=s_tol, error_estimate=error_estimate,
+            figure_rtol=figure_rtol, return_trajectories=return_trajectories,
+            max_memory=max_memory, progress=progress)
     compiled = system if isinstance(system, CompiledSystem) else \
         compiled_for(system)
     method, rtol, atol = numerics.default_settings("compiled", method, rtol,
@@ -229,9 +252,7 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
     if not check_number("max_memory", max_memory) > 0:   # inf is allowed
         raise ValueError(f"parameter 'max_memory' = {max_memory!r} must be "
                          f"> 0 bytes")
-    runs_given = None
-    if initial_states is not None and np.ndim(initial_states) == 2:
-        runs_given = np.shape(initial_states)[0]
+    runs_given = _given_runs(initial_states)
     rows = _rows(params, runs_given)
     if runs_given is not None and params is not None and len(rows) != runs_given:
         raise ValueError(f"params has {len(rows)} rows but initial_states has "
@@ -321,6 +342,57 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
                              YS[:, :, :compiled.noutputs].transpose(0, 2, 1),
                              compiled, [dict(r) for r in rows])
     return table, traj
+
+
+def _given_runs(initial_states) -> int | None:
+    """The number of runs a 2-D ``initial_states`` gives, else None."""
+    if initial_states is not None and np.ndim(initial_states) == 2:
+        return np.shape(initial_states)[0]
+    return None
+
+
+def _one_by_one_engine(system, engine: str) -> str | None:
+    """The single-run engine a batch of ``system`` runs on, one run at a
+    time, or None for the parallel kernel (see ``simulate_batch``)."""
+    from ..diagram import AlgebraicLoopError
+    from ..simulate import ENGINES, EngineFallbackWarning
+
+    if engine not in ENGINES:
+        raise ValueError(f"parameter 'engine' = {engine!r} must be one of "
+                         f"{list(ENGINES)}")
+    if engine == "python-control":
+        return "python-control"
+    try:
+        graph = system.graph if isinstance(system, CompiledSystem) else \
+            analyse(system)
+        # an FMU block before compiling: its refusal should not cost one
+        serial = [leaf.path for leaf in graph.leaves if leaf.holds_instance]
+        if not serial:
+            if not isinstance(system, CompiledSystem):
+                compiled_for(system)
+            return None
+    except (UnsupportedBlockError, AlgebraicLoopError) as err:
+        if engine == "compiled":
+            raise
+        why = (f"block {err.block!r} {err.reason}" if isinstance(
+            err, UnsupportedBlockError) and err.block else str(err))
+        warnings.warn(
+            f"simulate_batch: engine='auto' runs the runs of "
+            f"{system.name!r} one at a time on python-control (slow): "
+            f"{why}", EngineFallbackWarning, stacklevel=3)
+        return "python-control"
+    if engine == "compiled":
+        raise UnsupportedBlockError(
+            f"simulate_batch: block(s) {serial} hold one FMU instance, which "
+            f"cannot run on several threads at once; engine='auto' runs the "
+            f"runs one at a time", block=serial[0],
+            reason="an FMU instance cannot run in parallel")
+    warnings.warn(
+        f"simulate_batch: engine='auto' runs the runs of {system.name!r} one "
+        f"at a time on the compiled engine: block(s) {serial} hold one FMU "
+        f"instance, which cannot run on several threads at once",
+        EngineFallbackWarning, stacklevel=3)
+    return "compiled"
 
 
 def _add_errors(table, M, Mc, factor, T, window, figure_rtol) -> None:

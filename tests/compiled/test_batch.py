@@ -109,3 +109,44 @@ def test_unbounded_max_memory_is_still_bounded_by_the_machine(
     with pytest.raises(ValueError, match=r"'max_memory' = nan must be > 0"):
         simulate_batch(sign_compiled, horizon=1.0, window=0.5,
                        max_memory=float("nan"))
+
+
+GAINS = {"mass": 1.2}      # a dict numba cannot take into compiled code
+
+
+def _dict_plant(t, x, u, params):
+    m = GAINS["mass"]
+    return np.array([x[2], x[3], u[0] / m, u[1] / m])
+
+
+def test_a_batch_of_a_loop_numba_refuses_runs_one_at_a_time_on_python_control():
+    import control as ct
+
+    plant = ct.nlsys(_dict_plant, lambda t, x, u, params: x,
+                     inputs=["u[0]", "u[1]"], states=4,
+                     outputs=["xp[0]", "xp[1]", "vp[0]", "vp[1]"],
+                     name="dict_plant")
+    loop = sb.dynamic_loop(mu=0.5, gamma_t=2.0, plant=plant)
+    rows = [{"mu": 0.5}, {"mu": 0.2}]
+    x0 = sb.initial_state(loop, xt=[1.0, 1.0])
+    settings = dict(method="RK45", rtol=1e-6, atol=1e-8, error_estimate=False)
+    with pytest.raises(sb.compiled.UnsupportedBlockError, match="dict_plant"):
+        simulate_batch(loop, rows, x0, horizon=1.0, window=0.5,
+                       engine="compiled", **settings)
+    with pytest.warns(sb.EngineFallbackWarning, match=r"one at a time on "
+                      r"python-control \(slow\): block 'dict_plant'"):
+        table = simulate_batch(loop, rows, x0, horizon=1.0, window=0.5,
+                               **settings)
+    assert list(table.columns[:2]) == ["mu", "success"]
+    for r, row in enumerate(rows):
+        single = sb.simulate(loop, 1.0, x0, params=row,
+                             engine="python-control", **settings)
+        figures = summary(single, window=0.5, warn=False)
+        for name in ("final_distance", "steady_state_max_distance", "s_rms"):
+            assert table.loc[r, name] == figures[name]
+    assert table.loc[0, "s_rms"] != table.loc[1, "s_rms"]
+    # bad rows are named before the first run
+    with pytest.raises(ValueError, match=r"run 1: params: no block .* "
+                                         r"\['mux'\]"):
+        simulate_batch(loop, [{"mu": 0.5}, {"mux": 1.0}], x0, horizon=1.0,
+                       engine="python-control")

@@ -61,14 +61,34 @@ def test_the_fig5_loop_with_an_me_fmu_agrees_with_python_control(fmus,
                          - np.asarray(python.outputs)[j:j + 2])) <= 1e-9
 
 
-def test_a_batch_refuses_an_fmu_block_by_name(fmus):
+def test_a_batch_of_an_fmu_loop_runs_one_at_a_time_on_the_kernel(fmus):
     plant = fmu_block(fmus[3], "ME", name="plant")
     loop = sb.dynamic_loop(mu=0.1, gamma_t=2.0, plant=plant,
                            plant_signals=SIGNALS)
+    x0 = sb.initial_state(loop, xt=[1, 1])
     with pytest.raises(UnsupportedBlockError, match=r"'plant'.*several "
                                                     r"threads"):
-        sb.simulate_batch(loop, [{}, {}], sb.initial_state(loop, xt=[1, 1]),
-                          timepts=0.1)
+        sb.simulate_batch(loop, [{}, {}], x0, timepts=0.1, engine="compiled")
+    rows = [{"mass": 1.0}, {"mass": 3.0}, {"mass": -1.0}]
+    with pytest.warns(sb.EngineFallbackWarning, match=r"one at a time on "
+                      r"the compiled engine: block\(s\) \['plant'\]"):
+        with pytest.warns(RuntimeWarning, match=r"1 of 3 runs failed.*run 2"):
+            table, traj = sb.simulate_batch(loop, rows, x0, horizon=3.0,
+                                            window=1.0,
+                                            return_trajectories=True)
+    assert list(table["success"]) == [True, True, False]
+    assert np.isnan(table.loc[2, "final_distance"])
+    for r in (0, 1):
+        single = sb.simulate(loop, 3.0, x0, params=rows[r])
+        assert single.solver["engine"] == "compiled"
+        figures = sb.metrics.summary(single, window=1.0, warn=False)
+        for name in ("final_distance", "steady_state_max_distance",
+                     "reaching_time"):
+            assert table.loc[r, name] == figures[name]
+            assert table.loc[r, f"{name}_error"] == figures.error[name]
+        np.testing.assert_array_equal(traj.outputs[r], single.outputs)
+        assert traj.response(r).params["mass"] == rows[r]["mass"]
+    assert table.loc[0, "final_distance"] != table.loc[1, "final_distance"]
 
 
 @pytest.mark.parametrize("version", [2, 3])
