@@ -1,9 +1,12 @@
 /*
  * fmi2_api.c - the FMI 2.0 API (Model Exchange and Co-Simulation) over the
- * shared layer.  Only Real variables exist in this model; Integer, Boolean
- * and String calls accept zero-length requests and refuse anything else.
+ * shared layer.  Real, Integer (and Enumeration) and Boolean variables are
+ * converted to and from the layer's doubles here; String variables do not
+ * exist (zero-length requests are accepted, anything else refused).
  */
+#include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include "fmi2Functions.h"
 #include "fmi_layer.h"
@@ -89,16 +92,92 @@ fmi2Status fmi2Reset(fmi2Component c)
     return c ? (fmi2Status)layer_reset(INST(c)) : fmi2Error;
 }
 
+#define REAL_TYPES TYPE_BIT(TYPE_FLOAT64)
+#define INTEGER_TYPES (TYPE_BIT(TYPE_INT32) | TYPE_BIT(TYPE_ENUMERATION))
+#define BOOLEAN_TYPES TYPE_BIT(TYPE_BOOLEAN)
+
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[],
                        size_t nvr, fmi2Real value[])
 {
-    return c ? (fmi2Status)layer_get(INST(c), vr, nvr, value) : fmi2Error;
+    return c ? (fmi2Status)layer_get(INST(c), "fmi2GetReal", REAL_TYPES, vr,
+                                     nvr, value, nvr)
+             : fmi2Error;
 }
 
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[],
                        size_t nvr, const fmi2Real value[])
 {
-    return c ? (fmi2Status)layer_set(INST(c), vr, nvr, value) : fmi2Error;
+    return c ? (fmi2Status)layer_set(INST(c), "fmi2SetReal", REAL_TYPES, vr,
+                                     nvr, value, nvr)
+             : fmi2Error;
+}
+
+/* Integer and Boolean go through a double buffer of the layer. */
+static double *scratch(fmi2Component c, const char *fn, size_t n)
+{
+    double *buffer = (double *)malloc((n > 0 ? n : 1) * sizeof(double));
+    if (!buffer)
+        layer_log(INST(c), ST_ERROR, "logStatusError", "%s: out of memory", fn);
+    return buffer;
+}
+
+fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[],
+                          size_t nvr, fmi2Integer value[])
+{
+    double *buffer;
+    int status;
+    size_t i;
+    if (!c || !(buffer = scratch(c, "fmi2GetInteger", nvr))) return fmi2Error;
+    status = layer_get(INST(c), "fmi2GetInteger", INTEGER_TYPES, vr, nvr,
+                       buffer, nvr);
+    if (status <= ST_WARNING)
+        for (i = 0; i < nvr; i++) value[i] = (fmi2Integer)buffer[i];
+    free(buffer);
+    return (fmi2Status)status;
+}
+
+fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[],
+                          size_t nvr, const fmi2Integer value[])
+{
+    double *buffer;
+    int status;
+    size_t i;
+    if (!c || !(buffer = scratch(c, "fmi2SetInteger", nvr))) return fmi2Error;
+    for (i = 0; i < nvr && value; i++) buffer[i] = (double)value[i];
+    status = layer_set(INST(c), "fmi2SetInteger", INTEGER_TYPES, vr, nvr,
+                       value ? buffer : NULL, nvr);
+    free(buffer);
+    return (fmi2Status)status;
+}
+
+fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[],
+                          size_t nvr, fmi2Boolean value[])
+{
+    double *buffer;
+    int status;
+    size_t i;
+    if (!c || !(buffer = scratch(c, "fmi2GetBoolean", nvr))) return fmi2Error;
+    status = layer_get(INST(c), "fmi2GetBoolean", BOOLEAN_TYPES, vr, nvr,
+                       buffer, nvr);
+    if (status <= ST_WARNING)
+        for (i = 0; i < nvr; i++)
+            value[i] = buffer[i] != 0.0 ? fmi2True : fmi2False;
+    free(buffer);
+    return (fmi2Status)status;
+}
+
+fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[],
+                          size_t nvr, const fmi2Boolean value[])
+{
+    double *buffer;
+    int status;
+    size_t i;
+    if (!c || !(buffer = scratch(c, "fmi2SetBoolean", nvr))) return fmi2Error;
+    for (i = 0; i < nvr && value; i++) buffer[i] = value[i] ? 1.0 : 0.0;
+    status = layer_set(INST(c), "fmi2SetBoolean", BOOLEAN_TYPES, vr, nvr,
+                       value ? buffer : NULL, nvr);
+    free(buffer);
+    return (fmi2Status)status;
 }
 
 static fmi2Status no_such(fmi2Component c, const char *fn, size_t nvr)
@@ -110,25 +189,9 @@ static fmi2Status no_such(fmi2Component c, const char *fn, size_t nvr)
     return fmi2Error;
 }
 
-fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[],
-                          size_t nvr, fmi2Integer value[])
-{ (void)vr; (void)value; return no_such(c, "fmi2GetInteger", nvr); }
-
-fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[],
-                          size_t nvr, fmi2Boolean value[])
-{ (void)vr; (void)value; return no_such(c, "fmi2GetBoolean", nvr); }
-
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[],
                          size_t nvr, fmi2String value[])
 { (void)vr; (void)value; return no_such(c, "fmi2GetString", nvr); }
-
-fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[],
-                          size_t nvr, const fmi2Integer value[])
-{ (void)vr; (void)value; return no_such(c, "fmi2SetInteger", nvr); }
-
-fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[],
-                          size_t nvr, const fmi2Boolean value[])
-{ (void)vr; (void)value; return no_such(c, "fmi2SetBoolean", nvr); }
 
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[],
                          size_t nvr, const fmi2String value[])
@@ -188,16 +251,20 @@ fmi2Status fmi2EnterEventMode(fmi2Component c)
 
 fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *info)
 {
-    if (!layer_in_mode(INST(c), "fmi2NewDiscreteStates", MODE_EVENT))
-        return fmi2Error;
-    /* no discrete states, no state events, no time events */
-    info->newDiscreteStatesNeeded = fmi2False;
-    info->terminateSimulation = fmi2False;
+    EventResult result;
+    int status;
+    if (!c || !info) return fmi2Error;
+    status = layer_event_update(INST(c), &result);
+    if (status > ST_WARNING) return (fmi2Status)status;
+    info->newDiscreteStatesNeeded = result.again ? fmi2True : fmi2False;
+    info->terminateSimulation = result.terminate ? fmi2True : fmi2False;
     info->nominalsOfContinuousStatesChanged = fmi2False;
-    info->valuesOfContinuousStatesChanged = fmi2False;
-    info->nextEventTimeDefined = fmi2False;
-    info->nextEventTime = 0.0;
-    return fmi2OK;
+    info->valuesOfContinuousStatesChanged =
+        result.states_changed ? fmi2True : fmi2False;
+    info->nextEventTimeDefined = isfinite(result.next_time) ? fmi2True
+                                                            : fmi2False;
+    info->nextEventTime = isfinite(result.next_time) ? result.next_time : 0.0;
+    return (fmi2Status)status;
 }
 
 fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c)
@@ -210,12 +277,13 @@ fmi2Status fmi2CompletedIntegratorStep(fmi2Component c,
                                        fmi2Boolean *enterEventMode,
                                        fmi2Boolean *terminateSimulation)
 {
+    int enter = 0, status;
     (void)noSetFMUStatePriorToCurrentPoint;
-    if (!layer_in_mode(INST(c), "fmi2CompletedIntegratorStep", MODE_CONTINUOUS))
-        return fmi2Error;
-    *enterEventMode = fmi2False;
+    if (!c || !enterEventMode || !terminateSimulation) return fmi2Error;
+    status = layer_completed_step(INST(c), &enter);
+    *enterEventMode = enter ? fmi2True : fmi2False;
     *terminateSimulation = fmi2False;
-    return fmi2OK;
+    return (fmi2Status)status;
 }
 
 fmi2Status fmi2SetTime(fmi2Component c, fmi2Real time)
@@ -239,12 +307,9 @@ fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real derivatives[],
 fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real eventIndicators[],
                                   size_t ni)
 {
-    (void)eventIndicators;
-    if (!c) return fmi2Error;
-    if (ni == 0) return fmi2OK;
-    layer_log(INST(c), ST_ERROR, "logStatusError",
-              "fmi2GetEventIndicators: this model has no event indicators");
-    return fmi2Error;
+    return c ? (fmi2Status)layer_get_event_indicators(INST(c), eventIndicators,
+                                                      ni)
+             : fmi2Error;
 }
 
 fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t nx)

@@ -1,9 +1,14 @@
 /*
  * fmi3_api.c - the FMI 3.0 API (Model Exchange and Co-Simulation) over the
- * shared layer.  The model has only scalar Float64 variables; calls for
- * other types accept zero-length requests and refuse anything else.
- * Scheduled Execution, clocks and configuration mode are not provided.
+ * shared layer.  Every numeric type and Boolean is converted to and from
+ * the layer's doubles here (arrays included: nValues counts their
+ * elements); Enumerations are read and written through the Int64
+ * functions.  String and Binary variables do not exist (zero-length
+ * requests are accepted, anything else refused).  Scheduled Execution,
+ * clocks and configuration mode are not provided.
  */
+#include <math.h>
+#include <stdlib.h>
 #include <string.h>
 #include "fmi3Functions.h"
 #include "fmi_layer.h"
@@ -133,33 +138,84 @@ fmi3Status fmi3Reset(fmi3Instance c)
 fmi3Status fmi3GetFloat64(fmi3Instance c, const fmi3ValueReference vr[],
                           size_t nvr, fmi3Float64 values[], size_t nValues)
 {
-    if (!c) return fmi3Error;
-    if (nValues != nvr) {  /* all variables are scalars */
-        layer_log(INST(c), ST_ERROR, "logStatusError",
-                  "fmi3GetFloat64: nValues = %lu must equal nValueReferences "
-                  "= %lu (all variables are scalars)",
-                  (unsigned long)nValues, (unsigned long)nvr);
-        return fmi3Error;
-    }
-    return (fmi3Status)layer_get(INST(c), vr, nvr, values);
+    return c ? (fmi3Status)layer_get(INST(c), "fmi3GetFloat64",
+                                     TYPE_BIT(TYPE_FLOAT64), vr, nvr, values,
+                                     nValues)
+             : fmi3Error;
 }
 
 fmi3Status fmi3SetFloat64(fmi3Instance c, const fmi3ValueReference vr[],
                           size_t nvr, const fmi3Float64 values[],
                           size_t nValues)
 {
-    if (!c) return fmi3Error;
-    if (nValues != nvr) {
-        layer_log(INST(c), ST_ERROR, "logStatusError",
-                  "fmi3SetFloat64: nValues = %lu must equal nValueReferences "
-                  "= %lu (all variables are scalars)",
-                  (unsigned long)nValues, (unsigned long)nvr);
-        return fmi3Error;
-    }
-    return (fmi3Status)layer_set(INST(c), vr, nvr, values);
+    return c ? (fmi3Status)layer_set(INST(c), "fmi3SetFloat64",
+                                     TYPE_BIT(TYPE_FLOAT64), vr, nvr, values,
+                                     nValues)
+             : fmi3Error;
 }
 
-/* Types this model does not have: getters and setters of empty sets only. */
+/* The other types go through a double buffer of the layer (every value of
+ * these types up to 2^53 is exact in a double). */
+static double *scratch(fmi3Instance c, const char *fn, size_t n)
+{
+    double *buffer = (double *)malloc((n > 0 ? n : 1) * sizeof(double));
+    if (!buffer)
+        layer_log(INST(c), ST_ERROR, "logStatusError", "%s: out of memory", fn);
+    return buffer;
+}
+
+#define TYPED(GET, SET, T, TYPES, FROM_DOUBLE) \
+    fmi3Status GET(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, \
+                   T values[], size_t nValues) \
+    { \
+        double *buffer; \
+        int status; \
+        size_t i; \
+        if (!c || !(buffer = scratch(c, #GET, nValues))) return fmi3Error; \
+        status = layer_get(INST(c), #GET, TYPES, vr, nvr, buffer, nValues); \
+        if (status <= ST_WARNING) \
+            for (i = 0; i < nValues; i++) values[i] = FROM_DOUBLE(buffer[i]); \
+        free(buffer); \
+        return (fmi3Status)status; \
+    } \
+    fmi3Status SET(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, \
+                   const T values[], size_t nValues) \
+    { \
+        double *buffer; \
+        int status; \
+        size_t i; \
+        if (!c || !(buffer = scratch(c, #SET, nValues))) return fmi3Error; \
+        for (i = 0; i < nValues && values; i++) buffer[i] = (double)values[i]; \
+        status = layer_set(INST(c), #SET, TYPES, vr, nvr, \
+                           values ? buffer : NULL, nValues); \
+        free(buffer); \
+        return (fmi3Status)status; \
+    }
+
+#define AS(T) (T)
+#define AS_BOOLEAN(x) ((x) != 0.0)
+
+TYPED(fmi3GetFloat32, fmi3SetFloat32, fmi3Float32, TYPE_BIT(TYPE_FLOAT32),
+      AS(fmi3Float32))
+TYPED(fmi3GetInt8, fmi3SetInt8, fmi3Int8, TYPE_BIT(TYPE_INT8), AS(fmi3Int8))
+TYPED(fmi3GetUInt8, fmi3SetUInt8, fmi3UInt8, TYPE_BIT(TYPE_UINT8),
+      AS(fmi3UInt8))
+TYPED(fmi3GetInt16, fmi3SetInt16, fmi3Int16, TYPE_BIT(TYPE_INT16),
+      AS(fmi3Int16))
+TYPED(fmi3GetUInt16, fmi3SetUInt16, fmi3UInt16, TYPE_BIT(TYPE_UINT16),
+      AS(fmi3UInt16))
+TYPED(fmi3GetInt32, fmi3SetInt32, fmi3Int32, TYPE_BIT(TYPE_INT32),
+      AS(fmi3Int32))
+TYPED(fmi3GetUInt32, fmi3SetUInt32, fmi3UInt32, TYPE_BIT(TYPE_UINT32),
+      AS(fmi3UInt32))
+TYPED(fmi3GetInt64, fmi3SetInt64, fmi3Int64,
+      TYPE_BIT(TYPE_INT64) | TYPE_BIT(TYPE_ENUMERATION), AS(fmi3Int64))
+TYPED(fmi3GetUInt64, fmi3SetUInt64, fmi3UInt64, TYPE_BIT(TYPE_UINT64),
+      AS(fmi3UInt64))
+TYPED(fmi3GetBoolean, fmi3SetBoolean, fmi3Boolean, TYPE_BIT(TYPE_BOOLEAN),
+      AS_BOOLEAN)
+
+/* Strings do not exist in these models. */
 #define NONE_GET(NAME, T) \
     fmi3Status NAME(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, \
                     T values[], size_t nValues) \
@@ -169,27 +225,7 @@ fmi3Status fmi3SetFloat64(fmi3Instance c, const fmi3ValueReference vr[],
                     const T values[], size_t nValues) \
     { (void)vr; (void)values; (void)nValues; return none_of_type(c, #NAME, nvr); }
 
-NONE_GET(fmi3GetFloat32, fmi3Float32)
-NONE_GET(fmi3GetInt8, fmi3Int8)
-NONE_GET(fmi3GetUInt8, fmi3UInt8)
-NONE_GET(fmi3GetInt16, fmi3Int16)
-NONE_GET(fmi3GetUInt16, fmi3UInt16)
-NONE_GET(fmi3GetInt32, fmi3Int32)
-NONE_GET(fmi3GetUInt32, fmi3UInt32)
-NONE_GET(fmi3GetInt64, fmi3Int64)
-NONE_GET(fmi3GetUInt64, fmi3UInt64)
-NONE_GET(fmi3GetBoolean, fmi3Boolean)
 NONE_GET(fmi3GetString, fmi3String)
-NONE_SET(fmi3SetFloat32, fmi3Float32)
-NONE_SET(fmi3SetInt8, fmi3Int8)
-NONE_SET(fmi3SetUInt8, fmi3UInt8)
-NONE_SET(fmi3SetInt16, fmi3Int16)
-NONE_SET(fmi3SetUInt16, fmi3UInt16)
-NONE_SET(fmi3SetInt32, fmi3Int32)
-NONE_SET(fmi3SetUInt32, fmi3UInt32)
-NONE_SET(fmi3SetInt64, fmi3Int64)
-NONE_SET(fmi3SetUInt64, fmi3UInt64)
-NONE_SET(fmi3SetBoolean, fmi3Boolean)
 NONE_SET(fmi3SetString, fmi3String)
 
 fmi3Status fmi3GetBinary(fmi3Instance c, const fmi3ValueReference vr[],
@@ -348,16 +384,19 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance c,
                                     fmi3Boolean *nextEventTimeDefined,
                                     fmi3Float64 *nextEventTime)
 {
-    if (!layer_in_mode(INST(c), "fmi3UpdateDiscreteStates", MODE_EVENT))
-        return fmi3Error;
-    /* no discrete states, no state events, no time events */
-    if (discreteStatesNeedUpdate) *discreteStatesNeedUpdate = fmi3False;
-    if (terminateSimulation) *terminateSimulation = fmi3False;
+    EventResult result;
+    int status;
+    if (!c) return fmi3Error;
+    status = layer_event_update(INST(c), &result);
+    if (status > ST_WARNING) return (fmi3Status)status;
+    if (discreteStatesNeedUpdate) *discreteStatesNeedUpdate = result.again != 0;
+    if (terminateSimulation) *terminateSimulation = result.terminate != 0;
     if (nominalsChanged) *nominalsChanged = fmi3False;
-    if (valuesChanged) *valuesChanged = fmi3False;
-    if (nextEventTimeDefined) *nextEventTimeDefined = fmi3False;
-    if (nextEventTime) *nextEventTime = 0.0;
-    return fmi3OK;
+    if (valuesChanged) *valuesChanged = result.states_changed != 0;
+    if (nextEventTimeDefined) *nextEventTimeDefined = isfinite(result.next_time);
+    if (nextEventTime)
+        *nextEventTime = isfinite(result.next_time) ? result.next_time : 0.0;
+    return (fmi3Status)status;
 }
 
 /* ---- Model Exchange ---- */
@@ -372,12 +411,13 @@ fmi3Status fmi3CompletedIntegratorStep(fmi3Instance c,
                                        fmi3Boolean *enterEventMode,
                                        fmi3Boolean *terminateSimulation)
 {
+    int enter = 0, status;
     (void)noSetFMUStatePriorToCurrentPoint;
-    if (!layer_in_mode(INST(c), "fmi3CompletedIntegratorStep", MODE_CONTINUOUS))
-        return fmi3Error;
-    *enterEventMode = fmi3False;
+    if (!c || !enterEventMode || !terminateSimulation) return fmi3Error;
+    status = layer_completed_step(INST(c), &enter);
+    *enterEventMode = enter != 0;
     *terminateSimulation = fmi3False;
-    return fmi3OK;
+    return (fmi3Status)status;
 }
 
 fmi3Status fmi3SetTime(fmi3Instance c, fmi3Float64 time)
@@ -401,7 +441,10 @@ fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance c,
 
 fmi3Status fmi3GetEventIndicators(fmi3Instance c, fmi3Float64 indicators[],
                                   size_t n)
-{ (void)indicators; return none_of_type(c, "fmi3GetEventIndicators", n); }
+{
+    return c ? (fmi3Status)layer_get_event_indicators(INST(c), indicators, n)
+             : fmi3Error;
+}
 
 fmi3Status fmi3GetContinuousStates(fmi3Instance c, fmi3Float64 x[], size_t nx)
 {
@@ -418,7 +461,7 @@ fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance c,
 fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance c, size_t *n)
 {
     if (!c || !n) return fmi3Error;
-    *n = 0;
+    *n = MODEL_NZ;
     return fmi3OK;
 }
 

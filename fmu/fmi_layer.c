@@ -164,61 +164,119 @@ int layer_reset(Instance *inst)
     return ST_OK;
 }
 
-int layer_get(Instance *inst, const unsigned vr[], size_t n, double values[])
+static const char *const TYPE_NAMES[] = {
+    "Float64", "Float32", "Int8", "UInt8", "Int16", "UInt16", "Int32",
+    "UInt32", "Int64", "UInt64", "Boolean", "Enumeration"
+};
+
+size_t layer_count(Instance *inst, const char *fn, const unsigned vr[],
+                   size_t n)
 {
-    double dx[MODEL_NX];
-    int have_dx = 0;
-    size_t i;
-    if (!layer_in_mode(inst, "get", MODE_ANY)) return ST_ERROR;
-    if (n > 0 && (!vr || !values))
-        return FAIL(inst, "get: NULL value reference or value array");
+    size_t i, total = 0;
     for (i = 0; i < n; i++) {
+        if (model_kind(vr[i]) == KIND_INVALID) {
+            (void)FAIL(inst, "%s: unknown value reference %u", fn, vr[i]);
+            return (size_t)-1;
+        }
+        total += model_size(vr[i]);
+    }
+    return total;
+}
+
+/* The shared checks of get and set: references known, of a type the
+ * function handles, and as many values as the variables hold. */
+static int check_access(Instance *inst, const char *fn, unsigned types,
+                        const unsigned vr[], size_t n, const void *values,
+                        size_t nvalues)
+{
+    size_t i, total;
+    if (n > 0 && (!vr || !values))
+        return FAIL(inst, "%s: NULL value reference or value array", fn);
+    total = layer_count(inst, fn, vr, n);
+    if (total == (size_t)-1) return ST_ERROR;
+    for (i = 0; i < n; i++) {
+        const VarType type = model_type(vr[i]);
+        if (!(types & TYPE_BIT(type)))
+            return FAIL(inst, "%s: value reference %u is a %s variable", fn,
+                        vr[i], TYPE_NAMES[type]);
+    }
+    if (total != nvalues)
+        return FAIL(inst, "%s: %lu values given for variables holding %lu",
+                    fn, (unsigned long)nvalues, (unsigned long)total);
+    return ST_OK;
+}
+
+int layer_get(Instance *inst, const char *fn, unsigned types,
+              const unsigned vr[], size_t n, double values[], size_t nvalues)
+{
+    double dx[MODEL_NX1];
+    int have_dx = 0, computed = 0;
+    size_t i, k, at = 0;
+    if (!layer_in_mode(inst, fn, MODE_ANY)) return ST_ERROR;
+    if (check_access(inst, fn, types, vr, n, values, nvalues)) return ST_ERROR;
+    for (i = 0; i < n; i++) {
+        const size_t size = model_size(vr[i]);
         switch (model_kind(vr[i])) {
-        case KIND_INVALID:
-            return FAIL(inst, "get: unknown value reference %u", vr[i]);
         case KIND_TIME:
-            values[i] = inst->time;
+            values[at] = inst->time;
             break;
         case KIND_DERIVATIVE:
             if (!have_dx) {
                 model_derivatives(inst->time, inst->v, dx);
                 have_dx = 1;
             }
-            values[i] = dx[vr[i] - MODEL_DER_VR0];
+            values[at] = dx[vr[i] - MODEL_DER_VR0];
             break;
+        case KIND_OUTPUT:
+            if (!computed) {
+                model_compute(inst->time, inst->v);
+                computed = 1;
+            }
+            /* fall through */
         default:
-            values[i] = inst->v[vr[i]];
+            for (k = 0; k < size; k++) values[at + k] = inst->v[vr[i] + k];
         }
+        at += size;
     }
     return ST_OK;
 }
 
-int layer_set(Instance *inst, const unsigned vr[], size_t n,
-              const double values[])
+int layer_set(Instance *inst, const char *fn, unsigned types,
+              const unsigned vr[], size_t n, const double values[],
+              size_t nvalues)
 {
-    size_t i;
-    if (!layer_in_mode(inst, "set", MODE_ANY & ~MODE_TERMINATED))
+    const int before_end_of_init =
+        (inst && (inst->mode & (MODE_INSTANTIATED | MODE_INIT))) != 0;
+    size_t i, k, at = 0;
+    if (!layer_in_mode(inst, fn, MODE_ANY & ~MODE_TERMINATED))
         return ST_ERROR;
-    if (n > 0 && (!vr || !values))
-        return FAIL(inst, "set: NULL value reference or value array");
+    if (check_access(inst, fn, types, vr, n, values, nvalues)) return ST_ERROR;
     for (i = 0; i < n; i++) {
         const VarKind kind = model_kind(vr[i]);
-        const int before_end_of_init =
-            (inst->mode & (MODE_INSTANTIATED | MODE_INIT)) != 0;
-        if (kind == KIND_INVALID)
-            return FAIL(inst, "set: unknown value reference %u", vr[i]);
-        if (kind == KIND_TIME || kind == KIND_DERIVATIVE)
-            return FAIL(inst, "set: variable with value reference %u is "
-                        "computed and cannot be set", vr[i]);
+        const size_t size = model_size(vr[i]);
+        if (kind == KIND_TIME || kind == KIND_DERIVATIVE || kind == KIND_OUTPUT)
+            return FAIL(inst, "%s: variable with value reference %u is "
+                        "computed and cannot be set", fn, vr[i]);
         if ((kind == KIND_PARAMETER || kind == KIND_STATE) && !before_end_of_init)
-            return FAIL(inst, "set: value reference %u is a fixed parameter or "
+            return FAIL(inst, "%s: value reference %u is a fixed parameter or "
                         "start value; set it before exitInitializationMode",
+                        fn, vr[i]);
+        if (kind == KIND_DISCRETE_INPUT && inst->mode == MODE_CONTINUOUS)
+            return FAIL(inst, "%s: value reference %u is a discrete input; "
+                        "set it in event mode (enterEventMode first)", fn,
                         vr[i]);
-        if (!isfinite(values[i]))
-            return FAIL(inst, "set: value %g for value reference %u is not "
-                        "finite", values[i], vr[i]);
+        for (k = 0; k < size; k++)
+            if (!isfinite(values[at + k]))
+                return FAIL(inst, "%s: value %g for value reference %u is not "
+                            "finite", fn, values[at + k], vr[i]);
+        at += size;
     }
-    for (i = 0; i < n; i++) inst->v[vr[i]] = values[i];
+    at = 0;
+    for (i = 0; i < n; i++) {
+        const size_t size = model_size(vr[i]);
+        for (k = 0; k < size; k++) inst->v[vr[i] + k] = values[at + k];
+        at += size;
+    }
     return ST_OK;
 }
 
@@ -233,7 +291,7 @@ int layer_set_time(Instance *inst, double t)
 
 static int check_nx(Instance *inst, const char *fn, const void *p, size_t n)
 {
-    if (n != MODEL_NX || !p)
+    if (n != MODEL_NX || (n > 0 && !p))
         return FAIL(inst, "%s: expected %d continuous states, got %lu", fn,
                     MODEL_NX, (unsigned long)n);
     return ST_OK;
@@ -276,6 +334,34 @@ int layer_get_nominals(Instance *inst, double x[], size_t n)
         return ST_ERROR;
     if (check_nx(inst, "getNominalsOfContinuousStates", x, n)) return ST_ERROR;
     for (i = 0; i < n; i++) x[i] = 1.0;
+    return ST_OK;
+}
+
+int layer_get_event_indicators(Instance *inst, double z[], size_t n)
+{
+    if (!layer_in_mode(inst, "getEventIndicators", MODE_ANY)) return ST_ERROR;
+    if (n != MODEL_NZ || (n > 0 && !z))
+        return FAIL(inst, "getEventIndicators: expected %d event indicators, "
+                    "got %lu", MODEL_NZ, (unsigned long)n);
+    if (n > 0) model_event_indicators(inst->time, inst->v, z);
+    return ST_OK;
+}
+
+int layer_event_update(Instance *inst, EventResult *result)
+{
+    if (!layer_in_mode(inst, "newDiscreteStates", MODE_EVENT)) return ST_ERROR;
+    model_event_update(inst->time, inst->v, result);
+    if (result->terminate)
+        layer_log(inst, ST_OK, "logCalls", "the model ends the simulation "
+                  "at t = %g", inst->time);
+    return ST_OK;
+}
+
+int layer_completed_step(Instance *inst, int *enter_event_mode)
+{
+    if (!layer_in_mode(inst, "completedIntegratorStep", MODE_CONTINUOUS))
+        return ST_ERROR;
+    *enter_event_mode = model_step_event(inst->time, inst->v);
     return ST_OK;
 }
 

@@ -68,15 +68,29 @@ int layer_enter_continuous_mode(Instance *inst);
 int layer_terminate(Instance *inst);
 int layer_reset(Instance *inst);
 
-int layer_get(Instance *inst, const unsigned vr[], size_t n, double values[]);
-int layer_set(Instance *inst, const unsigned vr[], size_t n,
-              const double values[]);
+/* Variable access by FMI type: ``types`` is a bit mask of the VarTypes the
+ * calling function may read or write (1 << TYPE_...); ``nvalues`` counts
+ * array elements (FMI 3) and must equal the variables' total size. */
+#define TYPE_BIT(t) (1u << (t))
+int layer_get(Instance *inst, const char *fn, unsigned types,
+              const unsigned vr[], size_t n, double values[], size_t nvalues);
+int layer_set(Instance *inst, const char *fn, unsigned types,
+              const unsigned vr[], size_t n, const double values[],
+              size_t nvalues);
+/* Total number of values of vr[0..n-1], or (size_t)-1 for an unknown
+ * reference (logged). */
+size_t layer_count(Instance *inst, const char *fn, const unsigned vr[],
+                   size_t n);
 
 int layer_set_time(Instance *inst, double t);
 int layer_set_states(Instance *inst, const double x[], size_t n);
 int layer_get_states(Instance *inst, double x[], size_t n);
 int layer_get_derivatives(Instance *inst, double dx[], size_t n);
 int layer_get_nominals(Instance *inst, double x[], size_t n);
+
+int layer_get_event_indicators(Instance *inst, double z[], size_t n);
+int layer_event_update(Instance *inst, EventResult *result);
+int layer_completed_step(Instance *inst, int *enter_event_mode);
 
 int layer_do_step(Instance *inst, double t, double h);
 

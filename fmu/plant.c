@@ -22,6 +22,28 @@ VarKind model_kind(unsigned vr)
     return KIND_INVALID;
 }
 
+/* Every variable is a scalar Float64. */
+VarType model_type(unsigned vr) { (void)vr; return TYPE_FLOAT64; }
+size_t model_size(unsigned vr) { (void)vr; return 1; }
+
+/* The outputs are the states: nothing to compute. */
+void model_compute(double t, double *v) { (void)t; (void)v; }
+
+/* No events: no indicators, discrete states or time events. */
+void model_event_indicators(double t, const double *v, double *z)
+{
+    (void)t; (void)v; (void)z;
+}
+
+void model_event_update(double t, double *v, EventResult *result)
+{
+    (void)t; (void)v;
+    result->again = result->terminate = result->states_changed = 0;
+    result->next_time = INFINITY;
+}
+
+int model_step_event(double t, const double *v) { (void)t; (void)v; return 0; }
+
 /* Start values come from config.h, written at export time to match the
  * start attributes of modelDescription.xml. */
 static const double DEFAULT_AMPLITUDE[SMT_N] = SMT_DEFAULT_AMPLITUDE;
