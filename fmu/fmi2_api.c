@@ -348,10 +348,15 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
                       fmi2Real communicationStepSize,
                       fmi2Boolean noSetFMUStatePriorToCurrentPoint)
 {
+    int terminate = 0, status;
     (void)noSetFMUStatePriorToCurrentPoint;
-    return c ? (fmi2Status)layer_do_step(INST(c), currentCommunicationPoint,
-                                         communicationStepSize)
-             : fmi2Error;
+    if (!c) return fmi2Error;
+    status = layer_do_step(INST(c), currentCommunicationPoint,
+                           communicationStepSize, &terminate);
+    /* FMI 2 says "the simulation ends" as Discard, then
+     * fmi2GetBooleanStatus(fmi2Terminated) is true */
+    return terminate && status <= ST_WARNING ? fmi2Discard
+                                             : (fmi2Status)status;
 }
 
 fmi2Status fmi2CancelStep(fmi2Component c)
@@ -388,7 +393,13 @@ fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s,
 
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s,
                                 fmi2Boolean *value)
-{ (void)s; (void)value; return no_status(c, "fmi2GetBooleanStatus"); }
+{
+    if (c && s == fmi2Terminated && value) {
+        *value = INST(c)->terminated ? fmi2True : fmi2False;
+        return fmi2OK;
+    }
+    return no_status(c, "fmi2GetBooleanStatus");
+}
 
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s,
                                fmi2String *value)

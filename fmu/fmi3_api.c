@@ -499,13 +499,13 @@ fmi3Status fmi3DoStep(fmi3Instance c, fmi3Float64 currentCommunicationPoint,
                       fmi3Boolean *earlyReturn,
                       fmi3Float64 *lastSuccessfulTime)
 {
-    int status;
+    int status, terminate = 0;
     (void)noSetFMUStatePriorToCurrentPoint;
     if (!c) return fmi3Error;
     status = layer_do_step(INST(c), currentCommunicationPoint,
-                           communicationStepSize);
+                           communicationStepSize, &terminate);
     if (eventHandlingNeeded) *eventHandlingNeeded = fmi3False;
-    if (terminateSimulation) *terminateSimulation = fmi3False;
+    if (terminateSimulation) *terminateSimulation = terminate != 0;
     if (earlyReturn) *earlyReturn = fmi3False;
     if (lastSuccessfulTime) *lastSuccessfulTime = INST(c)->time;
     return (fmi3Status)status;

@@ -160,6 +160,7 @@ int layer_reset(Instance *inst)
     if (!layer_in_mode(inst, "reset", MODE_ANY)) return ST_ERROR;
     model_defaults(inst->v);
     inst->time = 0.0;
+    inst->terminated = 0;
     inst->mode = MODE_INSTANTIATED;
     return ST_OK;
 }
@@ -365,7 +366,7 @@ int layer_completed_step(Instance *inst, int *enter_event_mode)
     return ST_OK;
 }
 
-int layer_do_step(Instance *inst, double t, double h)
+int layer_do_step(Instance *inst, double t, double h, int *terminate)
 {
     /* Importers accumulate t = t0 + k h in different ways; accept rounding. */
     const double slack = 1e-9 * (fabs(t) > 1.0 ? fabs(t) : 1.0);
@@ -375,8 +376,14 @@ int layer_do_step(Instance *inst, double t, double h)
     if (!(fabs(t - inst->time) <= slack))
         return FAIL(inst, "doStep: currentCommunicationPoint = %.17g but the "
                     "FMU is at time %.17g", t, inst->time);
-    model_step(t, h, inst->v);
+    *terminate = model_step(t, h, inst->v);
     inst->time = t + h;
+    if (*terminate) {
+        inst->terminated = 1;
+        inst->mode = MODE_TERMINATED;
+        layer_log(inst, ST_OK, "logCalls", "the model ends the simulation "
+                  "at t = %g", inst->time);
+    }
     return ST_OK;
 }
 

@@ -41,6 +41,7 @@ typedef struct Instance {
     double v[MODEL_NVR];
     int logging;          /* debug messages on; errors are always logged */
     int cs_event_mode;    /* FMI 3 Co-Simulation with eventModeUsed */
+    int terminated;       /* the model ended the simulation (doStep) */
     EmitFn emit;
     void *env;            /* importer's environment pointer */
     AnyFn logger;         /* importer's logger function */
@@ -92,7 +93,9 @@ int layer_get_event_indicators(Instance *inst, double z[], size_t n);
 int layer_event_update(Instance *inst, EventResult *result);
 int layer_completed_step(Instance *inst, int *enter_event_mode);
 
-int layer_do_step(Instance *inst, double t, double h);
+/* One Co-Simulation step; *terminate says the model ended the simulation
+ * (the instance is then terminated: doStep is refused after it). */
+int layer_do_step(Instance *inst, double t, double h, int *terminate);
 
 int layer_get_state(Instance *inst, void **state);
 int layer_set_state(Instance *inst, const void *state);

@@ -5,18 +5,22 @@
  * equations.  It keeps every model variable in one flat array of doubles
  * indexed by value reference (an FMI 3 array variable takes the slots
  * vr .. vr + size - 1), converts to and from the FMI types at the API,
- * and calls the model_* functions below.  model_variables.h, the model's
- * own, gives MODEL_NVR (slots), MODEL_NX (continuous states, contiguous
+ * and calls the model_* functions below.  The model's own header (named
+ * by MODEL_VARIABLES in config.h) gives MODEL_NVR (slots), MODEL_NX (continuous states, contiguous
  * from MODEL_STATE_VR0, derivatives from MODEL_DER_VR0) and MODEL_NZ (event
  * indicators).  config.h is generated at build time; it fixes
- * MODEL_IDENTIFIER and INSTANTIATION_TOKEN.
+ * MODEL_VARIABLES, MODEL_IDENTIFIER and INSTANTIATION_TOKEN.
  */
 #ifndef SMT_MODEL_H
 #define SMT_MODEL_H
 
 #include <stddef.h>
 #include "config.h"
-#include "model_variables.h"
+
+#ifndef MODEL_VARIABLES
+#error "config.h must define MODEL_VARIABLES, the model's value-reference header"
+#endif
+#include MODEL_VARIABLES
 
 #ifndef MODEL_NZ
 #define MODEL_NZ 0
@@ -73,8 +77,8 @@ void model_compute(double t, double *v);
 void model_derivatives(double t, const double *v, double *dx);
 
 /* Advance the states in v from t to t + h with the inputs held
- * (Co-Simulation). */
-void model_step(double t, double h, double *v);
+ * (Co-Simulation); nonzero: the model ends the simulation at t + h. */
+int model_step(double t, double h, double *v);
 
 /* z[0..MODEL_NZ-1]: the event indicators (Model Exchange). */
 void model_event_indicators(double t, const double *v, double *z);

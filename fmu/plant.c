@@ -209,7 +209,7 @@ static cplx psi(double alpha, double b)   /* beta = i b */
     return cdiv(csub(cmul(cexp_(B), phi1(A)), phi1(AB)), B);
 }
 
-void model_step(double t, double h, double *v)
+int model_step(double t, double h, double *v)
 {
     const double m = v[VR_MASS], k = v[VR_DAMPING] / m, alpha = -k * h;
     const cplx calpha = { alpha, 0.0 };
@@ -228,4 +228,5 @@ void model_step(double t, double h, double *v)
         v[VR_X + i] = x0 + h * p1 * v0 + h * h * p2 * b
                       - g * h * h * (st * q2.re + ct * q2.im);
     }
+    return 0;
 }

@@ -15,7 +15,7 @@ from pathlib import Path
 __all__ = ["source_dir", "MODEL_FILES", "LAYER_FILES", "API_FILES",
            "CONFIG_TEMPLATE"]
 
-MODEL_FILES = ("model_variables.h", "plant.c")
+MODEL_FILES = ("plant_variables.h", "plant.c")
 LAYER_FILES = ("model.h", "fmi_layer.h", "fmi_layer.c")
 API_FILES = {2: "fmi2_api.c", 3: "fmi3_api.c"}
 CONFIG_TEMPLATE = "config.h.in"

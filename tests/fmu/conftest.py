@@ -54,3 +54,28 @@ def analytic_response(t, x0, v0, u, mass, damping, amp, freq, phase):
     else:
         out = np.array([expm(a * s) @ z0 for s in t])
     return out[:, 0], out[:, 1]
+
+
+@pytest.fixture(scope="session")
+def test_fmus(tmp_path_factory):
+    """(model, FMI version) -> path of the test FMUs of ``testmodels``."""
+    from testmodels import SPECS, build_fmu
+
+    folder = tmp_path_factory.mktemp("test_fmus")
+    return {(model, v): build_fmu(model, v, folder)
+            for model in SPECS for v in (2, 3)}
+
+
+BOUNCE = dict(h0=1.0, g=9.81, e=0.7, v_min=0.5)
+
+
+def bounce_times(h0=1.0, g=9.81, e=0.7, v_min=0.5):
+    """Impact times of the bouncing ball, and the time it comes to rest
+    (its rebound speed below v_min)."""
+    t, speed = np.sqrt(2 * h0 / g), np.sqrt(2 * g * h0)
+    times = [t]
+    while e * speed >= v_min:
+        speed *= e
+        t += 2 * speed / g
+        times.append(t)
+    return np.array(times)

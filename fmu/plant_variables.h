@@ -1,10 +1,10 @@
 /*
- * model_variables.h - the value references of the point-mass plant
+ * plant_variables.h - the value references of the point-mass plant
  * (dimension SMT_N, from config.h): what the shared layer sizes its
  * variable array and state vector by.  Every model file has its own.
  */
-#ifndef SMT_MODEL_VARIABLES_H
-#define SMT_MODEL_VARIABLES_H
+#ifndef SMT_PLANT_VARIABLES_H
+#define SMT_PLANT_VARIABLES_H
 
 #ifndef SMT_N
 #error "config.h must define SMT_N (the plant dimension)"
