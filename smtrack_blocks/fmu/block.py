@@ -30,11 +30,11 @@ import control as ct
 import numpy as np
 
 from .loader import FMUError, open_fmu
+from .ports import Ports, ports, start_value, variable_shape
 
 __all__ = ["fmu_block", "FMUModelExchangeSystem", "FMUCoSimulationSystem",
            "FMUError"]
 
-_REAL = ("Real", "Float64")
 _DOUBLE_P = ctypes.POINTER(ctypes.c_double)
 
 
@@ -49,15 +49,21 @@ def _vrs(variables):
         *[v.valueReference for v in variables])
 
 
-def _scalar_reals(inst, variables, role: str):
-    """Refuse variables this block cannot carry (non-real or arrays)."""
-    for v in variables:
-        if v.type not in _REAL or v.dimensions:
-            raise FMUError(
-                f"{inst.path!r}: {role} {v.name!r} is of type {v.type}"
-                f"{' with dimensions' if v.dimensions else ''}; only scalar "
-                f"Real/Float64 {role}s are supported")
-    return list(variables)
+def event_indicator_count(description) -> int:
+    """Number of event indicators (FMI 2 attribute, FMI 3 list)."""
+    return int(description.numberOfEventIndicators
+               or len(description.eventIndicators or ()))
+
+
+def _refuse_clocks(inst) -> None:
+    """Clocks and Scheduled Execution are not supported: said by name."""
+    clocks = [v.name for v in inst.description.modelVariables
+              if v.type == "Clock"]
+    if clocks:
+        raise FMUError(
+            f"{inst.path!r} has Clock variables {clocks}; clocks (and "
+            f"Scheduled Execution) are not supported: python-control has no "
+            f"clocked partitions")
 
 
 def _param_keys(names: list[str], param_names) -> dict[str, str]:
@@ -125,34 +131,62 @@ class _FMUSystem(ct.NonlinearIOSystem):
                           **spec)
         md = inst.description
         variables = md.modelVariables
-        self._inputs = _scalar_reals(
-            inst, [v for v in variables if v.causality == "input"], "input")
-        self._outputs = _scalar_reals(
-            inst, [v for v in variables if v.causality == "output"], "output")
-        real_params = [v for v in variables
-                       if v.causality == "parameter" and v.type in _REAL
-                       and not v.dimensions and v.start is not None]
-        keys = _param_keys([v.name for v in real_params], param_names)
-        self._param_vars = {keys[v.name]: v for v in real_params}
-        defaults = {name: float(v.start) for name, v in
-                    self._param_vars.items()}
+        _refuse_clocks(inst)
+        self._inputs = [v for v in variables if v.causality == "input"]
+        self._outputs = [v for v in variables if v.causality == "output"]
+        self._in_ports = Ports(inst, ports(inst, self._inputs, "input"))
+        self._out_ports = Ports(inst, ports(inst, self._outputs, "output"))
+        numeric = [v for v in variables
+                   if v.causality == "parameter" and v.start is not None
+                   and v.type not in ("String", "Binary", "Clock")]
+        self._text_params = {v.name: v for v in variables
+                             if v.causality == "parameter"
+                             and v.type in ("String", "Binary")}
+        keys = _param_keys([v.name for v in numeric], param_names)
+        self._param_vars = {keys[v.name]: v for v in numeric}
+        defaults = {name: start_value(v, variable_shape(md, v))
+                    for name, v in self._param_vars.items()}
         unknown = set(params or {}) - set(defaults)
+        if unknown & set(self._text_params):
+            name = sorted(unknown & set(self._text_params))[0]
+            raise TypeError(
+                f"fmu_block: parameter {name!r} is a "
+                f"{self._text_params[name].type} variable; python-control's "
+                f"params carry numbers only. Give a String with "
+                f"start={{{name!r}: ...}} (set before initialization); "
+                f"Binary values are not supported")
         if unknown:
             raise TypeError(f"fmu_block: unknown parameter(s) "
-                            f"{sorted(unknown)}; the FMU's Real parameters "
-                            f"are {sorted(defaults)}")
-        defaults.update({k: float(v) for k, v in (params or {}).items()})
+                            f"{sorted(unknown)}; the FMU's numeric "
+                            f"parameters are {sorted(defaults)}")
+        defaults.update(params or {})
+        defaults = {k: self._coerce_param(k, v) for k, v in defaults.items()}
         by_name = {v.name: v for v in variables}
         self._start = {}
         for name, value in (start or {}).items():
             v = by_name.get(name)
-            if v is None or v.type not in _REAL or v.start is None or \
+            if v is not None and v.type == "String" and \
+                    v.causality == "parameter":
+                if not isinstance(value, str):
+                    raise TypeError(f"fmu_block: start value for String "
+                                    f"{name!r} = {value!r} must be a str")
+                self._start[v] = value
+                continue
+            if v is None or v.type in ("String", "Binary", "Clock") or \
+                    v.start is None or \
                     v.causality in ("parameter", "independent"):
                 raise ValueError(
                     f"fmu_block: start value for {name!r} cannot be set: it "
-                    f"must name a Real variable with a start value that is "
-                    f"not a parameter (use params= for those)")
-            self._start[v] = float(value)
+                    f"must name a variable with a start value that is not a "
+                    f"parameter (use params= for those), or a String "
+                    f"parameter")
+            shape = variable_shape(md, v)
+            value = np.asarray(value, dtype=float)
+            if value.shape != shape:
+                raise ValueError(f"fmu_block: start value for {name!r} has "
+                                 f"shape {value.shape}; the variable has "
+                                 f"shape {shape}")
+            self._start[v] = value
         self._start_time = float(start_time)
         self._ready = False
         self._set_real = inst.fmu.setReal if inst.version == 2 else \
@@ -161,9 +195,36 @@ class _FMUSystem(ct.NonlinearIOSystem):
             inst.fmu.getFloat64
         self._vr_in = _vrs(self._inputs)
         self._vr_out = _vrs(self._outputs)
-        self._u, self._u_p = _buffer(len(self._inputs))
-        self._y, self._y_p = _buffer(len(self._outputs))
+        self._u, self._u_p = _buffer(self._in_ports.size)
+        self._y, self._y_p = _buffer(self._out_ports.size)
         return defaults
+
+    def _coerce_param(self, name: str, value):
+        """A parameter value as a float (an array for an FMI 3 array)."""
+        shape = variable_shape(self._inst.description, self._param_vars[name])
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise TypeError(f"{self.name if hasattr(self, 'name') else 'fmu_block'}"
+                            f": parameter {name!r} = {value!r} must be a "
+                            f"number") from None
+        if arr.shape != shape:
+            raise ValueError(f"parameter {name!r} = {value!r} has shape "
+                             f"{arr.shape}; the FMU variable has shape {shape}")
+        if not np.all(np.isfinite(arr)):
+            raise ValueError(f"parameter {name!r} = {value!r} must be finite")
+        return float(arr) if not shape else arr
+
+    def _read_typed(self) -> int:
+        """The outputs of every type into the float buffer; the status."""
+        values, status = self._out_ports.read()
+        self._y[:self._out_ports.size] = values
+        return status
+
+    @property
+    def all_real(self) -> bool:
+        """Every input and output a scalar Real / Float64."""
+        return self._in_ports.all_real_scalars and self._out_ports.all_real_scalars
 
     @property
     def fmu_path(self) -> str:
@@ -176,33 +237,39 @@ class _FMUSystem(ct.NonlinearIOSystem):
         return list(self._inst.log)
 
     def _check_params(self, values: Mapping) -> dict:
-        out = {}
-        for name in self._param_vars:
-            value = values.get(name, self.params[name])
-            try:
-                value = float(value)
-            except (TypeError, ValueError):
-                raise TypeError(f"{self.name}: parameter {name!r} = "
-                                f"{value!r} must be a number") from None
-            if not math.isfinite(value):
-                raise ValueError(f"{self.name}: parameter {name!r} = "
-                                 f"{value!r} must be finite")
-            out[name] = value
-        return out
+        return {name: self._coerce_param(name, values.get(name,
+                                                          self.params[name]))
+                for name in self._param_vars}
 
     def _reset_and_set(self, extra: Mapping | None = None) -> None:
-        """Reset (after the first run) and set params and start values."""
+        """Reset (after the first run) and set params and start values,
+        each in its own FMI type (``extra``: more Real values by value
+        reference)."""
         inst = self._inst
         if getattr(self, "_used", False):
             inst.call("reset", inst.fmu.reset)
         self._used = True
         values = self._check_params(self._current_params)
-        pairs = [(self._param_vars[k].valueReference, v)
-                 for k, v in values.items()]
-        pairs += [(v.valueReference, value) for v, value in self._start.items()]
-        pairs += list((extra or {}).items())
+        chosen = {self._param_vars[k]: v for k, v in values.items()}
+        chosen.update({v: value for v, value in self._start.items()
+                       if v.type != "String"})
+        if chosen:
+            writer = Ports(inst, ports(inst, list(chosen), "parameter"))
+            flat = np.concatenate([np.ravel(v) for v in chosen.values()])
+            try:
+                status = writer.write(flat)
+            except ValueError as err:
+                raise ValueError(f"{self.name}: {err}") from None
+            inst.check(status, "setting params and start values")
+        texts = [(v, value) for v, value in self._start.items()
+                 if v.type == "String"]
+        if texts:
+            inst.call("setting String start values",
+                      inst.fmu.setString, [v.valueReference for v, _ in texts],
+                      [value for _, value in texts])
+        pairs = list((extra or {}).items())
         if pairs:
-            inst.call("setting params and start values", self._set_real,
+            inst.call("setting start values", self._set_real,
                       [p[0] for p in pairs], [p[1] for p in pairs])
 
     def _enter_init(self, start_time: float) -> None:
@@ -236,15 +303,28 @@ class FMUModelExchangeSystem(_FMUSystem):
     def __init__(self, inst, name, params=None, start=None, start_time=0.0,
                  param_names=None):
         md = inst.description
-        if md.numberOfEventIndicators or md.eventIndicators:
-            count = md.numberOfEventIndicators or len(md.eventIndicators)
+        count = event_indicator_count(md)
+        if count:
             raise FMUError(
-                f"{inst.path!r} declares {count} event indicator(s); event "
-                f"handling is not supported yet, so its Model Exchange "
-                f"interface cannot be used (try interface='CS' if it has "
-                f"Co-Simulation)")
+                f"{inst.path!r} declares {count} event indicator(s); a "
+                f"continuous-time block cannot carry the jumps of its "
+                f"states at events. Give dt= (fmu_block(path, 'ME', "
+                f"dt=...)): the block then integrates the FMU between "
+                f"communication points itself, handling every event, as a "
+                f"sampled block")
         defaults = self._setup(inst, params, start, start_time, param_names)
+        discrete = [p.variable.name for p in self._in_ports.discrete]
+        if discrete:
+            raise FMUError(
+                f"{inst.path!r}: input(s) {discrete} are discrete, which an "
+                f"FMU takes in event mode only; a continuous-time block has "
+                f"no event mode. Give dt= (fmu_block(path, 'ME', dt=...)): "
+                f"the block then sets them at each communication point")
         self._states = [d.variable.derivative for d in md.derivatives]
+        arrays = [v.name for v in self._states if v.dimensions]
+        if arrays:
+            raise FMUError(f"{inst.path!r}: continuous states {arrays} are "
+                           f"arrays; array states are not supported")
         self._nx = len(self._states)
         self._x, self._x_p = _buffer(self._nx)
         self._dx, self._dx_p = _buffer(self._nx)
@@ -252,8 +332,7 @@ class FMUModelExchangeSystem(_FMUSystem):
         super().__init__(
             lambda t, x, u, params: self._rhs(t, x, u),
             lambda t, x, u, params: self._out(t, x, u),
-            inputs=[v.name for v in self._inputs],
-            outputs=[v.name for v in self._outputs],
+            inputs=self._in_ports.labels, outputs=self._out_ports.labels,
             # a list even when empty: None would leave nstates unset
             states=[v.name for v in self._states],
             params=defaults, name=name, dt=0)
@@ -265,7 +344,7 @@ class FMUModelExchangeSystem(_FMUSystem):
         set_x = fn["fmi3SetContinuousStates" if v3 else "fmi2SetContinuousStates"]
         get_dx = fn["fmi3GetContinuousStateDerivatives" if v3
                     else "fmi2GetDerivatives"]
-        nx, ni, no = self._nx, len(self._inputs), len(self._outputs)
+        nx, ni, no = self._nx, self._in_ports.size, self._out_ports.size
         x_p, u_p, y_p, dx_p = self._x_p, self._u_p, self._y_p, self._dx_p
         vr_in, vr_out = self._vr_in, self._vr_out
         if v3:
@@ -278,6 +357,9 @@ class FMUModelExchangeSystem(_FMUSystem):
             get_y = fn["fmi2GetReal"]
             self._set_inputs = lambda: set_u(c, vr_in, ni, u_p) if ni else 0
             self._get_outputs = lambda: get_y(c, vr_out, no, y_p) if no else 0
+        if not self.all_real:       # typed and array signals
+            self._set_inputs = lambda: self._in_ports.write(self._u[:ni])
+            self._get_outputs = self._read_typed
         self._set_time = lambda t: set_time(c, t)
         self._set_states = lambda: set_x(c, x_p, nx) if nx else 0
         self._get_derivatives = lambda: get_dx(c, dx_p, nx) if nx else 0
@@ -298,9 +380,11 @@ class FMUModelExchangeSystem(_FMUSystem):
                 break
         if timed:
             raise FMUError(
-                f"{inst.path!r} schedules a time event at t = {when}; event "
-                f"handling is not supported yet, so this FMU cannot be used "
-                f"through Model Exchange (try interface='CS')", inst.log)
+                f"{inst.path!r} schedules a time event at t = {when}; a "
+                f"continuous-time block cannot stop at it. Give dt= "
+                f"(fmu_block(path, 'ME', dt=...)): the block then integrates "
+                f"the FMU between communication points itself, handling "
+                f"every event", inst.log)
         inst.call("enterContinuousTimeMode", fmu.enterContinuousTimeMode)
         self._ready = True
 
@@ -308,8 +392,9 @@ class FMUModelExchangeSystem(_FMUSystem):
     def kernel_definition(self):
         """This block as the compiled engine fuses it: its FMI calls made
         from the kernel through the FMU's function pointers."""
-        from .kernel import me_definition
+        from .kernel import me_definition, refuse_typed
 
+        refuse_typed(self)
         if getattr(self, "_definition", None) is None:
             if not self._ready:
                 self._initialize()      # the engine evaluates it to check
@@ -341,7 +426,7 @@ class FMUModelExchangeSystem(_FMUSystem):
         if not self._ready:
             self._initialize()
         self._x[:self._nx] = x
-        self._u[:len(self._inputs)] = u
+        self._u[:self._in_ports.size] = u
         status = self._set_time(t) | self._set_states() | self._set_inputs()
         if status > 1:
             self._inst.check(status, f"setting time {t}, states and inputs")
@@ -358,7 +443,7 @@ class FMUModelExchangeSystem(_FMUSystem):
         status = self._get_outputs()
         if status > 1:
             self._inst.check(status, f"getting outputs at t = {t}")
-        return self._y[:len(self._outputs)].copy()
+        return self._y[:self._out_ports.size].copy()
 
 
 class FMUCoSimulationSystem(_FMUSystem):
@@ -376,8 +461,8 @@ class FMUCoSimulationSystem(_FMUSystem):
         defaults = self._setup(inst, params, start, start_time, param_names,
                                dt=dt)
         if not self._outputs:
-            raise FMUError(f"{inst.path!r} has no Real outputs; a "
-                           f"Co-Simulation block needs them as its state")
+            raise FMUError(f"{inst.path!r} has no outputs; a sampled FMU "
+                           f"block needs them as its state")
         cs = inst.description.coSimulation
         self._can_state = bool(cs.canGetAndSetFMUstate)
         self.comm_step = float(dt)
@@ -388,15 +473,14 @@ class FMUCoSimulationSystem(_FMUSystem):
         super().__init__(
             lambda t, x, u, params: self._rhs(t, x, u),
             lambda t, x, u, params: np.asarray(x, float).copy(),
-            inputs=[v.name for v in self._inputs],
-            outputs=[v.name for v in self._outputs],
-            states=[v.name for v in self._outputs],
-            params=defaults, name=name, dt=float(dt))
+            inputs=self._in_ports.labels, outputs=self._out_ports.labels,
+            states=self._out_ports.labels, params=defaults, name=name,
+            dt=float(dt))
 
     def _bind(self):
         fn, v3 = self._inst.fn, self._inst.version == 3
         c = self._inst.component
-        ni, no = len(self._inputs), len(self._outputs)
+        ni, no = self._in_ports.size, self._out_ports.size
         u_p, y_p, vr_in, vr_out = self._u_p, self._y_p, self._vr_in, self._vr_out
         h = self.comm_step
         if v3:
@@ -420,13 +504,17 @@ class FMUCoSimulationSystem(_FMUSystem):
             self._step_flags = []
             getter, setter = fn["fmi2GetFMUstate"], fn["fmi2SetFMUstate"]
             self._free_state = fn["fmi2FreeFMUstate"]
+        if not self.all_real:       # typed and array signals
+            self._set_inputs = lambda: self._in_ports.write(self._u[:ni])
+            self._get_outputs = self._read_typed
         self._saved = ctypes.c_void_p()
         self._save = lambda: getter(c, ctypes.byref(self._saved))
         self._restore = lambda: setter(c, self._saved)
 
     def _initialize(self, t, x):
         settable = {v.valueReference: x[k] for k, v in enumerate(self._outputs)
-                    if v.initial in ("exact", "approx") and v.start is not None}
+                    if v.initial in ("exact", "approx") and v.start is not None
+                    and self.all_real}
         self._reset_and_set(settable)
         self._enter_init(float(t))
         y0 = self._read_outputs("reading the initial outputs")
@@ -434,7 +522,7 @@ class FMUCoSimulationSystem(_FMUSystem):
             raise ValueError(
                 f"{self.name}: initial state {np.asarray(x).tolist()} must "
                 f"equal the FMU's initial outputs {y0.tolist()} "
-                f"({[v.name for v in self._outputs]}); only outputs with "
+                f"({self._out_ports.labels}); only outputs with "
                 f"initial='exact' take their start from x0")
         self._t0, self._steps = float(t), 0
         self._time = float(t)
@@ -449,8 +537,9 @@ class FMUCoSimulationSystem(_FMUSystem):
         """This block as the compiled engine fuses it: one ``doStep`` per
         step of the kernel's discrete map, called through the FMU's
         function pointers."""
-        from .kernel import cs_definition
+        from .kernel import cs_definition, refuse_typed
 
+        refuse_typed(self)
         if getattr(self, "_definition", None) is None:
             self.initial_state()        # initialized: the engine checks it
             self._definition = cs_definition(self)
@@ -481,7 +570,7 @@ class FMUCoSimulationSystem(_FMUSystem):
         status = self._get_outputs()
         if status > 1:
             self._inst.check(status, what)
-        return self._y[:len(self._outputs)].copy()
+        return self._y[:self._out_ports.size].copy()
 
     def _same_time(self, a, b):
         return abs(a - b) <= 1e-9 * max(1.0, abs(a), self.comm_step)
@@ -516,13 +605,17 @@ class FMUCoSimulationSystem(_FMUSystem):
                 f"outputs {self._x_now.tolist()}: a Co-Simulation FMU steps "
                 f"forward from its current communication point (or repeats "
                 f"the last step){reason}")
-        self._u[:len(self._inputs)] = u
-        status = self._set_inputs() | self._do_step(self._time)
+        self._u[:self._in_ports.size] = u
+        try:
+            status = self._set_inputs()
+        except ValueError as err:          # a value its type cannot take
+            raise ValueError(f"{self.name}: at t = {t}: {err}") from None
+        status |= self._do_step(self._time)
         if self._terminated_by(status):
             # python-control also steps from the last time point (and drops
             # the result): an FMU that stops there must not fail the run
             self._terminated = self._time
-            return np.full(len(self._outputs), np.nan)
+            return np.full(self._out_ports.size, np.nan)
         if status > 1:
             self._inst.check(status, f"doStep at t = {self._time}")
         if self._step_flags and self._step_flags[0].value:
@@ -561,7 +654,7 @@ class FMUCoSimulationSystem(_FMUSystem):
                 f"{self._terminated} (its log: {list(self._inst.log)[-3:]}); "
                 f"the states after that are NaN", RuntimeWarning,
                 stacklevel=3)
-        return np.full(len(self._outputs), np.nan)
+        return np.full(self._out_ports.size, np.nan)
 
     def __del__(self):
         inst = getattr(self, "_inst", None)

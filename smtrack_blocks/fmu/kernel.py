@@ -33,7 +33,7 @@ import ctypes
 
 import numpy as np
 
-__all__ = ["me_definition", "cs_definition", "feeds_through"]
+__all__ = ["me_definition", "cs_definition", "feeds_through", "refuse_typed"]
 
 _VOID = ctypes.c_void_p
 _INT = ctypes.c_int
@@ -44,6 +44,24 @@ def _pointer_function(function, *argtypes):
     arguments, which numba passes arrays' data to."""
     address = ctypes.cast(function, ctypes.c_void_p).value
     return ctypes.CFUNCTYPE(_INT, *argtypes)(address)
+
+
+def refuse_typed(block) -> None:
+    """The kernel's FMI calls carry scalar Float64 signals: a block with
+    Integer, Boolean, Enumeration or array signals runs on python-control
+    (``engine='auto'`` says so)."""
+    from ..compiled.graph import UnsupportedBlockError
+
+    if not block.all_real:
+        kinds = sorted({p.variable.type + ("[]" if p.shape else "")
+                        for p in block._in_ports.ports + block._out_ports.ports
+                        if not (p.call in ("Real", "Float64") and not p.shape)})
+        raise UnsupportedBlockError(
+            f"FMU block {block.name!r} has {', '.join(kinds)} signals; the "
+            f"compiled engine's FMI calls carry scalar Float64 signals only. "
+            f"Run it with engine='python-control'", block=block.name,
+            reason=f"has {', '.join(kinds)} signals (the kernel's FMI calls "
+                   f"carry scalar Float64 only)")
 
 
 def feeds_through(description, inputs) -> bool:

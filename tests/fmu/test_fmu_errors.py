@@ -137,18 +137,21 @@ def test_wrong_token_is_refused_with_the_log(fmus, tmp_path):
         fmu_block(forged)
 
 
-def test_event_indicators_are_refused(fmus, tmp_path):
+def test_a_continuous_block_refuses_event_indicators_and_says_dt(fmus,
+                                                                 tmp_path):
     events = _rewrite(fmus[2], tmp_path / "events.fmu", lambda n, d: (
         n, d.replace(b'numberOfEventIndicators="0"',
                      b'numberOfEventIndicators="1"')
         if n == "modelDescription.xml" else d))
-    with pytest.raises(FMUError, match="1 event indicator.*not supported"):
+    with pytest.raises(FMUError, match=r"1 event indicator.*cannot carry "
+                                       r"the jumps.*Give dt="):
         fmu_block(events, "ME")
     # Co-Simulation handles its events inside the FMU: accepted
     assert fmu_block(events, "CS", dt=0.01).dt == 0.01
 
 
-def test_time_events_are_refused(fmus, monkeypatch):
+def test_a_continuous_block_refuses_time_events_and_says_dt(fmus,
+                                                             monkeypatch):
     """An FMU that schedules a time event at initialization."""
     from fmpy.fmi2 import FMU2Model
 
@@ -161,7 +164,8 @@ def test_time_events_are_refused(fmus, monkeypatch):
 
     monkeypatch.setattr(FMU2Model, "newDiscreteStates", with_time_event)
     block = fmu_block(fmus[2], "ME")
-    with pytest.raises(FMUError, match="time event at t = 1.5.*not supported"):
+    with pytest.raises(FMUError, match=r"time event at t = 1.5.*cannot stop "
+                                       r"at it. Give dt="):
         ct.input_output_response(block, np.array([0, 0.1]), 0, np.zeros(4))
 
 
