@@ -97,10 +97,13 @@ def _param_keys(names: list[str], param_names) -> dict[str, str]:
 def _reopen(spec: dict, name: str):
     """A new block of the same FMU and settings, with its own instance
     (what copies, ``ct.interconnect([b, b])`` and pickling give)."""
+    integrator = {k: spec[k] for k in ("method", "rtol", "atol")
+                  if k in spec}
     return fmu_block(spec["path"], spec["interface"], dt=spec.get("dt"),
                      name=name, params=spec["params"], start=spec["start"],
                      start_time=spec["start_time"],
-                     param_names=spec["param_names"])
+                     param_names=spec["param_names"],
+                     integrator=integrator or None)
 
 
 class _FMUSystem(ct.NonlinearIOSystem):
@@ -201,18 +204,21 @@ class _FMUSystem(ct.NonlinearIOSystem):
 
     def _coerce_param(self, name: str, value):
         """A parameter value as a float (an array for an FMI 3 array)."""
-        shape = variable_shape(self._inst.description, self._param_vars[name])
+        variable = self._param_vars[name]
+        shape = variable_shape(self._inst.description, variable)
+        owner = getattr(self, "name", None) or "fmu_block"
         try:
             arr = np.asarray(value, dtype=float)
         except (TypeError, ValueError):
-            raise TypeError(f"{self.name if hasattr(self, 'name') else 'fmu_block'}"
-                            f": parameter {name!r} = {value!r} must be a "
-                            f"number") from None
+            raise TypeError(f"{owner}: parameter {name!r} = {value!r} must "
+                            f"be a number") from None
         if arr.shape != shape:
-            raise ValueError(f"parameter {name!r} = {value!r} has shape "
-                             f"{arr.shape}; the FMU variable has shape {shape}")
+            raise ValueError(f"{owner}: parameter {name!r} = {value!r} has "
+                             f"shape {arr.shape}; the FMU variable has shape "
+                             f"{shape}")
         if not np.all(np.isfinite(arr)):
-            raise ValueError(f"parameter {name!r} = {value!r} must be finite")
+            raise ValueError(f"{owner}: parameter {name!r} = {value!r} must "
+                             f"be finite")
         return float(arr) if not shape else arr
 
     def _read_typed(self) -> int:
@@ -224,7 +230,8 @@ class _FMUSystem(ct.NonlinearIOSystem):
     @property
     def all_real(self) -> bool:
         """Every input and output a scalar Real / Float64."""
-        return self._in_ports.all_real_scalars and self._out_ports.all_real_scalars
+        return (self._in_ports.all_real_scalars
+                and self._out_ports.all_real_scalars)
 
     @property
     def fmu_path(self) -> str:
@@ -463,8 +470,9 @@ class FMUCoSimulationSystem(_FMUSystem):
         if not self._outputs:
             raise FMUError(f"{inst.path!r} has no outputs; a sampled FMU "
                            f"block needs them as its state")
-        cs = inst.description.coSimulation
-        self._can_state = bool(cs.canGetAndSetFMUstate)
+        kind = (inst.description.coSimulation if inst.interface == "CS"
+                else inst.description.modelExchange)
+        self._can_state = bool(kind.canGetAndSetFMUstate)
         self.comm_step = float(dt)
         self._last = self._prev_key = None
         self._time, self._x_now = None, None
@@ -614,7 +622,7 @@ class FMUCoSimulationSystem(_FMUSystem):
         if self._terminated_by(status):
             # python-control also steps from the last time point (and drops
             # the result): an FMU that stops there must not fail the run
-            self._terminated = self._time
+            self._terminated = self._termination_time()
             return np.full(self._out_ports.size, np.nan)
         if status > 1:
             self._inst.check(status, f"doStep at t = {self._time}")
@@ -632,6 +640,11 @@ class FMUCoSimulationSystem(_FMUSystem):
         self._x_now = y
         return y.copy()
 
+    def _termination_time(self) -> float:
+        """When the FMU ended the simulation: during the step from the
+        current communication point."""
+        return self._time
+
     def _terminated_by(self, status: int) -> bool:
         """Whether the last doStep ended the simulation: FMI 3's
         terminateSimulation flag, or FMI 2's Discard with fmi2Terminated."""
@@ -641,7 +654,10 @@ class FMUCoSimulationSystem(_FMUSystem):
             return False
         flag = ctypes.c_int(0)
         query = self._inst.fn["fmi2GetBooleanStatus"]
-        if query(self._inst.component, 2, ctypes.byref(flag)) > 1:  # Terminated
+        from fmpy.fmi2 import fmi2Terminated     # the status kind, 3
+
+        if query(self._inst.component, fmi2Terminated,
+                 ctypes.byref(flag)) > 1:
             return False
         return bool(flag.value)
 
@@ -667,6 +683,85 @@ class FMUCoSimulationSystem(_FMUSystem):
         super().__del__()
 
 
+class FMUModelExchangeSampledSystem(FMUCoSimulationSystem):
+    """A Model Exchange FMU integrated by the block between communication
+    points, events handled (:mod:`.events`), as a discrete-time system.
+
+    Build it with ``fmu_block(path, 'ME', dt=h)``.  Like a Co-Simulation
+    block its state is the outputs at the communication point (the FMU
+    holds its continuous and discrete states); the inputs are held over a
+    step.  ``events`` lists ``(time, kind)`` of the events of the last run.
+    """
+
+    def __init__(self, inst, name, dt, params=None, start=None,
+                 start_time=0.0, param_names=None, method="DOP853",
+                 rtol=1e-10, atol=1e-12):
+        from .events import EventStepper
+
+        md = inst.description
+        self._nx = len(md.derivatives)
+        self._stepper_options = dict(method=method, rtol=rtol, atol=atol)
+        super().__init__(inst, name, dt, params, start, start_time,
+                         param_names)
+        self._spec.update(method=method, rtol=rtol, atol=atol)
+        self._stepper = EventStepper(inst, self._nx,
+                                     event_indicator_count(md),
+                                     self._in_ports, **self._stepper_options)
+
+    @property
+    def events(self) -> list:
+        """``(time, kind)`` of every event handled since the last
+        initialization: 'state', 'time', 'step', 'discrete input'."""
+        return list(self._stepper.events)
+
+    def _bind(self):
+        fn, v3 = self._inst.fn, self._inst.version == 3
+        c = self._inst.component
+        ni = self._in_ports.size
+        if self.all_real:
+            get_y = fn["fmi3GetFloat64" if v3 else "fmi2GetReal"]
+            vr_out, no, y_p = self._vr_out, self._out_ports.size, self._y_p
+            self._get_outputs = (lambda: get_y(c, vr_out, no, y_p, no)) if v3 \
+                else (lambda: get_y(c, vr_out, no, y_p))
+        else:
+            self._get_outputs = self._read_typed
+        self._set_inputs = lambda: self._stepper.set_inputs(
+            self._time, self._u[:ni])
+        h = self.comm_step
+        self._do_step = lambda t: self._stepper.advance(t, t + h)
+        self._step_flags = []
+        prefix = "fmi3" if v3 else "fmi2"
+        state = "FMUState" if v3 else "FMUstate"
+        getter, setter = fn[f"{prefix}Get{state}"], fn[f"{prefix}Set{state}"]
+        self._free_state = fn[f"{prefix}Free{state}"]
+        self._saved = ctypes.c_void_p()
+        self._save = lambda: getter(c, ctypes.byref(self._saved))
+        self._restore = lambda: setter(c, self._saved)
+
+    def _enter_init(self, start_time: float) -> None:
+        super()._enter_init(start_time)
+        self._stepper.start(start_time)
+
+    def _terminated_by(self, status: int) -> bool:
+        return self._stepper.terminated is not None
+
+    def _termination_time(self) -> float:
+        return self._stepper.terminated
+
+    def kernel_definition(self):
+        """Refused: the stepper is Python (scipy's solvers); the diagram
+        runs on python-control (``engine='auto'`` says so)."""
+        from ..compiled.graph import UnsupportedBlockError
+
+        raise UnsupportedBlockError(
+            f"FMU block {self.name!r} integrates its Model Exchange FMU "
+            f"between communication points with scipy, handling events; the "
+            f"compiled engine cannot call it. Run it with "
+            f"engine='python-control'", block=self.name,
+            reason="integrates its Model Exchange FMU between communication "
+                   "points with scipy, handling events")
+
+
 def _default_name(description) -> str:
     kind = description.modelExchange or description.coSimulation
     ident = getattr(kind, "modelIdentifier", None) or description.modelName
@@ -676,7 +771,7 @@ def _default_name(description) -> str:
 def fmu_block(path, interface: str | None = None, *, dt: float | None = None,
               name: str | None = None, params: Mapping | None = None,
               start: Mapping | None = None, start_time: float = 0.0,
-              param_names=None):
+              param_names=None, integrator: Mapping | None = None):
     """Load an FMU (FMI 2.0 or 3.0) as a python-control system.
 
     Parameters
@@ -688,7 +783,12 @@ def fmu_block(path, interface: str | None = None, *, dt: float | None = None,
         (discrete-time system); default: Model Exchange if the FMU has it.
     dt : float, optional
         Communication step of the Co-Simulation block (default: the FMU's
-        DefaultExperiment stepSize).  Not used for Model Exchange.
+        DefaultExperiment stepSize).  For Model Exchange: None (default)
+        gives a continuous-time block; a step gives a sampled block that
+        integrates the FMU between communication points itself and handles
+        its events (state, time and step events, event iteration,
+        discrete inputs, termination: :mod:`smtrack_blocks.fmu.events`),
+        which an FMU with events needs.
     name : str, optional
         System name (default: the model identifier).
     params : dict, optional
@@ -701,6 +801,10 @@ def fmu_block(path, interface: str | None = None, *, dt: float | None = None,
     start_time : float
         Start time given to a Model Exchange FMU at initialization (the
         Co-Simulation FMU starts at the first time of the simulation).
+    integrator : dict, optional
+        For a sampled Model Exchange block: ``method`` (a
+        ``scipy.integrate`` solver, default ``'DOP853'``), ``rtol`` (1e-10)
+        and ``atol`` (1e-12) of its integration between events.
     param_names : str or dict, optional
         Keys of the FMU's parameters in python-control's ``params``: a
         prefix (``'left.'`` makes ``'left.mass'``) or ``{FMU name: key}``.
@@ -726,9 +830,6 @@ def fmu_block(path, interface: str | None = None, *, dt: float | None = None,
     """
     if interface is not None and interface not in ("ME", "CS"):
         raise ValueError(f"interface = {interface!r} must be 'ME', 'CS' or None")
-    if interface != "CS" and dt is not None and interface == "ME":
-        raise ValueError("dt is the communication step of a Co-Simulation "
-                         "block; Model Exchange blocks are continuous (dt=0)")
     from .loader import read_description
 
     description = read_description(path)
@@ -742,8 +843,17 @@ def fmu_block(path, interface: str | None = None, *, dt: float | None = None,
                               and dt > 0):
             raise ValueError(f"dt = {dt!r} must be the communication step, "
                              f"finite and > 0 (the FMU gives no default)")
+    if interface == "ME" and dt is not None and not (
+            isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
+        raise ValueError(f"dt = {dt!r} must be the communication step of the "
+                         f"sampled Model Exchange block, finite and > 0 (or "
+                         f"None for a continuous-time block)")
     name = name or _default_name(description)
     inst = open_fmu(path, interface, name)
+    if interface == "ME" and dt is not None:
+        return FMUModelExchangeSampledSystem(
+            inst, name, float(dt), params, start, start_time, param_names,
+            **(integrator or {}))
     if interface == "ME":
         return FMUModelExchangeSystem(inst, name, params, start, start_time,
                                       param_names)

@@ -171,8 +171,9 @@ def to_fmi(values: np.ndarray, port_dtype, labels) -> np.ndarray:
     bad = np.flatnonzero(~np.isfinite(values))
     if bad.size and port_dtype is not np.bool_:
         i = bad[0]
-        raise ValueError(f"signal {labels[i]!r} = {values[i]!r} cannot be "
-                         f"written to an integer variable (it must be finite)")
+        raise ValueError(f"signal {labels[i]!r} = {float(values[i])!r} "
+                         f"cannot be written to an integer variable (it must "
+                         f"be finite)")
     if port_dtype is np.bool_:
         return values != 0.0
     rounded = np.rint(values)
@@ -180,9 +181,10 @@ def to_fmi(values: np.ndarray, port_dtype, labels) -> np.ndarray:
     outside = np.flatnonzero((rounded < info.min) | (rounded > info.max))
     if outside.size:
         i = outside[0]
-        raise ValueError(f"signal {labels[i]!r} = {values[i]!r} is outside "
-                         f"the range of its FMU type {np.dtype(port_dtype).name} "
-                         f"[{info.min}, {info.max}]")
+        raise ValueError(f"signal {labels[i]!r} = {float(values[i])!r} is "
+                         f"outside the range of its FMU type "
+                         f"{np.dtype(port_dtype).name} [{info.min}, "
+                         f"{info.max}]")
     return rounded.astype(port_dtype)
 
 

@@ -1,0 +1,252 @@
+"""FMUs with events and every variable type, as blocks: the test FMUs of
+``testmodels`` (C, over the project's FMI layer) against their analytic
+answers and against ``fmpy.simulate_fmu`` at matched settings."""
+
+import copy
+import warnings
+
+import numpy as np
+import pytest
+from conftest import bounce_times
+
+import smtrack_blocks as sb
+from smtrack_blocks.compiled import UnsupportedBlockError
+from smtrack_blocks.fmu import FMUError, fmu_block
+
+fmpy = pytest.importorskip("fmpy")
+
+pytestmark = pytest.mark.filterwarnings(
+    "ignore::smtrack_blocks.EngineFallbackWarning")
+
+VERSIONS = [2, 3]
+
+
+def _grid(stop, h):
+    return np.arange(0.0, stop + 1e-9, h)
+
+
+def _outputs(block, response):
+    return dict(zip(block.output_labels, np.asarray(response.outputs)))
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+@pytest.mark.parametrize("e", [0.7, 0.5])
+def test_the_ball_bounces_at_the_analytic_times(test_fmus, version, e):
+    ball = fmu_block(test_fmus["bouncing_ball", version], "ME", dt=0.01,
+                     params={"e": e})
+    T = _grid(3.0, 0.01)
+    r = sb.simulate(ball, T, ball.initial_state())
+    assert r.solver["engine"] == "python-control"
+    located = np.array([t for t, kind in ball.events if kind == "state"])
+    expected = bounce_times(e=e)
+    assert len(located) == len(expected)
+    # bisection to 1e-12 relative; the error of each bounce carries over
+    assert np.max(np.abs(located - expected)) < 1e-10
+    y = _outputs(ball, r)
+    assert y["bounces"][-1] == len(expected)
+    assert y["h"][-1] == 0.0 and y["v"][-1] == 0.0          # at rest
+    # before the first bounce: the free fall
+    fall = T < expected[0]
+    np.testing.assert_allclose(y["h"][fall], 1.0 - 0.5 * 9.81 * T[fall] ** 2,
+                               atol=1e-12)
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_the_ball_agrees_with_fmpy(test_fmus, version):
+    path = test_fmus["bouncing_ball", version]
+    ball = fmu_block(path, "ME", dt=0.01)
+    T = _grid(3.0, 0.01)
+    y = _outputs(ball, sb.simulate(ball, T, ball.initial_state()))
+    ref = fmpy.simulate_fmu(str(path), stop_time=3.0, output_interval=0.01,
+                            relative_tolerance=1e-10)
+    # fmpy records an event's time twice (before and after): keep the
+    # samples on the grid, the last of each time
+    keep = np.r_[np.diff(ref["time"]) > 0, True]
+    t_ref = ref["time"][keep]
+    on_grid = np.isin(np.round(t_ref, 9), np.round(T, 9))
+    for name in ("h", "v"):
+        theirs = ref[name][keep][on_grid]
+        assert np.max(np.abs(y[name] - theirs)) < 1e-7, name
+    np.testing.assert_array_equal(y["bounces"], ref["bounces"][keep][on_grid])
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_the_staircase_steps_at_its_time_events(test_fmus, version):
+    path = test_fmus["staircase", version]
+    stairs = fmu_block(path, "ME", dt=0.1, params={"period": 0.3})
+    T = _grid(2.0, 0.1)
+    y = _outputs(stairs, sb.simulate(stairs, T, stairs.initial_state()))
+    # (python-control also steps from the last point: to 2.1)
+    times = [t for t, kind in stairs.events if kind == "time" and t <= 2.0]
+    np.testing.assert_allclose(times, 0.3 * np.arange(1, 7), rtol=1e-14)
+    k = np.floor(T / 0.3 + 1e-9)
+    np.testing.assert_array_equal(y["count"], k)
+    x = 0.3 * k * (k - 1) / 2 + k * (T - 0.3 * k)
+    assert np.max(np.abs(y["x"] - x)) < 1e-12
+    ref = fmpy.simulate_fmu(str(path), stop_time=2.0, output_interval=0.1,
+                            start_values={"period": 0.3})
+    keep = np.r_[np.diff(ref["time"]) > 0, True]
+    assert np.max(np.abs(ref["x"][keep] - y["x"])) < 1e-9
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_a_discrete_input_is_set_in_event_mode(test_fmus, version):
+    counter = fmu_block(test_fmus["counter", version], "ME", dt=0.1)
+    T = _grid(1.0, 0.1)
+    k = np.where(T < 0.5, 1.0, 3.0)
+    r = sb.simulate(counter, T, counter.initial_state(),
+                    inputs=np.vstack([k, np.full_like(T, 0.25)]))
+    x = np.where(T <= 0.5, 1.25 * T, 0.625 + 3.25 * (T - 0.5))
+    assert np.max(np.abs(np.asarray(r.outputs)[0] - x)) < 1e-12
+    assert [(round(t, 9), kind) for t, kind in counter.events] == [
+        (0.0, "discrete input"), (0.5, "discrete input")]
+    # the continuous block cannot: no event mode
+    with pytest.raises(FMUError, match=r"\['k'\] are discrete.*Give dt="):
+        fmu_block(test_fmus["counter", version], "ME")
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+@pytest.mark.parametrize("interface", ["ME", "CS"])
+def test_an_fmu_that_terminates_ends_the_run_cleanly(test_fmus, version,
+                                                     interface):
+    counter = fmu_block(test_fmus["counter", version], interface, dt=0.1,
+                        params={"x_stop": 0.45})
+    T = _grid(1.0, 0.1)
+    with pytest.warns(RuntimeWarning, match="terminated the simulation"):
+        r = sb.simulate(counter, T, counter.initial_state(),
+                        inputs=np.vstack([np.ones_like(T), 0 * T]))
+    x = np.asarray(r.outputs)[0]
+    # x = t reaches 0.45 in the step from 0.4 to 0.5: kept up to 0.4
+    np.testing.assert_allclose(x[:5], T[:5], atol=1e-12)
+    assert np.all(np.isnan(x[5:]))
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+@pytest.mark.parametrize("interface", ["CS", "ME"])
+def test_every_variable_type_crosses_as_floats(test_fmus, version, interface):
+    block = fmu_block(test_fmus["types", version], interface, dt=0.1,
+                      params={"offset": 5, "gain": 3.0})
+    labels = list(block.input_labels)
+    if version == 3:
+        assert labels[-5:] == ["vec[0]", "vec[1]", "vec[2]", "ivec[0]",
+                               "ivec[1]"]
+        assert "uint64_out" in block.output_labels
+    values = {label: 2.0 + 0.25 * i for i, label in enumerate(labels)}
+    values.update({"b": 1.0, "mode": 3.0})
+    T = _grid(0.3, 0.1)
+    U = np.array([np.full_like(T, values[label]) for label in labels])
+    y = {k: v[-1] for k, v in _outputs(
+        block, sb.simulate(block, T, block.initial_state(),
+                           inputs=U)).items()}
+    total = 0.0
+    for label in labels:
+        v = values[label]
+        out = label.replace("[", "_out[") if "[" in label else label + "_out"
+        name = label.split("[")[0]
+        if name in ("x", "vec"):
+            assert y[out] == 3.0 * v
+        elif name == "f32":
+            assert y[out] == pytest.approx(3.0 * v, rel=1e-7)   # Float32
+        elif name == "b":
+            assert y[out] == 0.0                     # flip: not true
+            total += 1.0
+        elif name == "mode":
+            assert y[out] == 3.0
+            total += 3.0
+        else:                                        # integers: rounded
+            assert y[out] == np.rint(v) + 5
+            total += np.rint(v)
+    assert y["total"] == total
+    # against fmpy with the same (rounded) values as start values
+    if interface == "CS":
+        start = {}
+        for label in labels:
+            name = label.split("[")[0]
+            if "[" not in label:
+                start[name] = values[label] if name in ("x", "f32") else \
+                    int(np.rint(values[label]))
+        start["b"] = True
+        ref = fmpy.simulate_fmu(str(test_fmus["types", version]),
+                                fmi_type="CoSimulation", stop_time=0.1,
+                                output_interval=0.1, start_values={
+                                    **{k: v for k, v in start.items()},
+                                    "offset": 5, "gain": 3.0})
+        for name in ("x_out", "int32_out", "b_out", "mode_out"):
+            assert float(ref[name][-1]) == y[name]
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_values_an_integer_type_cannot_take_are_named(test_fmus, version):
+    block = fmu_block(test_fmus["types", version], "CS", dt=0.1)
+    T = _grid(0.2, 0.1)
+    U = np.zeros((block.ninputs, len(T)))
+    U[list(block.input_labels).index("int32")] = 3e9
+    with pytest.raises(ValueError, match=r"'int32' = 3000000000.0 is outside "
+                                         r"the range of its FMU type int32"):
+        sb.simulate(block, T, block.initial_state(), inputs=U)
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_string_parameters_go_through_start_and_are_refused_in_params(
+        test_fmus, version):
+    path = test_fmus["types", version]
+    assert "label" not in fmu_block(path, "CS", dt=0.1).params
+    fmu_block(path, "CS", dt=0.1, start={"label": "other"})
+    with pytest.raises(TypeError, match=r"'label' is a String variable.*"
+                                        r"start=\{'label'"):
+        fmu_block(path, "CS", dt=0.1, params={"label": "other"})
+
+
+def test_clocks_are_refused_by_name(test_fmus, tmp_path):
+    import zipfile
+
+    source = test_fmus["types", 3]
+    target = tmp_path / "clocked.fmu"
+    with zipfile.ZipFile(source) as a, zipfile.ZipFile(target, "w") as b:
+        for item in a.infolist():
+            data = a.read(item)
+            if item.filename == "modelDescription.xml":
+                data = data.replace(b"</ModelVariables>", b'<Clock name="tick"'
+                                    b' valueReference="99" causality="input"'
+                                    b' intervalVariability="triggered"/>'
+                                    b"</ModelVariables>")
+            b.writestr(item, data)
+    with pytest.raises(FMUError, match=r"Clock variables \['tick'\].*not "
+                                       r"supported"):
+        fmu_block(target, "CS", dt=0.1)
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_typed_and_event_blocks_fall_back_from_the_compiled_engine(
+        test_fmus, version):
+    ball = fmu_block(test_fmus["bouncing_ball", version], "ME", dt=0.01)
+    types = fmu_block(test_fmus["types", version], "CS", dt=0.1)
+    for block, why in ((ball, "communication points with scipy"),
+                       (types, "Boolean, Enumeration")):
+        with pytest.raises(UnsupportedBlockError, match=why):
+            sb.simulate(block, _grid(0.1, block.dt), block.initial_state(),
+                        engine="compiled",
+                        inputs=np.zeros((block.ninputs, 1 + round(
+                            0.1 / block.dt))))
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            assert sb.choose_engine(block) == "python-control"
+        assert any(why in str(w.message) for w in caught)
+    with pytest.raises(FMUError, match="1 event indicator.*Give dt="):
+        fmu_block(test_fmus["bouncing_ball", version], "ME")
+
+
+def test_a_copy_of_a_sampled_me_block_owns_its_instance(test_fmus):
+    ball = fmu_block(test_fmus["bouncing_ball", 3], "ME", dt=0.01,
+                     params={"e": 0.5}, integrator={"method": "RK45",
+                                                    "rtol": 1e-9})
+    twin = copy.copy(ball)
+    assert twin._inst is not ball._inst and twin.params["e"] == 0.5
+    assert twin._stepper_options == ball._stepper_options
+    del ball
+    T = _grid(1.0, 0.01)
+    r = sb.simulate(twin, T, twin.initial_state())
+    assert np.asarray(r.outputs)[2][-1] == 2          # bounces by t = 1
+    with pytest.raises(ValueError, match="method = 'Euler' must name"):
+        fmu_block(test_fmus["bouncing_ball", 3], "ME", dt=0.01,
+                  integrator={"method": "Euler"})
