@@ -7,6 +7,13 @@
  * Co-Simulation step (model_step) is the exact solution for an input held
  * over the step, including the sinusoidal disturbance (see the note above
  * model_step).
+ *
+ * With SMT_WALL (export_plant(..., wall=...), Model Exchange only) axis 0
+ * has an end stop at x_0 = wall: the mass meets it (event indicator
+ * wall - x_0), leaves it with `restitution` times its impact speed, and
+ * stays on it (pinned: x_0' = v_0' = 0) once that speed is below
+ * `rest_speed` while the net force pushes it there; it is released when
+ * the net force turns away (event indicator: that force).
  */
 #include <math.h>
 #include <stdio.h>
@@ -15,6 +22,12 @@
 VarKind model_kind(unsigned vr)
 {
     if (vr == VR_TIME) return KIND_TIME;
+#if SMT_WALL
+    if (vr == VR_WALL || vr == VR_RESTITUTION || vr == VR_REST_SPEED)
+        return KIND_PARAMETER;
+    if (vr == VR_GAP || vr == VR_PUSH) return KIND_OUTPUT;
+    if (vr >= VR_WALL) return KIND_INVALID;
+#endif
     if (vr < VR_U) return KIND_PARAMETER;
     if (vr < VR_X) return KIND_INPUT;
     if (vr < VR_DER_X) return KIND_STATE;
@@ -26,6 +39,47 @@ VarKind model_kind(unsigned vr)
 VarType model_type(unsigned vr) { (void)vr; return TYPE_FLOAT64; }
 size_t model_size(unsigned vr) { (void)vr; return 1; }
 
+#if SMT_WALL
+/* Net force on axis 0 at rest (v_0 = 0): what pushes the mass on the wall. */
+static double push(double t, const double *v)
+{
+    return v[VR_U] - v[VR_AMPLITUDE] * sin(v[VR_FREQUENCY] * t + v[VR_PHASE]);
+}
+
+void model_event_indicators(double t, const double *v, double *z)
+{
+    const int pinned = v[VR_PINNED] != 0.0;
+    z[0] = pinned ? 1.0 : v[VR_WALL] - v[VR_X];
+    z[1] = pinned ? push(t, v) : 1.0;
+}
+
+void model_compute(double t, double *v)
+{
+    double z[2];
+    model_event_indicators(t, v, z);
+    v[VR_GAP] = z[0];
+    v[VR_PUSH] = z[1];
+}
+
+void model_event_update(double t, double *v, EventResult *result)
+{
+    result->again = result->terminate = result->states_changed = 0;
+    result->next_time = INFINITY;
+    if (v[VR_PINNED] != 0.0) {
+        if (push(t, v) <= 0.0) v[VR_PINNED] = 0.0;      /* released */
+        return;
+    }
+    if (v[VR_X] >= v[VR_WALL] && v[VR_V] > 0.0) {        /* impact */
+        v[VR_X] = v[VR_WALL];
+        v[VR_V] = -v[VR_RESTITUTION] * v[VR_V];
+        if (-v[VR_V] < v[VR_REST_SPEED] && push(t, v) > 0.0) {
+            v[VR_V] = 0.0;
+            v[VR_PINNED] = 1.0;
+        }
+        result->states_changed = 1;
+    }
+}
+#else
 /* The outputs are the states: nothing to compute. */
 void model_compute(double t, double *v) { (void)t; (void)v; }
 
@@ -41,6 +95,7 @@ void model_event_update(double t, double *v, EventResult *result)
     result->again = result->terminate = result->states_changed = 0;
     result->next_time = INFINITY;
 }
+#endif
 
 int model_step_event(double t, const double *v) { (void)t; (void)v; return 0; }
 
@@ -56,6 +111,11 @@ void model_defaults(double *v)
     for (i = 0; i < MODEL_NVR; i++) v[i] = 0.0;
     v[VR_MASS] = SMT_DEFAULT_MASS;
     v[VR_DAMPING] = SMT_DEFAULT_DAMPING;
+#if SMT_WALL
+    v[VR_WALL] = SMT_DEFAULT_WALL;
+    v[VR_RESTITUTION] = SMT_DEFAULT_RESTITUTION;
+    v[VR_REST_SPEED] = SMT_DEFAULT_REST_SPEED;
+#endif
     for (i = 0; i < SMT_N; i++) {
         v[VR_AMPLITUDE + i] = DEFAULT_AMPLITUDE[i];
         v[VR_FREQUENCY + i] = DEFAULT_FREQUENCY[i];
@@ -75,6 +135,15 @@ int model_check(const double *v, char *message, size_t size)
                  v[VR_DAMPING]);
         return 1;
     }
+#if SMT_WALL
+    if (!(isfinite(v[VR_WALL]) && v[VR_RESTITUTION] >= 0.0
+          && v[VR_RESTITUTION] <= 1.0 && v[VR_REST_SPEED] >= 0.0)) {
+        snprintf(message, size, "wall = %g must be finite, restitution = %g "
+                 "in [0, 1] and rest_speed = %g >= 0", v[VR_WALL],
+                 v[VR_RESTITUTION], v[VR_REST_SPEED]);
+        return 1;
+    }
+#endif
     for (i = VR_AMPLITUDE; i < VR_U; i++) {
         if (!isfinite(v[i])) {
             snprintf(message, size,
@@ -96,6 +165,9 @@ void model_derivatives(double t, const double *v, double *dx)
         dx[i] = v[VR_V + i];
         dx[SMT_N + i] = (v[VR_U + i] - c * v[VR_V + i] - f) / m;
     }
+#if SMT_WALL
+    if (v[VR_PINNED] != 0.0) dx[0] = dx[SMT_N] = 0.0;   /* on the wall */
+#endif
 }
 
 /* ---- exact held-input step ---------------------------------------------

@@ -9,6 +9,9 @@
 #ifndef SMT_N
 #error "config.h must define SMT_N (the plant dimension)"
 #endif
+#ifndef SMT_WALL
+#define SMT_WALL 0                    /* no end stop */
+#endif
 
 /* Value references of the point-mass plant (dimension SMT_N). */
 enum {
@@ -23,7 +26,14 @@ enum {
     VR_V = VR_X + SMT_N,              /* states/outputs v[i] */
     VR_DER_X = VR_V + SMT_N,          /* der(x[i]) */
     VR_DER_V = VR_DER_X + SMT_N,      /* der(v[i]) */
-    MODEL_NVR = VR_DER_V + SMT_N
+    /* the end stop on axis 0 (only with SMT_WALL, see plant.c) */
+    VR_WALL = VR_DER_V + SMT_N,       /* its position */
+    VR_RESTITUTION = VR_WALL + 1,     /* rebound speed / impact speed */
+    VR_REST_SPEED = VR_WALL + 2,      /* below it the mass stays at the wall */
+    VR_GAP = VR_WALL + 3,             /* event indicator: wall - x[0] */
+    VR_PUSH = VR_WALL + 4,            /* event indicator: force on the wall */
+    VR_PINNED = VR_WALL + 5,          /* discrete state, not exposed */
+    MODEL_NVR = SMT_WALL ? VR_WALL + 6 : VR_WALL
 };
 
 /* Continuous states are contiguous: x[0..N-1], v[0..N-1]; their
@@ -32,7 +42,7 @@ enum {
 #define MODEL_STATE_VR0 VR_X
 #define MODEL_DER_VR0 VR_DER_X
 
-/* no event indicators */
-#define MODEL_NZ 0
+/* the end stop's two event indicators */
+#define MODEL_NZ (SMT_WALL ? 2 : 0)
 
 #endif

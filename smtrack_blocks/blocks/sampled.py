@@ -24,7 +24,7 @@ from scipy.linalg import expm
 from ..contract import BlockSystem
 
 __all__ = ["sampled_block", "sampled_loop", "point_mass_exact_step",
-           "rebuild_interconnect"]
+           "end_stop_step", "rebuild_interconnect"]
 
 
 def _rk4_update(f, nx: int, h: float, substeps: int):
@@ -149,6 +149,71 @@ def point_mass_exact_step(t, x, u, p, h):
                       u[i] / mass[i]])
         out[i], out[n + i] = phi @ z
     return out
+
+
+def end_stop_step(wall: float, restitution: float = 0.5,
+                  rest_speed: float = 0.01, *, rtol: float = 1e-10,
+                  atol: float = 1e-12) -> Callable:
+    """Held-input ``step`` of :func:`~smtrack_blocks.point_mass_plant` with
+    an end stop on axis 0 at ``x[0] = wall``: the Python twin of
+    ``export_plant(..., wall=...)`` (``fmu/plant.c``), written again with
+    scipy's ``solve_ivp`` and its terminal events.
+
+    The mass meets the wall moving towards it, leaves with ``restitution``
+    times its impact speed, and stays on it (``x[0]``, ``v[0]`` frozen) if
+    that speed is below ``rest_speed`` while the net force
+    ``u[0] - a sin(w t + phi)`` pushes it there, until that force turns.
+
+    Returns
+    -------
+    callable
+        ``step(t, x, u, p, h)`` for :func:`sampled_block` / ``sampled_loop(...,
+        steps=...)`` (``p``: the plant's packed parameters).
+    """
+    from scipy.integrate import solve_ivp
+
+    def step(t, x, u, p, h):
+        n = int(p[0])
+        mass, damp = p[1:1 + n], p[1 + n:1 + 2 * n]
+        amp, freq, phase = (p[1 + 2 * n:1 + 3 * n], p[1 + 3 * n:1 + 4 * n],
+                            p[1 + 4 * n:1 + 5 * n])
+
+        def push(s):
+            return u[0] - amp[0] * math.sin(freq[0] * s + phase[0])
+
+        def rhs(s, y, pinned):
+            force = amp * np.sin(freq * s + phase)
+            dy = np.concatenate([y[n:], (u[:n] - damp * y[n:] - force) / mass])
+            if pinned:
+                dy[0] = dy[n] = 0.0
+            return dy
+
+        def leaves_pin(s, y, pinned):
+            return push(s)
+
+        def meets_wall(s, y, pinned):
+            return wall - y[0]
+
+        for event in (leaves_pin, meets_wall):
+            event.terminal, event.direction = True, -1
+        y = np.array(x, dtype=float)
+        s, end = float(t), float(t) + h
+        pinned = y[0] >= wall and y[n] == 0.0 and push(s) > 0.0
+        while s < end:
+            sol = solve_ivp(rhs, (s, end), y, method="DOP853", rtol=rtol,
+                            atol=atol, args=(pinned,),
+                            events=leaves_pin if pinned else meets_wall)
+            y, s = sol.y[:, -1].copy(), float(sol.t[-1])
+            if sol.status != 1:          # reached the end of the step
+                break
+            if pinned:
+                pinned = False
+                continue
+            y[0], y[n] = wall, -restitution * y[n]
+            if -y[n] < rest_speed and push(s) > 0.0:
+                y[n], pinned = 0.0, True
+        return y
+    return step
 
 
 def sampled_loop(loop: ct.InterconnectedSystem, dt: float, *,

@@ -690,7 +690,7 @@ class FMUModelExchangeSampledSystem(FMUCoSimulationSystem):
     Build it with ``fmu_block(path, 'ME', dt=h)``.  Like a Co-Simulation
     block its state is the outputs at the communication point (the FMU
     holds its continuous and discrete states); the inputs are held over a
-    step.  ``events`` lists ``(time, kind)`` of the events of the last run.
+    step.  ``events`` lists the events of the last run.
     """
 
     def __init__(self, inst, name, dt, params=None, start=None,
@@ -710,8 +710,10 @@ class FMUModelExchangeSampledSystem(FMUCoSimulationSystem):
 
     @property
     def events(self) -> list:
-        """``(time, kind)`` of every event handled since the last
-        initialization: 'state', 'time', 'step', 'discrete input'."""
+        """Every event handled since the last initialization, as
+        :class:`~smtrack_blocks.fmu.events.Event` ``(time, kind,
+        states_changed)``; kind is 'state', 'time', 'step' or
+        'discrete input'."""
         return list(self._stepper.events)
 
     def _bind(self):

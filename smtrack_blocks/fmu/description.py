@@ -53,6 +53,7 @@ def model_description(fmi_version: int, variables: list[Variable], *,
                       stop_time: float, step_size: float) -> bytes:
     """The bytes of modelDescription.xml for FMI ``fmi_version`` (2 or 3)."""
     by_name = {v.name: v for v in variables}
+    indicators = [v for v in variables if v.kind == "indicator"]
     description = (f"Point-mass pursuer plant, n = {n}: per axis "
                    "M x'' + c x' + a sin(w t + phi) = u")
     if fmi_version == 2:
@@ -60,13 +61,16 @@ def model_description(fmi_version: int, variables: list[Variable], *,
             "fmiVersion": "2.0", "modelName": model_identifier, "guid": token,
             "description": description, "generationTool": generation_tool,
             "variableNamingConvention": "structured",
-            "numberOfEventIndicators": "0"})
+            "numberOfEventIndicators": str(len(indicators))})
         common = {"modelIdentifier": model_identifier,
                   "canGetAndSetFMUstate": "true",
                   "canNotUseMemoryManagementFunctions": "true"}
-        for tag, extra in (("ModelExchange", {}),
-                           ("CoSimulation",
-                            {"canHandleVariableCommunicationStepSize": "true"})):
+        # a plant with an end stop is Model Exchange only (its exact
+        # Co-Simulation step knows no wall)
+        interfaces = [("ModelExchange", {})] + ([] if indicators else [
+            ("CoSimulation",
+             {"canHandleVariableCommunicationStepSize": "true"})])
+        for tag, extra in interfaces:
             element = ET.SubElement(root, tag, {**common, **extra})
             files = ET.SubElement(element, "SourceFiles")
             for name in source_files:
@@ -81,8 +85,9 @@ def model_description(fmi_version: int, variables: list[Variable], *,
         common = {"modelIdentifier": model_identifier,
                   "canGetAndSetFMUState": "true"}
         ET.SubElement(root, "ModelExchange", common)
-        ET.SubElement(root, "CoSimulation", {
-            **common, "canHandleVariableCommunicationStepSize": "true"})
+        if not indicators:
+            ET.SubElement(root, "CoSimulation", {
+                **common, "canHandleVariableCommunicationStepSize": "true"})
     cats = ET.SubElement(root, "LogCategories")
     for name, doc in LOG_CATEGORIES:
         ET.SubElement(cats, "Category", {"name": name, "description": doc})
@@ -104,6 +109,8 @@ def model_description(fmi_version: int, variables: list[Variable], *,
                   "initial": "exact"},
         "derivative": {"causality": "local", "variability": "continuous",
                        "initial": "calculated"},
+        "indicator": {"causality": "local", "variability": "continuous",
+                      "initial": "calculated"},
     }
     for v in listed:
         attrs = {"name": v.name, "valueReference": str(v.vr),
@@ -145,6 +152,9 @@ def model_description(fmi_version: int, variables: list[Variable], *,
             unknown(structure, "ContinuousStateDerivative", v)
         for v in derivatives:
             unknown(structure, "InitialUnknown", v, initial=True)
+        for v in indicators:
+            ET.SubElement(structure, "EventIndicator",
+                          {"valueReference": ref(v)})
     return _xml(root)
 
 

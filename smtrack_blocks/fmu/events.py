@@ -10,10 +10,14 @@ dt=h)``), like a Co-Simulation FMU: between two communication points
 section 3.1 describes an importer's loop:
 
 * **state events**: after every accepted step the event indicators are
-  compared with their values at the step's start; a sign change (or
-  reaching zero) is located by bisection on the step's dense output to
-  ``event_tolerance`` (relative time), and the event is handled at the
-  right end of the final bracket, where the indicator has changed sign;
+  compared with their values at the step's start; an indicator that
+  changed its domain (``z > 0`` or ``z <= 0``, the standard's rule) is
+  located by bisection on the step's dense output to ``event_tolerance``
+  (relative time), and the event is handled at the right end of the final
+  bracket, in the new domain.  The first step after an event is short
+  (``first_step``), so that an indicator the event left at zero is seen
+  leaving it before the solver's steps grow: otherwise a state that
+  leaves a wall and comes back within one step would pass through it;
 * **time events**: the integration stops at ``nextEventTime``;
 * **step events**: ``completedIntegratorStep`` after every accepted step may
   ask for event mode;
@@ -34,12 +38,23 @@ The integrator between events is scipy's ``DOP853`` (or any
 from __future__ import annotations
 
 import ctypes
+from typing import NamedTuple
 
 import numpy as np
 
 from .loader import FMUError
 
-__all__ = ["EventStepper"]
+__all__ = ["EventStepper", "Event"]
+
+
+class Event(NamedTuple):
+    """One handled event: its time, its kind ('state', 'time', 'step',
+    'discrete input') and whether the FMU re-initialised its continuous
+    states there (``valuesOfContinuousStatesChanged``)."""
+
+    time: float
+    kind: str
+    states_changed: bool
 
 _DOUBLE_P = ctypes.POINTER(ctypes.c_double)
 # events handled within one communication step before it is called Zeno
@@ -115,7 +130,7 @@ class EventStepper:
         """Forget the previous run (a new initialization follows)."""
         self.next_time = None
         self.terminated = None
-        self.events = []          # (time, kind) of every event handled
+        self.events = []          # every Event handled
         self._discrete = None     # the discrete inputs last written
 
     # -- FMI calls ----------------------------------------------------------
@@ -141,15 +156,18 @@ class EventStepper:
         self._check(self._get_dx(), f"getDerivatives at t = {t}")
         return self._dx[:self.nx].copy()
 
-    def _iterate(self, t: float) -> None:
+    def _iterate(self, t: float) -> bool:
         """Event iteration in event mode: discrete states updated until the
-        FMU needs no more; notes the next time event and termination."""
+        FMU needs no more; notes the next time event and termination.
+        Returns whether the continuous states were re-initialised."""
+        changed = False
         for _ in range(MAX_EVENTS_PER_STEP):
-            again, stop, _, _, timed, when = self._inst.call(
+            again, stop, _, values, timed, when = self._inst.call(
                 "newDiscreteStates / updateDiscreteStates", self._update)
+            changed |= bool(values)
             if stop:
                 self.terminated = t
-                return
+                return changed
             if not again:
                 break
         else:
@@ -157,13 +175,14 @@ class EventStepper:
                            f"did not end after {MAX_EVENTS_PER_STEP} updates",
                            self._inst.log)
         self.next_time = float(when) if timed else None
+        return changed
 
     def _event(self, t: float, kind: str) -> None:
         """Handle an event at ``t`` (time and states already set)."""
         fmu = self._inst.fmu
         self._inst.call("enterEventMode", fmu.enterEventMode)
-        self._iterate(t)
-        self.events.append((t, kind))
+        changed = self._iterate(t)
+        self.events.append(Event(t, kind, changed))
         if self.terminated is None:
             self._inst.call("enterContinuousTimeMode",
                             fmu.enterContinuousTimeMode)
@@ -196,8 +215,8 @@ class EventStepper:
         fmu = self._inst.fmu
         self._inst.call("enterEventMode", fmu.enterEventMode)
         status = max(status, self._inputs.write(values, discrete=True))
-        self._iterate(t)
-        self.events.append((t, "discrete input"))
+        changed = self._iterate(t)
+        self.events.append(Event(t, "discrete input", changed))
         if self.terminated is None:
             self._inst.call("enterContinuousTimeMode",
                             fmu.enterContinuousTimeMode)
@@ -240,8 +259,11 @@ class EventStepper:
         self._load(t, x)
         z_old = self._indicators()
         if self.nx:
+            # short first step: see the module doc
+            first = min(stop - t, 1e-9 * max(1.0, abs(t)))
             solver = self._solver(self._derivatives, t, x, stop,
-                                  rtol=self._rtol, atol=self._atol)
+                                  rtol=self._rtol, atol=self._atol,
+                                  first_step=first)
         while True:
             if self.nx:
                 message = solver.step()
@@ -276,10 +298,8 @@ class EventStepper:
 
     @staticmethod
     def _crossed(z_old: np.ndarray, z_new: np.ndarray) -> bool:
-        """A sign change, or an indicator that reached zero (leaving zero
-        is not an event)."""
-        return bool(np.any((z_old * z_new < 0.0)
-                           | ((z_new == 0.0) & (z_old != 0.0))))
+        """An indicator changed its domain: ``z > 0`` or ``z <= 0``."""
+        return bool(np.any((z_old > 0.0) != (z_new > 0.0)))
 
     def _locate(self, a: float, b: float, dense, z_old) -> float:
         """Bisect [a, b] (crossing at b, not at a) down to the tolerance;

@@ -58,7 +58,9 @@ def export_plant(path, fmi_version: int = 2, n: int = 2, mass=1.0,
                  disturbance_frequency=0.2, disturbance_phase=0.0, *,
                  model_identifier: str = "smtrack_plant",
                  compiler: str | None = None, stop_time: float = 60.0,
-                 step_size: float = 1e-3) -> Path:
+                 step_size: float = 1e-3, wall: float | None = None,
+                 wall_restitution: float = 0.5,
+                 wall_rest_speed: float = 0.01) -> Path:
     """Export the point-mass plant ``M x'' + c x' + a sin(w t + phi) = u``.
 
     Parameters
@@ -82,6 +84,13 @@ def export_plant(path, fmi_version: int = 2, n: int = 2, mass=1.0,
         C compiler (default: ``$CC``, cc, gcc or clang).
     stop_time, step_size : float
         The DefaultExperiment.
+    wall : float, optional
+        An end stop on axis 0 at ``x[0] = wall`` (parameter ``wall``): the
+        mass rebounds with ``wall_restitution`` times its impact speed and
+        stays on the wall once that speed is below ``wall_rest_speed``
+        while the force pushes it there.  Its two event indicators make the
+        FMU Model Exchange only; load it with ``fmu_block(path, 'ME',
+        dt=h)``, which handles the events.
 
     Returns
     -------
@@ -109,7 +118,8 @@ def export_plant(path, fmi_version: int = 2, n: int = 2, mass=1.0,
         if not np.isfinite(value) or value <= 0:
             raise ValueError(f"{name} = {value!r} must be finite and > 0")
     values = plant_parameters(n, mass, damping, disturbance_amplitude,
-                              disturbance_frequency, disturbance_phase)
+                              disturbance_frequency, disturbance_phase,
+                              wall, wall_restitution, wall_rest_speed)
     out = build.check_output_path(Path(path))
     cc = build.find_compiler(compiler)
     include = fmi_include_dir()
@@ -124,6 +134,10 @@ def export_plant(path, fmi_version: int = 2, n: int = 2, mass=1.0,
                 **{k: values[k].tolist() for k in (
                     "disturbance_amplitude", "disturbance_frequency",
                     "disturbance_phase")}}
+    has_wall = values["wall"] is not None
+    if has_wall:
+        settings.update({k: values[k] for k in (
+            "wall", "wall_restitution", "wall_rest_speed")})
     token = _token(files, settings)
     config = (src / sources.CONFIG_TEMPLATE).read_text()
     for key, value in {
@@ -132,7 +146,12 @@ def export_plant(path, fmi_version: int = 2, n: int = 2, mass=1.0,
             "MASS": repr(values["mass"]), "DAMPING": repr(values["damping"]),
             "AMPLITUDE": _c_list(values["disturbance_amplitude"]),
             "FREQUENCY": _c_list(values["disturbance_frequency"]),
-            "PHASE": _c_list(values["disturbance_phase"])}.items():
+            "PHASE": _c_list(values["disturbance_phase"]),
+            "WALL": "1" if has_wall else "0",
+            **{key: repr(values[name]) if has_wall else "0.0"
+               for key, name in (("WALL_POSITION", "wall"),
+                                 ("RESTITUTION", "wall_restitution"),
+                                 ("REST_SPEED", "wall_rest_speed"))}}.items():
         config = config.replace(f"@{key}@", value)
     files["sources/config.h"] = config.encode()
     source_names = [name for name in names] + ["config.h"]

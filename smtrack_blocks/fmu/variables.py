@@ -19,7 +19,8 @@ __all__ = ["Variable", "plant_variables", "plant_parameters"]
 class Variable:
     """One FMU variable.
 
-    ``kind`` is one of 'time', 'parameter', 'input', 'state', 'derivative';
+    ``kind`` is one of 'time', 'parameter', 'input', 'state', 'derivative',
+    'indicator' (a local variable that is an event indicator);
     ``state`` is the value reference a derivative belongs to.
     """
 
@@ -32,7 +33,9 @@ class Variable:
 
 
 def plant_parameters(n: int, mass=1.0, damping=0.0, disturbance_amplitude=1.0,
-                     disturbance_frequency=0.2, disturbance_phase=0.0) -> dict:
+                     disturbance_frequency=0.2, disturbance_phase=0.0,
+                     wall=None, wall_restitution=0.5,
+                     wall_rest_speed=0.01) -> dict:
     """Check and broadcast the plant's export-time parameter values.
 
     Returns
@@ -72,6 +75,21 @@ def plant_parameters(n: int, mass=1.0, damping=0.0, disturbance_amplitude=1.0,
             raise ValueError(f"export_plant: {name} = {arr.tolist()} must be "
                              f"finite")
         out[name] = arr
+    out["wall"] = None
+    if wall is not None:
+        for name, value, low, high in (
+                ("wall", wall, -np.inf, np.inf),
+                ("wall_restitution", wall_restitution, 0.0, 1.0),
+                ("wall_rest_speed", wall_rest_speed, 0.0, np.inf)):
+            try:
+                v = float(value)
+            except (TypeError, ValueError):
+                raise TypeError(f"export_plant: {name} = {value!r} must be a "
+                                f"number") from None
+            if not (np.isfinite(v) and low <= v <= high):
+                raise ValueError(f"export_plant: {name} = {value!r} must be "
+                                 f"finite and in [{low}, {high}]")
+            out[name] = v
     return out
 
 
@@ -105,4 +123,17 @@ def plant_variables(n: int, values: dict) -> list[Variable]:
                                 f"time derivative of {base}[{i}]",
                                 state=first + i))
             vr += 1
+    if values.get("wall") is not None:      # the end stop (plant.c)
+        out += [Variable("wall", vr, "parameter", values["wall"],
+                         "end stop: position on axis 0 (x[0] <= wall)"),
+                Variable("wall_restitution", vr + 1, "parameter",
+                         values["wall_restitution"],
+                         "end stop: rebound speed / impact speed"),
+                Variable("wall_rest_speed", vr + 2, "parameter",
+                         values["wall_rest_speed"],
+                         "end stop: slower rebounds stay on the wall"),
+                Variable("wall_gap", vr + 3, "indicator", None,
+                         "event indicator: wall - x[0]"),
+                Variable("wall_push", vr + 4, "indicator", None,
+                         "event indicator: net force on the wall")]
     return out

@@ -37,7 +37,9 @@ def test_the_ball_bounces_at_the_analytic_times(test_fmus, version, e):
     T = _grid(3.0, 0.01)
     r = sb.simulate(ball, T, ball.initial_state())
     assert r.solver["engine"] == "python-control"
-    located = np.array([t for t, kind in ball.events if kind == "state"])
+    # the impacts; leaving the floor (h = 0 -> h > 0) is an event too
+    located = np.array([e.time for e in ball.events
+                        if e.kind == "state" and e.states_changed])
     expected = bounce_times(e=e)
     assert len(located) == len(expected)
     # bisection to 1e-12 relative; the error of each bounce carries over
@@ -77,7 +79,8 @@ def test_the_staircase_steps_at_its_time_events(test_fmus, version):
     T = _grid(2.0, 0.1)
     y = _outputs(stairs, sb.simulate(stairs, T, stairs.initial_state()))
     # (python-control also steps from the last point: to 2.1)
-    times = [t for t, kind in stairs.events if kind == "time" and t <= 2.0]
+    times = [e.time for e in stairs.events
+             if e.kind == "time" and e.time <= 2.0]
     np.testing.assert_allclose(times, 0.3 * np.arange(1, 7), rtol=1e-14)
     k = np.floor(T / 0.3 + 1e-9)
     np.testing.assert_array_equal(y["count"], k)
@@ -98,7 +101,7 @@ def test_a_discrete_input_is_set_in_event_mode(test_fmus, version):
                     inputs=np.vstack([k, np.full_like(T, 0.25)]))
     x = np.where(T <= 0.5, 1.25 * T, 0.625 + 3.25 * (T - 0.5))
     assert np.max(np.abs(np.asarray(r.outputs)[0] - x)) < 1e-12
-    assert [(round(t, 9), kind) for t, kind in counter.events] == [
+    assert [(round(e.time, 9), e.kind) for e in counter.events] == [
         (0.0, "discrete input"), (0.5, "discrete input")]
     # the continuous block cannot: no event mode
     with pytest.raises(FMUError, match=r"\['k'\] are discrete.*Give dt="):
@@ -250,3 +253,34 @@ def test_a_copy_of_a_sampled_me_block_owns_its_instance(test_fmus):
     with pytest.raises(ValueError, match="method = 'Euler' must name"):
         fmu_block(test_fmus["bouncing_ball", 3], "ME", dt=0.01,
                   integrator={"method": "Euler"})
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_the_pursuer_meets_an_end_stop_in_the_closed_loop(tmp_path, version):
+    """The exported plant with a wall in the way of the Fig. 5 pursuer, as
+    a sampled ME block, against its Python twin (solve_ivp with terminal
+    events: ``end_stop_step``) in the same sampled loop."""
+    from smtrack_blocks.blocks.sampled import end_stop_step, sampled_loop
+    from smtrack_blocks.fmu import export_plant
+
+    path = export_plant(tmp_path / f"wall{version}.fmu", fmi_version=version,
+                        wall=0.6)
+    with pytest.raises(FMUError, match="Co-Simulation"):
+        fmu_block(path, "CS", dt=0.01)
+    dt = 0.01
+    base = sb.dynamic_loop(mu=0.1, gamma_t=2.0)
+    plant = fmu_block(path, "ME", dt=dt, name="plant")
+    fmu_loop = sampled_loop(base, dt, replace={"plant": plant})
+    python_loop = sampled_loop(base, dt, steps={"plant": end_stop_step(0.6)})
+    x0 = sb.initial_state(base, xt=[1, 1])
+    T = _grid(4.0, dt)
+    a, b = sb.simulate(fmu_loop, T, x0), sb.simulate(python_loop, T, x0)
+    i = list(a.output_labels).index("xp[0]")
+    ours, theirs = (np.asarray(r.outputs)[i:i + 2] for r in (a, b))
+    assert ours[0].max() <= 0.6 + 1e-12 and theirs[0].max() <= 0.6 + 1e-12
+    impacts = [e for e in plant.events if e.kind == "state"
+               and e.states_changed]
+    assert len(impacts) >= 3                   # it bounces, then rests
+    # two integrators and two root finders (bisection to 1e-12 here,
+    # brentq there) on one hybrid system: they agree to ~1e-6
+    assert np.max(np.abs(ours - theirs)) < 1e-5
