@@ -4,17 +4,20 @@
   Co-Simulation) of the point-mass plant, compiled from C by the system
   compiler.
 * :func:`fmu_block` loads any FMI 2.0 / 3.0 FMU as a python-control system
-  (Model Exchange: continuous; Co-Simulation: discrete, dt = communication
-  step).
+  (Model Exchange: continuous, or sampled with its events handled when
+  given ``dt``; Co-Simulation: discrete, dt = communication step), with
+  signals and parameters of every numeric type.
 * :func:`crosscheck` runs the paper's dynamic loop with the Python plant and
   with the FMU plant and reports the deviations.
 """
 
-from .block import FMUCoSimulationSystem, FMUModelExchangeSystem, fmu_block
+from .block import (FMUCoSimulationSystem, FMUModelExchangeSampledSystem,
+                    FMUModelExchangeSystem, fmu_block)
 from .build import FMUExportError
 from .crosscheck import crosscheck
 from .export import export_plant
 from .loader import FMUError
 
-__all__ = ["export_plant", "fmu_block", "crosscheck", "FMUError", "FMUExportError",
-           "FMUModelExchangeSystem", "FMUCoSimulationSystem"]
+__all__ = ["export_plant", "fmu_block", "crosscheck", "FMUError",
+           "FMUExportError", "FMUModelExchangeSystem",
+           "FMUModelExchangeSampledSystem", "FMUCoSimulationSystem"]

@@ -10,12 +10,16 @@
   ``doStep`` with the input held over the step, the output function returns
   that state.  Outputs that feed an input straight through therefore reach
   the loop one step late (sampled at the next communication point).
+* Model Exchange with ``dt`` -> the same discrete-time face
+  (:class:`FMUModelExchangeSampledSystem`), the block integrating the FMU
+  between communication points and handling its events (:mod:`.events`):
+  what an FMU with events or discrete inputs needs.
 
-The FMI functions are bound once (raw ctypes functions with preallocated
-buffers); each simulation (each ``_update_params`` call, which
-``input_output_response`` makes) resets and re-initializes the instance with
-the current params and start values.  FMUs with event indicators (Model
-Exchange) or time events are refused: event handling is not implemented.
+Signals and parameters of every numeric type cross as floats
+(:mod:`.ports`).  The FMI functions are bound once (raw ctypes functions
+with preallocated buffers); each simulation (each ``_update_params`` call,
+which ``input_output_response`` makes) resets and re-initializes the
+instance with the current params and start values.
 """
 
 from __future__ import annotations
@@ -32,8 +36,9 @@ import numpy as np
 from .loader import FMUError, open_fmu
 from .ports import Ports, ports, start_value, variable_shape
 
-__all__ = ["fmu_block", "FMUModelExchangeSystem", "FMUCoSimulationSystem",
-           "FMUError"]
+__all__ = ["fmu_block", "FMUModelExchangeSystem",
+           "FMUModelExchangeSampledSystem", "FMUCoSimulationSystem",
+           "FMUError", "event_indicator_count"]
 
 _DOUBLE_P = ctypes.POINTER(ctypes.c_double)
 

@@ -52,8 +52,11 @@ def test_notebook_02_composes_user_blocks_on_the_compiled_engine(tmp_path):
 
 def test_notebook_03_fmu_cosimulation(tmp_path):
     pytest.importorskip("fmpy")
-    text = text_of(run_notebook("03_fmu_cosimulation.ipynb", tmp_path))
+    outputs = run_notebook("03_fmu_cosimulation.ipynb", tmp_path)
+    text = text_of(outputs)
     assert "ME vs Python plant" in text and "validation messages: []" in text
+    assert "impacts located" in text and "FMU vs Python end stop" in text
+    assert images_in(outputs) >= 3
 
 
 def test_notebook_04_monte_carlo(tmp_path):
