@@ -27,6 +27,7 @@ between the two.
 
 from __future__ import annotations
 
+import contextlib
 import time
 import warnings
 from typing import Mapping
@@ -273,6 +274,25 @@ def _warn_non_finite(response, engine: str, method: str) -> None:
             stacklevel=4)
 
 
+@contextlib.contextmanager
+def _horizon_of(system, stop: float):
+    """Tell the blocks that can use it (sampled FMU blocks: no step past the
+    horizon) the run's last time point, for the duration of the run."""
+    blocks, stack = [], [system]
+    while stack:
+        sys = stack.pop()
+        stack.extend(getattr(sys, "syslist", None) or ())
+        if callable(getattr(sys, "set_horizon", None)):
+            blocks.append(sys)
+    for block in blocks:
+        block.set_horizon(stop)
+    try:
+        yield
+    finally:
+        for block in blocks:
+            block.set_horizon(None)
+
+
 def _run(system, T, x0, params, engine, inputs, max_step, method, dt, rtol,
          atol) -> ct.TimeResponseData:
     """One run; ``response.solver`` says how it was made."""
@@ -290,9 +310,10 @@ def _run(system, T, x0, params, engine, inputs, max_step, method, dt, rtol,
             system, T, x0, params, method=method.lower() if fixed else method,
             dt=dt, rtol=rtol, atol=atol, max_step=max_step, inputs=inputs)
     elif method == "discrete":
-        response = ct.input_output_response(
-            _one_sweep(system), T, inputs, x0, params=params,
-            return_states=True)
+        with _horizon_of(system, float(T[-1])):
+            response = ct.input_output_response(
+                _one_sweep(system), T, inputs, x0, params=params,
+                return_states=True)
     else:
         if fixed:
             ivp_method = solvers.METHODS[method.lower()]

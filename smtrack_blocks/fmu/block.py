@@ -482,6 +482,7 @@ class FMUCoSimulationSystem(_FMUSystem):
         self._last = self._prev_key = None
         self._time, self._x_now = None, None
         self._t0, self._steps, self._terminated = 0.0, 0, None
+        self._horizon = None
         self._bind()
         super().__init__(
             lambda t, x, u, params: self._rhs(t, x, u),
@@ -579,6 +580,13 @@ class FMUCoSimulationSystem(_FMUSystem):
         self._ready = False        # the next run initializes again
         return y0
 
+    def set_horizon(self, stop: float | None) -> None:
+        """The last time point of the coming run (``sb.simulate`` sets it):
+        python-control's loop also updates from the last point and drops
+        the result, and from there no ``doStep`` is made, so the FMU never
+        steps past the horizon.  None: unknown (every update steps)."""
+        self._horizon = None if stop is None else float(stop)
+
     def _read_outputs(self, what):
         status = self._get_outputs()
         if status > 1:
@@ -599,6 +607,10 @@ class FMUCoSimulationSystem(_FMUSystem):
             self._initialize(t, x)
         if self._terminated is not None:
             return self._after_termination(t)
+        if self._horizon is not None and self._time >= self._horizon - \
+                1e-9 * max(1.0, abs(self._horizon), self.comm_step) and \
+                self._same_time(t, self._time):
+            return self._x_now.copy()      # the dropped update: no step
         if self._same_time(t, self._time) and np.array_equal(x, self._x_now):
             if self._can_state:            # keep the state at t for re-calls
                 self._inst.check(self._save(), "getFMUstate")

@@ -231,8 +231,12 @@ def open_fmu(path, interface: str | None, instance_name: str):
                            ("CS", description.coSimulation)) if d is not None]
     if interface is None:
         if not have:
-            raise FMUError(f"{str(path)!r} has neither Model Exchange nor "
-                           f"Co-Simulation")
+            scheduled = getattr(description, "scheduledExecution", None)
+            raise FMUError(
+                f"{str(path)!r} has neither Model Exchange nor Co-Simulation"
+                + ("; Scheduled Execution (its only interface) is not "
+                   "supported: python-control has no clocked partitions"
+                   if scheduled is not None else ""))
         interface = have[0]
     if interface not in ("ME", "CS"):
         raise ValueError(f"interface = {interface!r} must be 'ME', 'CS' or "

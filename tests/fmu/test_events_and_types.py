@@ -284,3 +284,20 @@ def test_the_pursuer_meets_an_end_stop_in_the_closed_loop(tmp_path, version):
     # two integrators and two root finders (bisection to 1e-12 here,
     # brentq there) on one hybrid system: they agree to ~1e-6
     assert np.max(np.abs(ours - theirs)) < 1e-5
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+@pytest.mark.parametrize("interface", ["CS", "ME"])
+def test_no_step_is_made_past_the_horizon(test_fmus, version, interface):
+    # python-control's loop also updates from the last point (and drops
+    # it); a step from t = 1.0 would end this FMU's simulation
+    counter = fmu_block(test_fmus["counter", version], interface, dt=0.1,
+                        params={"x_stop": 1.05})
+    T = _grid(1.0, 0.1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        r = sb.simulate(counter, T, counter.initial_state(),
+                        inputs=np.vstack([np.ones_like(T), 0 * T]))
+    np.testing.assert_allclose(np.asarray(r.outputs)[0], T, atol=1e-12)
+    assert counter._steps == 10 and counter._terminated is None
+    assert counter._horizon is None           # only for that run
