@@ -301,3 +301,34 @@ def test_no_step_is_made_past_the_horizon(test_fmus, version, interface):
     np.testing.assert_allclose(np.asarray(r.outputs)[0], T, atol=1e-12)
     assert counter._steps == 10 and counter._terminated is None
     assert counter._horizon is None           # only for that run
+
+
+def test_array_dimensions_and_the_rounding_rules():
+    from types import SimpleNamespace as NS
+
+    from smtrack_blocks.fmu.ports import start_value, to_fmi, variable_shape
+
+    size = NS(valueReference=7, start="3", name="n")
+    matrix = NS(name="m", start="1 2 3 4 5 6", type="Float64",
+                valueReference=8,
+                dimensions=[NS(start="2", valueReference=None),
+                            NS(start=None, valueReference=7)])
+    description = NS(modelVariables=[size, matrix])
+    assert variable_shape(description, matrix) == (2, 3)
+    np.testing.assert_array_equal(start_value(matrix, (2, 3)),
+                                  [[1, 2, 3], [4, 5, 6]])
+    assert start_value(NS(start="true", type="Boolean"), ()) == 1.0
+    np.testing.assert_array_equal(
+        to_fmi([2.5, 3.5, -0.5, 1.2], np.int32, list("abcd")), [2, 4, 0, 1])
+    np.testing.assert_array_equal(to_fmi([0.0, -2.0, 1e-300], np.bool_,
+                                         list("abc")), [False, True, True])
+    with pytest.raises(ValueError, match=r"'b' = nan cannot be written"):
+        to_fmi([1.0, np.nan], np.int8, ["a", "b"])
+    with pytest.raises(ValueError, match=r"'a' = -1.0 is outside the range "
+                                         r"of its FMU type uint8 \[0, 255\]"):
+        to_fmi([-1.0], np.uint8, ["a"])
+    dangling = NS(name="d", valueReference=9,
+                  dimensions=[NS(start=None, valueReference=99)])
+    with pytest.raises(FMUError, match="value reference 99, which has no "
+                                       "start value"):
+        variable_shape(description, dangling)
