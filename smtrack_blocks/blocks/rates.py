@@ -35,6 +35,17 @@ from .sampled import rebuild_interconnect, sampled_block
 __all__ = ["multirate_block", "sampled_interconnect", "resample"]
 
 
+def _affine(M, N, x, u, out):
+    """``out = M x + N u``, element by element (the numba subset)."""
+    for i in range(out.shape[0]):
+        acc = 0.0
+        for j in range(x.shape[0]):
+            acc += M[i, j] * x[j]
+        for j in range(u.shape[0]):
+            acc += N[i, j] * u[j]
+        out[i] = acc
+
+
 def _lti_definition(sys: ct.StateSpace) -> BlockDefinition:
     """The contract's kernels of a (discrete) state-space system.
 
@@ -47,22 +58,10 @@ def _lti_definition(sys: ct.StateSpace) -> BlockDefinition:
     C, D = C.reshape(ny, nx), D.reshape(ny, nu)
 
     def update(t, x, u, p, x_next):
-        for i in range(nx):
-            acc = 0.0
-            for j in range(nx):
-                acc += A[i, j] * x[j]
-            for j in range(nu):
-                acc += B[i, j] * u[j]
-            x_next[i] = acc
+        _affine(A, B, x, u, x_next)
 
     def output(t, x, u, p, y):
-        for i in range(ny):
-            acc = 0.0
-            for j in range(nx):
-                acc += C[i, j] * x[j]
-            for j in range(nu):
-                acc += D[i, j] * u[j]
-            y[i] = acc
+        _affine(C, D, x, u, y)
 
     return BlockDefinition(
         kind=sys.name, update=update if nx else None, output=output,

@@ -274,17 +274,7 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
     nT = T.shape[0]
     ny = max(compiled.noutputs, 1)
     if return_trajectories:
-        need = nruns * nT * (compiled.nstates + ny) * 8
-        what = (f"return_trajectories ({nruns} runs x {nT} times x "
-                f"{compiled.nstates + ny} signals)")
-        if need > max_memory:
-            raise ValueError(
-                f"{what} needs ~{need / 1e6:.1f} MB; parameter 'max_memory' "
-                f"= {max_memory!r} bytes is smaller. Raise it, or use fewer "
-                f"runs or a coarser 'timepts'")
-        # max_memory=inf must not mean "until the machine swaps"
-        check_memory(need, what, "use fewer runs per call, a coarser "
-                     "'timepts', or no trajectories")
+        check_trajectory_memory(nruns, nT, compiled.nstates + ny, max_memory)
         XS = np.full((nruns, nT, compiled.nstates), np.nan)
         YS = np.full((nruns, nT, ny), np.nan)
     else:
@@ -342,6 +332,23 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
                              YS[:, :, :compiled.noutputs].transpose(0, 2, 1),
                              compiled, [dict(r) for r in rows])
     return table, traj
+
+
+def check_trajectory_memory(nruns: int, ntimes: int, nsignals: int,
+                            max_memory: float) -> None:
+    """Refuse trajectories larger than ``max_memory`` bytes, or than the
+    machine can hold, before a run starts (both batch paths)."""
+    need = 8 * nruns * ntimes * nsignals
+    what = (f"return_trajectories ({nruns} runs x {ntimes} times x "
+            f"{nsignals} signals)")
+    if need > max_memory:
+        raise ValueError(
+            f"{what} needs ~{need / 1e6:.1f} MB; parameter 'max_memory' "
+            f"= {max_memory!r} bytes is smaller. Raise it, or use fewer "
+            f"runs or a coarser 'timepts'")
+    # max_memory=inf must not mean "until the machine swaps"
+    check_memory(need, what, "use fewer runs per call, a coarser "
+                 "'timepts', or no trajectories")
 
 
 def _given_runs(initial_states) -> int | None:

@@ -22,7 +22,6 @@ import warnings
 import numpy as np
 
 from ..arguments import check_initial_state, check_params
-from ..checks import check_memory
 from .metrics_kernel import METRIC_NAMES
 
 __all__ = ["run_one_by_one"]
@@ -40,7 +39,7 @@ def run_one_by_one(system, rows: list[dict], initial_states, *, engine: str,
 
     from ..metrics import ConvergenceWarning
     from ..simulate import EngineFallbackWarning, simulate
-    from .batch import BatchTrajectories
+    from .batch import BatchTrajectories, check_trajectory_memory
 
     nruns = len(rows)
     X0 = _initial_states(system, initial_states, nruns, default_x0)
@@ -53,16 +52,8 @@ def run_one_by_one(system, rows: list[dict], initial_states, *, engine: str,
     T = _output_times(system, horizon if timepts is None else timepts,
                       engine, method, dt, rtol, atol)
     if return_trajectories:
-        need = 8 * nruns * T.size * (system.nstates + system.noutputs)
-        what = (f"return_trajectories ({nruns} runs x {T.size} times x "
-                f"{system.nstates + system.noutputs} signals)")
-        if need > max_memory:
-            raise ValueError(
-                f"{what} needs ~{need / 1e6:.1f} MB; parameter 'max_memory' "
-                f"= {max_memory!r} bytes is smaller. Raise it, or use fewer "
-                f"runs or a coarser 'timepts'")
-        check_memory(need, what, "use fewer runs per call, a coarser "
-                     "'timepts', or no trajectories")
+        check_trajectory_memory(nruns, T.size,
+                                system.nstates + system.noutputs, max_memory)
     settings = dict(engine=engine, method=method, dt=dt, rtol=rtol,
                     atol=atol, max_step=max_step,
                     error_estimate=error_estimate)
