@@ -69,9 +69,12 @@ def _lti_definition(sys: ct.StateSpace) -> BlockDefinition:
         states=tuple(sys.state_labels), feedthrough=bool(np.any(D != 0)))
 
 
-def _as_block(sys, owner: str) -> BlockSystem:
+def _as_block(sys, owner: str) -> BlockSystem | None:
     """``sys`` (a BlockSystem, LTI system or user ``ct.nlsys``) as a
-    BlockSystem with the same name, signals, period and parameters."""
+    BlockSystem with the same name, signals, period and parameters; None
+    for a user ``ct.nlsys`` whose functions cannot be made contract
+    kernels (they use ``params`` otherwise than by key)."""
+    from ..compiled.graph import UnsupportedBlockError
     from ..compiled.nlsys_blocks import definition_from_nlsys, is_user_nlsys
 
     if isinstance(sys, BlockSystem):
@@ -82,13 +85,78 @@ def _as_block(sys, owner: str) -> BlockSystem:
         return BlockSystem(_lti_definition(sys), name=sys.name,
                            dt=sys.dt)
     if is_user_nlsys(sys):
-        definition = definition_from_nlsys(sys, sys.name)
+        try:
+            definition = definition_from_nlsys(sys, sys.name)
+        except UnsupportedBlockError:
+            return None
         return BlockSystem(definition, name=sys.name, dt=sys.dt)
     raise TypeError(
         f"{owner}: subsystem {getattr(sys, 'name', sys)!r} "
         f"({type(sys).__name__}) cannot be resampled; it takes this "
         f"project's blocks, StateSpace/TransferFunction systems, ct.nlsys "
         f"blocks and interconnects of them")
+
+
+def _user_output(sys, t, x, u, params) -> np.ndarray:
+    """A user ``ct.nlsys``'s outputs (its states when it has no outfcn)."""
+    if sys.outfcn is None:
+        return np.array(x, dtype=float)
+    return np.asarray(sys.outfcn(t, x, u, params), dtype=float).reshape(-1)
+
+
+def _python_sampled(sys, dt: float, substeps: int):
+    """A user ``ct.nlsys`` numba refuses, sampled at ``dt`` in Python: the
+    same held-input RK4 sub-steps, calling its own functions with the
+    params python-control passes (the python-control engine runs it;
+    ``engine='auto'`` says the compiled one cannot)."""
+    from .sampled import _rk4_update
+
+    nx = sys.nstates
+
+    def updfcn(t, x, u, params):
+        def derivative(s, y, v, p, dy):
+            dy[:] = np.asarray(sys.updfcn(s, y, v, params),
+                               dtype=float).reshape(-1)
+        out = np.empty(nx)
+        _rk4_update(derivative, nx, dt, substeps)(
+            t, np.asarray(x, float), np.asarray(u, float), None, out)
+        return out
+
+    return ct.nlsys(updfcn, lambda t, x, u, params: _user_output(
+        sys, t, x, u, params), inputs=list(sys.input_labels),
+        outputs=list(sys.output_labels), states=list(sys.state_labels),
+        params=dict(sys.params or {}), name=sys.name, dt=dt)
+
+
+def _python_multirate(sys, dt: float, k: int):
+    """:func:`multirate_block` of a discrete user ``ct.nlsys`` numba
+    refuses, in Python (same rule: update at the multiples of its period,
+    output held)."""
+    nx = sys.nstates
+
+    def tick(t):
+        return math.floor(t / dt + 0.5) % k == 0
+
+    def updfcn(t, x, u, params):
+        x = np.asarray(x, float)
+        if not tick(t):
+            return x.copy()
+        inner = x[:nx]
+        nxt = np.asarray(sys.updfcn(t, inner, u, params),
+                         dtype=float).reshape(-1) if nx else np.zeros(0)
+        return np.concatenate([nxt, _user_output(sys, t, inner, u, params)])
+
+    def outfcn(t, x, u, params):
+        x = np.asarray(x, float)
+        if tick(t):
+            return _user_output(sys, t, x[:nx], u, params)
+        return x[nx:].copy()
+
+    held = [f"{label} held" for label in sys.output_labels]
+    return ct.nlsys(updfcn, outfcn, inputs=list(sys.input_labels),
+                    outputs=list(sys.output_labels),
+                    states=list(sys.state_labels) + held,
+                    params=dict(sys.params or {}), name=sys.name, dt=dt)
 
 
 def _ratio(period: float, dt: float, name: str, owner: str) -> int:
@@ -129,9 +197,11 @@ def multirate_block(sys, dt: float) -> BlockSystem:
 
     Returns
     -------
-    BlockSystem
+    BlockSystem or control.NonlinearIOSystem
         Period ``dt``; same name, inputs, outputs and parameters.  Its states
         are those of ``sys`` followed by the held outputs (``'<output> held'``).
+        A user ``ct.nlsys`` whose functions numba refuses gives a plain
+        ``nlsys`` calling them (python-control's engine runs it).
 
     Examples
     --------
@@ -148,6 +218,8 @@ def multirate_block(sys, dt: float) -> BlockSystem:
             f"sampled_interconnect for continuous parts and interconnects)")
     k = _ratio(float(period), dt, sys.name, owner)
     block = _as_block(sys, owner)
+    if block is None:                   # a user function numba refuses
+        return _python_multirate(sys, dt, k)
     inner = block.definition
     nx, ny = len(inner.states), len(inner.outputs)
     inner_update, inner_output = inner.update, inner.output
@@ -205,7 +277,10 @@ def resample(sys, dt: float, substeps: int = 1,
     if period in (0, None):
         if isinstance(sys, (ct.StateSpace, ct.TransferFunction)):
             return ct.c2d(ct.ss(sys), dt, "zoh", name=sys.name)
-        return sampled_block(_as_block(sys, owner), dt, substeps=substeps)
+        block = _as_block(sys, owner)
+        if block is None:               # a user function numba refuses
+            return _python_sampled(sys, dt, substeps)
+        return sampled_block(block, dt, substeps=substeps)
     if period is True or _ratio(float(period), dt, sys.name, owner) == 1:
         return sys
     return multirate_block(sys, dt)

@@ -156,3 +156,48 @@ def test_a_sampled_loop_keeps_gains_and_external_inputs():
 def test_bad_rates_are_named_before_work_starts(call, match):
     with pytest.raises((ValueError, TypeError), match=match):
         call()
+
+
+TABLE = {"c": 0.4}       # a dict: numba cannot compile a function reading it
+
+
+def test_user_blocks_numba_refuses_are_resampled_in_python():
+    def cart(t, x, u, params):
+        return np.array([x[1], (u[0] - TABLE["c"] * x[1] - x[0])
+                         / params["m"]])
+
+    def ctrl(t, x, u, params):
+        return x + TABLE["c"] * u
+
+    plant = ct.nlsys(cart, lambda t, x, u, params: x[0:1], inputs=["f"],
+                     outputs=["y"], states=["y", "v"], name="cart",
+                     params={"m": 2.0})
+    slow = ct.nlsys(ctrl, lambda t, x, u, params: 3.0 * (x + u), inputs=["e"],
+                    outputs=["f"], states=1, dt=3 * H, name="ctrl")
+    loop = sb.sampled_interconnect(
+        [plant, slow], H, connections=[["cart.f", "ctrl.f"],
+                                       ["ctrl.e", "-cart.y"]],
+        inplist=["ctrl.e"], inputs="r", outlist=["cart.y"], outputs="y")
+    with pytest.warns(sb.EngineFallbackWarning, match="'cart'|'ctrl'"):
+        assert sb.choose_engine(loop) == "python-control"
+    T = np.arange(0.0, 2.0 + 1e-9, H)
+    y = np.squeeze(sb.simulate(loop, T, inputs=np.ones_like(T)).outputs)
+    # by hand: RK4 (one sub-step) of the cart with f held, the controller
+    # updated every third instant and its output held
+    xc, xs, held = 0.0, np.zeros(2), 0.0
+    out = []
+    for n, t in enumerate(T):
+        if n % 3 == 0:
+            e = 1.0 - xs[0]
+            held = 3.0 * (xc + e)
+            xc = xc + TABLE["c"] * e
+        out.append(xs[0])
+
+        def f(z):
+            return np.array([z[1], (held - 0.4 * z[1] - z[0]) / 2.0])
+        k1 = f(xs)
+        k2 = f(xs + H / 2 * k1)
+        k3 = f(xs + H / 2 * k2)
+        k4 = f(xs + H * k3)
+        xs = xs + H / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    assert np.max(np.abs(y - np.array(out))) <= EXACT
