@@ -160,7 +160,7 @@ def generate(graph: Graph, param_sizes: list[int | None]) -> Generated:
     nU = sum(leaf.ninputs for leaf in graph.leaves)
     nin = graph.ninputs
 
-    def body(keep: set[int]) -> list[str]:
+    def body(keep: set[int], derivatives: bool = True) -> list[str]:
         lines = []
         if nin:
             lines += ["    # the diagram's external inputs at t",
@@ -181,7 +181,7 @@ def generate(graph: Graph, param_sizes: list[int | None]) -> Generated:
                 _assign_inputs(graph, leaf, lines, nY)
         lines.append("    # state derivatives")
         for k, leaf in enumerate(graph.leaves):
-            if not leaf.nstates:
+            if not leaf.nstates or not derivatives:
                 continue
             if leaf.kind == "lti":
                 lti_rows(leaf, leaf.A, leaf.B, "dx", leaf.state_offset, lines)
@@ -232,6 +232,11 @@ def generate(graph: Graph, param_sizes: list[int | None]) -> Generated:
                 frontier.append(j)
     dx_body = body(needed)
     full_body = rest_body(everything - needed)
+    # A discrete diagram's last time point needs its outputs only: an update
+    # there would step the blocks (a Co-Simulation FMU's doStep) past the
+    # horizon.  A continuous one never calls it (OUTPUTS_AT_END is False).
+    end_body = body(everything, derivatives=False) if graph.dt else \
+        ["    pass"]
 
     out_lines = [f"    yo[{i}] = {_signal_terms(graph.P[i], graph.Q[i], nY)}"
                  for i in range(graph.P.shape[0])]
@@ -257,6 +262,7 @@ def generate(graph: Graph, param_sizes: list[int | None]) -> Generated:
         f"NO = {max(graph.noutputs, 1)}",
         f"NIND = {len(found)}",
         f"NIN = {nin}",
+        f"OUTPUTS_AT_END = {bool(graph.dt)}",
         "",
         _INPUTS_AT if nin else "",
         "",
@@ -275,6 +281,11 @@ def generate(graph: Graph, param_sizes: list[int | None]) -> Generated:
         '@njit(cache=True, error_model="numpy", forceinline=True)',
         "def _eval_dx(t, x, P, Y, U, dx):",
         *dx_body,
+        "",
+        "",
+        '@njit(cache=True, error_model="numpy")',
+        "def _eval_outputs(t, x, P, Y, U):",
+        *end_body,
         "",
         "",
         '@njit(cache=True, error_model="numpy")',

@@ -399,7 +399,17 @@ class CompiledSystem:
             logs = self._fmu_logs()
             if logs:
                 message += f"; FMU log: {logs}"
-                response.message = message
+            notes = [note for leaf in self._prepared_leaves()
+                     if callable(getattr(leaf.system, "run_note", None))
+                     and (note := leaf.system.run_note())]
+            if notes:
+                message += "; " + "; ".join(notes)
+            elif any(not getattr(leaf.system, "all_real", True)
+                     for leaf in self._prepared_leaves()):
+                message += (" (an FMU integer or Enumeration input given a "
+                            "value outside its type's range also stops the "
+                            "run; engine='python-control' names it)")
+            response.message = message
             warnings.warn(message, RuntimeWarning, stacklevel=2)
         return response
 
@@ -412,10 +422,20 @@ class CompiledSystem:
         for leaf in self._prepared_leaves():
             own = x0[leaf.state_offset:leaf.state_offset + leaf.nstates]
             leaf.system.prepare_run(leaf.merged_params(params), t0, own)
+        # what an FMU logs from here on belongs to this run
+        self._log_marks = {id(leaf.system): getattr(leaf.system,
+                                                    "fmu_log_count", 0)
+                           for leaf in self._prepared_leaves()}
 
     def _fmu_logs(self) -> list[str]:
-        return [line for leaf in self._prepared_leaves()
-                for line in list(getattr(leaf.system, "fmu_log", []))[-3:]]
+        """The last messages the run's FMU blocks logged during it."""
+        marks = getattr(self, "_log_marks", {})
+        lines = []
+        for leaf in self._prepared_leaves():
+            since = getattr(leaf.system, "fmu_log_since", None)
+            if since is not None:
+                lines += since(marks.get(id(leaf.system), 0))[-3:]
+        return lines
 
     def _record_arrays(self, nT: int, store: bool):
         """States, outputs, switch values, sliding flags and ripple."""

@@ -92,7 +92,10 @@ def _fixed_NAME(T0, hnom, tend, nsteps, rec, x0, params, store, Xo, Yo,
     t = T0
     ok = True
     for k in range(nsteps + 1):
-        _eval(t, x, P, Y, U, k1)
+        if OUTPUTS_AT_END and k == nsteps:
+            _eval_outputs(t, x, P, Y, U)     # no update past the horizon
+        else:
+            _eval(t, x, P, Y, U, k1)
         if ir < nrec and rec[ir] == k:
             _outputs(Y, yo)
             if store:

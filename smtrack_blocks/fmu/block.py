@@ -245,8 +245,19 @@ class _FMUSystem(ct.NonlinearIOSystem):
 
     @property
     def fmu_log(self) -> list[str]:
-        """The FMU's log messages so far."""
+        """The FMU's log messages so far (the last 200)."""
         return list(self._inst.log)
+
+    @property
+    def fmu_log_count(self) -> int:
+        """How many messages the FMU has logged (a mark for
+        :meth:`fmu_log_since`)."""
+        return self._inst.logged
+
+    def fmu_log_since(self, mark: int) -> list[str]:
+        """The messages logged after :attr:`fmu_log_count` was ``mark``."""
+        new = self._inst.logged - mark
+        return list(self._inst.log)[-new:] if new > 0 else []
 
     def _check_params(self, values: Mapping) -> dict:
         return {name: self._coerce_param(name, values.get(name,
@@ -404,9 +415,8 @@ class FMUModelExchangeSystem(_FMUSystem):
     def kernel_definition(self):
         """This block as the compiled engine fuses it: its FMI calls made
         from the kernel through the FMU's function pointers."""
-        from .kernel import me_definition, refuse_typed
+        from .kernel import me_definition
 
-        refuse_typed(self)
         if getattr(self, "_definition", None) is None:
             if not self._ready:
                 self._initialize()      # the engine evaluates it to check
@@ -551,9 +561,8 @@ class FMUCoSimulationSystem(_FMUSystem):
         """This block as the compiled engine fuses it: one ``doStep`` per
         step of the kernel's discrete map, called through the FMU's
         function pointers."""
-        from .kernel import cs_definition, refuse_typed
+        from .kernel import cs_definition
 
-        refuse_typed(self)
         if getattr(self, "_definition", None) is None:
             self.initial_state()        # initialized: the engine checks it
             self._definition = cs_definition(self)
@@ -661,6 +670,19 @@ class FMUCoSimulationSystem(_FMUSystem):
         """When the FMU ended the simulation: during the step from the
         current communication point."""
         return self._time
+
+    def run_note(self) -> str | None:
+        """After a compiled run that stopped: what the FMU says about it
+        (FMI 2: ``fmi2Terminated``), or None."""
+        if self._inst.version != 2 or not self._inst.component:
+            return None
+        try:
+            if self._terminated_by(2):          # Discard: ask the status
+                return (f"{self.name}: the FMU terminated the simulation "
+                        f"(fmi2Terminated)")
+        except Exception:
+            return None
+        return None
 
     def _terminated_by(self, status: int) -> bool:
         """Whether the last doStep ended the simulation: FMI 3's

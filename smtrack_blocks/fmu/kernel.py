@@ -33,7 +33,7 @@ import ctypes
 
 import numpy as np
 
-__all__ = ["me_definition", "cs_definition", "feeds_through", "refuse_typed"]
+__all__ = ["me_definition", "cs_definition", "feeds_through"]
 
 _VOID = ctypes.c_void_p
 _INT = ctypes.c_int
@@ -46,22 +46,89 @@ def _pointer_function(function, *argtypes):
     return ctypes.CFUNCTYPE(_INT, *argtypes)(address)
 
 
-def refuse_typed(block) -> None:
-    """The kernel's FMI calls carry scalar Float64 signals: a block with
-    Integer, Boolean, Enumeration or array signals runs on python-control
-    (``engine='auto'`` says so)."""
-    from ..compiled.graph import UnsupportedBlockError
+def _no_call(values) -> int:
+    return 0
 
-    if not block.all_real:
-        kinds = sorted({p.variable.type + ("[]" if p.shape else "")
-                        for p in block._in_ports.ports + block._out_ports.ports
-                        if not (p.call in ("Real", "Float64") and not p.shape)})
-        raise UnsupportedBlockError(
-            f"FMU block {block.name!r} has {', '.join(kinds)} signals; the "
-            f"compiled engine's FMI calls carry scalar Float64 signals only. "
-            f"Run it with engine='python-control'", block=block.name,
-            reason=f"has {', '.join(kinds)} signals (the kernel's FMI calls "
-                   f"carry scalar Float64 only)")
+
+def _typed_writer(inst, component: int, ports) -> object:
+    """``write(u) -> status``: the signals ``u`` written through each FMI
+    function of ``ports``, in its C type (rounded and range-checked for
+    integers: a value the type cannot take is an Error, which stops the
+    run as non-finite).  A chain of one closure per function, which numba
+    compiles into one."""
+    size = ctypes.c_size_t
+    v3 = inst.version == 3
+    write = _no_call
+    for call, dtype, vrs, positions in ports.groups:
+        setter = _pointer_function(inst.fn[f"fmi{inst.version}Set{call}"],
+                                   _VOID, _VOID, size, _VOID,
+                                   *((size,) if v3 else ()))
+        write = _group_writer(setter, component, vrs, positions, dtype,
+                              call == "Boolean", v3, write)
+    return write
+
+
+def _group_writer(setter, component, vrs, positions, dtype, boolean, v3,
+                  previous):
+    n, m = vrs.shape[0], positions.shape[0]
+    floating = dtype in (np.float64, np.float32)
+    if not floating and not boolean:
+        info = np.iinfo(dtype)
+        low, high = float(info.min), float(info.max)
+    else:
+        low = high = 0.0
+
+    def write(u):
+        status = previous(u)
+        buf = np.empty(m, dtype)
+        for i in range(m):
+            value = u[positions[i]]
+            if floating:
+                buf[i] = value
+            elif boolean:
+                buf[i] = value != 0.0
+            else:
+                rounded = np.rint(value)
+                if not (low <= rounded <= high):
+                    return 3             # Error: NaN or out of range
+                buf[i] = rounded
+        if v3:
+            return max(status, setter(component, vrs.ctypes, n, buf.ctypes,
+                                      m))
+        return max(status, setter(component, vrs.ctypes, n, buf.ctypes))
+    return write
+
+
+def _typed_reader(inst, component: int, ports) -> object:
+    """``read(y) -> status``: every output into the float vector ``y``."""
+    size = ctypes.c_size_t
+    v3 = inst.version == 3
+    read = _no_call
+    for call, dtype, vrs, positions in ports.groups:
+        getter = _pointer_function(inst.fn[f"fmi{inst.version}Get{call}"],
+                                   _VOID, _VOID, size, _VOID,
+                                   *((size,) if v3 else ()))
+        read = _group_reader(getter, component, vrs, positions, dtype, v3,
+                             read)
+    return read
+
+
+def _group_reader(getter, component, vrs, positions, dtype, v3, previous):
+    n, m = vrs.shape[0], positions.shape[0]
+
+    def read(y):
+        status = previous(y)
+        buf = np.zeros(m, dtype)
+        if v3:
+            status = max(status, getter(component, vrs.ctypes, n,
+                                        buf.ctypes, m))
+        else:
+            status = max(status, getter(component, vrs.ctypes, n,
+                                        buf.ctypes))
+        for i in range(m):
+            y[positions[i]] = buf[i]      # cast to float64 on store
+        return status
+    return read
 
 
 def feeds_through(description, inputs) -> bool:
@@ -106,7 +173,7 @@ def me_definition(block):
     component = int(ctypes.cast(inst.component, ctypes.c_void_p).value
                     if not isinstance(inst.component, int)
                     else inst.component)
-    nx, ni, no = block._nx, len(block._inputs), len(block._outputs)
+    nx, ni, no = block._nx, block._in_ports.size, block._out_ports.size
     vr_in = np.array([v.valueReference for v in block._inputs] or [0],
                      dtype=np.uint32)
     vr_out = np.array([v.valueReference for v in block._outputs] or [0],
@@ -114,7 +181,19 @@ def me_definition(block):
 
     # The FMI 2 and FMI 3 setters differ by one argument: two closures,
     # chosen here, so that the kernel has no branch on the version.
-    if v3:
+    if not block.all_real:     # typed or array signals: one call per type
+        write_u = _typed_writer(inst, component, block._in_ports)
+        read_y = _typed_reader(inst, component, block._out_ports)
+
+        def load(t, x, u):
+            s = set_time(component, t)
+            if nx:
+                s = max(s, set_x(component, x.ctypes, nx))
+            return max(s, write_u(u))
+
+        def read_outputs(y):
+            return read_y(y)
+    elif v3:
         def load(t, x, u):
             s = set_time(component, t)
             if nx:
@@ -168,17 +247,28 @@ def cs_definition(block):
     component = int(ctypes.cast(inst.component, ctypes.c_void_p).value
                     if not isinstance(inst.component, int)
                     else inst.component)
-    ni, no = len(block._inputs), len(block._outputs)
+    ni, no = block._in_ports.size, block._out_ports.size
     h = float(block.comm_step)
     vr_in = np.array([v.valueReference for v in block._inputs] or [0],
                      dtype=np.uint32)
     vr_out = np.array([v.valueReference for v in block._outputs] or [0],
                       dtype=np.uint32)
+    typed = not block.all_real     # typed or array signals: a call per type
     if v3:
         set_u = _pointer_function(fn["fmi3SetFloat64"], _VOID, _VOID, size,
                                   _VOID, size)
         get_y = _pointer_function(fn["fmi3GetFloat64"], _VOID, _VOID, size,
                                   _VOID, size)
+        if typed:
+            write_u = _typed_writer(inst, component, block._in_ports)
+            read_y = _typed_reader(inst, component, block._out_ports)
+        else:
+            def write_u(u):
+                return set_u(component, vr_in.ctypes, ni, u.ctypes, ni) \
+                    if ni else 0
+
+            def read_y(y):
+                return get_y(component, vr_out.ctypes, no, y.ctypes, no)
         # (c, t, h, noSetFMUStatePriorToCurrentPoint, eventHandlingNeeded*,
         #  terminateSimulation*, earlyReturn*, lastSuccessfulTime*)
         do_step = _pointer_function(fn["fmi3DoStep"], _VOID, ctypes.c_double,
@@ -190,15 +280,12 @@ def cs_definition(block):
             flags = np.zeros(3, dtype=np.bool_)
             last = np.zeros(1)
             at = flags.ctypes.data
-            s = set_u(component, vr_in.ctypes, ni, u.ctypes, ni) if ni else 0
+            s = write_u(u)
             s = max(s, do_step(component, t, h, False, at, at + 1, at + 2,
                                last.ctypes))
             if flags[0] or flags[1]:     # events are not handled: stop
                 s = 5
             return s
-
-        def read_outputs(y):
-            return get_y(component, vr_out.ctypes, no, y.ctypes, no)
 
     else:
         set_u = _pointer_function(fn["fmi2SetReal"], _VOID, _VOID, size,
@@ -207,18 +294,24 @@ def cs_definition(block):
                                   _VOID)
         do_step = _pointer_function(fn["fmi2DoStep"], _VOID, ctypes.c_double,
                                     ctypes.c_double, ctypes.c_int)
+        if typed:
+            write_u = _typed_writer(inst, component, block._in_ports)
+            read_y = _typed_reader(inst, component, block._out_ports)
+        else:
+            def write_u(u):
+                return set_u(component, vr_in.ctypes, ni, u.ctypes) \
+                    if ni else 0
+
+            def read_y(y):
+                return get_y(component, vr_out.ctypes, no, y.ctypes)
 
         def advance(t, u):
-            s = set_u(component, vr_in.ctypes, ni, u.ctypes) if ni else 0
-            return max(s, do_step(component, t, h, 0))
-
-        def read_outputs(y):
-            return get_y(component, vr_out.ctypes, no, y.ctypes)
+            return max(write_u(u), do_step(component, t, h, 0))
 
     def fmu_step(t, x, u, p, x_next):
         # > 1: Discard (an FMI 2 FMU that terminated), Error, Fatal, or
         # an FMI 3 FMU that asked for events or to terminate
-        if advance(t, u) > 1 or read_outputs(x_next) > 1:
+        if advance(t, u) > 1 or read_y(x_next) > 1:
             for i in range(no):
                 x_next[i] = np.nan
 

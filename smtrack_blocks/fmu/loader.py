@@ -121,6 +121,7 @@ class FMUInstance:
         kind = (description.modelExchange if interface == "ME"
                 else description.coSimulation)
         self.log = collections.deque(maxlen=200)
+        self.logged = 0           # messages ever logged (the deque drops)
         self._unzip = tempfile.mkdtemp(prefix="smtrack_fmu_import_")
         self._cleanup = weakref.finalize(self, shutil.rmtree, self._unzip,
                                          True)
@@ -154,6 +155,7 @@ class FMUInstance:
         text = message.decode("utf-8", "replace") if message else ""
         cat = category.decode("utf-8", "replace") if category else ""
         self.log.append(f"[{label}] {cat}: {text}")
+        self.logged += 1
 
     def _instantiate(self):
         from fmpy import calloc, free

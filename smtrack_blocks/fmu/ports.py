@@ -153,9 +153,11 @@ def ports(inst, variables, role: str) -> list[Port]:
     return out
 
 
-def to_fmi(values: np.ndarray, port_dtype, labels) -> np.ndarray:
+def to_fmi(values: np.ndarray, port_dtype, labels,
+           boolean: bool = False) -> np.ndarray:
     """Floats as the values of a variable of C type ``port_dtype``
-    (rounded for integers, nonzero for Booleans).
+    (rounded for integers; for a Boolean, ``boolean`` True: nonzero is
+    true, in C type ``port_dtype``, FMI 2's int or FMI 3's bool).
 
     Raises
     ------
@@ -168,14 +170,14 @@ def to_fmi(values: np.ndarray, port_dtype, labels) -> np.ndarray:
         return values
     if port_dtype is np.float32:
         return values.astype(np.float32)
+    if boolean or port_dtype is np.bool_:
+        return (values != 0.0).astype(port_dtype)
     bad = np.flatnonzero(~np.isfinite(values))
-    if bad.size and port_dtype is not np.bool_:
+    if bad.size:
         i = bad[0]
         raise ValueError(f"signal {labels[i]!r} = {float(values[i])!r} "
                          f"cannot be written to an integer variable (it must "
                          f"be finite)")
-    if port_dtype is np.bool_:
-        return values != 0.0
     rounded = np.rint(values)
     info = np.iinfo(port_dtype)
     outside = np.flatnonzero((rounded < info.min) | (rounded > info.max))
@@ -230,6 +232,15 @@ class Ports:
                 set=inst.fn[f"fmi{version}Set{call}"]))
 
     @property
+    def groups(self) -> list[tuple]:
+        """``(call, dtype, value references, positions)`` per FMI function:
+        the positions of its values in the signal vector (what the
+        compiled kernel's typed calls need)."""
+        return [(g["call"], g["dtype"], np.array(g["vrs"], dtype=np.uint32),
+                 np.asarray(g["positions"], dtype=np.int64))
+                for g in self._groups]
+
+    @property
     def all_real_scalars(self) -> bool:
         """Every port a scalar Real / Float64 (the compiled engine's case)."""
         return all(p.call in REAL_CALLS and not p.shape for p in self.ports)
@@ -258,7 +269,8 @@ class Ports:
                     if discrete is None or d == discrete]
             if not keep:
                 continue
-            data = to_fmi(values[g["positions"]], g["dtype"], g["labels"])
+            data = to_fmi(values[g["positions"]], g["dtype"], g["labels"],
+                          boolean=g["call"] == "Boolean")
             parts = [data[a:a + n] for k, (a, n) in enumerate(g["offsets"])
                      if k in keep]
             data = np.ascontiguousarray(np.concatenate(parts))

@@ -109,14 +109,19 @@ def test_a_discrete_input_is_set_in_event_mode(test_fmus, version):
 
 
 @pytest.mark.parametrize("version", VERSIONS)
-@pytest.mark.parametrize("interface", ["ME", "CS"])
+@pytest.mark.parametrize("interface, engine", [
+    ("ME", "auto"), ("CS", "python-control"), ("CS", "compiled")])
 def test_an_fmu_that_terminates_ends_the_run_cleanly(test_fmus, version,
-                                                     interface):
+                                                     interface, engine):
     counter = fmu_block(test_fmus["counter", version], interface, dt=0.1,
                         params={"x_stop": 0.45})
     T = _grid(1.0, 0.1)
-    with pytest.warns(RuntimeWarning, match="terminated the simulation"):
-        r = sb.simulate(counter, T, counter.initial_state(),
+    # FMI 3's terminateSimulation flag lives in the kernel's call: there
+    # the run just stops
+    says = "terminated the simulation" if engine != "compiled" or \
+        version == 2 else "non-finite"
+    with pytest.warns(RuntimeWarning, match=says):
+        r = sb.simulate(counter, T, counter.initial_state(), engine=engine,
                         inputs=np.vstack([np.ones_like(T), 0 * T]))
     x = np.asarray(r.outputs)[0]
     # x = t reaches 0.45 in the step from 0.4 to 0.5: kept up to 0.4
@@ -186,7 +191,13 @@ def test_values_an_integer_type_cannot_take_are_named(test_fmus, version):
     U[list(block.input_labels).index("int32")] = 3e9
     with pytest.raises(ValueError, match=r"'int32' = 3000000000.0 is outside "
                                          r"the range of its FMU type int32"):
-        sb.simulate(block, T, block.initial_state(), inputs=U)
+        sb.simulate(block, T, block.initial_state(), inputs=U,
+                    engine="python-control")
+    # the kernel stops the run there (NaN) and says why
+    with pytest.warns(RuntimeWarning, match="outside its type's range"):
+        r = sb.simulate(block, T, block.initial_state(), inputs=U,
+                        engine="compiled")
+    assert np.all(np.isnan(np.asarray(r.outputs)[:, 1:]))
 
 
 @pytest.mark.parametrize("version", VERSIONS)
@@ -220,21 +231,34 @@ def test_clocks_are_refused_by_name(test_fmus, tmp_path):
 
 
 @pytest.mark.parametrize("version", VERSIONS)
-def test_typed_and_event_blocks_fall_back_from_the_compiled_engine(
-        test_fmus, version):
+def test_typed_signals_run_in_the_kernel_and_events_fall_back(test_fmus,
+                                                              version):
+    types = fmu_block(test_fmus["types", version], "CS", dt=0.1,
+                      params={"offset": 3})
+    T = _grid(0.5, 0.1)
+    U = np.array([np.full_like(T, 1.75 + 0.5 * i) * (-1) ** i
+                  for i in range(types.ninputs)])
+    U[list(types.input_labels).index("mode")] = 2.0
+    for name in ("uint8", "uint16", "uint32", "uint64"):
+        if name in types.input_labels:
+            U[list(types.input_labels).index(name)] = 7.5   # rint: 8
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", sb.EngineFallbackWarning)
+        ours = sb.simulate(types, T, types.initial_state(), inputs=U)
+    assert ours.solver["engine"] == "compiled"
+    theirs = sb.simulate(types, T, types.initial_state(), inputs=U,
+                         engine="python-control")
+    np.testing.assert_array_equal(ours.outputs, theirs.outputs)
+    # the event block integrates with scipy: python-control, by name
     ball = fmu_block(test_fmus["bouncing_ball", version], "ME", dt=0.01)
-    types = fmu_block(test_fmus["types", version], "CS", dt=0.1)
-    for block, why in ((ball, "communication points with scipy"),
-                       (types, "Boolean, Enumeration")):
-        with pytest.raises(UnsupportedBlockError, match=why):
-            sb.simulate(block, _grid(0.1, block.dt), block.initial_state(),
-                        engine="compiled",
-                        inputs=np.zeros((block.ninputs, 1 + round(
-                            0.1 / block.dt))))
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            assert sb.choose_engine(block) == "python-control"
-        assert any(why in str(w.message) for w in caught)
+    why = "communication points with scipy"
+    with pytest.raises(UnsupportedBlockError, match=why):
+        sb.simulate(ball, _grid(0.1, 0.01), ball.initial_state(),
+                    engine="compiled")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        assert sb.choose_engine(ball) == "python-control"
+    assert any(why in str(w.message) for w in caught)
     with pytest.raises(FMUError, match="1 event indicator.*Give dt="):
         fmu_block(test_fmus["bouncing_ball", version], "ME")
 
@@ -286,20 +310,38 @@ def test_the_pursuer_meets_an_end_stop_in_the_closed_loop(tmp_path, version):
     assert np.max(np.abs(ours - theirs)) < 1e-5
 
 
+def _fmu_time(block) -> float:
+    """The instance's own time (the test models report it)."""
+    import ctypes
+
+    inst = block._inst
+    if inst.version == 3:
+        return inst.fmu.getFloat64([0])[0]        # the independent variable
+    value = ctypes.c_double()
+    inst.fn["fmi2GetRealStatus"](inst.component, 2, ctypes.byref(value))
+    return value.value                            # fmi2LastSuccessfulTime
+
+
 @pytest.mark.parametrize("version", VERSIONS)
-@pytest.mark.parametrize("interface", ["CS", "ME"])
-def test_no_step_is_made_past_the_horizon(test_fmus, version, interface):
-    # python-control's loop also updates from the last point (and drops
-    # it); a step from t = 1.0 would end this FMU's simulation
+@pytest.mark.parametrize("interface, engine", [
+    ("CS", "python-control"), ("CS", "compiled"), ("ME", "auto")])
+def test_no_step_is_made_past_the_horizon(test_fmus, version, interface,
+                                          engine):
+    # both engines' loops reach the last point (python-control also
+    # updates there and drops it); a step from t = 1.0 would end this
+    # FMU's simulation
     counter = fmu_block(test_fmus["counter", version], interface, dt=0.1,
                         params={"x_stop": 1.05})
     T = _grid(1.0, 0.1)
     with warnings.catch_warnings():
         warnings.simplefilter("error", RuntimeWarning)
-        r = sb.simulate(counter, T, counter.initial_state(),
+        r = sb.simulate(counter, T, counter.initial_state(), engine=engine,
                         inputs=np.vstack([np.ones_like(T), 0 * T]))
     np.testing.assert_allclose(np.asarray(r.outputs)[0], T, atol=1e-12)
-    assert counter._steps == 10 and counter._terminated is None
+    if interface == "CS":
+        assert _fmu_time(counter) == pytest.approx(1.0, abs=1e-12)
+    else:        # python-control's face counts its steps
+        assert counter._steps == 10
     assert counter._horizon is None           # only for that run
 
 
