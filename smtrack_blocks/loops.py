@@ -110,7 +110,8 @@ def dynamic_loop(n: int = 2, alpha: float = 0.01, beta: float = 2.0,
                  mass_max: float = 1.5, fbar: float = 1.0, eps: float = 1.0,
                  gamma_t: float | None = None, target=None, plant=None,
                  plant_signals: Mapping[str, str] | None = None,
-                 obstacles=(), name: str = "dynamic_loop",
+                 obstacles=(), u_max: float | None = None,
+                 v_max: float | None = None, name: str = "dynamic_loop",
                  **plant_params) -> ct.InterconnectedSystem:
     """Plant, filter, sliding surface and sliding-mode law (14).
 
@@ -142,6 +143,15 @@ def dynamic_loop(n: int = 2, alpha: float = 0.01, beta: float = 2.0,
         ...}`` (default ``u``, ``xp``, ``vp``).
     obstacles : sequence of (centre, magnitude, spread)
         Gaussian obstacles in J.
+    u_max : float, optional
+        Actuator saturation ``|u_i| <= u_max`` between the law and the plant
+        (:func:`~smtrack_blocks.actuator_saturation`, param ``u_max``).
+    v_max : float, optional
+        Speed limit ``||vp|| <= v_max`` between the law and the plant
+        (:func:`~smtrack_blocks.speed_limit`, params ``v_max`` and, shared
+        with the law, ``fbar``).  With both, the speed limit comes first;
+        its braking force needs ``u_max >= fbar``.  The loop's ``u[i]`` is
+        then the force the plant receives.
     name : str
         System name.
     **plant_params
@@ -183,8 +193,19 @@ def dynamic_loop(n: int = 2, alpha: float = 0.01, beta: float = 2.0,
                          mu=mu)
     dist = blocks.distance(n)
     xp, vp = f"{pname}.{sig['xp']}", f"{pname}.{sig['vp']}"
+    # the law's force, through the constraints, to the plant
+    constraints, wiring, force = [], [], "smc.u"
+    if v_max is not None:
+        constraints.append(blocks.speed_limit(n, v_max, fbar))
+        wiring += [["speed_limit.u", force], ["speed_limit.vp", vp]]
+        force = "speed_limit.u_lim"
+    if u_max is not None:
+        constraints.append(blocks.actuator_saturation(n, u_max))
+        wiring.append(["saturation.u", force])
+        force = "saturation.u_sat"
     return ct.interconnect(
-        [target, plant, potential, lowpass, surface, ideal, law, dist],
+        [target, plant, potential, lowpass, surface, ideal, law, dist,
+         *constraints],
         connections=[
             ["potential.xp", xp], ["potential.xt", xt],
             ["filter.grad", "potential.grad"],
@@ -193,12 +214,13 @@ def dynamic_loop(n: int = 2, alpha: float = 0.01, beta: float = 2.0,
             ["ideal.vp", vp], ["ideal.grad", "potential.grad"],
             ["smc.s", "surface.s"], ["smc.vp", vp],
             ["smc.grad", "potential.grad"],
-            [f"{pname}.{sig['u']}", "smc.u"],
+            *wiring,
+            [f"{pname}.{sig['u']}", force],
             ["distance.xp", xp], ["distance.xt", xt],
         ],
         inplist=[],
         outlist=[xp, xt, "distance.distance", "potential.grad",
-                 "potential.J", "surface.s", "smc.u", "filter.z", vp,
+                 "potential.J", "surface.s", force, "filter.z", vp,
                  "ideal.s", "smc.u0"],
         outputs=_labels(n, "xp", "xt", "distance", "grad", "J", "s", "u", "z",
                         "vp", "s_ideal", "u0"),

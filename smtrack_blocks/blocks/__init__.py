@@ -1,5 +1,6 @@
 """The paper's blocks as python-control systems (see :mod:`smtrack_blocks.contract`)."""
 
+from .constraints import actuator_saturation, speed_limit
 from .filter import lowpass_filter
 from .plant import point_mass_plant
 from .potential import distance, potential_gradient
@@ -18,4 +19,5 @@ __all__ = [
     "switching_block", "constant_velocity_target", "function_target",
     "paper_target", "random_target", "sinusoidal_target", "sampled_block",
     "sampled_loop", "multirate_block", "sampled_interconnect",
+    "actuator_saturation", "speed_limit",
 ]

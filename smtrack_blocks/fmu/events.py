@@ -230,26 +230,23 @@ class EventStepper:
         t = t0
         before = len(self.events)
         slack = 1e-12 * max(1.0, abs(t1))
-        while self.terminated is None and t < t1 - slack:
-            stop = t1
-            if self.next_time is not None and self.next_time < t1 - slack:
-                stop = max(self.next_time, t)
-            t = self._integrate(t, stop)
-            if self.terminated is not None:
-                break
-            if self.next_time is not None and abs(t - self.next_time) <= \
-                    1e-12 * max(1.0, abs(t)):
+        while self.terminated is None:
+            if self.next_time is not None and self.next_time <= t + slack:
+                # a time event that is due (here, or at t1: it belongs to
+                # this step, before the outputs are read)
+                self._load(t, self._states())
                 self._event(t, "time")
+            elif t >= t1 - slack:
+                break
+            else:
+                stop = t1 if self.next_time is None else \
+                    min(t1, self.next_time)
+                t = self._integrate(t, stop)
             if len(self.events) - before > MAX_EVENTS_PER_STEP:
                 raise FMUError(
                     f"{self._inst.path!r}: more than {MAX_EVENTS_PER_STEP} "
                     f"events before t = {t} (chattering, Zeno)",
                     self._inst.log)
-        # a time event exactly at t1 belongs to this step
-        if (self.terminated is None and self.next_time is not None
-                and abs(self.next_time - t1) <= slack):
-            self._load(t1, self._states())
-            self._event(t1, "time")
         return 0
 
     def _integrate(self, t: float, stop: float) -> float:

@@ -143,9 +143,11 @@ def test_every_variable_type_crosses_as_floats(test_fmus, version, interface):
     values.update({"b": 1.0, "mode": 3.0})
     T = _grid(0.3, 0.1)
     U = np.array([np.full_like(T, values[label]) for label in labels])
+    # (the kernel's typed calls are compared with these in
+    # test_typed_signals_run_in_the_kernel_and_events_fall_back)
     y = {k: v[-1] for k, v in _outputs(
-        block, sb.simulate(block, T, block.initial_state(),
-                           inputs=U)).items()}
+        block, sb.simulate(block, T, block.initial_state(), inputs=U,
+                           engine="python-control")).items()}
     total = 0.0
     for label in labels:
         v = values[label]
@@ -193,6 +195,9 @@ def test_values_an_integer_type_cannot_take_are_named(test_fmus, version):
                                          r"the range of its FMU type int32"):
         sb.simulate(block, T, block.initial_state(), inputs=U,
                     engine="python-control")
+    if version == 3:
+        return        # one kernel compile is enough (FMU kernels are not
+        #               cached: they call their instance by address)
     # the kernel stops the run there (NaN) and says why
     with pytest.warns(RuntimeWarning, match="outside its type's range"):
         r = sb.simulate(block, T, block.initial_state(), inputs=U,
