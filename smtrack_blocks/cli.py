@@ -1,4 +1,5 @@
-"""Command line: ``smtrack reproduce``, ``smtrack fmu ...``, ``smtrack sweep``.
+"""Command line: ``smtrack reproduce``, ``smtrack fmu ...``, ``smtrack sweep``,
+``smtrack study``.
 
 Exit codes (the same for every command):
 
@@ -29,7 +30,9 @@ __all__ = ["main", "build_parser"]
 # Sub-command groups that live with their feature and need its extra.
 _PLUGINS = (("smtrack_blocks.fmu.cli", "add_fmu_commands", "fmu", ("fmu",)),
             ("smtrack_blocks.sweep.cli", "add_sweep_commands", "dist",
-             ("sweep", "robustness")))
+             ("sweep", "robustness")),
+            ("smtrack_blocks.studies.cli", "add_study_commands", "fast",
+             ("study",)))
 
 
 def _reproduce(args) -> int:

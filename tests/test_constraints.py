@@ -82,3 +82,50 @@ def test_a_saturated_loop_never_exceeds_its_force_limit(u_max):
     u = sb.metrics.signal(r, "u")
     assert np.max(np.abs(u)) <= u_max
     assert np.max(np.abs(u)) == pytest.approx(u_max)     # it does saturate
+
+
+def test_a_pursuer_slower_than_the_target_does_not_capture():
+    # a target at constant speed 2, a pursuer limited to 1: the gap opens
+    # at >= 1 per second once the pursuer is at its limit
+    target = sb.constant_velocity_target([1.6, 1.2])
+    loop = sb.dynamic_loop(mu=0.1, gamma_t=2.0, target=target, v_max=1.0)
+    x0 = sb.initial_state(loop, xt=[1.0, 1.0])
+    r = sb.simulate(loop, 20.0, x0, error_estimate=False)
+    d = sb.metrics.signal(r, "distance")[0]
+    figures = sb.metrics.summary(r, window=5.0, warn=False)
+    assert math.isnan(figures["capture_time"])
+    assert d[-1] >= d[0] + (2.0 - 1.0) * 20.0 - 2.0 * 1.0   # 2 s to speed up
+
+
+def test_the_constraints_study_writes_its_table_figure_and_summary(tmp_path):
+    import json
+
+    from smtrack_blocks.studies import constraints
+
+    result = constraints(tmp_path, ratios=(0.5, 2.0), targets=2,
+                         horizon=20.0, window=5.0)
+    saved = json.loads((tmp_path / "constraints.json").read_text())
+    assert saved["rows"] == result["rows"]
+    assert [row["v_max_over_gamma_t"] for row in saved["rows"]] == [0.5, 2.0]
+    slow, fast = saved["rows"]
+    assert slow["capture_rate"] == 0.0 and fast["capture_rate"] == 1.0
+    assert slow["steady_state_max_distance_median"] > 0.1 > \
+        fast["steady_state_max_distance_median"]
+    assert (tmp_path / "constraints.png").stat().st_size > 0
+    assert "| 2 | 1.00 |" in (tmp_path / "constraints.md").read_text()
+    with pytest.raises(ValueError, match="'ratios'"):
+        constraints(tmp_path, ratios=(0.0,))
+
+
+def test_smtrack_study_runs_the_named_study(tmp_path, monkeypatch, capsys):
+    import functools
+
+    from smtrack_blocks import cli, studies
+
+    small = functools.partial(studies.constraints, ratios=(2.0,), targets=1,
+                              horizon=10.0, window=2.0)
+    monkeypatch.setitem(studies.STUDIES, "constraints", small)
+    assert cli.main(["study", "constraints", "--out", str(tmp_path)]) == 0
+    assert "wrote constraints.json" in capsys.readouterr().out
+    with pytest.raises(SystemExit):
+        cli.main(["study", "enclose"])        # not built: argparse refuses

@@ -1,0 +1,34 @@
+"""``smtrack study NAME [--out DIR]``."""
+
+from __future__ import annotations
+
+import argparse
+
+__all__ = ["add_study_commands"]
+
+
+def _study(args) -> int:
+    from . import STUDIES
+
+    result = STUDIES[args.name](out=args.out, progress=False)
+    print(f"wrote {args.name}.json, {args.name}.png and {args.name}.md to "
+          f"{args.out} ({len(result['rows'])} configurations, "
+          f"{result['wall_seconds']:.1f} s)")
+    return 0
+
+
+def add_study_commands(subparsers) -> argparse.ArgumentParser:
+    """Register ``study`` on ``subparsers``."""
+    from . import STUDIES
+
+    study = subparsers.add_parser(
+        "study", help="run a study beyond the paper",
+        description="Run a study beyond the paper and write NAME.json, its "
+                    "PNGs and NAME.md.")
+    study.add_argument("name", choices=sorted(STUDIES),
+                       help="the study (built so far: "
+                            f"{', '.join(sorted(STUDIES))})")
+    study.add_argument("--out", default="smtrack-studies",
+                       help="output folder (default ./smtrack-studies)")
+    study.set_defaults(func=_study)
+    return study
