@@ -108,9 +108,11 @@ def test_a_discrete_input_is_set_in_event_mode(test_fmus, version):
         fmu_block(test_fmus["counter", version], "ME")
 
 
-@pytest.mark.parametrize("version", VERSIONS)
-@pytest.mark.parametrize("interface, engine", [
-    ("ME", "auto"), ("CS", "python-control"), ("CS", "compiled")])
+# the kernel's loop is the same for both versions: FMI 2 there is enough
+# (each FMU kernel compiles anew: it calls its instance by address)
+@pytest.mark.parametrize("version, interface, engine", [
+    (2, "ME", "auto"), (3, "ME", "auto"), (2, "CS", "python-control"),
+    (3, "CS", "python-control"), (2, "CS", "compiled")])
 def test_an_fmu_that_terminates_ends_the_run_cleanly(test_fmus, version,
                                                      interface, engine):
     counter = fmu_block(test_fmus["counter", version], interface, dt=0.1,
@@ -327,9 +329,9 @@ def _fmu_time(block) -> float:
     return value.value                            # fmi2LastSuccessfulTime
 
 
-@pytest.mark.parametrize("version", VERSIONS)
-@pytest.mark.parametrize("interface, engine", [
-    ("CS", "python-control"), ("CS", "compiled"), ("ME", "auto")])
+@pytest.mark.parametrize("version, interface, engine", [
+    (2, "CS", "python-control"), (3, "CS", "python-control"),
+    (2, "ME", "auto"), (3, "ME", "auto"), (3, "CS", "compiled")])
 def test_no_step_is_made_past_the_horizon(test_fmus, version, interface,
                                           engine):
     # both engines' loops reach the last point (python-control also
