@@ -776,8 +776,17 @@ class FMUModelExchangeSampledSystem(FMUCoSimulationSystem):
         getter, setter = fn[f"{prefix}Get{state}"], fn[f"{prefix}Set{state}"]
         self._free_state = fn[f"{prefix}Free{state}"]
         self._saved = ctypes.c_void_p()
-        self._save = lambda: getter(c, ctypes.byref(self._saved))
-        self._restore = lambda: setter(c, self._saved)
+
+        # the stepper's own knowledge (next time event, discrete inputs
+        # written) is saved and restored with the FMU's state
+        def save():
+            self._stepper_saved = self._stepper.snapshot()
+            return getter(c, ctypes.byref(self._saved))
+
+        def restore():
+            self._stepper.restore(self._stepper_saved)
+            return setter(c, self._saved)
+        self._save, self._restore = save, restore
 
     def _enter_init(self, start_time: float) -> None:
         super()._enter_init(start_time)

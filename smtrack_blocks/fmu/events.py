@@ -133,6 +133,18 @@ class EventStepper:
         self.events = []          # every Event handled
         self._discrete = None     # the discrete inputs last written
 
+    def snapshot(self) -> tuple:
+        """What the stepper knows besides the FMU's own state (saved with
+        ``getFMUState`` beside it, for a repeated step)."""
+        discrete = None if self._discrete is None else self._discrete.copy()
+        return (self.next_time, self.terminated, discrete, len(self.events))
+
+    def restore(self, snapshot: tuple) -> None:
+        """Back to a :meth:`snapshot` (with ``setFMUState``)."""
+        self.next_time, self.terminated, discrete, count = snapshot
+        self._discrete = None if discrete is None else discrete.copy()
+        del self.events[count:]
+
     # -- FMI calls ----------------------------------------------------------
     def _check(self, status: int, what: str) -> None:
         if status > 1:

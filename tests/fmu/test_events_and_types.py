@@ -381,3 +381,18 @@ def test_array_dimensions_and_the_rounding_rules():
     with pytest.raises(FMUError, match="value reference 99, which has no "
                                        "start value"):
         variable_shape(description, dangling)
+
+
+def test_a_repeated_step_restores_the_steppers_knowledge_with_the_fmu(
+        test_fmus):
+    # python-control's face may step twice from one point (other inputs):
+    # the FMU state is restored, and so must be what the stepper knows
+    counter = fmu_block(test_fmus["counter", 3], "ME", dt=0.1)
+    counter._update_params({})
+    x0 = counter.initial_state()
+    counter._update_params({})
+    first = counter._rhs(0.0, x0, np.array([1.0, 0.0]))
+    again = counter._rhs(0.0, x0, np.array([3.0, 0.0]))     # restored
+    then = counter._rhs(0.1, again, np.array([3.0, 0.0]))
+    assert (first[0], again[0], then[0]) == pytest.approx((0.1, 0.3, 0.6))
+    assert [e.kind for e in counter.events] == ["discrete input"]
