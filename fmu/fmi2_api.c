@@ -112,73 +112,47 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[],
              : fmi2Error;
 }
 
-/* Integer and Boolean go through a double buffer of the layer. */
-static double *scratch(fmi2Component c, const char *fn, size_t n)
-{
-    double *buffer = (double *)malloc((n > 0 ? n : 1) * sizeof(double));
-    if (!buffer)
-        layer_log(INST(c), ST_ERROR, "logStatusError", "%s: out of memory", fn);
-    return buffer;
-}
+/* Integer (and Enumeration) and Boolean go through a double buffer of the
+ * layer: a getter and a setter per type, converting each value. */
+#define TYPED(GET, SET, T, TYPES, FROM_DOUBLE, TO_DOUBLE) \
+    fmi2Status GET(fmi2Component c, const fmi2ValueReference vr[], \
+                   size_t nvr, T value[]) \
+    { \
+        double *buffer; \
+        int status; \
+        size_t i; \
+        if (!c || !(buffer = layer_buffer(INST(c), #GET, nvr))) \
+            return fmi2Error; \
+        status = layer_get(INST(c), #GET, TYPES, vr, nvr, buffer, nvr); \
+        if (status <= ST_WARNING) \
+            for (i = 0; i < nvr; i++) value[i] = FROM_DOUBLE(buffer[i]); \
+        free(buffer); \
+        return (fmi2Status)status; \
+    } \
+    fmi2Status SET(fmi2Component c, const fmi2ValueReference vr[], \
+                   size_t nvr, const T value[]) \
+    { \
+        double *buffer; \
+        int status; \
+        size_t i; \
+        if (!c || !(buffer = layer_buffer(INST(c), #SET, nvr))) \
+            return fmi2Error; \
+        for (i = 0; i < nvr && value; i++) buffer[i] = TO_DOUBLE(value[i]); \
+        status = layer_set(INST(c), #SET, TYPES, vr, nvr, \
+                           value ? buffer : NULL, nvr); \
+        free(buffer); \
+        return (fmi2Status)status; \
+    }
 
-fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[],
-                          size_t nvr, fmi2Integer value[])
-{
-    double *buffer;
-    int status;
-    size_t i;
-    if (!c || !(buffer = scratch(c, "fmi2GetInteger", nvr))) return fmi2Error;
-    status = layer_get(INST(c), "fmi2GetInteger", INTEGER_TYPES, vr, nvr,
-                       buffer, nvr);
-    if (status <= ST_WARNING)
-        for (i = 0; i < nvr; i++) value[i] = (fmi2Integer)buffer[i];
-    free(buffer);
-    return (fmi2Status)status;
-}
+#define AS_INTEGER(x) ((fmi2Integer)(x))
+#define INTEGER_TO_DOUBLE(x) ((double)(x))
+#define AS_BOOLEAN(x) ((x) != 0.0 ? fmi2True : fmi2False)
+#define BOOLEAN_TO_DOUBLE(x) ((x) ? 1.0 : 0.0)
 
-fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[],
-                          size_t nvr, const fmi2Integer value[])
-{
-    double *buffer;
-    int status;
-    size_t i;
-    if (!c || !(buffer = scratch(c, "fmi2SetInteger", nvr))) return fmi2Error;
-    for (i = 0; i < nvr && value; i++) buffer[i] = (double)value[i];
-    status = layer_set(INST(c), "fmi2SetInteger", INTEGER_TYPES, vr, nvr,
-                       value ? buffer : NULL, nvr);
-    free(buffer);
-    return (fmi2Status)status;
-}
-
-fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[],
-                          size_t nvr, fmi2Boolean value[])
-{
-    double *buffer;
-    int status;
-    size_t i;
-    if (!c || !(buffer = scratch(c, "fmi2GetBoolean", nvr))) return fmi2Error;
-    status = layer_get(INST(c), "fmi2GetBoolean", BOOLEAN_TYPES, vr, nvr,
-                       buffer, nvr);
-    if (status <= ST_WARNING)
-        for (i = 0; i < nvr; i++)
-            value[i] = buffer[i] != 0.0 ? fmi2True : fmi2False;
-    free(buffer);
-    return (fmi2Status)status;
-}
-
-fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[],
-                          size_t nvr, const fmi2Boolean value[])
-{
-    double *buffer;
-    int status;
-    size_t i;
-    if (!c || !(buffer = scratch(c, "fmi2SetBoolean", nvr))) return fmi2Error;
-    for (i = 0; i < nvr && value; i++) buffer[i] = value[i] ? 1.0 : 0.0;
-    status = layer_set(INST(c), "fmi2SetBoolean", BOOLEAN_TYPES, vr, nvr,
-                       value ? buffer : NULL, nvr);
-    free(buffer);
-    return (fmi2Status)status;
-}
+TYPED(fmi2GetInteger, fmi2SetInteger, fmi2Integer, INTEGER_TYPES, AS_INTEGER,
+      INTEGER_TO_DOUBLE)
+TYPED(fmi2GetBoolean, fmi2SetBoolean, fmi2Boolean, BOOLEAN_TYPES, AS_BOOLEAN,
+      BOOLEAN_TO_DOUBLE)
 
 static fmi2Status no_such(fmi2Component c, const char *fn, size_t nvr)
 {

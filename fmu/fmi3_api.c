@@ -156,14 +156,6 @@ fmi3Status fmi3SetFloat64(fmi3Instance c, const fmi3ValueReference vr[],
 
 /* The other types go through a double buffer of the layer (every value of
  * these types up to 2^53 is exact in a double). */
-static double *scratch(fmi3Instance c, const char *fn, size_t n)
-{
-    double *buffer = (double *)malloc((n > 0 ? n : 1) * sizeof(double));
-    if (!buffer)
-        layer_log(INST(c), ST_ERROR, "logStatusError", "%s: out of memory", fn);
-    return buffer;
-}
-
 #define TYPED(GET, SET, T, TYPES, FROM_DOUBLE) \
     fmi3Status GET(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, \
                    T values[], size_t nValues) \
@@ -171,7 +163,8 @@ static double *scratch(fmi3Instance c, const char *fn, size_t n)
         double *buffer; \
         int status; \
         size_t i; \
-        if (!c || !(buffer = scratch(c, #GET, nValues))) return fmi3Error; \
+        if (!c || !(buffer = layer_buffer(INST(c), #GET, nValues))) \
+            return fmi3Error; \
         status = layer_get(INST(c), #GET, TYPES, vr, nvr, buffer, nValues); \
         if (status <= ST_WARNING) \
             for (i = 0; i < nValues; i++) values[i] = FROM_DOUBLE(buffer[i]); \
@@ -184,7 +177,8 @@ static double *scratch(fmi3Instance c, const char *fn, size_t n)
         double *buffer; \
         int status; \
         size_t i; \
-        if (!c || !(buffer = scratch(c, #SET, nValues))) return fmi3Error; \
+        if (!c || !(buffer = layer_buffer(INST(c), #SET, nValues))) \
+            return fmi3Error; \
         for (i = 0; i < nValues && values; i++) buffer[i] = (double)values[i]; \
         status = layer_set(INST(c), #SET, TYPES, vr, nvr, \
                            values ? buffer : NULL, nValues); \

@@ -170,6 +170,13 @@ static const char *const TYPE_NAMES[] = {
     "UInt32", "Int64", "UInt64", "Boolean", "Enumeration"
 };
 
+double *layer_buffer(Instance *inst, const char *fn, size_t n)
+{
+    double *buffer = (double *)malloc((n > 0 ? n : 1) * sizeof(double));
+    if (!buffer) (void)FAIL(inst, "%s: out of memory", fn);
+    return buffer;
+}
+
 size_t layer_count(Instance *inst, const char *fn, const unsigned vr[],
                    size_t n)
 {

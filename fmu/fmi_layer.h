@@ -78,6 +78,9 @@ int layer_get(Instance *inst, const char *fn, unsigned types,
 int layer_set(Instance *inst, const char *fn, unsigned types,
               const unsigned vr[], size_t n, const double values[],
               size_t nvalues);
+/* A scratch array of n doubles (at least one) for the API files' type
+ * conversions, freed by the caller; NULL (logged) when out of memory. */
+double *layer_buffer(Instance *inst, const char *fn, size_t n);
 /* Total number of values of vr[0..n-1], or (size_t)-1 for an unknown
  * reference (logged). */
 size_t layer_count(Instance *inst, const char *fn, const unsigned vr[],

@@ -216,11 +216,7 @@ class EventStepper:
         if not self._inputs.discrete:
             return status
         values = np.asarray(u, dtype=float).copy()
-        mask = np.zeros(values.size, dtype=bool)
-        at = 0
-        for port in self._inputs.ports:
-            mask[at:at + port.size] = port.discrete
-            at += port.size
+        mask = self._inputs.discrete_mask
         if self._discrete is not None and np.array_equal(
                 values[mask], self._discrete):
             return status

@@ -50,27 +50,40 @@ def _no_call(values) -> int:
     return 0
 
 
+def _typed_chain(inst, component: int, ports, direction: str, make):
+    """One closure per FMI function of ``ports`` (``direction`` 'Get' or
+    'Set'), each calling the one built before it: numba compiles the chain
+    into one function.  ``make(function, component, vrs, positions, dtype,
+    call, v3, previous)`` builds a link."""
+    size = ctypes.c_size_t
+    v3 = inst.version == 3
+    chain = _no_call
+    for call, dtype, vrs, positions in ports.groups:
+        function = _pointer_function(
+            inst.fn[f"fmi{inst.version}{direction}{call}"], _VOID, _VOID,
+            size, _VOID, *((size,) if v3 else ()))
+        chain = make(function, component, vrs, positions, dtype, call, v3,
+                     chain)
+    return chain
+
+
 def _typed_writer(inst, component: int, ports) -> object:
     """``write(u) -> status``: the signals ``u`` written through each FMI
     function of ``ports``, in its C type (rounded and range-checked for
     integers: a value the type cannot take is an Error, which stops the
-    run as non-finite).  A chain of one closure per function, which numba
-    compiles into one."""
-    size = ctypes.c_size_t
-    v3 = inst.version == 3
-    write = _no_call
-    for call, dtype, vrs, positions in ports.groups:
-        setter = _pointer_function(inst.fn[f"fmi{inst.version}Set{call}"],
-                                   _VOID, _VOID, size, _VOID,
-                                   *((size,) if v3 else ()))
-        write = _group_writer(setter, component, vrs, positions, dtype,
-                              call == "Boolean", v3, write)
-    return write
+    run as non-finite)."""
+    return _typed_chain(inst, component, ports, "Set", _group_writer)
 
 
-def _group_writer(setter, component, vrs, positions, dtype, boolean, v3,
+def _typed_reader(inst, component: int, ports) -> object:
+    """``read(y) -> status``: every output into the float vector ``y``."""
+    return _typed_chain(inst, component, ports, "Get", _group_reader)
+
+
+def _group_writer(setter, component, vrs, positions, dtype, call, v3,
                   previous):
     n, m = vrs.shape[0], positions.shape[0]
+    boolean = call == "Boolean"
     floating = dtype in (np.float64, np.float32)
     if not floating and not boolean:
         info = np.iinfo(dtype)
@@ -99,21 +112,8 @@ def _group_writer(setter, component, vrs, positions, dtype, boolean, v3,
     return write
 
 
-def _typed_reader(inst, component: int, ports) -> object:
-    """``read(y) -> status``: every output into the float vector ``y``."""
-    size = ctypes.c_size_t
-    v3 = inst.version == 3
-    read = _no_call
-    for call, dtype, vrs, positions in ports.groups:
-        getter = _pointer_function(inst.fn[f"fmi{inst.version}Get{call}"],
-                                   _VOID, _VOID, size, _VOID,
-                                   *((size,) if v3 else ()))
-        read = _group_reader(getter, component, vrs, positions, dtype, v3,
-                             read)
-    return read
-
-
-def _group_reader(getter, component, vrs, positions, dtype, v3, previous):
+def _group_reader(getter, component, vrs, positions, dtype, call, v3,
+                  previous):
     n, m = vrs.shape[0], positions.shape[0]
 
     def read(y):

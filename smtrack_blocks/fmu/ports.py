@@ -205,6 +205,9 @@ class Ports:
         self.ports = list(port_list)
         self.labels = [label for p in self.ports for label in p.labels]
         self.size = len(self.labels)
+        # which signals belong to discrete variables (event mode only)
+        self.discrete_mask = np.array([p.discrete for p in self.ports
+                                       for _ in p.labels], dtype=bool)
         groups: dict[str, list] = {}
         at = 0
         for p in self.ports:
