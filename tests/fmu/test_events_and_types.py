@@ -284,6 +284,15 @@ def test_a_copy_of_a_sampled_me_block_owns_its_instance(test_fmus):
     with pytest.raises(ValueError, match="method = 'Euler' must name"):
         fmu_block(test_fmus["bouncing_ball", 3], "ME", dt=0.01,
                   integrator={"method": "Euler"})
+    with pytest.raises(ValueError, match=r"rtol = -1.0 must be finite and "
+                                         r"> 0"):
+        fmu_block(test_fmus["bouncing_ball", 3], "ME", dt=0.01,
+                  integrator={"rtol": -1.0})
+    with pytest.raises(ValueError, match=r"start value for 'vec' has shape "
+                                         r"\(2,\); the variable has shape "
+                                         r"\(3,\)"):
+        fmu_block(test_fmus["types", 3], "CS", dt=0.1,
+                  start={"vec": [1.0, 2.0]})
 
 
 @pytest.mark.parametrize("version", VERSIONS)
