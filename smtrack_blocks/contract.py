@@ -47,7 +47,7 @@ From that definition come
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Callable, Mapping
 
 import control as ct
@@ -64,6 +64,7 @@ __all__ = [
     "ParameterError",
     "state_output",
     "indexed_read",
+    "rename_params",
 ]
 
 
@@ -352,3 +353,48 @@ class BlockSystem(ct.NonlinearIOSystem):
     def __repr__(self):
         return (f"<BlockSystem {self.name} ({self.definition.kind}): "
                 f"{list(self.input_labels)} -> {list(self.output_labels)}>")
+
+
+def rename_params(block: BlockSystem, names: Mapping[str, str]) -> BlockSystem:
+    """The same block with some parameters under other names.
+
+    Parameter names are global in an interconnect, so two plants that
+    should differ (each pursuer's own mass) need their own names:
+    ``rename_params(plant, {'mass': 'mass_0'})``.  The kernels read
+    parameters by position, so only the names change; the block's
+    cross-parameter ``check`` still sees the original names.
+
+    Parameters
+    ----------
+    block : BlockSystem
+        The block (its current defaults are kept).
+    names : dict
+        Old name -> new name.
+
+    Returns
+    -------
+    BlockSystem
+        A new block of the same system name.
+    """
+    definition = block.definition
+    unknown = set(names) - set(definition.param_names)
+    if unknown:
+        raise ValueError(f"parameter 'names': {block.name!r} has no "
+                         f"parameter(s) {sorted(unknown)}; it has "
+                         f"{list(definition.param_names)}")
+    new = {old: names.get(old, old) for old in definition.param_names}
+    if len(set(new.values())) != len(new):
+        raise ValueError(f"parameter 'names' = {dict(names)!r} gives two "
+                         f"parameters of {block.name!r} the same name")
+    inner = definition.check
+
+    def check(values, owner):
+        inner({old: values[name] for old, name in new.items()}, owner)
+
+    current = block.params
+    renamed = replace(
+        definition, check=None if inner is None else check,
+        params=tuple(replace(spec, name=new[spec.name],
+                             default=current.get(spec.name, spec.default))
+                     for spec in definition.params))
+    return BlockSystem(renamed, name=block.name, dt=block.dt)
