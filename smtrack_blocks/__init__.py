@@ -18,6 +18,7 @@ from .blocks import *  # noqa: F401,F403  (the block factories)
 from .contract import BlockDefinition, BlockSystem, ParamSpec
 from .diagram import ordered
 from .loops import dynamic_loop, initial_state, kinematic_loop
+from .enclosing import enclosing_loop
 from .scenarios import Scenario
 from .simulate import EngineFallbackWarning, choose_engine, simulate
 from .responses import step_response

@@ -128,4 +128,4 @@ def test_smtrack_study_runs_the_named_study(tmp_path, monkeypatch, capsys):
     assert cli.main(["study", "constraints", "--out", str(tmp_path)]) == 0
     assert "wrote constraints.json" in capsys.readouterr().out
     with pytest.raises(SystemExit):
-        cli.main(["study", "enclose"])        # not built: argparse refuses
+        cli.main(["study", "swarm"])          # no such study: argparse refuses

@@ -64,3 +64,12 @@ def test_notebook_04_monte_carlo(tmp_path):
     pytest.importorskip("dask")
     outputs = run_notebook("04_monte_carlo.ipynb", tmp_path)
     assert images_in(outputs) >= 2     # the trade-off plot and the histogram
+
+
+def test_notebook_05_enclosing(tmp_path):
+    pytest.importorskip("numba")
+    outputs = run_notebook("05_enclosing.ipynb", tmp_path)
+    text = text_of(outputs)
+    assert "radius_error_max" in text and "collision bound from J(0)" in text
+    assert "mass_0" in text
+    assert images_in(outputs) >= 2     # the paths and J
