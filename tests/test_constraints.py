@@ -101,20 +101,52 @@ def test_the_constraints_study_writes_its_table_figure_and_summary(tmp_path):
     import json
 
     from smtrack_blocks.studies import constraints
+    from smtrack_blocks.studies.constraints import capture_gain
 
-    result = constraints(tmp_path, ratios=(0.5, 2.0), targets=2,
-                         horizon=20.0, window=5.0)
+    result = constraints(tmp_path, ratios=(0.5, 2.0), force_ratios=(0.01, 1.0),
+                         targets=2, horizon=20.0, window=5.0)
     saved = json.loads((tmp_path / "constraints.json").read_text())
     assert saved["rows"] == result["rows"]
-    assert [row["v_max_over_gamma_t"] for row in saved["rows"]] == [0.5, 2.0]
-    slow, fast = saved["rows"]
+    speed = [row for row in saved["rows"] if row["constraint"] == "speed"]
+    force = [row for row in saved["rows"] if row["constraint"] == "force"]
+    assert [row["v_max_over_gamma_t"] for row in speed] == [0.5, 2.0]
+    assert [row["u_max_over_u0"] for row in force] == [0.01, 1.0]
+    slow, fast = speed
     assert slow["capture_rate"] == 0.0 and fast["capture_rate"] == 1.0
     assert slow["steady_state_max_distance_median"] > 0.1 > \
         fast["steady_state_max_distance_median"]
+    # u_max = u0: the saturation never acts, so the pursuer captures as the
+    # unconstrained one; u_max = 0.01 u0 (0.65) is below the disturbance
+    # bound 1: it cannot
+    weak, full = force
+    assert full["capture_rate"] == 1.0 and weak["capture_rate"] == 0.0
+    assert saved["u0"] == pytest.approx(capture_gain(2.0))
     assert (tmp_path / "constraints.png").stat().st_size > 0
-    assert "| 2 | 1.00 |" in (tmp_path / "constraints.md").read_text()
+    text = (tmp_path / "constraints.md").read_text()
+    assert "| v_max / gamma_t | 2 | 1.00 |" in text
+    assert "| u_max / u0 | 1 | 1.00 |" in text
     with pytest.raises(ValueError, match="'ratios'"):
         constraints(tmp_path, ratios=(0.0,))
+    with pytest.raises(ValueError, match="'force_ratios' = \\[-1.0\\]"):
+        constraints(tmp_path, force_ratios=(-1.0,))
+    with pytest.raises(ValueError, match="both empty"):
+        constraints(tmp_path, ratios=(), force_ratios=())
+
+
+def test_at_u_max_u0_the_saturation_never_acts():
+    # the derived side of the boundary: |u_i| = u0 |tanh| <= u0, so a loop
+    # saturated at u0 is the free loop, to the last digit
+    from smtrack_blocks.studies.constraints import capture_gain
+
+    u0 = capture_gain(2.0)
+    free = sb.dynamic_loop(mu=0.1, gamma_t=2.0)
+    saturated = sb.dynamic_loop(mu=0.1, gamma_t=2.0, u_max=u0 * 1.0001)
+    x0 = sb.initial_state(free, xt=[1.0, 1.0])
+    a = sb.simulate(free, 10.0, x0, error_estimate=False)
+    b = sb.simulate(saturated, 10.0, x0, error_estimate=False)
+    np.testing.assert_array_equal(sb.metrics.signal(a, "distance"),
+                                  sb.metrics.signal(b, "distance"))
+    assert np.max(np.abs(sb.metrics.signal(b, "u"))) <= u0
 
 
 def test_smtrack_study_runs_the_named_study(tmp_path, monkeypatch, capsys):
@@ -122,8 +154,9 @@ def test_smtrack_study_runs_the_named_study(tmp_path, monkeypatch, capsys):
 
     from smtrack_blocks import cli, studies
 
-    small = functools.partial(studies.constraints, ratios=(2.0,), targets=1,
-                              horizon=10.0, window=2.0)
+    small = functools.partial(studies.constraints, ratios=(2.0,),
+                              force_ratios=(), targets=1, horizon=10.0,
+                              window=2.0)
     monkeypatch.setitem(studies.STUDIES, "constraints", small)
     assert cli.main(["study", "constraints", "--out", str(tmp_path)]) == 0
     assert "wrote constraints.json" in capsys.readouterr().out
