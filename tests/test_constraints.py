@@ -159,6 +159,7 @@ def test_smtrack_study_runs_the_named_study(tmp_path, monkeypatch, capsys):
                               window=2.0)
     monkeypatch.setitem(studies.STUDIES, "constraints", small)
     assert cli.main(["study", "constraints", "--out", str(tmp_path)]) == 0
-    assert "wrote constraints.json" in capsys.readouterr().out
+    assert "wrote constraints.json, constraints.md, constraints.png" in \
+        capsys.readouterr().out
     with pytest.raises(SystemExit):
         cli.main(["study", "swarm"])          # no such study: argparse refuses

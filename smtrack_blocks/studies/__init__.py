@@ -3,12 +3,16 @@
 
 ``constraints`` (:func:`~.constraints.constraints`): capture against the
 pursuer's speed limit.  ``enclose`` (:func:`~.enclose.enclose`): N pursuers
-surrounding the paper's target.
+surrounding the paper's target.  ``environments``
+(:func:`~.environments.environments`): capture and local minima among
+10-30 random obstacles and in corridors.
 """
 
 from .constraints import constraints
 from .enclose import enclose
+from .environments import environments
 
-STUDIES = {"constraints": constraints, "enclose": enclose}
+STUDIES = {"constraints": constraints, "enclose": enclose,
+           "environments": environments}
 
-__all__ = ["constraints", "enclose", "STUDIES"]
+__all__ = ["constraints", "enclose", "environments", "STUDIES"]

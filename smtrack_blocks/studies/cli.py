@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import time
+from pathlib import Path
 
 __all__ = ["add_study_commands"]
 
@@ -10,10 +12,14 @@ __all__ = ["add_study_commands"]
 def _study(args) -> int:
     from . import STUDIES
 
+    start = time.perf_counter()
     result = STUDIES[args.name](out=args.out, progress=False)
-    print(f"wrote {args.name}.json, {args.name}.png and {args.name}.md to "
-          f"{args.out} ({len(result['rows'])} configurations, "
-          f"{result['wall_seconds']:.1f} s)")
+    # files are named after the study, with '_' for '-' (reaching_laws.json)
+    stem = args.name.replace("-", "_")
+    written = sorted(path.name for path in Path(args.out).glob(f"{stem}*"))
+    print(f"wrote {', '.join(written)} to {args.out} "
+          f"({len(result['rows'])} configurations, "
+          f"{time.perf_counter() - start:.1f} s)")
     return 0
 
 
