@@ -121,16 +121,18 @@ def _plot(path, response, rows, radius):
     count = sum(1 for label in labels if label[:1] == "d"
                 and label[1:].isdigit())
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2))
+    # in the target's frame: the ring is still, the target's sway is not
     xt = y[[labels.index("xt[0]"), labels.index("xt[1]")]]
-    a.plot(*xt, "k-", lw=1.2, label="target")
     for k in range(count):
-        xp = y[[labels.index(f"xp{k}[0]"), labels.index(f"xp{k}[1]")]]
-        a.plot(*xp, lw=0.8, label=f"pursuer {k}")
-        a.plot(*xp[:, -1], "o", ms=4, color=a.lines[-1].get_color())
-    a.add_patch(plt.Circle(xt[:, -1], radius, fill=False, ls="--",
+        rel = y[[labels.index(f"xp{k}[0]"), labels.index(f"xp{k}[1]")]] - xt
+        line, = a.plot(*rel, lw=0.8, label=f"pursuer {k}")
+        a.plot(*rel[:, -1], "o", ms=5, color=line.get_color())
+    a.plot(0.0, 0.0, "k*", ms=9, label="target")
+    a.add_patch(plt.Circle((0.0, 0.0), radius, fill=False, ls="--",
                            color="grey"))
-    a.set_aspect("equal"); a.set_xlabel("x1"); a.set_ylabel("x2")
-    a.legend(fontsize=7); a.set_title(f"{count} pursuers, 60 s")
+    a.set_aspect("equal"); a.set_xlabel("x1 - xt1"); a.set_ylabel("x2 - xt2")
+    a.legend(fontsize=7, loc="upper right")
+    a.set_title(f"{count} pursuers relative to the target (dots: end)")
     counts = [row["pursuers"] for row in rows]
     b.plot(counts, [row["radius_error_max"] for row in rows], "o-",
            label="max |d - R|")
