@@ -111,9 +111,12 @@ def dynamic_loop(n: int = 2, alpha: float = 0.01, beta: float = 2.0,
                  gamma_t: float | None = None, target=None, plant=None,
                  plant_signals: Mapping[str, str] | None = None,
                  obstacles=(), u_max: float | None = None,
-                 v_max: float | None = None, name: str = "dynamic_loop",
+                 v_max: float | None = None, law: str = "smc",
+                 k1: float | None = None, k2: float | None = None,
+                 lipschitz: float = 1.0, name: str = "dynamic_loop",
                  **plant_params) -> ct.InterconnectedSystem:
-    """Plant, filter, sliding surface and sliding-mode law (14).
+    """Plant, filter, sliding surface and sliding-mode law (14) (or the
+    super-twisting law).
 
     Parameters
     ----------
@@ -152,6 +155,20 @@ def dynamic_loop(n: int = 2, alpha: float = 0.01, beta: float = 2.0,
         with the law, ``fbar``).  With both, the speed limit comes first;
         its braking force needs ``u_max >= fbar``.  The loop's ``u[i]`` is
         then the force the plant receives.
+    law : {'smc', 'super_twisting'}
+        The paper's law (14) (:func:`~smtrack_blocks.smc_law`), or the
+        super-twisting law on the same ``s_new``
+        (:func:`~smtrack_blocks.super_twisting`, system ``sta``): then
+        ``switch``, ``eta``, ``u0``, ``gain_rule``, ``fbar`` and ``eps``
+        are not used (``fbar`` still brakes the speed limit), and the
+        output ``u0`` is replaced by the integral term ``w[i]``.
+    k1, k2 : float, optional
+        Fixed super-twisting gains (params ``k1``, ``k2``), both or
+        neither; neither: computed on line from ``lipschitz`` and
+        ``mass_max`` (see :func:`~smtrack_blocks.super_twisting`).
+    lipschitz : float
+        Bound L of the rate of the perturbation of ``s_new'`` (param
+        ``lipschitz``) for those gains.
     name : str
         System name.
     **plant_params
@@ -187,14 +204,28 @@ def dynamic_loop(n: int = 2, alpha: float = 0.01, beta: float = 2.0,
     lowpass = blocks.lowpass_filter(n, mu, beta, switch=filter_switch)
     surface = blocks.sliding_surface(n, alpha, beta)
     ideal = blocks.sliding_surface(n, alpha, beta, ideal=True, name="ideal")
-    law = blocks.smc_law(n, u0=u0, switch=switch, eta=eta, gain_rule=gain_rule,
-                         mass_min=mass_min, mass_max=mass_max, fbar=fbar,
-                         eps=eps, alpha=alpha, beta=beta, gamma_t=gamma_t,
-                         mu=mu)
-    dist = blocks.distance(n)
     xp, vp = f"{pname}.{sig['xp']}", f"{pname}.{sig['vp']}"
+    if law == "smc":
+        if k1 is not None or k2 is not None:
+            raise ValueError(f"parameters 'k1' = {k1!r}, 'k2' = {k2!r} are "
+                             f"super-twisting gains; they need "
+                             f"law='super_twisting' (law = {law!r})")
+        control = blocks.smc_law(
+            n, u0=u0, switch=switch, eta=eta, gain_rule=gain_rule,
+            mass_min=mass_min, mass_max=mass_max, fbar=fbar, eps=eps,
+            alpha=alpha, beta=beta, gamma_t=gamma_t, mu=mu)
+        law_wiring, law_out = [["smc.vp", vp],
+                               ["smc.grad", "potential.grad"]], ["smc.u0"]
+    elif law == "super_twisting":
+        control = blocks.super_twisting(n, k1=k1, k2=k2, lipschitz=lipschitz,
+                                        mass_max=mass_max)
+        law_wiring, law_out = [], ["sta.w"]
+    else:
+        raise ValueError(f"parameter 'law' = {law!r} must be 'smc' or "
+                         f"'super_twisting'")
+    dist = blocks.distance(n)
     # the law's force, through the constraints, to the plant
-    constraints, wiring, force = [], [], "smc.u"
+    constraints, wiring, force = [], [], f"{control.name}.u"
     if v_max is not None:
         constraints.append(blocks.speed_limit(n, v_max, fbar))
         wiring += [["speed_limit.u", force], ["speed_limit.vp", vp]]
@@ -204,7 +235,7 @@ def dynamic_loop(n: int = 2, alpha: float = 0.01, beta: float = 2.0,
         wiring.append(["saturation.u", force])
         force = "saturation.u_sat"
     return ct.interconnect(
-        [target, plant, potential, lowpass, surface, ideal, law, dist,
+        [target, plant, potential, lowpass, surface, ideal, control, dist,
          *constraints],
         connections=[
             ["potential.xp", xp], ["potential.xt", xt],
@@ -212,8 +243,7 @@ def dynamic_loop(n: int = 2, alpha: float = 0.01, beta: float = 2.0,
             ["surface.vp", vp], ["surface.grad", "potential.grad"],
             ["surface.z", "filter.z"],
             ["ideal.vp", vp], ["ideal.grad", "potential.grad"],
-            ["smc.s", "surface.s"], ["smc.vp", vp],
-            ["smc.grad", "potential.grad"],
+            [f"{control.name}.s", "surface.s"], *law_wiring,
             *wiring,
             [f"{pname}.{sig['u']}", force],
             ["distance.xp", xp], ["distance.xt", xt],
@@ -221,9 +251,9 @@ def dynamic_loop(n: int = 2, alpha: float = 0.01, beta: float = 2.0,
         inplist=[],
         outlist=[xp, xt, "distance.distance", "potential.grad",
                  "potential.J", "surface.s", force, "filter.z", vp,
-                 "ideal.s", "smc.u0"],
+                 "ideal.s", *law_out],
         outputs=_labels(n, "xp", "xt", "distance", "grad", "J", "s", "u", "z",
-                        "vp", "s_ideal", "u0"),
+                        "vp", "s_ideal", "u0" if law == "smc" else "w"),
         ignore_outputs=_spare_outputs(target), name=name)
 
 

@@ -8,6 +8,7 @@ from .pursuers import kinematic_law, kinematic_pursuer
 from .rates import multirate_block, sampled_interconnect
 from .sampled import sampled_block, sampled_loop
 from .smc import smc_law
+from .super_twisting import super_twisting
 from .surface import sliding_surface
 from .switching import switching_block
 from .targets import (constant_velocity_target, function_target, paper_target,
@@ -19,5 +20,5 @@ __all__ = [
     "switching_block", "constant_velocity_target", "function_target",
     "paper_target", "random_target", "sinusoidal_target", "sampled_block",
     "sampled_loop", "multirate_block", "sampled_interconnect",
-    "actuator_saturation", "speed_limit",
+    "actuator_saturation", "speed_limit", "super_twisting",
 ]
