@@ -20,6 +20,7 @@ external inputs and readable outputs:
 
 from __future__ import annotations
 
+import math
 import warnings
 from typing import Mapping
 
@@ -28,7 +29,7 @@ import numpy as np
 
 from . import blocks
 from .checks import check_dimension, check_positive
-from .contract import vector_labels
+from .contract import rename_params, vector_labels
 
 __all__ = ["kinematic_loop", "dynamic_loop", "initial_state"]
 
@@ -151,10 +152,13 @@ def dynamic_loop(n: int = 2, alpha: float = 0.01, beta: float = 2.0,
         (:func:`~smtrack_blocks.actuator_saturation`, param ``u_max``).
     v_max : float, optional
         Speed limit ``||vp|| <= v_max`` between the law and the plant
-        (:func:`~smtrack_blocks.speed_limit`, params ``v_max`` and, shared
-        with the law, ``fbar``).  With both, the speed limit comes first;
-        its braking force needs ``u_max >= fbar``.  The loop's ``u[i]`` is
-        then the force the plant receives.
+        (:func:`~smtrack_blocks.speed_limit`, params ``v_max`` and
+        ``brake_force``, the bound of ``||f_p^u||`` it brakes with:
+        ``sqrt(n) fbar``, fbar bounding each axis of the unknown force, as
+        the paper's sin(0.2 t) on every axis does).  With both, the
+        speed limit comes first; its braking force needs ``u_max >=
+        brake_force``.  The loop's ``u[i]`` is then the force the plant
+        receives.
     law : {'smc', 'super_twisting'}
         The paper's law (14) (:func:`~smtrack_blocks.smc_law`), or the
         super-twisting law on the same ``s_new``
@@ -227,7 +231,10 @@ def dynamic_loop(n: int = 2, alpha: float = 0.01, beta: float = 2.0,
     # the law's force, through the constraints, to the plant
     constraints, wiring, force = [], [], f"{control.name}.u"
     if v_max is not None:
-        constraints.append(blocks.speed_limit(n, v_max, fbar))
+        # the block brakes with a bound of ||f_p^u||; fbar bounds each axis
+        # (the paper's sin(0.2 t) on every axis has norm up to sqrt(n))
+        limit = blocks.speed_limit(n, v_max, math.sqrt(n) * fbar)
+        constraints.append(rename_params(limit, {"fbar": "brake_force"}))
         wiring += [["speed_limit.u", force], ["speed_limit.vp", vp]]
         force = "speed_limit.u_lim"
     if u_max is not None:

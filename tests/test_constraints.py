@@ -57,7 +57,8 @@ def _max_speed(response):
        mass=st.floats(0.5, 1.5))
 def test_a_speed_limited_loop_never_passes_its_limit(v_max, amplitude,
                                                      frequency, phase, mass):
-    # the target moves at speed 2; any disturbance within fbar = 1
+    # the target moves at speed 2; the disturbance is within fbar = 1 on
+    # each axis, which the brake force sqrt(2) fbar covers
     loop = sb.dynamic_loop(mu=0.1, gamma_t=2.0, v_max=v_max, mass=mass,
                            disturbance_amplitude=amplitude,
                            disturbance_frequency=frequency,
@@ -70,6 +71,19 @@ def test_a_speed_limited_loop_never_passes_its_limit(v_max, amplitude,
         free = sb.simulate(sb.dynamic_loop(mu=0.1, gamma_t=2.0, mass=mass),
                            15.0, x0, error_estimate=False)
         assert _max_speed(free) > 1.5 * v_max
+
+
+def test_the_default_loop_brakes_with_the_disturbance_norm_not_fbar():
+    # sin(0.2 t) on both axes has norm sqrt(2) > fbar = 1: braking with
+    # fbar let the paper's loop pass v_max = 1 by 1.2 %
+    loop = sb.dynamic_loop(mu=0.1, v_max=1.0)
+    assert loop.params["brake_force"] == pytest.approx(math.sqrt(2.0))
+    assert loop.params["fbar"] == 1.0          # the law's bound, unchanged
+    x0 = sb.initial_state(loop, xt=[1.0, 1.0])
+    r = sb.simulate(loop, 60.0, x0, error_estimate=False)
+    assert _max_speed(r) <= 1.0 * (1 + 1e-6)
+    custom = sb.dynamic_loop(n=3, mu=0.1, v_max=1.0, fbar=2.0)
+    assert custom.params["brake_force"] == pytest.approx(2.0 * math.sqrt(3))
 
 
 @settings(max_examples=4, deadline=None, derandomize=True,
