@@ -125,9 +125,13 @@ def test_super_twisting_reaches_zero_within_the_lyapunov_bound(s0, w0, k1,
                     error_estimate=False)
     t, (s, w) = r.time, r.outputs
     # The discrete loop settles in a band: the relay moves w by k2 h per
-    # step (|w| = O(k2 h)) and s by w h (|s| = O(k2 h^2)); measured well
-    # inside these (x3-x10) and halving with h (w) / quartering (s).
-    s_tol, w_tol = 2.0 * k2 * H * H, 2.0 * k2 * H
+    # step and s by w h, so |w| = O(c h) and |s| = O(c h^2), halving with h
+    # (w) and quartering (s).  c is k2, and grows like k1^2 when k1^2 >> k2
+    # (the root term's jitter): over 60 random draws of the ranges below
+    # the band was at most 2.7 h (|w|) and 2.7 h^2 (|s|) at k1 = 5,
+    # k2 = 0.3, where this bound is 12.5 h.
+    c = max(k2, k1 * k1 / 4.0)
+    s_tol, w_tol = 2.0 * c * H * H, 2.0 * c * H
     P, Q = _lyapunov_matrices(k1, k2)
     gamma = np.linalg.eigvalsh(Q)[0] / math.sqrt(np.linalg.eigvalsh(P)[-1])
     v_tol = math.sqrt(np.linalg.eigvalsh(P)[-1] * (s_tol + w_tol ** 2))
