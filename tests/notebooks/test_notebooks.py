@@ -73,3 +73,14 @@ def test_notebook_05_enclosing(tmp_path):
     assert "radius_error_max" in text and "collision bound from J(0)" in text
     assert "mass_0" in text
     assert images_in(outputs) >= 2     # the paths and J
+
+
+def test_notebook_06_constraints_and_laws(tmp_path):
+    pytest.importorskip("numba")
+    outputs = run_notebook("06_constraints_and_laws.ipynb", tmp_path)
+    text = text_of(outputs)
+    assert "u_max = u0: the saturated run equals the free one sample for " \
+           "sample: True" in text
+    assert "capture_rate" in text and "STA L=200" in text
+    assert "of the proven decay" in text and "notebook run time" in text
+    assert images_in(outputs) >= 2     # the speed limit, the batch, u, STA
