@@ -234,12 +234,35 @@ def test_four_pursuers_meet_the_goal(four_pursuers):
         figures["radius_error_max"], rel=1e-9)
 
 
-@pytest.mark.parametrize("seed", [1, 2, 3])
-def test_no_collision_from_random_starts(four_pursuers, seed):
+def test_seeded_random_starts_do_not_collide_in_the_batch(four_pursuers):
     _, _, paths = four_pursuers
-    figures = enclosing_figures(paths.response(seed), radius=1.0)
+    for run in (1, 2, 3):
+        figures = enclosing_figures(paths.response(run), radius=1.0)
+        assert figures["min_pair_distance"] >= 0.3
+        assert figures["radius_error_max"] <= 0.1
+
+
+@pytest.fixture(scope="module")
+def four_pursuer_loop():
+    return enclosing_loop(4)
+
+
+@settings(max_examples=4, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.too_slow,
+                                 HealthCheck.function_scoped_fixture])
+@given(seed=st.integers(0, 2 ** 32 - 1),
+       separation=st.floats(0.35, 1.0), inner=st.floats(1.5, 3.0))
+def test_no_collision_from_random_starts(four_pursuer_loop, seed,
+                                         separation, inner):
+    # starts anywhere in an annulus around the target, no two closer than
+    # `separation`: the closest pair over the whole run stays above 0.3
+    starts = random_placements(4, [1.0, 1.0], r_min=inner, r_max=inner + 2,
+                               min_separation=separation, seed=seed)
+    x0 = enclosing_initial_state(four_pursuer_loop, starts, xt=[1.0, 1.0])
+    response = sb.simulate(four_pursuer_loop, 30.0, x0, dt=0.01,
+                           error_estimate=False)
+    figures = enclosing_figures(response, radius=1.0, window=10.0)
     assert figures["min_pair_distance"] >= 0.3
-    assert figures["radius_error_max"] <= 0.1
 
 
 def test_enclose_study_writes_its_files(tmp_path):
