@@ -27,7 +27,7 @@ import numpy as np
 from . import integrators, metrics_kernel, switches
 from .graph import Graph
 
-__all__ = ["Generated", "generate"]
+__all__ = ["Generated", "generate", "evaluation_plan", "evaluation_plans"]
 
 
 @dataclass
@@ -103,6 +103,83 @@ def _sl(start: int, size: int) -> str:
     return f"{start}:{start + size}"
 
 
+def evaluation_plan(graph: Graph, keep: set[int],
+                    derivatives: bool = True) -> list[tuple]:
+    """What one evaluation of ``graph`` does, in order: ``(step, leaf)``
+    with step ``'outputs'``, ``'inputs'`` (assign a leaf's inputs),
+    ``'update'`` (its state derivative), ``'external'`` (the diagram's
+    inputs at t) or ``'comment'`` (leaf: the text).  Both the scalar
+    kernel and the lane kernel (:mod:`.lane_batch`) are rendered from it.
+    """
+    plan: list[tuple] = []
+    if graph.ninputs:
+        plan += [("comment", "the diagram's external inputs at t"),
+                 ("external", None)]
+    through = set(graph.order)
+    plan.append(("comment", "outputs that need only t and x"))
+    plan += [("outputs", k) for k in range(len(graph.leaves))
+             if k not in through and k in keep]
+    plan.append(("comment", "feed-through outputs, in dependency order"))
+    for k in graph.order:
+        if k in keep:
+            plan += [("inputs", k), ("outputs", k)]
+    plan.append(("comment", "inputs of the blocks without feed-through"))
+    plan += [("inputs", k) for k in range(len(graph.leaves))
+             if k not in through and k in keep]
+    plan.append(("comment", "state derivatives"))
+    if derivatives:
+        plan += [("update", k) for k, leaf in enumerate(graph.leaves)
+                 if leaf.nstates]
+    return plan
+
+
+def _rest_plan(graph: Graph, rest: set[int]) -> list[tuple]:
+    """_eval as _eval_dx plus the outputs of the blocks it skips (they have
+    no states).  Calling _eval_dx, not repeating its body, has numba type
+    the blocks once per diagram instead of once per entry point: measured
+    5.3 -> 3.0 s for the Fig. 3 loop's first compile."""
+    plan: list[tuple] = [("eval_dx", None)]
+    if not rest:
+        return plan
+    through = set(graph.order)
+    plan.append(("comment",
+                 "outputs only recorded, not needed by a derivative"))
+    plan += [("outputs", k) for k in range(len(graph.leaves))
+             if k not in through and k in rest]
+    for k in graph.order:
+        if k in rest:
+            plan += [("inputs", k), ("outputs", k)]
+    plan += [("inputs", k) for k in range(len(graph.leaves))
+             if k not in through and k in rest]
+    return plan
+
+
+def evaluation_plans(graph: Graph, found) -> tuple[list, list, list]:
+    """Plans of ``_eval_dx``, ``_eval`` and ``_eval_outputs``.
+
+    The inner stages of a step need only the blocks that feed a state
+    derivative (not, say, the distance or the ideal surface, which are
+    only recorded): ``_eval_dx`` skips the rest.  It keeps the blocks whose
+    inputs carry the switches' signals (``found.rows``), which the adaptive
+    methods watch for crossings.  A discrete diagram's last time point
+    needs its outputs only: an update there would step the blocks (a
+    Co-Simulation FMU's doStep) past the horizon.
+    """
+    everything = set(range(len(graph.leaves)))
+    needed = {k for k, leaf in enumerate(graph.leaves) if leaf.nstates
+              or any(leaf.input_offset <= row < leaf.input_offset
+                     + leaf.ninputs for row in found.rows)}
+    frontier = list(needed)
+    while frontier:
+        for j in graph.sources(graph.leaves[frontier.pop()]):
+            if j not in needed:
+                needed.add(j)
+                frontier.append(j)
+    return (evaluation_plan(graph, needed),
+            _rest_plan(graph, everything - needed),
+            evaluation_plan(graph, everything, derivatives=False))
+
+
 def generate(graph: Graph, param_sizes: list[int | None]) -> Generated:
     """Python source of the fused kernel of ``graph``.
 
@@ -160,83 +237,37 @@ def generate(graph: Graph, param_sizes: list[int | None]) -> Generated:
     nU = sum(leaf.ninputs for leaf in graph.leaves)
     nin = graph.ninputs
 
-    def body(keep: set[int], derivatives: bool = True) -> list[str]:
+    def render(plan) -> list[str]:
         lines = []
-        if nin:
-            lines += ["    # the diagram's external inputs at t",
-                      f"    _inputs_at(t, P[{start}], Y, {nY})"]
-        lines.append("    # outputs that need only t and x")
-        through = set(graph.order)
-        for k, leaf in enumerate(graph.leaves):
-            if k not in through and k in keep:
-                outputs(k, lines)
-        lines.append("    # feed-through outputs, in dependency order")
-        for k in graph.order:
-            if k in keep:
+        for step, k in plan:
+            if step == "comment":
+                lines.append(f"    # {k}")
+            elif step == "external":
+                lines.append(f"    _inputs_at(t, P[{start}], Y, {nY})")
+            elif step == "eval_dx":
+                lines.append("    _eval_dx(t, x, P, Y, U, dx)")
+            elif step == "inputs":
                 _assign_inputs(graph, graph.leaves[k], lines, nY)
+            elif step == "outputs":
                 outputs(k, lines)
-        lines.append("    # inputs of the blocks without feed-through")
-        for k, leaf in enumerate(graph.leaves):
-            if k not in through and k in keep:
-                _assign_inputs(graph, leaf, lines, nY)
-        lines.append("    # state derivatives")
-        for k, leaf in enumerate(graph.leaves):
-            if not leaf.nstates or not derivatives:
-                continue
-            if leaf.kind == "lti":
-                lti_rows(leaf, leaf.A, leaf.B, "dx", leaf.state_offset, lines)
             else:
-                lines.append(call(k, leaf, "update",
-                                  f"dx[{_sl(leaf.state_offset, leaf.nstates)}]"))
+                leaf = graph.leaves[k]
+                if leaf.kind == "lti":
+                    lti_rows(leaf, leaf.A, leaf.B, "dx", leaf.state_offset,
+                             lines)
+                else:
+                    lines.append(call(
+                        k, leaf, "update",
+                        f"dx[{_sl(leaf.state_offset, leaf.nstates)}]"))
         if all(line.lstrip().startswith("#") for line in lines):
             lines.append("    pass")      # e.g. _eval_dx of a static diagram
         return lines
 
-    def rest_body(rest: set[int]) -> list[str]:
-        """_eval as _eval_dx plus the outputs of the blocks it skips (they
-        have no states).  Calling _eval_dx, not repeating its body, has numba
-        type the blocks once per diagram instead of once per entry point:
-        measured 5.3 -> 3.0 s for the Fig. 3 loop's first compile."""
-        lines = ["    _eval_dx(t, x, P, Y, U, dx)"]
-        if not rest:
-            return lines
-        through = set(graph.order)
-        lines.append("    # outputs only recorded, not needed by a derivative")
-        for k, leaf in enumerate(graph.leaves):
-            if k not in through and k in rest:
-                outputs(k, lines)
-        for k in graph.order:
-            if k in rest:
-                _assign_inputs(graph, graph.leaves[k], lines, nY)
-                outputs(k, lines)
-        for k, leaf in enumerate(graph.leaves):
-            if k not in through and k in rest:
-                _assign_inputs(graph, leaf, lines, nY)
-        return lines
-
     found = switches.find_switches(graph, slices)
-    everything = set(range(len(graph.leaves)))
-    # The inner stages of a step need only the blocks that feed a state
-    # derivative (not, say, the distance or the ideal surface, which are
-    # only recorded): _eval_dx skips the rest.  It keeps the blocks whose
-    # inputs carry the switches' signals, which the adaptive methods watch
-    # for crossings.
-    needed = {k for k, leaf in enumerate(graph.leaves) if leaf.nstates
-              or any(leaf.input_offset <= row < leaf.input_offset
-                     + leaf.ninputs for row in found.rows)}
-    frontier = list(needed)
-    while frontier:
-        for j in graph.sources(graph.leaves[frontier.pop()]):
-            if j not in needed:
-                needed.add(j)
-                frontier.append(j)
-    dx_body = body(needed)
-    full_body = rest_body(everything - needed)
-    # A discrete diagram's last time point needs its outputs only: an update
-    # there would step the blocks (a Co-Simulation FMU's doStep) past the
-    # horizon.  A continuous one never calls it (OUTPUTS_AT_END is False).
-    end_body = body(everything, derivatives=False) if graph.dt else \
-        ["    pass"]
+    dx_plan, full_plan, end_plan = evaluation_plans(graph, found)
+    dx_body = render(dx_plan)
+    full_body = render(full_plan)
+    end_body = render(end_plan) if graph.dt else ["    pass"]
 
     out_lines = [f"    yo[{i}] = {_signal_terms(graph.P[i], graph.Q[i], nY)}"
                  for i in range(graph.P.shape[0])]
