@@ -27,6 +27,7 @@ from .cache import quiet_first_class
 from .engine import (CompiledSystem, _nacc, _tolerances, compiled_for,
                      resolve_method)
 from .graph import UnsupportedBlockError, analyse
+from .lane_batch import LANE_METHODS, LANES
 from .metrics_kernel import METRIC_NAMES, SCALE_NAMES
 
 __all__ = ["simulate_batch", "BatchTrajectories", "DEFAULT_MAX_MEMORY"]
@@ -141,7 +142,8 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
                    figure_rtol: float = 0.02,
                    return_trajectories: bool = False,
                    max_memory: float = DEFAULT_MAX_MEMORY,
-                   progress: bool | None = None, engine: str = "auto"):
+                   progress: bool | None = None, engine: str = "auto",
+                   lanes: bool = False):
     """Run one diagram for many parameter sets and/or initial states.
 
     Parameters
@@ -211,6 +213,9 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
 
     from ..scenarios import Scenario
 
+    if not isinstance(lanes, (bool, np.bool_)):
+        raise ValueError(f"parameter 'lanes' = {lanes!r} must be True or "
+                         f"False")
     default_x0 = None
     scenario_params: dict = {}
     if isinstance(system, Scenario):
@@ -288,6 +293,7 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
         Mc = np.full((nruns, ncols), np.nan)
         OKc = np.zeros(nruns, dtype=np.bool_)
     nacc = _nacc(mi)
+    lane_kernel = _lane_kernel(compiled, kind, lanes)
 
     def run(a, b, rtol_, atol_, h, store, XS_, YS_, M_, OK_):
         if adaptive:
@@ -299,12 +305,15 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
                     np.zeros((b - a, 8), dtype=np.int64))
         else:
             hh, rec = compiled._grid(T, h)
-            compiled.kernel(f"_batch_{kind}")(
-                T[0], hh, T[-1], int(rec[-1]), rec, X0[a:b], PP[a:b], store,
-                XS_[a:b], YS_[a:b], T, mi, mf, nacc, M_[a:b], OK_[a:b])
+            kernel = lane_kernel or compiled.kernel(f"_batch_{kind}")
+            kernel(T[0], hh, T[-1], int(rec[-1]), rec, X0[a:b], PP[a:b], store,
+                   XS_[a:b], YS_[a:b], T, mi, mf, nacc, M_[a:b], OK_[a:b])
 
     import numba
     chunk = max(8 * numba.get_num_threads(), 64)
+    if lane_kernel is not None:
+        # whole groups of lanes per thread in every chunk
+        chunk = max(chunk, 2 * LANES * numba.get_num_threads())
     show = progress if progress is not None else nruns > chunk
     from tqdm.auto import tqdm
     with tqdm(total=nruns, disable=not show, desc="runs", unit="run") as bar:
@@ -332,6 +341,24 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
                              YS[:, :, :compiled.noutputs].transpose(0, 2, 1),
                              compiled, [dict(r) for r in rows])
     return table, traj
+
+
+def _lane_kernel(compiled, kind: str, lanes: bool):
+    """The lane batch kernel to use, or None (see ``simulate_batch``)."""
+    from ..simulate import EngineFallbackWarning
+
+    if not lanes:
+        return None
+    if kind not in LANE_METHODS:
+        raise ValueError(f"parameter 'lanes' = True needs a fixed-step "
+                         f"method ({', '.join(LANE_METHODS)}); method "
+                         f"{kind!r} sets its step per run")
+    kernel = compiled.lane_batch(kind)
+    if kernel is None:
+        warnings.warn(f"simulate_batch: {compiled.name!r} runs one run per "
+                      f"thread, not in lanes: {compiled.lane_note}",
+                      EngineFallbackWarning, stacklevel=3)
+    return kernel
 
 
 def check_trajectory_memory(nruns: int, ntimes: int, nsignals: int,

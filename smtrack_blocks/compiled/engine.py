@@ -90,6 +90,8 @@ class CompiledSystem:
         self._model = None
         self.compile_seconds = setup_seconds
         self.compile_log: dict[str, dict] = {}
+        # the lane module (.lane_batch), or why the diagram has none
+        self._lane_state: dict = {}
         self._default_packed = self.pack({})
 
     def __repr__(self):
@@ -159,6 +161,7 @@ class CompiledSystem:
                                self.switches)
         other._model = self.model
         other.compile_log = self.compile_log
+        other._lane_state = self._lane_state
         return other
 
     def _unbound(self) -> "CompiledSystem":
@@ -195,6 +198,8 @@ class CompiledSystem:
             func = load_library().adaptive_run
         elif name == "adaptive_batch":
             func = load_batch_library().adaptive_batch
+        elif name.startswith("_batch_lanes_"):
+            func = getattr(self._lane_state["module"], name)
         else:
             func = getattr(self.module, name)
         if name in self.compile_log:
@@ -210,6 +215,39 @@ class CompiledSystem:
             "cache_misses": int(sum(func.stats.cache_misses.values())),
         }
         return func
+
+    def lane_batch(self, kind: str):
+        """The lane batch kernel of fixed-step ``kind`` (:mod:`.lane_batch`),
+        compiled; None if the diagram has none (``lane_note`` says why).
+        """
+        from .lane_batch import LANE_METHODS, lane_module
+        from .lanes import LaneUnsupported
+
+        import numba
+
+        if kind not in LANE_METHODS:
+            return None
+        state = self._lane_state
+        if not state:
+            try:
+                source, functions = lane_module(self)
+                state["module"], _ = load_kernel(source, functions)
+            except LaneUnsupported as err:
+                state["reason"] = str(err)
+        if "module" not in state:
+            return None
+        try:
+            return self.kernel(f"_batch_lanes_{kind}")
+        except numba.core.errors.NumbaError as err:
+            state.pop("module")
+            state["reason"] = f"numba: {numba_reason(err)}"
+            return None
+
+    @property
+    def lane_note(self) -> str | None:
+        """Why the diagram runs its fixed-step batches one run per thread
+        instead of in lanes (None: it has lanes, or none were asked for)."""
+        return self._lane_state.get("reason")
 
     def _warm(self, name: str, func) -> None:
         # the tiny run calls FMU blocks too: from a freshly initialized state

@@ -162,13 +162,17 @@ def _fingerprint(func) -> str:
     return digest.hexdigest()
 
 
-def jitted(func):
+def jitted(func, lanes: bool = False):
     """A numba dispatcher for ``func`` with its plain helpers jitted too.
 
     Parameters
     ----------
     func : function
         A block kernel function ``(t, x, u, p, out)`` or a helper.
+    lanes : bool
+        Compile the helpers with the vectorisable math of :mod:`.vmath`
+        (``math.tanh`` and the like swapped, :func:`.lanes.lane_globals`);
+        implied for a kernel rewritten by :func:`.lanes.lane_kernel`.
 
     Returns
     -------
@@ -178,23 +182,30 @@ def jitted(func):
 
     if isinstance(func, numba.core.dispatcher.Dispatcher):
         return func
-    key = id(func)
+    lanes = lanes or hasattr(func, "__lane_source__")
+    key = (id(func), lanes)
     hit = _CACHE.get(key)
     if hit is not None and hit[0] is func:
         return hit[1]
     root = (func.__module__ or "").split(".")[0]
     used, attrs = _uses(func.__code__)
     namespace = dict(func.__globals__)
+    if lanes:
+        from .lanes import lane_globals
+        namespace = lane_globals(namespace)
     for name in used:
         value = namespace.get(name)
         if _is_plain(value) and value is not func:
-            namespace[name] = jitted(value)
-        elif _is_own_module(value, root):
-            namespace[name] = _proxy(value, {a for g, a in attrs if g == name})
+            namespace[name] = jitted(value, lanes)
+        elif _is_own_module(value, root) or (
+                lanes and isinstance(value, types.ModuleType)
+                and value.__name__.endswith(".lane_math")):
+            namespace[name] = _proxy(value, {a for g, a in attrs if g == name},
+                                     lanes)
     # A kernel may call a function it closes over (a sampled block calls
     # the continuous block's update): that one is jitted too.
     closure = tuple(
-        types.CellType(jitted(cell.cell_contents))
+        types.CellType(jitted(cell.cell_contents, lanes))
         if _is_plain(cell.cell_contents) and cell.cell_contents is not func
         else cell for cell in func.__closure__ or ()) or None
     copy = types.FunctionType(func.__code__, namespace, func.__name__,
@@ -207,14 +218,15 @@ def jitted(func):
     return dispatcher
 
 
-def _proxy(module: types.ModuleType, names: set[str]) -> types.ModuleType:
+def _proxy(module: types.ModuleType, names: set[str],
+           lanes: bool = False) -> types.ModuleType:
     """Stand-in for ``module`` whose used functions are dispatchers."""
     proxy = types.ModuleType(module.__name__)
     proxy.__dict__.update(module.__dict__)
     for attr in names:
         value = module.__dict__.get(attr)
         if _is_plain(value):
-            setattr(proxy, attr, jitted(value))
+            setattr(proxy, attr, jitted(value, lanes))
     return proxy
 
 

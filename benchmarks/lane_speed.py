@@ -1,0 +1,135 @@
+"""Batch runs per second: lanes against one run per thread (issue 13).
+
+In one run, on this machine, medians of interleaved repeats:
+
+* the Fig. 3 loop (60 s, RK4 at 1 ms), ``--runs`` runs over the mass:
+  ``simulate_batch(..., lanes=True)``, ``lanes=False`` (one run per thread
+  under ``prange``, the scalar path) and the hand-fused scalar kernel of
+  ``fused_fig3.py`` under ``prange`` (recording nothing but the final
+  states: the best a scalar batch can do);
+* the Fig. 7 obstacle loop (60 s) and the kinematic loop of law (7) (60 s),
+  lanes against one run per thread;
+* the Fig. 3 batch at the default accuracy (adaptive RK45 with located
+  switches, rtol 1e-7): the lanes do not cover adaptive steps, so this is
+  the one-run-per-thread rate.
+
+Also printed: the largest relative difference of any figure between the
+lane rows and the one-run-per-thread rows, and each lane module's compile
+time (first use in this cache).
+
+    python benchmarks/lane_speed.py
+    python benchmarks/lane_speed.py --runs 512 --repeats 5
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+import smtrack_blocks as sb
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+
+def _rate(runs: int, func) -> float:
+    start = time.perf_counter()
+    func()
+    return runs / (time.perf_counter() - start)
+
+
+def _gap(a, b) -> float:
+    names = list(sb.metrics.FIGURE_NAMES)
+    x, y = a[names].to_numpy(), b[names].to_numpy()
+    same = (x == y) | (np.isnan(x) & np.isnan(y))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rel = np.where(same, 0.0, np.abs(x - y) / np.abs(y))
+    return float(np.nanmax(rel))
+
+
+def _compare(name, system, rows, x0, repeats, extra=None, **settings):
+    """Lanes against one run per thread on one diagram, interleaved."""
+    runs = len(rows)
+    start = time.perf_counter()
+    lanes = sb.simulate_batch(system, rows[:2], x0, lanes=True, **settings)
+    compile_seconds = time.perf_counter() - start
+    sb.simulate_batch(system, rows[:2], x0, lanes=False, **settings)
+    rates = {"lanes": [], "one run per thread": []}
+    extra = extra or {}
+    for label in extra:
+        rates[label] = []
+    for _ in range(repeats):
+        rates["lanes"].append(_rate(runs, lambda: sb.simulate_batch(
+            system, rows, x0, lanes=True, **settings)))
+        rates["one run per thread"].append(_rate(
+            runs, lambda: sb.simulate_batch(system, rows, x0, lanes=False,
+                                            **settings)))
+        for label, func in extra.items():
+            rates[label].append(_rate(runs, func))
+    lanes = sb.simulate_batch(system, rows, x0, lanes=True, **settings)
+    scalar = sb.simulate_batch(system, rows, x0, lanes=False, **settings)
+    medians = {k: statistics.median(v) for k, v in rates.items()}
+    base = medians["one run per thread"]
+    print(f"\n{name}: {runs} runs, lane module first use "
+          f"{compile_seconds:.1f} s; largest figure gap lanes vs one run per "
+          f"thread {_gap(lanes, scalar):.1e}")
+    for label, value in medians.items():
+        print(f"  {label:>28}: {value:8.1f} runs/s  "
+              f"({value / base:.2f}x one run per thread)")
+    return medians
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=256)
+    parser.add_argument("--repeats", type=int, default=3)
+    args = parser.parse_args(argv)
+    warnings.simplefilter("ignore")
+    import fused_fig3
+
+    fixed = dict(horizon=60.0, method="rk4", dt=1e-3, error_estimate=False,
+                 progress=False)
+    masses = np.linspace(0.5, 1.5, args.runs)
+
+    fig3 = sb.scenarios.get("fig3")
+    loop = fig3.system()
+    x0 = fig3.initial_state(loop)
+    rows = [{**fig3.params, "mass": m} for m in masses]
+    c = fused_fig3.FIG3.copy()
+    X0 = np.tile(x0, (args.runs, 1))
+    fused_fig3.batch_final_states(X0[:2], c, 1e-3, 10)
+    # one mass for all: the hand-fused kernel has the mass in c
+    hand = {"hand-fused scalar, prange": lambda: fused_fig3.batch_final_states(
+        X0, c, 1e-3, 60000)}
+    _compare("Fig. 3 loop, RK4 1 ms", loop, rows, x0, args.repeats,
+             extra=hand, window=20.0, **fixed)
+
+    fig7 = sb.scenarios.get("fig7")
+    loop7 = fig7.system()
+    rows7 = [{**fig7.params, "mass": m} for m in masses]
+    _compare("Fig. 7 obstacle loop, RK4 1 ms", loop7, rows7,
+             fig7.initial_state(loop7), args.repeats, window=20.0, **fixed)
+
+    kin = sb.kinematic_loop(law=7)
+    rows_k = [{"alpha": a} for a in np.linspace(0.01, 1.0, args.runs)]
+    _compare("kinematic loop, law (7), RK4 1 ms", kin, rows_k,
+             sb.initial_state(kin, xt=[1.0, 1.0]), args.repeats,
+             window=20.0, **fixed)
+
+    default = dict(horizon=60.0, error_estimate=False, progress=False,
+                   window=20.0)
+    sb.simulate_batch(loop, rows[:2], x0, **default)
+    rates = [_rate(args.runs, lambda: sb.simulate_batch(loop, rows, x0,
+                                                        **default))
+             for _ in range(args.repeats)]
+    print(f"\nFig. 3 loop at the default accuracy (RK45, rtol 1e-7, located "
+          f"switches; no lanes): {statistics.median(rates):.1f} runs/s")
+
+
+if __name__ == "__main__":
+    main()

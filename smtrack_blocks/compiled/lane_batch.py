@@ -1,0 +1,289 @@
+"""Fixed-step batches with the runs as SIMD lanes.
+
+With a fixed step every run of a batch has the same time points, so
+``LANES`` runs advance together: each state, input, output and parameter
+is a row of ``LANES`` values, and every loop of a step -- the block kernels
+(rewritten by :mod:`.lanes`), the connections, the stage sums of the
+integrator -- runs over the lanes innermost, where LLVM vectorises it.  A
+thread takes one group of ``LANES`` runs at a time (``prange`` over the
+groups); the last group is filled up with copies of its last run, whose
+results are dropped.
+
+The module of one diagram is generated from the same evaluation plan as
+the scalar kernel (:func:`.codegen.evaluation_plans`) and cached on disk
+like it.  The arithmetic of a step is the scalar kernel's, operation for
+operation, except the transcendental functions (:mod:`.vmath`, within
+1e-13 of libm's) -- so a lane run equals a scalar run to rounding, as
+long as no sign switch is decided by that rounding.
+
+Not covered, and run by the scalar batch instead (:func:`lane_module`
+raises :class:`~.lanes.LaneUnsupported` with the reason): diagrams with
+external inputs, discrete-time diagrams, blocks whose kernels the rewrite
+refuses, and the adaptive methods (their step sizes differ per run).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import metrics_kernel
+from .codegen import _linear, evaluation_plans
+from .lanes import LaneUnsupported, lane_kernel
+
+__all__ = ["LANES", "lane_module", "LANE_METHODS"]
+
+# Runs per group: 4 AVX2 vectors of doubles per row, deep enough to hide
+# latency, small enough that a group's rows stay in the L1/L2 cache.
+LANES = 32
+
+LANE_METHODS = ("rk4", "heun", "euler")
+
+_STAGES = {
+    "rk4": '''
+        h2 = 0.5 * h
+        for i in range(NX):
+            for l in range(L):
+                xs[i, l] = X[i, l] + h2 * k1[i, l]
+        _eval_dx_lanes(t + 0.5 * h, xs, P, Y, U, k2)
+        for i in range(NX):
+            for l in range(L):
+                xs[i, l] = X[i, l] + h2 * k2[i, l]
+        _eval_dx_lanes(t + 0.5 * h, xs, P, Y, U, k3)
+        for i in range(NX):
+            for l in range(L):
+                xs[i, l] = X[i, l] + h * k3[i, l]
+        _eval_dx_lanes(t + h, xs, P, Y, U, k4)
+        c = h / 6.0
+        for i in range(NX):
+            for l in range(L):
+                X[i, l] = X[i, l] + c * (k1[i, l] + 2.0 * k2[i, l]
+                                         + 2.0 * k3[i, l] + k4[i, l])
+''',
+    "heun": '''
+        for i in range(NX):
+            for l in range(L):
+                xs[i, l] = X[i, l] + h * k1[i, l]
+        _eval_dx_lanes(t + h, xs, P, Y, U, k2)
+        c = 0.5 * h
+        for i in range(NX):
+            for l in range(L):
+                X[i, l] = X[i, l] + c * (k1[i, l] + k2[i, l])
+''',
+    "euler": '''
+        for i in range(NX):
+            for l in range(L):
+                X[i, l] = X[i, l] + h * k1[i, l]
+''',
+}
+
+# One group of lanes from T0 to tend; the step grid, the clipped last step,
+# the recording and the metrics are the scalar _fixed_<method>'s.
+_GROUP = '''
+@njit(cache=True, error_model="numpy")
+def _group_NAME(T0, hnom, tend, nsteps, rec, X, P, store, XS, YS, r0, used,
+                ACC, Tgrid, mi, mf, ok):
+    L = LANES
+    xs = np.empty((NX, L))
+    k1 = np.empty((NX, L))
+    k2 = np.empty((NX, L))
+    k3 = np.empty((NX, L))
+    k4 = np.empty((NX, L))
+    Y = np.zeros((NY, L))
+    U = np.zeros((NU, L))
+    yo = np.zeros(NO)
+    ro = np.zeros(NO)
+    slide = np.zeros(max(NIND, 1), dtype=np.bool_)
+    nrec = rec.shape[0]
+    ir = 0
+    t = T0
+    for k in range(nsteps + 1):
+        _eval_lanes(t, X, P, Y, U, k1)
+        if ir < nrec and rec[ir] == k:
+            for l in range(used):
+                if ok[l]:
+                    _outputs_lane(Y, l, yo)
+                    if store:
+                        for i in range(NX):
+                            XS[r0 + l, ir, i] = X[i, l]
+                        YS[r0 + l, ir, :] = yo
+                    _metric_add(ACC[l], ir, Tgrid[ir], yo, ro, slide, mi, mf)
+            ir += 1
+        if k == nsteps:
+            break
+        t_new = T0 + (k + 1) * hnom
+        if t_new - tend > -1e-12 * hnom:
+            t_new = tend
+        h = t_new - t
+STAGES
+        t = t_new
+        for l in range(used):
+            if ok[l]:
+                for i in range(NX):
+                    if not np.isfinite(X[i, l]):
+                        ok[l] = False
+
+
+@njit(parallel=True, cache=True, error_model="numpy")
+def _batch_lanes_NAME(T0, hnom, tend, nsteps, rec, X0, PP, store, XS, YS,
+                      Tgrid, mi, mf, nacc, M, OK):
+    R = X0.shape[0]
+    groups = (R + LANES - 1) // LANES
+    for g in prange(groups):
+        a = g * LANES
+        used = min(LANES, R - a)
+        X = np.empty((NX, LANES))
+        P = np.empty((NP, LANES))
+        for l in range(LANES):
+            r = a + min(l, used - 1)     # spare lanes repeat the last run
+            for i in range(NX):
+                X[i, l] = X0[r, i]
+            for i in range(NP):
+                P[i, l] = PP[r, i]
+        ACC = np.zeros((LANES, nacc))
+        for l in range(LANES):
+            _metric_start(ACC[l])
+        ok = np.ones(LANES, dtype=np.bool_)
+        _group_NAME(T0, hnom, tend, nsteps, rec, X, P, store, XS, YS, a,
+                    used, ACC, Tgrid, mi, mf, ok)
+        for l in range(used):
+            OK[a + l] = ok[l]
+            _metric_finish(ACC[l], Tgrid, mi, M[a + l], ok[l])
+'''
+
+
+def _lane_lines(graph, plan, slices, fname) -> list[str]:
+    """Render an evaluation plan over the lanes."""
+    lines: list[str] = []
+    nY = sum(leaf.noutputs for leaf in graph.leaves)
+
+    def lane_loop(assignments):
+        if assignments:
+            lines.append("    for l in range(L):")
+            lines.extend(f"        {a}" for a in assignments)
+
+    for step, k in plan:
+        if step == "comment":
+            lines.append(f"    # {k}")
+            continue
+        if step == "eval_dx":
+            lines.append("    _eval_dx_lanes(t, X, P, Y, U, DX)")
+            continue
+        leaf = graph.leaves[k]
+        if step == "inputs":
+            rows = []
+            for i in range(leaf.ninputs):
+                row = leaf.input_offset + i
+                terms = [(graph.G[row, c], f"Y[{c}, l]")
+                         for c in np.flatnonzero(graph.G[row])]
+                terms += [(graph.H[row, j], f"Y[{nY + j}, l]")
+                          for j in np.flatnonzero(graph.H[row])]
+                rows.append(f"U[{row}, l] = {_linear(terms)}")
+            lane_loop(rows)
+            continue
+        which = "output" if step == "outputs" else "update"
+        if step == "outputs" and not leaf.noutputs:
+            continue
+        target, offset = (("Y", leaf.output_offset) if which == "output"
+                          else ("DX", leaf.state_offset))
+        if leaf.kind == "lti":
+            M, N = (leaf.C, leaf.D) if which == "output" else (leaf.A, leaf.B)
+            rows = []
+            for i in range(M.shape[0]):
+                terms = [(M[i, j], f"X[{leaf.state_offset + j}, l]")
+                         for j in range(M.shape[1])]
+                terms += [(N[i, j], f"U[{leaf.input_offset + j}, l]")
+                          for j in range(N.shape[1])]
+                rows.append(f"{target}[{offset + i}, l] = {_linear(terms)}")
+            lane_loop(rows)
+            continue
+        p0 = slices[k][0]
+        lines.append(f"    {fname(getattr(leaf.definition, which))}(t, X, "
+                     f"{leaf.state_offset}, U, {leaf.input_offset}, P, {p0}, "
+                     f"{target}, {offset}, L)")
+    if all(line.lstrip().startswith("#") for line in lines):
+        lines.append("    pass")
+    return lines
+
+
+def lane_module(compiled) -> tuple[str, dict]:
+    """Source and functions of the lane module of a compiled diagram.
+
+    Parameters
+    ----------
+    compiled : CompiledSystem
+        The diagram (its graph, parameter slices and switches).
+
+    Returns
+    -------
+    source : str
+    functions : dict
+        Name in the source -> lane kernel (:func:`.lanes.lane_kernel`).
+
+    Raises
+    ------
+    LaneUnsupported
+        For a diagram the lanes do not cover (module docstring).
+    """
+    graph = compiled.graph
+    if graph.dt:
+        raise LaneUnsupported("a discrete-time diagram")
+    if graph.ninputs:
+        raise LaneUnsupported("a diagram with external inputs")
+    functions: dict[str, object] = {}
+    names: dict[int, str] = {}
+
+    def fname(func) -> str:
+        if id(func) not in names:
+            names[id(func)] = f"_L{len(names)}_{func.__name__}"
+            functions[names[id(func)]] = lane_kernel(func)
+        return names[id(func)]
+
+    slices = compiled._slices
+    dx_plan, full_plan, _ = evaluation_plans(graph, compiled.switches)
+    dx_lines = _lane_lines(graph, dx_plan, slices, fname)
+    full_lines = _lane_lines(graph, full_plan, slices, fname)
+    nY = sum(leaf.noutputs for leaf in graph.leaves)
+    nU = sum(leaf.ninputs for leaf in graph.leaves)
+    out_lines = []
+    for i in range(graph.P.shape[0]):
+        terms = [(graph.P[i, c], f"Y[{c}, l]")
+                 for c in np.flatnonzero(graph.P[i])]
+        out_lines.append(f"    yo[{i}] = {_linear(terms)}")
+    header = [
+        f'"""Lane kernel of {graph.system.name!r} (generated by '
+        f'smtrack_blocks.compiled.lane_batch; do not edit)."""',
+        "import numpy as np",
+        "from numba import njit, prange",
+        "",
+        f"LANES = {LANES}",
+        f"NX = {graph.nstates}",
+        f"NY = {max(nY, 1)}",
+        f"NU = {max(nU, 1)}",
+        f"NO = {max(graph.noutputs, 1)}",
+        f"NP = {max(compiled.nparams, 1)}",
+        f"NIND = {len(compiled.switches)}",
+        "",
+        "",
+        '@njit(cache=True, error_model="numpy", forceinline=True)',
+        "def _eval_dx_lanes(t, X, P, Y, U, DX):",
+        "    L = LANES",
+        *dx_lines,
+        "",
+        "",
+        '@njit(cache=True, error_model="numpy", forceinline=True)',
+        "def _eval_lanes(t, X, P, Y, U, DX):",
+        "    L = LANES",
+        *full_lines,
+        "",
+        "",
+        '@njit(cache=True, error_model="numpy", forceinline=True)',
+        "def _outputs_lane(Y, l, yo):",
+        *(out_lines or ["    pass"]),
+        "",
+    ]
+    groups = "\n".join(
+        _GROUP.replace("NAME", name).replace("STAGES\n",
+                                             _STAGES[name].lstrip("\n"))
+        for name in LANE_METHODS)
+    source = "\n".join(["\n".join(header), metrics_kernel.SOURCE, groups])
+    return source, functions

@@ -1,0 +1,207 @@
+"""Block kernels over lanes: one call computes a block for many runs.
+
+A batch of runs that share a fixed step shares its time points, so the
+runs can be the lanes of the innermost loop: states, inputs, outputs and
+parameters shaped ``(rows, lanes)``, C order, and every block evaluated for
+all lanes in one loop that LLVM vectorises (AVX2: four runs per
+instruction).  The block contract stays the only source: a block's
+``output(t, x, u, p, y)`` / ``update(t, x, u, p, dx)`` is rewritten here
+(its syntax tree) into
+
+``name_lanes(t, X, xo, U, uo, P, po, Y, yo, L)``
+
+which runs the kernel's body once per lane ``l < L`` with every ``x[i]``
+read as ``X[xo + i, l]`` (and ``u``, ``p``, ``y`` alike).  Its closure
+values (dimension, switching kind, ...) are the block's own, so numba
+unrolls the block's loops as before and the lane loop is the innermost one
+left.
+
+What keeps a block vectorisable (the contract's rule for lanes): its
+kernels index their four arrays by scalars only (no slices, no ``len``,
+no passing an array on), have no ``return`` (a lane cannot leave the loop
+alone), and call only arithmetic, ``abs``/``min``/``max``,
+``math.sqrt``/``copysign`` and the transcendental functions of
+:mod:`.vmath`, which replace ``math.tanh``/``exp``/``sin``/``cos`` in the
+kernel and in every helper it calls (:func:`lane_globals`).  A kernel that
+breaks the first two rules raises :class:`LaneUnsupported`; the batch then
+runs its scalar kernel instead.  A libm call that is left (``math.atan2``)
+is correct but keeps the loop scalar.
+"""
+
+from __future__ import annotations
+
+import ast
+import inspect
+import math
+import textwrap
+import types
+
+__all__ = ["LaneUnsupported", "lane_kernel", "lane_globals", "LANE_MATH"]
+
+# math functions -> their vectorisable versions in .vmath, in lane kernels
+LANE_MATH = {"tanh": "vtanh", "exp": "vexp", "sin": "vsin", "cos": "vcos"}
+
+
+class LaneUnsupported(ValueError):
+    """A kernel the lane rewrite cannot take (the reason is the message)."""
+
+
+class _LaneIndexing(ast.NodeTransformer):
+    """``a[i]`` -> ``A[ao + (i), _l]`` for the kernel's four arrays."""
+
+    def __init__(self, arrays: dict[str, tuple[str, str]], where: str):
+        self.arrays = arrays
+        self.where = where
+
+    def visit_Subscript(self, node):
+        if isinstance(node.value, ast.Name) and node.value.id in self.arrays:
+            big, offset = self.arrays[node.value.id]
+            index = self.visit(node.slice)
+            if isinstance(index, (ast.Slice, ast.Tuple)):
+                raise LaneUnsupported(
+                    f"{self.where}: {node.value.id}[{ast.unparse(index)}] "
+                    f"indexes with a slice or a tuple; lane kernels index "
+                    f"their arrays by scalars")
+            shifted = ast.BinOp(ast.Name(offset, ast.Load()), ast.Add(),
+                                index)
+            return ast.copy_location(ast.Subscript(
+                value=ast.Name(big, ast.Load()),
+                slice=ast.Tuple([shifted, ast.Name("_l", ast.Load())],
+                                ast.Load()),
+                ctx=node.ctx), node)
+        return self.generic_visit(node)
+
+    def visit_Name(self, node):
+        if node.id in self.arrays:
+            raise LaneUnsupported(
+                f"{self.where}: uses the array {node.id!r} as a whole (not "
+                f"indexed); lane kernels only index their arrays")
+        return node
+
+    def visit_Return(self, node):
+        raise LaneUnsupported(f"{self.where}: has a return statement; a "
+                              f"lane kernel runs to its end for every lane")
+
+    def visit_Lambda(self, node):
+        raise LaneUnsupported(f"{self.where}: defines a lambda")
+
+    def visit_FunctionDef(self, node):
+        raise LaneUnsupported(f"{self.where}: defines a nested function")
+
+
+def _function_def(func) -> ast.FunctionDef:
+    try:
+        source = textwrap.dedent(inspect.getsource(func))
+    except (OSError, TypeError) as exc:
+        raise LaneUnsupported(f"{func.__qualname__}: no source to rewrite "
+                              f"({exc})") from None
+    tree = ast.parse(source)
+    node = tree.body[0]
+    if not isinstance(node, ast.FunctionDef):
+        raise LaneUnsupported(f"{func.__qualname__}: not a plain def")
+    return node
+
+
+def lane_kernel(func):
+    """The lane version of a block kernel ``func(t, x, u, p, out)``.
+
+    Parameters
+    ----------
+    func : function
+        A block's ``output`` or ``update`` (plain Python, the contract's
+        signature).
+
+    Returns
+    -------
+    function
+        ``func_lanes(t, X, xo, U, uo, P, po, Y, yo, L)``: plain Python,
+        with the same closure values and globals as ``func`` except that
+        ``math`` is :func:`lane_globals`' stand-in.
+
+    Raises
+    ------
+    LaneUnsupported
+        When the kernel breaks the rules of the module docstring.
+    """
+    where = func.__qualname__
+    node = _function_def(func)
+    names = [a.arg for a in node.args.args]
+    if len(names) != 5 or node.args.vararg or node.args.kwonlyargs:
+        raise LaneUnsupported(f"{where}: takes {names}; the contract's "
+                              f"kernels take (t, x, u, p, out)")
+    t, x, u, p, y = names
+    arrays = {x: ("_X", "_xo"), u: ("_U", "_uo"), p: ("_P", "_po"),
+              y: ("_Y", "_yo")}
+    body = node.body
+    if body and isinstance(body[0], ast.Expr) and isinstance(
+            getattr(body[0], "value", None), ast.Constant):
+        body = body[1:]                      # the docstring
+    rewritten = [_LaneIndexing(arrays, where).visit(statement)
+                 for statement in body]
+    loop = ast.For(target=ast.Name("_l", ast.Store()),
+                   iter=ast.Call(ast.Name("range", ast.Load()),
+                                 [ast.Name("_L", ast.Load())], []),
+                   body=rewritten or [ast.Pass()], orelse=[])
+    args = [t, "_X", "_xo", "_U", "_uo", "_P", "_po", "_Y", "_yo", "_L"]
+    lanes = ast.FunctionDef(
+        name=f"{node.name}_lanes",
+        args=ast.arguments(posonlyargs=[], args=[ast.arg(a) for a in args],
+                           kwonlyargs=[], kw_defaults=[], defaults=[]),
+        body=[loop], decorator_list=[], returns=None, type_params=[])
+    free = list(func.__code__.co_freevars)
+    # a factory taking the closure's names returns the rewritten function,
+    # so that it closes over the same values under the same names
+    factory = ast.FunctionDef(
+        name="_factory",
+        args=ast.arguments(posonlyargs=[], args=[ast.arg(a) for a in free],
+                           kwonlyargs=[], kw_defaults=[], defaults=[]),
+        body=[lanes, ast.Return(ast.Name(lanes.name, ast.Load()))],
+        decorator_list=[], returns=None, type_params=[])
+    module = ast.fix_missing_locations(ast.Module([factory], []))
+    namespace = lane_globals(func.__globals__)
+    exec(compile(module, f"<lanes of {where}>", "exec"), namespace)
+    values = [cell.cell_contents for cell in func.__closure__ or ()]
+    result = namespace["_factory"](*values)
+    result.__qualname__ = f"{where}_lanes"
+    result.__module__ = func.__module__
+    # read by the kernel cache key: the rewritten text, not a source file
+    result.__lane_source__ = ast.unparse(lanes)
+    return result
+
+
+_MATH_PROXIES: dict[int, types.ModuleType] = {}
+
+
+def _lane_math() -> types.ModuleType:
+    """``math`` with tanh, exp, sin and cos from :mod:`.vmath`."""
+    from . import vmath
+
+    proxy = _MATH_PROXIES.get(0)
+    if proxy is None:
+        # named inside the package, so that jitlib proxies it and jits the
+        # vmath functions it holds
+        proxy = types.ModuleType("smtrack_blocks.compiled.lane_math")
+        proxy.__dict__.update({key: value for key, value in
+                               math.__dict__.items()
+                               if not key.startswith("__")})
+        for name, lane_name in LANE_MATH.items():
+            setattr(proxy, name, getattr(vmath, lane_name))
+        _MATH_PROXIES[0] = proxy
+    return proxy
+
+
+def lane_globals(namespace: dict) -> dict:
+    """A copy of a function's globals in which ``math`` (and a name bound to
+    ``math.tanh`` and the like) is the lane stand-in.  The kernel gets it
+    here, its helpers from :func:`.jitlib.jitted` with ``lanes=True``."""
+    from . import vmath
+
+    swaps = {id(getattr(math, name)): getattr(vmath, lane_name)
+             for name, lane_name in LANE_MATH.items()}
+    out = dict(namespace)
+    for name, value in namespace.items():
+        if value is math:
+            out[name] = _lane_math()
+        elif id(value) in swaps:
+            out[name] = swaps[id(value)]
+    return out

@@ -1,0 +1,142 @@
+"""Runs as SIMD lanes: the kernel rewrite, and lane batches against the
+one-run-per-thread batch and single runs (issue 13).
+
+One diagram (the kinematic loop, law (7)) is compiled for lanes here: the
+lane module's first compile costs ~20 s.
+"""
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+import smtrack_blocks as sb
+from smtrack_blocks.compiled.jitlib import jitted
+from smtrack_blocks.compiled.lane_batch import LANES
+from smtrack_blocks.compiled.lanes import LaneUnsupported, lane_kernel
+
+numba = pytest.importorskip("numba")
+
+FIGURES = list(sb.metrics.FIGURE_NAMES)
+
+
+def _lanes_equal_columns(block, which, nx, nu, ny, lanes=8, seed=0):
+    """The lane kernel of ``block``'s ``which`` against the scalar kernel
+    called lane by lane, on random inputs and states."""
+    rng = np.random.default_rng(seed)
+    func = getattr(block.definition, which)
+    p = block.packed_params
+    X = rng.normal(size=(nx + 1, lanes))
+    U = rng.normal(size=(nu + 1, lanes))
+    P = np.repeat(p[:, None], lanes, axis=1)
+    Y = np.zeros((ny + 1, lanes))
+    # offsets of 1: the kernel must read and write from where it is told
+    jitted(lane_kernel(func))(0.7, X, 1, U, 1, P, 0, Y, 1, lanes)
+    scalar = jitted(func)
+    for lane in range(lanes):
+        y = np.zeros(ny)
+        scalar(0.7, X[1:, lane].copy(), U[1:, lane].copy(), tuple(p), y)
+        np.testing.assert_allclose(Y[1:, lane], y, rtol=1e-13, atol=1e-300)
+    assert np.all(Y[0] == 0.0)      # nothing written before the offset
+
+
+def test_lane_kernels_equal_the_scalar_kernels_lane_by_lane():
+    law = sb.smc_law(2, switch="tanh")          # tanh, sqrt, the gain (13)
+    _lanes_equal_columns(law, "output", 0, 6, 3)
+    plant = sb.point_mass_plant(2, disturbance_phase=[0.0, 0.3])   # sines
+    _lanes_equal_columns(plant, "update", 4, 2, 4)
+    field = sb.potential_gradient(2, [([1.0, 2.0], 5.0, 0.7),
+                                      ([-1.0, 0.5], 2.0, 1.3)])    # exp
+    _lanes_equal_columns(field, "output", 0, 4, 3)
+
+
+def test_kernels_the_rewrite_cannot_take_are_named():
+    def returns_early(t, x, u, p, y):
+        if u[0] > 0:
+            return
+        y[0] = u[0]
+
+    def slices(t, x, u, p, y):
+        y[0] = u[0:2].sum()
+
+    def passes_the_array(t, x, u, p, y):
+        y[0] = len(u)
+
+    for func, why in ((returns_early, "return statement"),
+                      (slices, "slice"), (passes_the_array, "as a whole")):
+        with pytest.raises(LaneUnsupported, match=why):
+            lane_kernel(func)
+
+
+@pytest.fixture(scope="module")
+def kinematic_batches():
+    """37 runs (one full group of LANES and a partial one) of the
+    kinematic loop over alpha, the last one diverging (alpha h > 2.8 makes
+    RK4 unstable), as lanes and one run per thread."""
+    assert LANES < 37 < 2 * LANES
+    loop = sb.kinematic_loop(law=7)
+    x0 = sb.initial_state(loop, xt=[1.0, 1.0])
+    rows = [{"alpha": a} for a in np.linspace(0.01, 3.0, 36)]
+    rows.append({"alpha": 5000.0})
+    settings = dict(horizon=10.0, method="rk4", dt=1e-3, window=5.0,
+                    return_trajectories=True)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")     # the diverging row's warnings
+        lanes = sb.simulate_batch(loop, rows, x0, lanes=True, **settings)
+        scalar = sb.simulate_batch(loop, rows, x0, lanes=False, **settings)
+    return loop, x0, rows, lanes, scalar
+
+
+def test_lane_rows_equal_one_run_per_thread_rows(kinematic_batches):
+    _, _, _, (lanes, lane_paths), (scalar, scalar_paths) = kinematic_batches
+    ok = scalar["success"].to_numpy()
+    assert ok[:-1].all() and not ok[-1]
+    np.testing.assert_array_equal(lanes["success"], scalar["success"])
+    for name in FIGURES + [f"{f}_error" for f in FIGURES]:
+        np.testing.assert_allclose(lanes[name], scalar[name], rtol=1e-9,
+                                   atol=0.0, err_msg=name)
+    np.testing.assert_allclose(lane_paths.outputs[:-1],
+                               scalar_paths.outputs[:-1], rtol=1e-9,
+                               atol=1e-12)
+    # the diverged run is NaN from where it stopped, in both
+    assert np.isnan(lane_paths.states[-1][:, -1]).all()
+
+
+def test_lane_rows_equal_single_runs(kinematic_batches):
+    loop, x0, rows, (lanes, _), _ = kinematic_batches
+    for run in (0, 17, 35):          # first group, both ends
+        single = sb.simulate(loop, 10.0, x0, params=rows[run],
+                             method="rk4", dt=1e-3)
+        figures = sb.metrics.summary(single, window=5.0, warn=False)
+        for name in FIGURES:
+            a, b = lanes[name][run], figures[name]
+            if math.isnan(b) or math.isinf(b):
+                assert a == b or (math.isnan(a) and math.isnan(b)), name
+            else:
+                assert a == pytest.approx(b, rel=1e-9, abs=1e-300), name
+
+
+def test_lane_arguments_are_checked():
+    loop = sb.kinematic_loop(law=7)
+    x0 = sb.initial_state(loop, xt=[1.0, 1.0])
+    with pytest.raises(ValueError, match="'lanes' = 'yes' must be True or "
+                                         "False"):
+        sb.simulate_batch(loop, [{}], x0, horizon=1.0, lanes="yes")
+    with pytest.raises(ValueError, match="'lanes' = True needs a "
+                                         "fixed-step method"):
+        sb.simulate_batch(loop, [{}], x0, horizon=1.0, window=0.5,
+                          lanes=True)
+
+
+def test_a_diagram_without_lanes_says_why():
+    # an external input: the lanes do not cover it (its runs would need the
+    # input table per lane); the batch runs one run per thread instead
+    import control as ct
+
+    lag = ct.ss([[-1.0]], [[1.0]], [[1.0]], [[0.0]], inputs="u",
+                outputs="y", name="lag")
+    compiled = sb.compile(lag)
+    assert compiled.lane_batch("rk4") is None
+    assert "external inputs" in compiled.lane_note
+    assert compiled.lane_batch("RK45") is None      # not a fixed step
