@@ -293,7 +293,7 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
         Mc = np.full((nruns, ncols), np.nan)
         OKc = np.zeros(nruns, dtype=np.bool_)
     nacc = _nacc(mi)
-    lane_kernel = _lane_kernel(compiled, kind, lanes)
+    lane_kernel = _lane_kernel(compiled, kind, lanes, PP)
 
     def run(a, b, rtol_, atol_, h, store, XS_, YS_, M_, OK_):
         if adaptive:
@@ -343,8 +343,10 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
     return table, traj
 
 
-def _lane_kernel(compiled, kind: str, lanes: bool):
-    """The lane batch kernel to use, or None (see ``simulate_batch``)."""
+def _lane_kernel(compiled, kind: str, lanes: bool, PP: np.ndarray):
+    """The lane batch kernel to use, or None (see ``simulate_batch``).
+    Parameters equal in every row of ``PP`` (NaN mode slots included) are
+    the lanes' shared values."""
     from ..simulate import EngineFallbackWarning
 
     if not lanes:
@@ -353,7 +355,10 @@ def _lane_kernel(compiled, kind: str, lanes: bool):
         raise ValueError(f"parameter 'lanes' = True needs a fixed-step "
                          f"method ({', '.join(LANE_METHODS)}); method "
                          f"{kind!r} sets its step per run")
-    kernel = compiled.lane_batch(kind)
+    first = PP[:1]
+    uniform = np.all((PP == first) | (np.isnan(PP) & np.isnan(first)),
+                     axis=0)
+    kernel = compiled.lane_batch(kind, uniform)
     if kernel is None:
         warnings.warn(f"simulate_batch: {compiled.name!r} runs one run per "
                       f"thread, not in lanes: {compiled.lane_note}",

@@ -198,8 +198,6 @@ class CompiledSystem:
             func = load_library().adaptive_run
         elif name == "adaptive_batch":
             func = load_batch_library().adaptive_batch
-        elif name.startswith("_batch_lanes_"):
-            func = getattr(self._lane_state["module"], name)
         else:
             func = getattr(self.module, name)
         if name in self.compile_log:
@@ -216,32 +214,56 @@ class CompiledSystem:
         }
         return func
 
-    def lane_batch(self, kind: str):
+    def lane_batch(self, kind: str, uniform=None):
         """The lane batch kernel of fixed-step ``kind`` (:mod:`.lane_batch`),
         compiled; None if the diagram has none (``lane_note`` says why).
+
+        ``uniform`` (one bool per packed parameter entry, default all
+        False) marks the entries every run of the batch shares; each
+        pattern is its own module (compiled once, then cached).
         """
-        from .lane_batch import LANE_METHODS, lane_module
-        from .lanes import LaneUnsupported
+        import hashlib
 
         import numba
 
+        from .lane_batch import LANE_METHODS, lane_module
+        from .lanes import LaneUnsupported
+
         if kind not in LANE_METHODS:
             return None
+        uniform = tuple(bool(flag) for flag in (
+            uniform if uniform is not None else [False] * self.nparams))
         state = self._lane_state
-        if not state:
+        if "reason" in state:
+            return None
+        modules = state.setdefault("modules", {})
+        if uniform not in modules:
             try:
-                source, functions = lane_module(self)
-                state["module"], _ = load_kernel(source, functions)
+                source, functions = lane_module(self, uniform)
+                modules[uniform], _ = load_kernel(source, functions)
             except LaneUnsupported as err:
                 state["reason"] = str(err)
-        if "module" not in state:
-            return None
+                return None
+        name = f"_batch_lanes_{kind}"
+        func = getattr(modules[uniform], name)
+        pattern = hashlib.sha256(repr(uniform).encode()).hexdigest()[:8]
+        key = f"{name} [{pattern}]"
+        if key in self.compile_log:
+            return func
+        start = time.perf_counter()
         try:
-            return self.kernel(f"_batch_lanes_{kind}")
+            with compile_notice(f"the lanes ({kind}) of {self.name!r}"):
+                self._warm(name, func)
         except numba.core.errors.NumbaError as err:
-            state.pop("module")
             state["reason"] = f"numba: {numba_reason(err)}"
             return None
+        seconds = time.perf_counter() - start
+        self.compile_seconds += seconds
+        self.compile_log[key] = {
+            "seconds": seconds,
+            "cache_hits": int(sum(func.stats.cache_hits.values())),
+            "cache_misses": int(sum(func.stats.cache_misses.values()))}
+        return func
 
     @property
     def lane_note(self) -> str | None:

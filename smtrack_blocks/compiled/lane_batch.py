@@ -44,15 +44,15 @@ _STAGES = {
         for i in range(NX):
             for l in range(L):
                 xs[i, l] = X[i, l] + h2 * k1[i, l]
-        _eval_dx_lanes(t + 0.5 * h, xs, P, Y, U, k2)
+        _eval_dx_lanes(t + 0.5 * h, xs, P, PU, Y, U, k2)
         for i in range(NX):
             for l in range(L):
                 xs[i, l] = X[i, l] + h2 * k2[i, l]
-        _eval_dx_lanes(t + 0.5 * h, xs, P, Y, U, k3)
+        _eval_dx_lanes(t + 0.5 * h, xs, P, PU, Y, U, k3)
         for i in range(NX):
             for l in range(L):
                 xs[i, l] = X[i, l] + h * k3[i, l]
-        _eval_dx_lanes(t + h, xs, P, Y, U, k4)
+        _eval_dx_lanes(t + h, xs, P, PU, Y, U, k4)
         c = h / 6.0
         for i in range(NX):
             for l in range(L):
@@ -63,7 +63,7 @@ _STAGES = {
         for i in range(NX):
             for l in range(L):
                 xs[i, l] = X[i, l] + h * k1[i, l]
-        _eval_dx_lanes(t + h, xs, P, Y, U, k2)
+        _eval_dx_lanes(t + h, xs, P, PU, Y, U, k2)
         c = 0.5 * h
         for i in range(NX):
             for l in range(L):
@@ -80,8 +80,8 @@ _STAGES = {
 # the recording and the metrics are the scalar _fixed_<method>'s.
 _GROUP = '''
 @njit(cache=True, error_model="numpy")
-def _group_NAME(T0, hnom, tend, nsteps, rec, X, P, store, XS, YS, r0, used,
-                ACC, Tgrid, mi, mf, ok):
+def _group_NAME(T0, hnom, tend, nsteps, rec, X, P, PU, store, XS, YS, r0,
+                used, ACC, Tgrid, mi, mf, ok):
     L = LANES
     xs = np.empty((NX, L))
     k1 = np.empty((NX, L))
@@ -97,7 +97,7 @@ def _group_NAME(T0, hnom, tend, nsteps, rec, X, P, store, XS, YS, r0, used,
     ir = 0
     t = T0
     for k in range(nsteps + 1):
-        _eval_lanes(t, X, P, Y, U, k1)
+        _eval_lanes(t, X, P, PU, Y, U, k1)
         if ir < nrec and rec[ir] == k:
             for l in range(used):
                 if ok[l]:
@@ -127,6 +127,8 @@ STAGES
 def _batch_lanes_NAME(T0, hnom, tend, nsteps, rec, X0, PP, store, XS, YS,
                       Tgrid, mi, mf, nacc, M, OK):
     R = X0.shape[0]
+    # the entries every run shares (UNIFORM), as values
+    PU = _uniform_tuple(PP[0])
     groups = (R + LANES - 1) // LANES
     for g in prange(groups):
         a = g * LANES
@@ -143,8 +145,8 @@ def _batch_lanes_NAME(T0, hnom, tend, nsteps, rec, X0, PP, store, XS, YS,
         for l in range(LANES):
             _metric_start(ACC[l])
         ok = np.ones(LANES, dtype=np.bool_)
-        _group_NAME(T0, hnom, tend, nsteps, rec, X, P, store, XS, YS, a,
-                    used, ACC, Tgrid, mi, mf, ok)
+        _group_NAME(T0, hnom, tend, nsteps, rec, X, P, PU, store, XS, YS,
+                    a, used, ACC, Tgrid, mi, mf, ok)
         for l in range(used):
             OK[a + l] = ok[l]
             _metric_finish(ACC[l], Tgrid, mi, M[a + l], ok[l])
@@ -166,7 +168,7 @@ def _lane_lines(graph, plan, slices, fname) -> list[str]:
             lines.append(f"    # {k}")
             continue
         if step == "eval_dx":
-            lines.append("    _eval_dx_lanes(t, X, P, Y, U, DX)")
+            lines.append("    _eval_dx_lanes(t, X, P, PU, Y, U, DX)")
             continue
         leaf = graph.leaves[k]
         if step == "inputs":
@@ -198,20 +200,24 @@ def _lane_lines(graph, plan, slices, fname) -> list[str]:
             continue
         p0 = slices[k][0]
         lines.append(f"    {fname(getattr(leaf.definition, which))}(t, X, "
-                     f"{leaf.state_offset}, U, {leaf.input_offset}, P, {p0}, "
-                     f"{target}, {offset}, L)")
+                     f"{leaf.state_offset}, U, {leaf.input_offset}, P, PU, "
+                     f"{p0}, {target}, {offset}, L)")
     if all(line.lstrip().startswith("#") for line in lines):
         lines.append("    pass")
     return lines
 
 
-def lane_module(compiled) -> tuple[str, dict]:
+def lane_module(compiled, uniform) -> tuple[str, dict]:
     """Source and functions of the lane module of a compiled diagram.
 
     Parameters
     ----------
     compiled : CompiledSystem
         The diagram (its graph, parameter slices and switches).
+    uniform : sequence of bool
+        Per packed parameter entry: equal in every run of the batches this
+        module will run (read as a value, not per lane; see
+        :func:`.lanes.lane_kernel`).  One module per pattern.
 
     Returns
     -------
@@ -229,13 +235,20 @@ def lane_module(compiled) -> tuple[str, dict]:
         raise LaneUnsupported("a discrete-time diagram")
     if graph.ninputs:
         raise LaneUnsupported("a diagram with external inputs")
+    if not compiled.nparams:
+        raise LaneUnsupported("a diagram without parameters")
+    nparams = max(compiled.nparams, 1)
+    uniform = tuple(bool(flag) for flag in uniform)
+    if len(uniform) != compiled.nparams:
+        raise ValueError(f"uniform has {len(uniform)} entries; the diagram "
+                         f"packs {compiled.nparams} parameters")
     functions: dict[str, object] = {}
     names: dict[int, str] = {}
 
     def fname(func) -> str:
         if id(func) not in names:
             names[id(func)] = f"_L{len(names)}_{func.__name__}"
-            functions[names[id(func)]] = lane_kernel(func)
+            functions[names[id(func)]] = lane_kernel(func, uniform)
         return names[id(func)]
 
     slices = compiled._slices
@@ -260,18 +273,25 @@ def lane_module(compiled) -> tuple[str, dict]:
         f"NY = {max(nY, 1)}",
         f"NU = {max(nU, 1)}",
         f"NO = {max(graph.noutputs, 1)}",
-        f"NP = {max(compiled.nparams, 1)}",
+        f"NP = {nparams}",
         f"NIND = {len(compiled.switches)}",
+        # which parameters every run shares: part of the cache key
+        f"UNIFORM = {uniform!r}",
+        "",
+        "",
+        '@njit(cache=True, error_model="numpy")',
+        "def _uniform_tuple(p):",
+        f"    return ({''.join(f'p[{i}], ' for i in range(nparams))})",
         "",
         "",
         '@njit(cache=True, error_model="numpy", forceinline=True)',
-        "def _eval_dx_lanes(t, X, P, Y, U, DX):",
+        "def _eval_dx_lanes(t, X, P, PU, Y, U, DX):",
         "    L = LANES",
         *dx_lines,
         "",
         "",
         '@njit(cache=True, error_model="numpy", forceinline=True)',
-        "def _eval_lanes(t, X, P, Y, U, DX):",
+        "def _eval_lanes(t, X, P, PU, Y, U, DX):",
         "    L = LANES",
         *full_lines,
         "",

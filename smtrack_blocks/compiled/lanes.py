@@ -8,10 +8,14 @@ instruction).  The block contract stays the only source: a block's
 ``output(t, x, u, p, y)`` / ``update(t, x, u, p, dx)`` is rewritten here
 (its syntax tree) into
 
-``name_lanes(t, X, xo, U, uo, P, po, Y, yo, L)``
+``name_lanes(t, X, xo, U, uo, P, PU, po, Y, yo, L)``
 
 which runs the kernel's body once per lane ``l < L`` with every ``x[i]``
-read as ``X[xo + i, l]`` (and ``u``, ``p``, ``y`` alike).  Its closure
+read as ``X[xo + i, l]`` (and ``u``, ``y`` alike), and ``p[i]`` as
+``P[po + i, l]``, or, for a parameter that every run of the batch shares,
+as ``PU[po + i]``: a value the same in every lane, so that what depends
+on it and on ``t`` alone (a target's sines) is computed once per call, not
+once per lane.  Its closure
 values (dimension, switching kind, ...) are the block's own, so numba
 unrolls the block's loops as before and the lane loop is the innermost one
 left.
@@ -49,9 +53,11 @@ class LaneUnsupported(ValueError):
 class _LaneIndexing(ast.NodeTransformer):
     """``a[i]`` -> ``A[ao + (i), _l]`` for the kernel's four arrays."""
 
-    def __init__(self, arrays: dict[str, tuple[str, str]], where: str):
+    def __init__(self, arrays: dict[str, tuple[str, str]], where: str,
+                 params: str):
         self.arrays = arrays
         self.where = where
+        self.params = params
 
     def visit_Subscript(self, node):
         if isinstance(node.value, ast.Name) and node.value.id in self.arrays:
@@ -64,11 +70,25 @@ class _LaneIndexing(ast.NodeTransformer):
                     f"their arrays by scalars")
             shifted = ast.BinOp(ast.Name(offset, ast.Load()), ast.Add(),
                                 index)
-            return ast.copy_location(ast.Subscript(
+            lane = ast.copy_location(ast.Subscript(
                 value=ast.Name(big, ast.Load()),
                 slice=ast.Tuple([shifted, ast.Name("_l", ast.Load())],
                                 ast.Load()),
                 ctx=node.ctx), node)
+            if node.value.id != self.params or not isinstance(node.ctx,
+                                                              ast.Load):
+                return lane
+            # a parameter equal in every run of the batch is read from the
+            # tuple _PU: a value, the same in every lane, so LLVM hoists
+            # what depends on it alone (the target's sines) out of the lane
+            # loop.  _UNIFORM is a constant: the choice folds away.
+            def at(name):
+                return ast.Subscript(ast.Name(name, ast.Load()),
+                                     ast.BinOp(ast.Name(offset, ast.Load()),
+                                               ast.Add(), index), ast.Load())
+            return ast.copy_location(
+                ast.IfExp(test=at("_UNIFORM"), body=at("_PU"), orelse=lane),
+                node)
         return self.generic_visit(node)
 
     def visit_Name(self, node):
@@ -102,7 +122,7 @@ def _function_def(func) -> ast.FunctionDef:
     return node
 
 
-def lane_kernel(func):
+def lane_kernel(func, uniform: tuple = ()):
     """The lane version of a block kernel ``func(t, x, u, p, out)``.
 
     Parameters
@@ -110,13 +130,18 @@ def lane_kernel(func):
     func : function
         A block's ``output`` or ``update`` (plain Python, the contract's
         signature).
+    uniform : tuple of bool
+        Per entry of the batch's packed parameters: whether every run has
+        the same value (then it is read from the tuple ``PU``, not from
+        ``P``).  Must cover every entry the kernel reads.
 
     Returns
     -------
     function
-        ``func_lanes(t, X, xo, U, uo, P, po, Y, yo, L)``: plain Python,
+        ``func_lanes(t, X, xo, U, uo, P, PU, po, Y, yo, L)``: plain Python,
         with the same closure values and globals as ``func`` except that
-        ``math`` is :func:`lane_globals`' stand-in.
+        ``math`` is :func:`lane_globals`' stand-in and ``_UNIFORM`` is
+        ``uniform``.
 
     Raises
     ------
@@ -136,13 +161,14 @@ def lane_kernel(func):
     if body and isinstance(body[0], ast.Expr) and isinstance(
             getattr(body[0], "value", None), ast.Constant):
         body = body[1:]                      # the docstring
-    rewritten = [_LaneIndexing(arrays, where).visit(statement)
+    rewritten = [_LaneIndexing(arrays, where, p).visit(statement)
                  for statement in body]
     loop = ast.For(target=ast.Name("_l", ast.Store()),
                    iter=ast.Call(ast.Name("range", ast.Load()),
                                  [ast.Name("_L", ast.Load())], []),
                    body=rewritten or [ast.Pass()], orelse=[])
-    args = [t, "_X", "_xo", "_U", "_uo", "_P", "_po", "_Y", "_yo", "_L"]
+    args = [t, "_X", "_xo", "_U", "_uo", "_P", "_PU", "_po", "_Y", "_yo",
+            "_L"]
     lanes = ast.FunctionDef(
         name=f"{node.name}_lanes",
         args=ast.arguments(posonlyargs=[], args=[ast.arg(a) for a in args],
@@ -159,13 +185,16 @@ def lane_kernel(func):
         decorator_list=[], returns=None, type_params=[])
     module = ast.fix_missing_locations(ast.Module([factory], []))
     namespace = lane_globals(func.__globals__)
+    # a constant to numba: each read's choice of P or PU is made at compile
+    namespace["_UNIFORM"] = tuple(bool(flag) for flag in uniform) or (False,)
     exec(compile(module, f"<lanes of {where}>", "exec"), namespace)
     values = [cell.cell_contents for cell in func.__closure__ or ()]
     result = namespace["_factory"](*values)
     result.__qualname__ = f"{where}_lanes"
     result.__module__ = func.__module__
     # read by the kernel cache key: the rewritten text, not a source file
-    result.__lane_source__ = ast.unparse(lanes)
+    result.__lane_source__ = (f"{ast.unparse(lanes)}\n# uniform "
+                              f"{namespace['_UNIFORM']}")
     return result
 
 

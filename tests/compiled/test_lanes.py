@@ -23,22 +23,26 @@ FIGURES = list(sb.metrics.FIGURE_NAMES)
 
 def _lanes_equal_columns(block, which, nx, nu, ny, lanes=8, seed=0):
     """The lane kernel of ``block``'s ``which`` against the scalar kernel
-    called lane by lane, on random inputs and states."""
+    called lane by lane, on random inputs and states; with the parameters
+    read per lane (P) and as shared values (PU)."""
     rng = np.random.default_rng(seed)
     func = getattr(block.definition, which)
     p = block.packed_params
     X = rng.normal(size=(nx + 1, lanes))
     U = rng.normal(size=(nu + 1, lanes))
     P = np.repeat(p[:, None], lanes, axis=1)
-    Y = np.zeros((ny + 1, lanes))
-    # offsets of 1: the kernel must read and write from where it is told
-    jitted(lane_kernel(func))(0.7, X, 1, U, 1, P, 0, Y, 1, lanes)
     scalar = jitted(func)
-    for lane in range(lanes):
-        y = np.zeros(ny)
-        scalar(0.7, X[1:, lane].copy(), U[1:, lane].copy(), tuple(p), y)
-        np.testing.assert_allclose(Y[1:, lane], y, rtol=1e-13, atol=1e-300)
-    assert np.all(Y[0] == 0.0)      # nothing written before the offset
+    for shared in (False, True):
+        kernel = jitted(lane_kernel(func, (shared,) * p.size))
+        Y = np.zeros((ny + 1, lanes))
+        # offsets of 1: the kernel must read and write where it is told
+        kernel(0.7, X, 1, U, 1, P, tuple(p), 0, Y, 1, lanes)
+        for lane in range(lanes):
+            y = np.zeros(ny)
+            scalar(0.7, X[1:, lane].copy(), U[1:, lane].copy(), tuple(p), y)
+            np.testing.assert_allclose(Y[1:, lane], y, rtol=1e-13,
+                                       atol=1e-300)
+        assert np.all(Y[0] == 0.0)      # nothing written before the offset
 
 
 def test_lane_kernels_equal_the_scalar_kernels_lane_by_lane():
