@@ -10,11 +10,16 @@ Usage::
     python benchmarks/sweep_throughput.py                     # real engine
     python benchmarks/sweep_throughput.py --runs 512 --chunk-size 128 --out
     python benchmarks/sweep_throughput.py --runner formula    # machinery only
+    python benchmarks/sweep_throughput.py --lanes             # lane batches
+
+Both sides run RK4 at the scenario's step (``--lanes``: as SIMD lanes,
+through ``runner=functools.partial(simulate_batch, lanes=True)``).
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 import shutil
 import statistics
 import tempfile
@@ -43,9 +48,13 @@ def main(argv=None) -> int:
                         help="also write chunk CSVs (resumable mode)")
     parser.add_argument("--runner", choices=["compiled", "formula"],
                         default="compiled")
+    parser.add_argument("--lanes", action="store_true",
+                        help="the compiled runner with lanes=True")
     args = parser.parse_args(argv)
 
     runner = formula_runner if args.runner == "formula" else default_runner()
+    if args.lanes and args.runner == "compiled":
+        runner = functools.partial(runner, lanes=True)
     sc = scenarios.get(args.scenario)
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message="Unused output")
@@ -71,9 +80,11 @@ def main(argv=None) -> int:
     def via_sweep():
         folder = Path(tempfile.mkdtemp()) if args.out else None
         try:
+            # the same method and step as direct() (the sweep's default
+            # would be the adaptive method)
             sweep(sc, samples=samples, runs=args.runs, seed=0,
                   horizon=horizon, window=window, chunk_size=args.chunk_size,
-                  progress=False, runner=runner,
+                  progress=False, runner=runner, method="rk4", dt=sc.dt,
                   out=None if folder is None else folder / "s.csv")
         finally:
             if folder is not None:
@@ -91,7 +102,8 @@ def main(argv=None) -> int:
         t_sweep.append(timed(via_sweep))
     d, s = statistics.median(t_direct), statistics.median(t_sweep)
     print(f"{args.scenario}, {args.runs} runs, {horizon:g} s horizon, "
-          f"dt {sc.dt:g}, runner {args.runner}, chunk {args.chunk_size}, "
+          f"dt {sc.dt:g}, runner {args.runner}"
+          f"{' with lanes' if args.lanes else ''}, chunk {args.chunk_size}, "
           f"out {'yes' if args.out else 'no'}; medians of {args.repeat}")
     print(f"simulate_batch direct : {args.runs / d:10.1f} runs/s ({d:.3f} s)")
     print(f"sweep (local)         : {args.runs / s:10.1f} runs/s ({s:.3f} s)")
