@@ -35,6 +35,7 @@ is correct but keeps the loop scalar.
 from __future__ import annotations
 
 import ast
+import functools
 import inspect
 import math
 import textwrap
@@ -192,30 +193,26 @@ def lane_kernel(func, uniform: tuple = ()):
     result = namespace["_factory"](*values)
     result.__qualname__ = f"{where}_lanes"
     result.__module__ = func.__module__
-    # read by the kernel cache key: the rewritten text, not a source file
+    # marks a lane kernel (jitlib.jitted gives its helpers the lane math);
+    # the text is there to read, the function has no source file
     result.__lane_source__ = (f"{ast.unparse(lanes)}\n# uniform "
                               f"{namespace['_UNIFORM']}")
     return result
 
 
-_MATH_PROXIES: dict[int, types.ModuleType] = {}
-
-
+@functools.lru_cache(maxsize=None)
 def _lane_math() -> types.ModuleType:
-    """``math`` with tanh, exp, sin and cos from :mod:`.vmath`."""
+    """``math`` with tanh, exp, sin and cos from :mod:`.vmath` (one
+    stand-in per process)."""
     from . import vmath
 
-    proxy = _MATH_PROXIES.get(0)
-    if proxy is None:
-        # named inside the package, so that jitlib proxies it and jits the
-        # vmath functions it holds
-        proxy = types.ModuleType("smtrack_blocks.compiled.lane_math")
-        proxy.__dict__.update({key: value for key, value in
-                               math.__dict__.items()
-                               if not key.startswith("__")})
-        for name, lane_name in LANE_MATH.items():
-            setattr(proxy, name, getattr(vmath, lane_name))
-        _MATH_PROXIES[0] = proxy
+    # named inside the package, so that jitlib proxies it and jits the
+    # vmath functions it holds
+    proxy = types.ModuleType("smtrack_blocks.compiled.lane_math")
+    proxy.__dict__.update({key: value for key, value in math.__dict__.items()
+                           if not key.startswith("__")})
+    for name, lane_name in LANE_MATH.items():
+        setattr(proxy, name, getattr(vmath, lane_name))
     return proxy
 
 
