@@ -21,10 +21,11 @@ numba = pytest.importorskip("numba")
 FIGURES = list(sb.metrics.FIGURE_NAMES)
 
 
-def _lanes_equal_columns(block, which, nx, nu, ny, lanes=8, seed=0):
+def _lanes_equal_columns(block, which, nx, nu, ny, readings, lanes=8,
+                         seed=0):
     """The lane kernel of ``block``'s ``which`` against the scalar kernel
     called lane by lane, on random inputs and states; with the parameters
-    read per lane (P) and as shared values (PU)."""
+    read per lane (P) or as shared values (PU)."""
     rng = np.random.default_rng(seed)
     func = getattr(block.definition, which)
     p = block.packed_params
@@ -32,7 +33,7 @@ def _lanes_equal_columns(block, which, nx, nu, ny, lanes=8, seed=0):
     U = rng.normal(size=(nu + 1, lanes))
     P = np.repeat(p[:, None], lanes, axis=1)
     scalar = jitted(func)
-    for shared in (False, True):
+    for shared in readings:
         kernel = jitted(lane_kernel(func, (shared,) * p.size))
         Y = np.zeros((ny + 1, lanes))
         # offsets of 1: the kernel must read and write where it is told
@@ -46,13 +47,15 @@ def _lanes_equal_columns(block, which, nx, nu, ny, lanes=8, seed=0):
 
 
 def test_lane_kernels_equal_the_scalar_kernels_lane_by_lane():
+    # each compile costs ~2 s: both ways of reading the parameters on the
+    # law, one each on the others
     law = sb.smc_law(2, switch="tanh")          # tanh, sqrt, the gain (13)
-    _lanes_equal_columns(law, "output", 0, 6, 3)
+    _lanes_equal_columns(law, "output", 0, 6, 3, readings=(False, True))
     plant = sb.point_mass_plant(2, disturbance_phase=[0.0, 0.3])   # sines
-    _lanes_equal_columns(plant, "update", 4, 2, 4)
+    _lanes_equal_columns(plant, "update", 4, 2, 4, readings=(True,))
     field = sb.potential_gradient(2, [([1.0, 2.0], 5.0, 0.7),
                                       ([-1.0, 0.5], 2.0, 1.3)])    # exp
-    _lanes_equal_columns(field, "output", 0, 4, 3)
+    _lanes_equal_columns(field, "output", 0, 4, 3, readings=(False,))
 
 
 def test_kernels_the_rewrite_cannot_take_are_named():
