@@ -65,12 +65,23 @@ def _linear(terms) -> str:
     return text
 
 
-def _signal_terms(gains_y, gains_u, external: int) -> str:
+def _signal_terms(gains_y, gains_u, external: int, lane: str = "") -> str:
     """``sum G Y + H u`` over the leaf outputs and the diagram's external
-    inputs, which sit in ``Y`` after the leaf outputs (from ``external``)."""
-    terms = [(gains_y[c], f"Y[{c}]") for c in np.flatnonzero(gains_y)]
-    terms += [(gains_u[j], f"Y[{external + j}]")
+    inputs, which sit in ``Y`` after the leaf outputs (from ``external``).
+    ``lane`` follows each row index (``', l'`` in the lane kernel)."""
+    terms = [(gains_y[c], f"Y[{c}{lane}]") for c in np.flatnonzero(gains_y)]
+    terms += [(gains_u[j], f"Y[{external + j}{lane}]")
               for j in np.flatnonzero(gains_u)]
+    return _linear(terms)
+
+
+def _lti_row(leaf, M, N, i: int, states: str = "x", lane: str = "") -> str:
+    """Row ``i`` of ``M x + N u`` of an LTI leaf (its states in ``states``,
+    its inputs in ``U``); ``lane`` as in :func:`_signal_terms`."""
+    terms = [(M[i, j], f"{states}[{leaf.state_offset + j}{lane}]")
+             for j in range(M.shape[1])]
+    terms += [(N[i, j], f"U[{leaf.input_offset + j}{lane}]")
+              for j in range(N.shape[1])]
     return _linear(terms)
 
 
@@ -218,11 +229,8 @@ def generate(graph: Graph, param_sizes: list[int | None]) -> Generated:
 
     def lti_rows(leaf, M, N, target: str, offset: int, lines):
         for i in range(M.shape[0]):
-            terms = [(M[i, j], f"x[{leaf.state_offset + j}]")
-                     for j in range(M.shape[1])]
-            terms += [(N[i, j], f"U[{leaf.input_offset + j}]")
-                      for j in range(N.shape[1])]
-            lines.append(f"    {target}[{offset + i}] = {_linear(terms)}")
+            lines.append(f"    {target}[{offset + i}] = "
+                         f"{_lti_row(leaf, M, N, i)}")
 
     def outputs(k: int, lines):
         leaf = graph.leaves[k]
