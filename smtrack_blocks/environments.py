@@ -33,6 +33,7 @@ import numbers
 
 import numpy as np
 
+from .blocks.potential import split_obstacle
 from .checks import check_number, check_positive, number_array
 
 __all__ = ["random_environment", "corridor", "pad_obstacles",
@@ -320,11 +321,7 @@ def _checked(obstacles) -> list:
     > 0)."""
     out = []
     for k, obstacle in enumerate(obstacles):
-        try:
-            centre, magnitude, spread = obstacle
-        except (TypeError, ValueError):
-            raise ValueError(f"obstacle {k} = {obstacle!r} must be "
-                             f"(centre, magnitude, spread)") from None
+        centre, magnitude, spread = split_obstacle(k, obstacle)
         centre = number_array(f"obstacle {k} centre", centre).reshape(-1)
         magnitude = check_number(f"obstacle {k} magnitude", magnitude)
         spread = check_number(f"obstacle {k} spread", spread)

@@ -28,6 +28,17 @@ def distance_kernel(n):
     return distance_output
 
 
+def split_obstacle(k: int, obstacle) -> tuple:
+    """``(centre, magnitude, spread)`` of obstacle ``k``, as given, or a
+    ValueError naming the obstacle and the form it must have."""
+    try:
+        centre, magnitude, spread = obstacle
+    except (TypeError, ValueError):
+        raise ValueError(f"obstacle {k} = {obstacle!r} must be "
+                         f"(centre, magnitude, spread)") from None
+    return centre, magnitude, spread
+
+
 def potential_gradient(n: int = 2, obstacles=(), name: str = "potential"):
     """Block computing grad_{x_p} J and J for the attraction plus obstacles.
 
@@ -45,11 +56,7 @@ def potential_gradient(n: int = 2, obstacles=(), name: str = "potential"):
     n = check_dimension(n)
     centres, magnitudes, spreads = [], [], []
     for k, obstacle in enumerate(obstacles):
-        try:
-            centre, magnitude, spread = obstacle
-        except (TypeError, ValueError):
-            raise ValueError(f"obstacle {k} = {obstacle!r} must be "
-                             f"(centre, magnitude, spread)") from None
+        centre, magnitude, spread = split_obstacle(k, obstacle)
         centre = np.asarray(centre, float).reshape(-1)
         if centre.shape != (n,):
             raise ValueError(f"obstacle {k} centre {centre.tolist()} has length "
