@@ -43,7 +43,7 @@ from .checks import check_dimension, check_positive
 from .contract import rename_params
 
 __all__ = ["enclosing_loop", "ring_positions", "random_placements",
-           "enclosing_initial_state",
+           "enclosing_initial_state", "pursuer_count",
            "enclosing_figures", "MODELS"]
 
 MODELS = ("dynamic", "kinematic")
@@ -290,8 +290,7 @@ def enclosing_initial_state(loop, positions, xt=(1.0, 1.0),
     positions = np.asarray(positions, float)
     names = [sub.name for sub in loop.syslist]
     prefix = "plant" if "plant0" in names else "pursuer"
-    pursuers = sum(1 for name in names if name.startswith(prefix)
-                   and name[len(prefix):].isdigit())
+    pursuers = pursuer_count(loop.output_labels)
     if positions.ndim != 2 or positions.shape[0] != pursuers:
         raise ValueError(f"parameter 'positions' has shape "
                          f"{positions.shape}; the loop has {pursuers} "
@@ -308,7 +307,8 @@ def enclosing_initial_state(loop, positions, xt=(1.0, 1.0),
     return initial_state(loop, xt=xt, **values)
 
 
-def _pursuer_count(labels) -> int:
+def pursuer_count(labels) -> int:
+    """N of an enclosing loop, from its output labels (``d0 ... d{N-1}``)."""
     return sum(1 for label in labels if label[:1] == "d"
                and label[1:].isdigit())
 
@@ -338,7 +338,7 @@ def enclosing_figures(response, radius: float, window: float = 20.0) -> dict:
     y = np.asarray(response.outputs)
     t = np.asarray(response.time)
     index = {label: i for i, label in enumerate(labels)}
-    pursuers = _pursuer_count(labels)
+    pursuers = pursuer_count(labels)
     n = sum(1 for label in labels if label.startswith("xt["))
     if pursuers < 2:
         raise ValueError("response: no enclosing loop outputs (d0, d1, ...)")

@@ -112,14 +112,15 @@ def _main_run(pursuers, radius, horizon, window, dt):
 
 
 def _plot(path, response, rows, radius):
+    from ..enclosing import pursuer_count
+
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     labels = list(response.output_labels)
     y = np.asarray(response.outputs)
-    count = sum(1 for label in labels if label[:1] == "d"
-                and label[1:].isdigit())
+    count = pursuer_count(labels)
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2))
     # in the target's frame: the ring is still, the target's sway is not
     xt = y[[labels.index("xt[0]"), labels.index("xt[1]")]]
