@@ -143,6 +143,24 @@ def test_bad_potential_arguments_are_named():
         enclosing_loop(3, model="kinematic", u0=5.0)
 
 
+def test_bad_starts_and_responses_are_named():
+    with pytest.raises(ValueError, match="'r_min' = 3.0, 'r_max' = 2.0"):
+        random_placements(3, [0.0, 0.0], r_min=3.0, r_max=2.0)
+    with pytest.raises(ValueError, match="cannot place 8 pursuers 5.0 apart"):
+        random_placements(8, [0.0, 0.0], r_min=0.0, r_max=1.0,
+                          min_separation=5.0)
+    kinematic = enclosing_loop(3, model="kinematic")
+    with pytest.raises(ValueError, match="'velocities' applies to the "
+                                         "dynamic model only"):
+        enclosing_initial_state(kinematic, np.zeros((3, 2)),
+                                velocities=np.zeros((3, 2)))
+    with pytest.warns(UserWarning, match="beta = 1.0 < gamma_t"):
+        enclosing_loop(3, beta=1.0)
+    r = sb.simulate(sb.kinematic_loop(), 1.0, error_estimate=False)
+    with pytest.raises(ValueError, match="no enclosing loop outputs"):
+        enclosing_figures(r, radius=1.0)
+
+
 def test_collision_bound_formula():
     assert collision_bound(0.5, 1.0, 0.4) == pytest.approx(
         0.4 * math.sqrt(2 * math.log(2.0)))

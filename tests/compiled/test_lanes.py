@@ -147,3 +147,30 @@ def test_a_diagram_without_lanes_says_why():
     assert compiled.lane_batch("rk4") is None
     assert "external inputs" in compiled.lane_note
     assert compiled.lane_batch("RK45") is None      # not a fixed step
+    discrete = sb.compile(ct.ss([[0.5]], [[0.0]], [[1.0]], [[0.0]], dt=0.1,
+                                name="map"))
+    assert discrete.lane_batch("rk4") is None
+    assert discrete.lane_note == "a discrete-time diagram"
+
+
+def test_a_lane_pattern_must_cover_every_parameter():
+    from smtrack_blocks.compiled.lane_batch import lane_module
+
+    compiled = sb.compile(sb.kinematic_loop(law=7))
+    with pytest.raises(ValueError, match="uniform has 2 entries; the "
+                                         "diagram packs"):
+        lane_module(compiled, (True, False))
+
+
+def test_lanes_asked_of_a_diagram_without_them_warn_with_the_reason():
+    import control as ct
+
+    # simulate_batch's choice of kernel: None (one run per thread) and a
+    # warning naming why, for a diagram the lanes do not cover
+    lag = ct.ss([[-1.0]], [[1.0]], [[1.0]], [[0.0]], inputs="u",
+                outputs="y", name="lag")
+    with pytest.warns(sb.EngineFallbackWarning, match="'lag' runs one run "
+                      "per thread, not in lanes: a diagram with external"):
+        kernel = sb.compiled.batch._lane_kernel(sb.compile(lag), "rk4",
+                                                True, np.zeros((2, 1)))
+    assert kernel is None
