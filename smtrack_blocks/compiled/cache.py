@@ -35,7 +35,8 @@ import types
 import warnings
 from pathlib import Path
 
-from .jitlib import JIT_OPTIONS, function_fingerprint, jitted
+from .jitlib import (JIT_OPTIONS, LANE_JIT_OPTIONS, function_fingerprint,
+                     jitted)
 
 __all__ = ["cache_dir", "kernel_key", "load_kernel", "load_library",
            "load_batch_library", "quiet_first_class", "check_private",
@@ -107,7 +108,8 @@ def kernel_key(source: str, functions: dict) -> str:
         digest.update(name.encode())
         digest.update(function_fingerprint(functions[name]).encode())
     digest.update(f"{numba.__version__} {numpy.__version__} "
-                  f"{platform.python_version()} {JIT_OPTIONS}".encode())
+                  f"{platform.python_version()} {JIT_OPTIONS} "
+                  f"{LANE_JIT_OPTIONS}".encode())
     return digest.hexdigest()[:24]
 
 

@@ -33,6 +33,11 @@ _CACHE: dict[int, object] = {}
 # error_model="numpy": x / 0.0 gives inf/nan as numpy scalars do on the
 # python-control path, instead of raising ZeroDivisionError.
 JIT_OPTIONS = {"error_model": "numpy", "inline": "always"}
+# Lane code (lanes=True): inlined by LLVM instead (forceinline), which
+# vectorises it as well and compiles each helper once, not once per call
+# site: numba's own inlining of the fused lane body's ~20 helper calls cost
+# most of its compile time.
+LANE_JIT_OPTIONS = {"error_model": "numpy", "forceinline": True}
 
 
 def _is_foreign(module_name: str | None) -> bool:
@@ -213,7 +218,8 @@ def jitted(func, lanes: bool = False):
     copy.__qualname__ = func.__qualname__
     copy.__module__ = func.__module__
     copy.__doc__ = func.__doc__
-    dispatcher = numba.njit(copy, **JIT_OPTIONS)
+    dispatcher = numba.njit(copy, **(LANE_JIT_OPTIONS if lanes
+                                     else JIT_OPTIONS))
     _CACHE[key] = (func, dispatcher)
     return dispatcher
 

@@ -1,10 +1,15 @@
 """Fixed-step batches with the runs as SIMD lanes.
 
 With a fixed step every run of a batch has the same time points, so
-``LANES`` runs advance together: each state, input, output and parameter
-is a row of ``LANES`` values, and every loop of a step -- the block kernels
-(rewritten by :mod:`.lanes`), the connections, the stage sums of the
-integrator -- runs over the lanes innermost, where LLVM vectorises it.  A
+``LANES`` runs advance together: each state, output and parameter is a
+row of ``LANES`` values, and every loop of a step -- an evaluation of the
+diagram, the stage sums of the integrator, the metrics -- runs over the
+lanes innermost, where LLVM vectorises it.  An evaluation is one loop
+over the lanes whose body is every block specialised into straight-line
+code (:mod:`.lane_fuse`), with what is the same in every lane (a target's
+sines) computed once before it; a diagram with a block the
+specialisation refuses gets one loop per block instead (:mod:`.lanes`),
+its connections in loops of their own.  A
 thread takes one group of ``LANES`` runs at a time (``prange`` over the
 groups); the last group is filled up with copies of its last run, whose
 results are dropped.
@@ -27,6 +32,7 @@ from __future__ import annotations
 
 from . import metrics_kernel
 from .codegen import _lti_row, _signal_terms, evaluation_plans
+from .lane_fuse import fused_evaluations
 from .lanes import LaneUnsupported, lane_kernel
 
 __all__ = ["LANES", "lane_module", "LANE_METHODS"]
@@ -78,6 +84,76 @@ _STAGES = {
 ''',
 }
 
+# metrics_kernel's _metric_add for all the lanes at once, with the same
+# definitions and the same arithmetic per lane; the lanes are the inner
+# loops and every per-lane choice a select, so that LLVM vectorises it
+# (one run per lane at a time cost a third of a step).  A: (nacc, LANES).
+_METRICS_LANES = '''
+@njit(cache=True, error_model="numpy")
+def _metric_add_lanes(A, i, t, YO, ro, slide, mi, mf, S2, PW):
+    L = LANES
+    itail = mi[0]
+    drow = mi[1]
+    ns = mi[2]
+    nu = mi[3]
+    r2 = 0.0
+    for j in range(ns):
+        r2 += ro[mi[4 + j]]
+    for l in range(L):
+        S2[l] = 0.0
+        PW[l] = 0.0
+    for j in range(ns):
+        row = mi[4 + j]
+        for l in range(L):
+            S2[l] += YO[row, l] * YO[row, l]
+    for j in range(nu):
+        row = mi[4 + ns + j]
+        rr = ro[row]
+        for l in range(L):
+            PW[l] += YO[row, l] * YO[row, l] + rr
+    delta = mf[0]
+    tol = mf[1]
+    # branches on i (the same in every lane) outside the lane loops; & and
+    # | on bools, not and/or, which would branch per lane
+    for l in range(L):
+        d = YO[drow, l]
+        A[0, l] = d
+        A[12, l] = d if d > A[12, l] else A[12, l]
+        A[13, l] = S2[l] if S2[l] > A[13, l] else A[13, l]
+        A[4, l] = float(i) if d > delta else A[4, l]
+        found = (A[5, l] < 0.0) & (np.sqrt(S2[l]) <= tol)
+        A[5, l] = float(i) if found else A[5, l]
+    if i >= itail:
+        first = i == itail
+        for l in range(L):
+            d = YO[drow, l]
+            new = first | (d > A[1, l]) | (d != d)
+            A[1, l] = d if new else A[1, l]
+            A[2, l] += d
+            A[3, l] += 1.0
+            A[7, l] += S2[l] + r2
+        for j in range(ns):
+            row = mi[4 + j]
+            if i > itail:
+                for l in range(L):
+                    sg = np.sign(YO[row, l])
+                    A[6, l] += 1.0 if sg != A[14 + j, l] else 0.0
+                    A[14 + j, l] = sg
+            else:
+                for l in range(L):
+                    A[14 + j, l] = np.sign(YO[row, l])
+            k = mi[4 + ns + nu + j]
+            if k >= 0 and slide[k]:
+                for l in range(L):
+                    A[11, l] = 1.0
+    if i > 0:
+        for l in range(L):
+            A[8, l] += 0.5 * (PW[l] + A[9, l]) * (t - A[10, l])
+    for l in range(L):
+        A[9, l] = PW[l]
+        A[10, l] = t
+'''
+
 # One group of lanes from T0 to tend; the step grid, the clipped last step,
 # the recording and the metrics are the scalar _fixed_<method>'s.
 _GROUP = '''
@@ -93,6 +169,9 @@ def _group_NAME(T0, hnom, tend, nsteps, rec, X, P, PU, store, XS, YS, r0,
     Y = np.zeros((NY, L))
     U = np.zeros((NU, L))
     yo = np.zeros(NO)
+    YO = np.zeros((NO, L))
+    S2 = np.zeros(L)
+    PW = np.zeros(L)
     ro = np.zeros(NO)
     slide = np.zeros(max(NIND, 1), dtype=np.bool_)
     nrec = rec.shape[0]
@@ -101,14 +180,18 @@ def _group_NAME(T0, hnom, tend, nsteps, rec, X, P, PU, store, XS, YS, r0,
     for k in range(nsteps + 1):
         _eval_lanes(t, X, P, PU, Y, U, k1)
         if ir < nrec and rec[ir] == k:
-            for l in range(used):
-                if ok[l]:
-                    _outputs_lane(Y, l, yo)
-                    if store:
+            _outputs_lanes(Y, YO)
+            # a lane that is not finite any more is not recorded (scalar
+            # kernel: it stops); its figures are dropped at the end
+            _metric_add_lanes(ACC, ir, Tgrid[ir], YO, ro, slide, mi, mf, S2,
+                              PW)
+            if store:
+                for l in range(used):
+                    if ok[l]:
                         for i in range(NX):
                             XS[r0 + l, ir, i] = X[i, l]
-                        YS[r0 + l, ir, :] = yo
-                    _metric_add(ACC[l], ir, Tgrid[ir], yo, ro, slide, mi, mf)
+                        for i in range(NO):
+                            YS[r0 + l, ir, i] = YO[i, l]
             ir += 1
         if k == nsteps:
             break
@@ -118,11 +201,9 @@ def _group_NAME(T0, hnom, tend, nsteps, rec, X, P, PU, store, XS, YS, r0,
         h = t_new - t
 STAGES
         t = t_new
-        for l in range(used):
-            if ok[l]:
-                for i in range(NX):
-                    if not np.isfinite(X[i, l]):
-                        ok[l] = False
+        for i in range(NX):
+            for l in range(L):
+                ok[l] = ok[l] & np.isfinite(X[i, l])
 
 
 @njit(parallel=True, cache=True, error_model="numpy")
@@ -143,15 +224,16 @@ def _batch_lanes_NAME(T0, hnom, tend, nsteps, rec, X0, PP, store, XS, YS,
                 X[i, l] = X0[r, i]
             for i in range(NP):
                 P[i, l] = PP[r, i]
-        ACC = np.zeros((LANES, nacc))
+        ACC = np.zeros((nacc, LANES))
         for l in range(LANES):
-            _metric_start(ACC[l])
+            ACC[4, l] = -1.0
+            ACC[5, l] = -1.0
         ok = np.ones(LANES, dtype=np.bool_)
         _group_NAME(T0, hnom, tend, nsteps, rec, X, P, PU, store, XS, YS,
                     a, used, ACC, Tgrid, mi, mf, ok)
         for l in range(used):
             OK[a + l] = ok[l]
-            _metric_finish(ACC[l], Tgrid, mi, M[a + l], ok[l])
+            _metric_finish(ACC[:, l].copy(), Tgrid, mi, M[a + l], ok[l])
 '''
 
 
@@ -234,7 +316,6 @@ def lane_module(compiled, uniform) -> tuple[str, dict]:
     if len(uniform) != compiled.nparams:
         raise ValueError(f"uniform has {len(uniform)} entries; the diagram "
                          f"packs {compiled.nparams} parameters")
-    functions: dict[str, object] = {}
     names: dict[int, str] = {}
 
     def fname(func) -> str:
@@ -245,11 +326,22 @@ def lane_module(compiled, uniform) -> tuple[str, dict]:
 
     slices = compiled._slices
     dx_plan, full_plan, _ = evaluation_plans(graph, compiled.switches)
-    dx_lines = _lane_lines(graph, dx_plan, slices, fname)
-    full_lines = _lane_lines(graph, full_plan, slices, fname)
+    try:
+        # one loop over the lanes per evaluation (lane_fuse)
+        functions = fused_evaluations(graph, dx_plan, full_plan, slices,
+                                      uniform)
+        dx_lines = ["    _F_dx(t, X, P, PU, DX)"]
+        full_lines = ["    _F_all(t, X, P, PU, Y, DX)"]
+        fused = True
+    except LaneUnsupported:
+        # a loop over the lanes per block (lanes)
+        functions = {}
+        dx_lines = _lane_lines(graph, dx_plan, slices, fname)
+        full_lines = _lane_lines(graph, full_plan, slices, fname)
+        fused = False
     nY = sum(leaf.noutputs for leaf in graph.leaves)
     nU = sum(leaf.ninputs for leaf in graph.leaves)
-    out_lines = [f"    yo[{i}] = "
+    out_lines = [f"    YO[{i}, l] = "
                  f"{_signal_terms(graph.P[i], graph.Q[i], nY, LANE)}"
                  for i in range(graph.P.shape[0])]
     header = [
@@ -265,6 +357,9 @@ def lane_module(compiled, uniform) -> tuple[str, dict]:
         f"NO = {max(graph.noutputs, 1)}",
         f"NP = {nparams}",
         f"NIND = {len(compiled.switches)}",
+        # True: one lane loop per evaluation (lane_fuse); False: one per
+        # block (lanes), for a block the specialisation refuses
+        f"FUSED = {fused}",
         # which parameters every run shares: part of the cache key
         f"UNIFORM = {uniform!r}",
         "",
@@ -274,7 +369,9 @@ def lane_module(compiled, uniform) -> tuple[str, dict]:
         f"    return ({''.join(f'p[{i}], ' for i in range(nparams))})",
         "",
         "",
-        '@njit(cache=True, error_model="numpy", forceinline=True)',
+        # a function of its own: inlined four times into a step it was
+        # slower (measured 1.3x on the Fig. 3 loop)
+        '@njit(cache=True, error_model="numpy")',
         "def _eval_dx_lanes(t, X, P, PU, Y, U, DX):",
         "    L = LANES",
         *dx_lines,
@@ -287,13 +384,15 @@ def lane_module(compiled, uniform) -> tuple[str, dict]:
         "",
         "",
         '@njit(cache=True, error_model="numpy", forceinline=True)',
-        "def _outputs_lane(Y, l, yo):",
-        *(out_lines or ["    pass"]),
+        "def _outputs_lanes(Y, YO):",
+        "    for l in range(LANES):",
+        *(["    " + line for line in out_lines] or ["        pass"]),
         "",
     ]
     groups = "\n".join(
         _GROUP.replace("NAME", name).replace("STAGES\n",
                                              _STAGES[name].lstrip("\n"))
         for name in LANE_METHODS)
-    source = "\n".join(["\n".join(header), metrics_kernel.SOURCE, groups])
+    source = "\n".join(["\n".join(header), metrics_kernel.SOURCE,
+                        _METRICS_LANES, groups])
     return source, functions
