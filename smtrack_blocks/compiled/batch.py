@@ -28,6 +28,13 @@ from .engine import (CompiledSystem, _nacc, _tolerances, compiled_for,
                      resolve_method)
 from .graph import UnsupportedBlockError, analyse
 from .lane_batch import LANE_METHODS, LANES
+
+# Fewest runs of a fixed-step batch that runs in lanes by default
+# (simulate_batch(lanes=None)): two groups of lanes, one per core here, and
+# a sweep's default chunk (sweep.DEFAULT_CHUNK_SIZE), so that sweeps and
+# the robustness Monte Carlo run in lanes.  Smaller batches (a test's, a
+# notebook cell's) skip the lane module's first compile.
+LANE_MIN_RUNS = 64
 from .metrics_kernel import METRIC_NAMES, SCALE_NAMES
 
 __all__ = ["simulate_batch", "BatchTrajectories", "DEFAULT_MAX_MEMORY"]
@@ -143,7 +150,7 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
                    return_trajectories: bool = False,
                    max_memory: float = DEFAULT_MAX_MEMORY,
                    progress: bool | None = None, engine: str = "auto",
-                   lanes: bool = False):
+                   lanes: bool | None = None):
     """Run one diagram for many parameter sets and/or initial states.
 
     Parameters
@@ -193,6 +200,20 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
         :class:`~smtrack_blocks.EngineFallbackWarning` saying which and
         why (:mod:`.serial_batch`).  ``'python-control'``: one at a time
         on python-control.
+    lanes : bool, optional
+        Run fixed-step batches with the runs as SIMD lanes
+        (:mod:`.lane_batch`: 32 runs per group, one loop per evaluation
+        that LLVM vectorises; rows equal to the one-run-per-thread rows to
+        rounding).  ``True``: in lanes, or, for a diagram the lanes do not
+        cover, one run per thread with an
+        :class:`~smtrack_blocks.EngineFallbackWarning` saying why;
+        ``False``: one run per thread.  ``None`` (default): in lanes for a
+        fixed-step batch of at least ``LANE_MIN_RUNS`` (64) runs when the
+        diagram has them, else one run per thread, silently (a lane
+        module's first compile, ~20 s per diagram and pattern of shared
+        parameters, then cached on disk, is not worth it for fewer runs;
+        ``lane_note`` of the compiled diagram says why it has no lanes).
+        The adaptive methods always run one run per thread.
 
     Returns
     -------
@@ -213,9 +234,9 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
 
     from ..scenarios import Scenario
 
-    if not isinstance(lanes, (bool, np.bool_)):
-        raise ValueError(f"parameter 'lanes' = {lanes!r} must be True or "
-                         f"False")
+    if lanes is not None and not isinstance(lanes, (bool, np.bool_)):
+        raise ValueError(f"parameter 'lanes' = {lanes!r} must be True, "
+                         f"False or None")
     default_x0 = None
     scenario_params: dict = {}
     if isinstance(system, Scenario):
@@ -343,21 +364,25 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
     return table, traj
 
 
-def _lane_kernel(compiled, kind: str, lanes: bool, PP: np.ndarray):
+def _lane_kernel(compiled, kind: str, lanes: bool | None, PP: np.ndarray):
     """The lane batch kernel to use, or None (see ``simulate_batch``).
     Parameters equal in every row of ``PP`` (NaN mode slots included) are
     the lanes' shared values."""
     from ..simulate import EngineFallbackWarning
 
+    first = PP[:1]
+    uniform = np.all((PP == first) | (np.isnan(PP) & np.isnan(first)),
+                     axis=0)
+    if lanes is None:
+        if kind not in LANE_METHODS or PP.shape[0] < LANE_MIN_RUNS:
+            return None
+        return compiled.lane_batch(kind, uniform)     # None: no lanes
     if not lanes:
         return None
     if kind not in LANE_METHODS:
         raise ValueError(f"parameter 'lanes' = True needs a fixed-step "
                          f"method ({', '.join(LANE_METHODS)}); method "
                          f"{kind!r} sets its step per run")
-    first = PP[:1]
-    uniform = np.all((PP == first) | (np.isnan(PP) & np.isnan(first)),
-                     axis=0)
     kernel = compiled.lane_batch(kind, uniform)
     if kernel is None:
         warnings.warn(f"simulate_batch: {compiled.name!r} runs one run per "

@@ -127,8 +127,8 @@ def test_lane_rows_equal_single_runs(kinematic_batches):
 def test_lane_arguments_are_checked():
     loop = sb.kinematic_loop(law=7)
     x0 = sb.initial_state(loop, xt=[1.0, 1.0])
-    with pytest.raises(ValueError, match="'lanes' = 'yes' must be True or "
-                                         "False"):
+    with pytest.raises(ValueError, match="'lanes' = 'yes' must be True, "
+                                         "False or None"):
         sb.simulate_batch(loop, [{}], x0, horizon=1.0, lanes="yes")
     with pytest.raises(ValueError, match="'lanes' = True needs a "
                                          "fixed-step method"):
@@ -174,3 +174,40 @@ def test_lanes_asked_of_a_diagram_without_them_warn_with_the_reason():
         kernel = sb.compiled.batch._lane_kernel(sb.compile(lag), "rk4",
                                                 True, np.zeros((2, 1)))
     assert kernel is None
+
+
+def test_large_fixed_step_batches_run_in_lanes_by_default(kinematic_batches):
+    # simulate_batch(lanes=None): lanes from LANE_MIN_RUNS fixed-step runs
+    # (the fixture compiled this pattern: alpha per run), else per thread
+    from smtrack_blocks.compiled.batch import (LANE_MIN_RUNS, _lane_kernel,
+                                               _pack_rows)
+
+    loop = kinematic_batches[0]
+    compiled = sb.compile(loop)
+    rows = [{"alpha": a} for a in np.linspace(0.01, 1.0, LANE_MIN_RUNS)]
+    PP = _pack_rows(compiled, rows)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")          # and silently
+        assert _lane_kernel(compiled, "rk4", None, PP) is not None
+        assert _lane_kernel(compiled, "rk4", None, PP[:-1]) is None
+        assert _lane_kernel(compiled, "rk45", None, PP) is None
+        assert _lane_kernel(compiled, "rk4", False, PP) is None
+
+
+def test_an_evaluation_is_one_lane_loop_unless_a_block_refuses(monkeypatch):
+    from smtrack_blocks.compiled import lane_batch
+
+    compiled = sb.compile(sb.kinematic_loop(law=7))
+    uniform = (False,) * compiled.nparams
+    source, functions = lane_batch.lane_module(compiled, uniform)
+    assert "FUSED = True" in source
+    assert sorted(functions) == ["_F_all", "_F_dx"]
+
+    def refuse(*args):
+        raise LaneUnsupported("a block with a while loop")
+
+    monkeypatch.setattr(lane_batch, "fused_evaluations", refuse)
+    source, functions = lane_batch.lane_module(compiled, uniform)
+    assert "FUSED = False" in source
+    assert functions and all(name.startswith("_L") for name in functions)
+    assert all(f"{name}(t, X," in source for name in functions)
