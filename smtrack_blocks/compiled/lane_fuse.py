@@ -23,7 +23,8 @@ literals once the closure is known, ``if``/``else`` whose branches only
 assign (to names or the output array), assignments, augmented
 assignments and expressions; its arrays indexed by what folds to an
 integer literal; no ``return``, ``while``, ``break``, nested function or
-array passed on.  Helper calls stay calls (numba inlines them).
+array passed on.  Helper calls stay calls, which LLVM inlines (the lane
+helpers are compiled ``forceinline``, :data:`.jitlib.LANE_JIT_OPTIONS`).
 """
 
 from __future__ import annotations
@@ -37,7 +38,8 @@ import numpy as np
 
 from .lanes import LaneUnsupported, _function_def, lane_globals
 
-__all__ = ["specialise_kernel", "BlockRefs", "if_convert", "fused_evaluations"]
+__all__ = ["specialise_kernel", "BlockRefs", "if_convert", "hoist",
+           "fused_evaluations"]
 
 _FOLDABLE = (ast.BinOp, ast.UnaryOp, ast.Compare, ast.BoolOp, ast.IfExp)
 
@@ -186,7 +188,8 @@ class _Fold(ast.NodeTransformer):
 
 
 class _Specialiser:
-    def __init__(self, func, refs: BlockRefs, namespace: dict):
+    def __init__(self, func, refs: BlockRefs, namespace: dict, count):
+        self.count = count
         self.func = func
         self.refs = refs
         self.where = func.__qualname__
@@ -300,13 +303,14 @@ class _Specialiser:
                 raise LaneUnsupported(f"{self.where}: unpacks "
                                       f"{ast.unparse(value)}")
             # through temporaries: a, b = b, a
-            temps = [f"_{self.refs.tag}_t{next(_COUNT)}" for _ in value.elts]
+            temps = [f"_{self.refs.tag}_t{next(self.count)}"
+                     for _ in value.elts]
             out = [ast.Assign([ast.Name(n, ast.Store())], v)
                    for n, v in zip(temps, value.elts)]
-            for t, n in zip(target.elts, temps):
-                known = value.elts[temps.index(n)]
-                out.extend(self.assign(t, known if isinstance(
-                    known, ast.Constant) else ast.Name(n, ast.Load()), fold))
+            for t, n, v in zip(target.elts, temps, value.elts):
+                # a literal stays one, so that indices using it fold
+                out.extend(self.assign(t, v if isinstance(v, ast.Constant)
+                                       else ast.Name(n, ast.Load()), fold))
             return out
         self.forget(target)
         local = isinstance(target, ast.Name) and target.id in self.locals_
@@ -351,9 +355,6 @@ class _Specialiser:
         return name not in self.locals_ and self.outer(name) is range
 
 
-_COUNT = itertools.count()
-
-
 def _reads(node) -> set[str]:
     return {n.id for n in ast.walk(node) if isinstance(n, ast.Name)
             and isinstance(n.ctx, ast.Load)}
@@ -368,14 +369,15 @@ def _rename_loads(node, mapping):
     return _R().visit(node)
 
 
-def if_convert(statements, defined: set[str], where: str) -> list[ast.stmt]:
+def if_convert(statements, defined: set[str], count) -> list[ast.stmt]:
     """Straight-line statements with selects for every ``if`` left.
 
     Both branches are computed into fresh names; afterwards each name a
     branch assigns gets ``a if test else b``.  ``defined`` holds the names
     assigned before (updated in place); a name only one branch assigns and
     that was not assigned before takes that branch's value either way
-    (it is only read where the branch ran).
+    (it is only read where the branch ran).  ``count`` numbers the fresh
+    names (an :func:`itertools.count`).
     """
     out: list[ast.stmt] = []
     for node in statements:
@@ -383,16 +385,16 @@ def if_convert(statements, defined: set[str], where: str) -> list[ast.stmt]:
             out.append(node)
             defined |= {t.id for t in node.targets}
             continue
-        test = f"_c{next(_COUNT)}"
+        test = f"_c{next(count)}"
         out.append(ast.Assign([ast.Name(test, ast.Store())], node.test))
         results = []
         for branch in (node.body, node.orelse):
-            inner = if_convert(branch, set(defined), where)
+            inner = if_convert(branch, set(defined), count)
             mapping: dict[str, str] = {}
             for statement in inner:
                 statement = _rename_loads(statement, mapping)
                 name = statement.targets[0].id
-                fresh = f"_v{next(_COUNT)}"
+                fresh = f"_v{next(count)}"
                 mapping[name] = fresh
                 statement.targets = [ast.Name(fresh, ast.Store())]
                 out.append(statement)
@@ -410,7 +412,7 @@ def if_convert(statements, defined: set[str], where: str) -> list[ast.stmt]:
     return out
 
 
-def specialise_kernel(func, refs: BlockRefs, namespace: dict
+def specialise_kernel(func, refs: BlockRefs, namespace: dict, count=None
                       ) -> list[str]:
     """A block kernel as straight-line statements of the fused lane loop.
 
@@ -423,6 +425,9 @@ def specialise_kernel(func, refs: BlockRefs, namespace: dict
     namespace : dict
         The fused function's globals: the helpers and modules the kernel
         uses are added under names prefixed by ``refs.tag``.
+    count : itertools.count, optional
+        Numbers the fresh names; one per fused function, so that its text
+        (and the cache key) is the same in every process.
 
     Returns
     -------
@@ -434,8 +439,9 @@ def specialise_kernel(func, refs: BlockRefs, namespace: dict
     LaneUnsupported
         When the kernel breaks the rules of the module docstring.
     """
-    spec = _Specialiser(func, refs, namespace)
-    flat = if_convert(spec.body(), set(), spec.where)
+    count = itertools.count() if count is None else count
+    spec = _Specialiser(func, refs, namespace, count)
+    flat = if_convert(spec.body(), set(), count)
     lines = []
     for statement in flat:
         ast.fix_missing_locations(statement)
@@ -453,8 +459,8 @@ def _lti_terms(leaf, M, N, i: int) -> str:
     return _linear(terms)
 
 
-def _plan_lines(graph, plan, slices, uniform, namespace, dx_plan=None
-                ) -> list[str]:
+def _plan_lines(graph, plan, slices, uniform, namespace, count,
+                dx_plan=None) -> list[str]:
     """The body statements of one evaluation plan (``eval_dx`` expands to
     ``dx_plan``'s)."""
     from .codegen import _linear
@@ -466,7 +472,7 @@ def _plan_lines(graph, plan, slices, uniform, namespace, dx_plan=None
             continue
         if step == "eval_dx":
             lines.extend(_plan_lines(graph, dx_plan, slices, uniform,
-                                     namespace))
+                                     namespace, count))
             continue
         leaf = graph.leaves[k]
         if step == "inputs":
@@ -495,11 +501,11 @@ def _plan_lines(graph, plan, slices, uniform, namespace, dx_plan=None
                                 else f"P[{po + i}, _l]"),
             y=lambda i, t=target, o=offset: f"{t}{o + i}")
         lines.extend(specialise_kernel(getattr(leaf.definition, which), refs,
-                                       namespace))
+                                       namespace, count))
     return lines
 
 
-def hoist(lines: list[str]) -> tuple[list[str], list[str]]:
+def hoist(lines: list[str], count=None) -> tuple[list[str], list[str]]:
     """Split a lane body into what is the same in every lane and the rest.
 
     The statements are renamed first so that every name is assigned once
@@ -514,6 +520,7 @@ def hoist(lines: list[str]) -> tuple[list[str], list[str]]:
     shared, lanes : list of str
         Source lines before the loop and inside it, in order.
     """
+    count = itertools.count() if count is None else count
     statements = [ast.parse(line).body[0] for line in lines
                   if not line.startswith("#")]
     version: dict[str, str] = {}
@@ -523,7 +530,7 @@ def hoist(lines: list[str]) -> tuple[list[str], list[str]]:
         statement = _rename_loads(statement, version)
         name = statement.targets[0]
         if isinstance(name, ast.Name):
-            fresh = f"{name.id}__{next(_COUNT)}"
+            fresh = f"{name.id}__{next(count)}"
             version[name.id] = fresh
             name.id = fresh
         reads = _reads(statement.value) | (
@@ -568,14 +575,15 @@ def fused_evaluations(graph, dx_plan, full_plan, slices, uniform) -> dict:
 
     namespace: dict = {"LANES": LANES}
     nY = sum(leaf.noutputs for leaf in graph.leaves)
-    dx_lines = _plan_lines(graph, dx_plan, slices, uniform, namespace)
+    count = itertools.count()      # fresh names, the same in every process
+    dx_lines = _plan_lines(graph, dx_plan, slices, uniform, namespace, count)
     all_lines = _plan_lines(graph, full_plan, slices, uniform, namespace,
-                            dx_plan)
+                            count, dx_plan)
     stores = [f"DX[{i}, _l] = _dx{i}" for i in range(graph.nstates)]
     outputs = [f"Y[{c}, _l] = _y{c}" for c in range(nY)]
 
     def function(name, args, body):
-        shared, lanes = hoist(body)
+        shared, lanes = hoist(body, count)
         text = "\n".join([*(f"    {line}" for line in shared),
                           "    for _l in range(LANES):",
                           *(f"        {line}" for line in lanes or ["pass"])])

@@ -202,6 +202,12 @@ def test_an_evaluation_is_one_lane_loop_unless_a_block_refuses(monkeypatch):
     source, functions = lane_batch.lane_module(compiled, uniform)
     assert "FUSED = True" in source
     assert sorted(functions) == ["_F_all", "_F_dx"]
+    # the same text (hence the same cache entry) when generated again
+    from smtrack_blocks.compiled.cache import kernel_key
+
+    again, twins = lane_batch.lane_module(compiled, uniform)
+    assert twins["_F_dx"].__lane_source__ == functions["_F_dx"].__lane_source__
+    assert kernel_key(again, twins) == kernel_key(source, functions)
 
     def refuse(*args):
         raise LaneUnsupported("a block with a while loop")
