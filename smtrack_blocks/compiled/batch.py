@@ -101,13 +101,14 @@ def _rows(params, nruns: int | None) -> list[dict]:
 def _pack_rows(compiled: CompiledSystem, rows: list[dict]) -> np.ndarray:
     PP = np.empty((len(rows), compiled.packed_size))
     memo: dict = {}
+    blocks: dict = {}           # each block's packing, by its values
     for i, row in enumerate(rows):
         key = repr(sorted((k, np.asarray(v).tolist()) for k, v in row.items()))
         if key in memo:
             PP[i] = memo[key]
             continue
         try:
-            PP[i] = memo[key] = compiled.pack(row)
+            PP[i] = memo[key] = compiled.pack(row, memo=blocks)
         except (ValueError, TypeError) as err:
             raise type(err)(f"params row {i}: {err}") from None
     return PP

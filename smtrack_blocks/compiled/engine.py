@@ -113,7 +113,8 @@ class CompiledSystem:
         return self._default_packed.shape[0]
 
     def pack(self, params: Mapping | None = None,
-             inputs: np.ndarray | None = None) -> np.ndarray:
+             inputs: np.ndarray | None = None,
+             memo: dict | None = None) -> np.ndarray:
         """Flat parameter array of the whole diagram.
 
         Every block packs its share with its own
@@ -128,6 +129,11 @@ class CompiledSystem:
             Parameter overrides.
         inputs : ndarray, optional
             :func:`input_table` of the run's inputs (default: all zero).
+        memo : dict, optional
+            Blocks packed before, by their values: a batch passes one for
+            all its rows, so a block whose parameters a row leaves as they
+            were is not validated again (that was 1 ms per row of the
+            Fig. 3 loop, a quarter of a 256-run lane batch).
 
         Raises
         ------
@@ -142,11 +148,21 @@ class CompiledSystem:
                                  np.zeros((self.ninputs, 2)))
         table = inputs if self.ninputs else np.zeros(0)
         out = np.empty(max(self.nparams + table.shape[0], 1))
-        for leaf, sl in zip(self.graph.leaves, self._slices):
+        for k, (leaf, sl) in enumerate(zip(self.graph.leaves, self._slices)):
             if sl is None:
                 continue
-            out[sl[0]:sl[1]] = leaf.definition.pack(
-                leaf.merged_params(params), owner=leaf.system.name)
+            merged = leaf.merged_params(params)
+            if memo is None:
+                out[sl[0]:sl[1]] = leaf.definition.pack(
+                    merged, owner=leaf.system.name)
+                continue
+            key = (k, repr([np.asarray(merged[spec.name]).tolist()
+                            if spec.name in merged else None
+                            for spec in leaf.definition.params]))
+            if key not in memo:
+                memo[key] = leaf.definition.pack(merged,
+                                                 owner=leaf.system.name)
+            out[sl[0]:sl[1]] = memo[key]
         out[self.nparams:self.nparams + table.shape[0]] = table
         return out
 
