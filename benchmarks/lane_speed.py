@@ -4,9 +4,10 @@ In one run, on this machine, medians of interleaved repeats:
 
 * the Fig. 3 loop (60 s, RK4 at 1 ms), ``--runs`` runs over the mass:
   ``simulate_batch(..., lanes=True)``, ``lanes=False`` (one run per thread
-  under ``prange``, the scalar path) and the hand-fused scalar kernel of
-  ``fused_fig3.py`` under ``prange`` (recording nothing but the final
-  states: the best a scalar batch can do);
+  under ``prange``, the scalar path), the hand-fused scalar kernel of
+  ``fused_fig3.py`` under ``prange`` and the hand-fused lane kernel of
+  ``fused_fig3_lanes.py`` (both recording nothing but the final states:
+  the best a batch of each kind can do);
 * the Fig. 7 obstacle loop (60 s) and the kinematic loop of law (7) (60 s),
   lanes against one run per thread;
 * the Fig. 3 batch at the default accuracy (adaptive RK45 with located
@@ -91,6 +92,7 @@ def main(argv=None) -> None:
     args = parser.parse_args(argv)
     warnings.simplefilter("ignore")
     import fused_fig3
+    import fused_fig3_lanes
 
     fixed = dict(horizon=60.0, method="rk4", dt=1e-3, error_estimate=False,
                  progress=False)
@@ -106,6 +108,13 @@ def main(argv=None) -> None:
     # one mass for all: the hand-fused kernel has the mass in c
     hand = {"hand-fused scalar, prange": lambda: fused_fig3.batch_final_states(
         X0, c, 1e-3, 60000)}
+    groups = fused_fig3_lanes.LANES * max(1, args.runs
+                                          // fused_fig3_lanes.LANES)
+    fused_fig3_lanes.batch_final_states(X0[:groups], masses[:groups], c,
+                                        1e-3, 10)
+    hand["hand-fused lanes, prange"] = (
+        lambda: fused_fig3_lanes.batch_final_states(
+            X0[:groups], masses[:groups], c, 1e-3, 60000))
     _compare("Fig. 3 loop, RK4 1 ms", loop, rows, x0, args.repeats,
              extra=hand, window=20.0, **fixed)
 
