@@ -10,10 +10,12 @@ Usage::
     python benchmarks/sweep_throughput.py                     # real engine
     python benchmarks/sweep_throughput.py --runs 512 --chunk-size 128 --out
     python benchmarks/sweep_throughput.py --runner formula    # machinery only
-    python benchmarks/sweep_throughput.py --lanes             # lane batches
+    python benchmarks/sweep_throughput.py --lanes off         # no lanes
 
-Both sides run RK4 at the scenario's step (``--lanes``: as SIMD lanes,
-through ``runner=functools.partial(simulate_batch, lanes=True)``).
+Both sides run RK4 at the scenario's step, with error estimates.  The
+compiled runner's default (``--lanes auto``) runs batches of 64 runs or
+more, hence the sweep's default chunks, as SIMD lanes; ``on``/``off``
+pass ``lanes=True``/``False`` through ``functools.partial``.
 """
 
 from __future__ import annotations
@@ -48,13 +50,15 @@ def main(argv=None) -> int:
                         help="also write chunk CSVs (resumable mode)")
     parser.add_argument("--runner", choices=["compiled", "formula"],
                         default="compiled")
-    parser.add_argument("--lanes", action="store_true",
-                        help="the compiled runner with lanes=True")
+    parser.add_argument("--lanes", choices=["auto", "on", "off"],
+                        default="auto",
+                        help="the compiled runner's lanes (default: its own "
+                             "choice, lanes=None)")
     args = parser.parse_args(argv)
 
     runner = formula_runner if args.runner == "formula" else default_runner()
-    if args.lanes and args.runner == "compiled":
-        runner = functools.partial(runner, lanes=True)
+    if args.lanes != "auto" and args.runner == "compiled":
+        runner = functools.partial(runner, lanes=args.lanes == "on")
     sc = scenarios.get(args.scenario)
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message="Unused output")
@@ -103,7 +107,7 @@ def main(argv=None) -> int:
     d, s = statistics.median(t_direct), statistics.median(t_sweep)
     print(f"{args.scenario}, {args.runs} runs, {horizon:g} s horizon, "
           f"dt {sc.dt:g}, runner {args.runner}"
-          f"{' with lanes' if args.lanes else ''}, chunk {args.chunk_size}, "
+          f", lanes {args.lanes}, chunk {args.chunk_size}, "
           f"out {'yes' if args.out else 'no'}; medians of {args.repeat}")
     print(f"simulate_batch direct : {args.runs / d:10.1f} runs/s ({d:.3f} s)")
     print(f"sweep (local)         : {args.runs / s:10.1f} runs/s ({s:.3f} s)")
