@@ -474,6 +474,8 @@ def _plan_lines(graph, plan, slices, uniform, namespace, count,
             lines.extend(_plan_lines(graph, dx_plan, slices, uniform,
                                      namespace, count))
             continue
+        if step == "external":
+            raise LaneUnsupported("a diagram with external inputs")
         leaf = graph.leaves[k]
         if step == "inputs":
             for i in range(leaf.ninputs):
