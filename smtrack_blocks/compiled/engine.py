@@ -151,16 +151,19 @@ class CompiledSystem:
         for k, (leaf, sl) in enumerate(zip(self.graph.leaves, self._slices)):
             if sl is None:
                 continue
-            merged = leaf.merged_params(params)
             if memo is None:
                 out[sl[0]:sl[1]] = leaf.definition.pack(
-                    merged, owner=leaf.system.name)
+                    leaf.merged_params(params), owner=leaf.system.name)
                 continue
-            key = (k, repr([np.asarray(merged[spec.name]).tolist()
-                            if spec.name in merged else None
-                            for spec in leaf.definition.params]))
+            names = [spec.name for spec in leaf.definition.params]
+            if params.keys().isdisjoint(names):
+                key = (k, None)                # the block's own values
+            else:
+                key = (k, repr([np.asarray(params[name]).tolist()
+                                if name in params else None
+                                for name in names]))
             if key not in memo:
-                memo[key] = leaf.definition.pack(merged,
+                memo[key] = leaf.definition.pack(leaf.merged_params(params),
                                                  owner=leaf.system.name)
             out[sl[0]:sl[1]] = memo[key]
         out[self.nparams:self.nparams + table.shape[0]] = table

@@ -150,3 +150,21 @@ def test_a_batch_of_a_loop_numba_refuses_runs_one_at_a_time_on_python_control():
                                          r"\['mux'\]"):
         simulate_batch(loop, [{"mu": 0.5}, {"mux": 1.0}], x0, horizon=1.0,
                        engine="python-control")
+
+
+def test_rows_packed_once_per_block_values_equal_rows_packed_alone():
+    # simulate_batch packs a block once per distinct set of its values: the
+    # rows must be what packing each row alone gives, and a bad row still
+    # names itself and the rule
+    from smtrack_blocks.compiled.batch import _pack_rows
+
+    compiled = sb.compile(sb.scenarios.get("fig3").system())
+    rows = [{"mass": 0.7}, {"mass": 1.3, "alpha": 0.2}, {"alpha": 0.2},
+            {}, {"mass": 0.7}, {"beta": 3.0, "mu": 0.25}]
+    packed = _pack_rows(compiled, rows)
+    for row, got in zip(rows, packed):
+        np.testing.assert_array_equal(got, compiled.pack(row))
+    assert len({tuple(np.nan_to_num(r)) for r in packed}) == 5
+    with pytest.raises(ValueError, match=r"params row 2: .*mass"):
+        _pack_rows(compiled, [{"mass": 1.0}, {"mass": 1.2},
+                              {"mass": -1.0}])
