@@ -36,6 +36,7 @@ import numbers
 
 import numpy as np
 
+from .codegen import _linear
 from .lanes import LaneUnsupported, _function_def, lane_globals
 
 __all__ = ["specialise_kernel", "BlockRefs", "if_convert", "hoist",
@@ -450,8 +451,6 @@ def specialise_kernel(func, refs: BlockRefs, namespace: dict, count=None
 
 
 def _lti_terms(leaf, M, N, i: int) -> str:
-    from .codegen import _linear
-
     terms = [(M[i, j], f"X[{leaf.state_offset + j}, _l]")
              for j in range(M.shape[1])]
     terms += [(N[i, j], f"_u{leaf.input_offset + j}")
@@ -463,8 +462,6 @@ def _plan_lines(graph, plan, slices, uniform, namespace, count,
                 dx_plan=None) -> list[str]:
     """The body statements of one evaluation plan (``eval_dx`` expands to
     ``dx_plan``'s)."""
-    from .codegen import _linear
-
     lines: list[str] = []
     for step, k in plan:
         if step == "comment":
@@ -564,8 +561,8 @@ def fused_evaluations(graph, dx_plan, full_plan, slices, uniform) -> dict:
     -------
     dict
         ``"_F_dx"``: ``(t, X, P, PU, DX)``, the state derivatives of the
-        ``LANES`` lanes of ``X``; ``"_F_all"``: ``(t, X, P, PU, Y, DX)``,
-        the same plus every leaf output into ``Y``.  Plain functions,
+        ``LANES`` lanes of ``X``; ``"_F_all"``: ``(t, X, P, PU, YO, DX)``,
+        the same plus the diagram's outputs into ``YO``.  Plain functions,
         ready for :func:`.jitlib.jitted`.
 
     Raises
@@ -576,13 +573,16 @@ def fused_evaluations(graph, dx_plan, full_plan, slices, uniform) -> dict:
     from .lane_batch import LANES
 
     namespace: dict = {"LANES": LANES}
-    nY = sum(leaf.noutputs for leaf in graph.leaves)
     count = itertools.count()      # fresh names, the same in every process
     dx_lines = _plan_lines(graph, dx_plan, slices, uniform, namespace, count)
     all_lines = _plan_lines(graph, full_plan, slices, uniform, namespace,
                             count, dx_plan)
     stores = [f"DX[{i}, _l] = _dx{i}" for i in range(graph.nstates)]
-    outputs = [f"Y[{c}, _l] = _y{c}" for c in range(nY)]
+    # the diagram's outputs, from the leaves' (lanes have no external
+    # inputs, so Q is not read)
+    outputs = [f"YO[{i}, _l] = " + _linear(
+        [(graph.P[i, c], f"_y{c}") for c in np.flatnonzero(graph.P[i])])
+        for i in range(graph.P.shape[0])]
 
     def function(name, args, body):
         shared, lanes = hoist(body, count)
@@ -592,7 +592,7 @@ def fused_evaluations(graph, dx_plan, full_plan, slices, uniform) -> dict:
         return f"def {name}({args}):\n{text}\n"
 
     source = (function("_F_dx", "t, X, P, PU, DX", dx_lines + stores) + "\n"
-              + function("_F_all", "t, X, P, PU, Y, DX",
+              + function("_F_all", "t, X, P, PU, YO, DX",
                          all_lines + outputs + stores))
     exec(compile(source, f"<fused lanes of {graph.system.name}>", "exec"),
          namespace)

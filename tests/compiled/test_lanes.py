@@ -217,3 +217,29 @@ def test_an_evaluation_is_one_lane_loop_unless_a_block_refuses(monkeypatch):
     assert "FUSED = False" in source
     assert functions and all(name.startswith("_L") for name in functions)
     assert all(f"{name}(t, X," in source for name in functions)
+
+
+def test_per_block_lane_loops_equal_one_run_per_thread(monkeypatch):
+    # the fallback of a diagram with a block the specialisation refuses,
+    # run: a pattern no other test uses (beta per run), so that its module
+    # is generated here with the refusal in place
+    from smtrack_blocks.compiled import lane_batch
+
+    def refuse(*args):
+        raise LaneUnsupported("a block with a while loop")
+
+    monkeypatch.setattr(lane_batch, "fused_evaluations", refuse)
+    loop = sb.kinematic_loop(law=7)
+    x0 = sb.initial_state(loop, xt=[1.0, 1.0])
+    rows = [{"beta": b} for b in np.linspace(1.0, 3.0, 9)]
+    settings = dict(horizon=5.0, method="rk4", dt=1e-3, window=2.0,
+                    error_estimate=False)
+    lanes = sb.simulate_batch(loop, rows, x0, lanes=True, **settings)
+    scalar = sb.simulate_batch(loop, rows, x0, lanes=False, **settings)
+    state = sb.compile(loop)._lane_state
+    assert "reason" not in state
+    assert any("FUSED = False" in open(m.__file__).read()
+               for m in state["modules"].values())
+    for name in FIGURES:
+        np.testing.assert_allclose(lanes[name], scalar[name], rtol=1e-9,
+                                   atol=0.0, err_msg=name)
