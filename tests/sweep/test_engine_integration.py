@@ -56,3 +56,28 @@ def test_robustness_on_the_engine():
     assert np.allclose(result.table["s0_norm"], 0.01 * np.sqrt(2))
     assert s["within_bound"] == int((result.table["steady_state_max_distance"]
                                      <= 400.0).sum())
+
+
+# RK4 at 1 ms is not converged on these figures (README, numerics): the
+# comparison is of the two kernels, not of the figures
+@pytest.mark.filterwarnings(
+    "ignore::smtrack_blocks.metrics.ConvergenceWarning")
+def test_robustness_at_a_fixed_step_runs_in_lanes_as_one_run_per_thread():
+    # chunks of 64 fixed-step runs: simulate_batch's default puts them in
+    # SIMD lanes; the rows are those of one run per thread to rounding
+    import functools
+
+    import smtrack_blocks as sb
+    from smtrack_blocks.compiled import simulate_batch
+
+    kwargs = dict(runs=64, seed=3, horizon=8.0, window=4.0, method="rk4",
+                  progress=False)
+    lanes = robustness("fig3", **kwargs).table
+    scalar = robustness("fig3", runner=functools.partial(
+        simulate_batch, lanes=False), **kwargs).table
+    log = sb.compile(sb.scenarios.get("fig3").system()).compile_log
+    assert any(name.startswith("_batch_lanes_rk4") for name in log)
+    assert lanes["success"].all()
+    for name in METRICS + [f"{m}_error" for m in METRICS[:-1]]:
+        np.testing.assert_allclose(lanes[name], scalar[name], rtol=1e-9,
+                                   atol=1e-300, err_msg=name)
