@@ -168,7 +168,6 @@ def _group_NAME(T0, hnom, tend, nsteps, rec, X, P, PU, store, XS, YS, r0,
     k4 = np.empty((NX, L))
     Y = np.zeros((NY, L))
     U = np.zeros((NU, L))
-    yo = np.zeros(NO)
     YO = np.zeros((NO, L))
     S2 = np.zeros(L)
     PW = np.zeros(L)
@@ -373,8 +372,9 @@ def lane_module(compiled, uniform) -> tuple[str, dict]:
         f"    return ({''.join(f'p[{i}], ' for i in range(nparams))})",
         "",
         "",
-        # a function of its own: inlined four times into a step it was
-        # slower (measured 1.3x on the Fig. 3 loop)
+        # a function of its own, compiled once: inlined into every stage
+        # of a step it was 1.3x slower with a loop per block (Fig. 3), and
+        # no faster with the fused loop
         '@njit(cache=True, error_model="numpy")',
         "def _eval_dx_lanes(t, X, P, PU, Y, U, DX):",
         "    L = LANES",
