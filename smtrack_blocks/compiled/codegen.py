@@ -65,22 +65,29 @@ def _linear(terms) -> str:
     return text
 
 
-def _signal_terms(gains_y, gains_u, external: int, lane: str = "") -> str:
+def _signal_terms(gains_y, gains_u, external: int, lane: str = "",
+                  signal=None) -> str:
     """``sum G Y + H u`` over the leaf outputs and the diagram's external
     inputs, which sit in ``Y`` after the leaf outputs (from ``external``).
-    ``lane`` follows each row index (``', l'`` in the lane kernel)."""
-    terms = [(gains_y[c], f"Y[{c}{lane}]") for c in np.flatnonzero(gains_y)]
-    terms += [(gains_u[j], f"Y[{external + j}{lane}]")
+    ``lane`` follows each row index (``', l'`` in the lane kernel);
+    ``signal`` (row -> text, default ``Y[row<lane>]``) names the entries
+    otherwise (the fused lane body keeps them in locals)."""
+    signal = signal or (lambda row: f"Y[{row}{lane}]")
+    terms = [(gains_y[c], signal(c)) for c in np.flatnonzero(gains_y)]
+    terms += [(gains_u[j], signal(external + j))
               for j in np.flatnonzero(gains_u)]
     return _linear(terms)
 
 
-def _lti_row(leaf, M, N, i: int, states: str = "x", lane: str = "") -> str:
+def _lti_row(leaf, M, N, i: int, states: str = "x", lane: str = "",
+             inputs=None) -> str:
     """Row ``i`` of ``M x + N u`` of an LTI leaf (its states in ``states``,
-    its inputs in ``U``); ``lane`` as in :func:`_signal_terms`."""
+    its inputs in ``U``); ``lane`` as in :func:`_signal_terms`, ``inputs``
+    (row -> text, default ``U[row<lane>]``) as its ``signal``."""
+    inputs = inputs or (lambda row: f"U[{row}{lane}]")
     terms = [(M[i, j], f"{states}[{leaf.state_offset + j}{lane}]")
              for j in range(M.shape[1])]
-    terms += [(N[i, j], f"U[{leaf.input_offset + j}{lane}]")
+    terms += [(N[i, j], inputs(leaf.input_offset + j))
               for j in range(N.shape[1])]
     return _linear(terms)
 

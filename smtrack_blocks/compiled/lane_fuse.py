@@ -34,9 +34,7 @@ import copy
 import itertools
 import numbers
 
-import numpy as np
-
-from .codegen import _linear
+from .codegen import _lti_row, _signal_terms
 from .lanes import LaneUnsupported, _function_def, lane_globals
 
 __all__ = ["specialise_kernel", "BlockRefs", "if_convert", "hoist",
@@ -450,12 +448,20 @@ def specialise_kernel(func, refs: BlockRefs, namespace: dict, count=None
     return lines
 
 
-def _lti_terms(leaf, M, N, i: int) -> str:
-    terms = [(M[i, j], f"X[{leaf.state_offset + j}, _l]")
-             for j in range(M.shape[1])]
-    terms += [(N[i, j], f"_u{leaf.input_offset + j}")
-              for j in range(N.shape[1])]
-    return _linear(terms)
+def _leaf_outputs(graph) -> int:
+    """Rows of leaf outputs (external inputs would follow them; the lanes
+    refuse diagrams that have any)."""
+    return sum(leaf.noutputs for leaf in graph.leaves)
+
+
+def _local_output(row: int) -> str:
+    """The local a leaf output is kept in, in the fused body."""
+    return f"_y{row}"
+
+
+def _local_input(row: int) -> str:
+    """The local a leaf input is kept in, in the fused body."""
+    return f"_u{row}"
 
 
 def _plan_lines(graph, plan, slices, uniform, namespace, count,
@@ -477,9 +483,9 @@ def _plan_lines(graph, plan, slices, uniform, namespace, count,
         if step == "inputs":
             for i in range(leaf.ninputs):
                 row = leaf.input_offset + i
-                lines.append(f"_u{row} = " + _linear(
-                    [(graph.G[row, c], f"_y{c}")
-                     for c in np.flatnonzero(graph.G[row])]))
+                lines.append(f"_u{row} = " + _signal_terms(
+                    graph.G[row], graph.H[row], _leaf_outputs(graph),
+                    signal=_local_output))
             continue
         which = "output" if step == "outputs" else "update"
         if step == "outputs" and not leaf.noutputs:
@@ -488,14 +494,15 @@ def _plan_lines(graph, plan, slices, uniform, namespace, count,
                           else ("_dx", leaf.state_offset))
         if leaf.kind == "lti":
             M, N = (leaf.C, leaf.D) if which == "output" else (leaf.A, leaf.B)
-            lines.extend(f"{target}{offset + i} = {_lti_terms(leaf, M, N, i)}"
-                         for i in range(M.shape[0]))
+            lines.extend(f"{target}{offset + i} = " + _lti_row(
+                leaf, M, N, i, "X", ", _l", inputs=_local_input)
+                for i in range(M.shape[0]))
             continue
         xo, uo, po = leaf.state_offset, leaf.input_offset, slices[k][0]
         refs = BlockRefs(
             f"b{k}{which[0]}",
             x=lambda i, xo=xo: f"X[{xo + i}, _l]",
-            u=lambda i, uo=uo: f"_u{uo + i}",
+            u=lambda i, uo=uo: _local_input(uo + i),
             p=lambda i, po=po: (f"PU[{po + i}]" if uniform[po + i]
                                 else f"P[{po + i}, _l]"),
             y=lambda i, t=target, o=offset: f"{t}{o + i}")
@@ -580,8 +587,8 @@ def fused_evaluations(graph, dx_plan, full_plan, slices, uniform) -> dict:
     stores = [f"DX[{i}, _l] = _dx{i}" for i in range(graph.nstates)]
     # the diagram's outputs, from the leaves' (lanes have no external
     # inputs, so Q is not read)
-    outputs = [f"YO[{i}, _l] = " + _linear(
-        [(graph.P[i, c], f"_y{c}") for c in np.flatnonzero(graph.P[i])])
+    outputs = [f"YO[{i}, _l] = " + _signal_terms(
+        graph.P[i], graph.Q[i], _leaf_outputs(graph), signal=_local_output)
         for i in range(graph.P.shape[0])]
 
     def function(name, args, body):
