@@ -219,19 +219,24 @@ class CompiledSystem:
             func = load_batch_library().adaptive_batch
         else:
             func = getattr(self.module, name)
-        if name in self.compile_log:
-            return func
+        if name not in self.compile_log:
+            self._compile(name, name, func,
+                          f"{name.lstrip('_')} for {self.name!r}")
+        return func
+
+    def _compile(self, key: str, name: str, func, what: str) -> None:
+        """Compile (or load) entry ``name`` with a tiny problem, under the
+        compile notice ``what``, and log it in ``compile_log[key]``."""
         start = time.perf_counter()
-        with compile_notice(f"{name.lstrip('_')} for {self.name!r}"):
+        with compile_notice(what):
             self._warm(name, func)
         seconds = time.perf_counter() - start
         self.compile_seconds += seconds
-        self.compile_log[name] = {
+        self.compile_log[key] = {
             "seconds": seconds,
             "cache_hits": int(sum(func.stats.cache_hits.values())),
             "cache_misses": int(sum(func.stats.cache_misses.values())),
         }
-        return func
 
     def lane_batch(self, kind: str, uniform=None):
         """The lane batch kernel of fixed-step ``kind`` (:mod:`.lane_batch`),
@@ -269,19 +274,12 @@ class CompiledSystem:
         key = f"{name} [{pattern}]"
         if key in self.compile_log:
             return func
-        start = time.perf_counter()
         try:
-            with compile_notice(f"the lanes ({kind}) of {self.name!r}"):
-                self._warm(name, func)
+            self._compile(key, name, func,
+                          f"the lanes ({kind}) of {self.name!r}")
         except numba.core.errors.NumbaError as err:
             state["reason"] = f"numba: {numba_reason(err)}"
             return None
-        seconds = time.perf_counter() - start
-        self.compile_seconds += seconds
-        self.compile_log[key] = {
-            "seconds": seconds,
-            "cache_hits": int(sum(func.stats.cache_hits.values())),
-            "cache_misses": int(sum(func.stats.cache_misses.values()))}
         return func
 
     @property
