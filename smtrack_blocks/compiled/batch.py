@@ -28,6 +28,9 @@ from .engine import (CompiledSystem, _nacc, _tolerances, compiled_for,
                      resolve_method)
 from .graph import UnsupportedBlockError, analyse
 from .lane_batch import LANE_METHODS, LANES
+from .metrics_kernel import METRIC_NAMES, SCALE_NAMES
+
+__all__ = ["simulate_batch", "BatchTrajectories", "DEFAULT_MAX_MEMORY"]
 
 # Fewest runs of a fixed-step batch that runs in lanes by default
 # (simulate_batch(lanes=None)): two groups of lanes, one per core here, and
@@ -35,9 +38,6 @@ from .lane_batch import LANE_METHODS, LANES
 # the robustness Monte Carlo run in lanes.  Smaller batches (a test's, a
 # notebook cell's) skip the lane module's first compile.
 LANE_MIN_RUNS = 64
-from .metrics_kernel import METRIC_NAMES, SCALE_NAMES
-
-__all__ = ["simulate_batch", "BatchTrajectories", "DEFAULT_MAX_MEMORY"]
 
 DEFAULT_MAX_MEMORY = 2 * 1024 ** 3
 
@@ -365,26 +365,29 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
     return table, traj
 
 
+def _shared_entries(PP: np.ndarray) -> np.ndarray:
+    """Per packed parameter: equal in every row of ``PP`` (NaN mode slots
+    included), i.e. one of the lanes' shared values."""
+    first = PP[:1]
+    return np.all((PP == first) | (np.isnan(PP) & np.isnan(first)), axis=0)
+
+
 def _lane_kernel(compiled, kind: str, lanes: bool | None, PP: np.ndarray):
-    """The lane batch kernel to use, or None (see ``simulate_batch``).
-    Parameters equal in every row of ``PP`` (NaN mode slots included) are
-    the lanes' shared values."""
+    """The lane batch kernel to use, or None (see ``simulate_batch``)."""
     from ..simulate import EngineFallbackWarning
 
-    first = PP[:1]
-    uniform = np.all((PP == first) | (np.isnan(PP) & np.isnan(first)),
-                     axis=0)
     if lanes is None:
         if kind not in LANE_METHODS or PP.shape[0] < LANE_MIN_RUNS:
             return None
-        return compiled.lane_batch(kind, uniform)     # None: no lanes
+        # None: no lanes
+        return compiled.lane_batch(kind, _shared_entries(PP))
     if not lanes:
         return None
     if kind not in LANE_METHODS:
         raise ValueError(f"parameter 'lanes' = True needs a fixed-step "
                          f"method ({', '.join(LANE_METHODS)}); method "
                          f"{kind!r} sets its step per run")
-    kernel = compiled.lane_batch(kind, uniform)
+    kernel = compiled.lane_batch(kind, _shared_entries(PP))
     if kernel is None:
         warnings.warn(f"simulate_batch: {compiled.name!r} runs one run per "
                       f"thread, not in lanes: {compiled.lane_note}",
