@@ -189,7 +189,6 @@ class _Fold(ast.NodeTransformer):
 class _Specialiser:
     def __init__(self, func, refs: BlockRefs, namespace: dict, count):
         self.count = count
-        self.func = func
         self.refs = refs
         self.where = func.__qualname__
         self.namespace = namespace
@@ -205,6 +204,9 @@ class _Specialiser:
                                 (c.cell_contents for c in
                                  func.__closure__ or ())))
         self.globals_ = lane_globals(func.__globals__)
+        builtins = self.globals_.get("__builtins__", __builtins__)
+        self.builtins = (builtins if isinstance(builtins, dict)
+                         else vars(builtins))
         self.locals_ = {n.id for n in ast.walk(node) if isinstance(n, ast.Name)
                         and isinstance(n.ctx, ast.Store)} - set(names)
 
@@ -213,17 +215,13 @@ class _Specialiser:
             return self.closure[name]
         if name in self.globals_:
             return self.globals_[name]
-        builtins = self.globals_.get("__builtins__", __builtins__)
-        builtins = builtins if isinstance(builtins, dict) else vars(builtins)
-        if name in builtins:
-            return builtins[name]
+        if name in self.builtins:
+            return self.builtins[name]
         raise LaneUnsupported(f"{self.where}: name {name!r} is not defined")
 
     def global_name(self, name, value) -> str:
-        builtins = self.globals_.get("__builtins__", __builtins__)
-        builtins = builtins if isinstance(builtins, dict) else vars(builtins)
         if name not in self.closure and name not in self.globals_ and \
-                builtins.get(name) is value:
+                self.builtins.get(name) is value:
             return name                     # abs, min, max, range, ...
         key = f"_{self.refs.tag}_g_{name}"
         self.namespace[key] = value
