@@ -27,7 +27,8 @@ import numpy as np
 from . import integrators, metrics_kernel, switches
 from .graph import Graph
 
-__all__ = ["Generated", "generate", "evaluation_plan", "evaluation_plans"]
+__all__ = ["Generated", "generate", "evaluation_plan", "evaluation_plans",
+           "leaf_evaluation"]
 
 
 @dataclass
@@ -90,6 +91,22 @@ def _lti_row(leaf, M, N, i: int, states: str = "x", lane: str = "",
     terms += [(N[i, j], inputs(leaf.input_offset + j))
               for j in range(N.shape[1])]
     return _linear(terms)
+
+
+def leaf_evaluation(leaf, step: str):
+    """What step ``'outputs'`` or ``'update'`` of an evaluation plan
+    computes for ``leaf``, for the lane renderers: ``(which, offset,
+    matrices)`` with ``which`` the kernel (``'output'``/``'update'``),
+    ``offset`` the row of its first output (in Y) or state derivative, and
+    ``matrices`` ``(C, D)`` or ``(A, B)`` for an LTI leaf, else None; None
+    for the outputs of a leaf that has none."""
+    if step == "outputs":
+        if not leaf.noutputs:
+            return None
+        lti = (leaf.C, leaf.D) if leaf.kind == "lti" else None
+        return "output", leaf.output_offset, lti
+    lti = (leaf.A, leaf.B) if leaf.kind == "lti" else None
+    return "update", leaf.state_offset, lti
 
 
 def _assign_inputs(graph: Graph, leaf, lines: list[str], external: int

@@ -31,7 +31,8 @@ from __future__ import annotations
 
 
 from . import metrics_kernel
-from .codegen import _lti_row, _signal_terms, evaluation_plans
+from .codegen import (_lti_row, _signal_terms, evaluation_plans,
+                      leaf_evaluation)
 from .lane_fuse import fused_evaluations
 from .lanes import LaneUnsupported, lane_kernel
 
@@ -262,13 +263,13 @@ def _lane_lines(graph, plan, slices, fname) -> list[str]:
                        f"{_signal_terms(graph.G[row], graph.H[row], nY, LANE)}"
                        for row in rows])
             continue
-        which = "output" if step == "outputs" else "update"
-        if step == "outputs" and not leaf.noutputs:
+        evaluation = leaf_evaluation(leaf, step)
+        if evaluation is None:
             continue
-        target, offset = (("Y", leaf.output_offset) if which == "output"
-                          else ("DX", leaf.state_offset))
-        if leaf.kind == "lti":
-            M, N = (leaf.C, leaf.D) if which == "output" else (leaf.A, leaf.B)
+        which, offset, lti = evaluation
+        target = "Y" if which == "output" else "DX"
+        if lti is not None:
+            M, N = lti
             lane_loop([f"{target}[{offset + i}, l] = "
                        f"{_lti_row(leaf, M, N, i, 'X', LANE)}"
                        for i in range(M.shape[0])])

@@ -34,7 +34,7 @@ import copy
 import itertools
 import numbers
 
-from .codegen import _lti_row, _signal_terms
+from .codegen import _lti_row, _signal_terms, leaf_evaluation
 from .lanes import LaneUnsupported, _function_def, lane_globals
 
 __all__ = ["specialise_kernel", "BlockRefs", "if_convert", "hoist",
@@ -485,13 +485,13 @@ def _plan_lines(graph, plan, slices, uniform, namespace, count,
                     graph.G[row], graph.H[row], _leaf_outputs(graph),
                     signal=_local_output))
             continue
-        which = "output" if step == "outputs" else "update"
-        if step == "outputs" and not leaf.noutputs:
+        evaluation = leaf_evaluation(leaf, step)
+        if evaluation is None:
             continue
-        target, offset = (("_y", leaf.output_offset) if which == "output"
-                          else ("_dx", leaf.state_offset))
-        if leaf.kind == "lti":
-            M, N = (leaf.C, leaf.D) if which == "output" else (leaf.A, leaf.B)
+        which, offset, lti = evaluation
+        target = "_y" if which == "output" else "_dx"
+        if lti is not None:
+            M, N = lti
             lines.extend(f"{target}{offset + i} = " + _lti_row(
                 leaf, M, N, i, "X", ", _l", inputs=_local_input)
                 for i in range(M.shape[0]))
