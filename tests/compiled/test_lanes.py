@@ -146,6 +146,16 @@ def test_a_diagram_without_lanes_says_why():
     compiled = sb.compile(lag)
     assert compiled.lane_batch("rk4") is None
     assert "external inputs" in compiled.lane_note
+    # the fused body refuses them itself too, not only lane_module
+    from smtrack_blocks.compiled.codegen import evaluation_plans
+    from smtrack_blocks.compiled.lane_fuse import fused_evaluations
+
+    dx_plan, full_plan, _ = evaluation_plans(compiled.graph,
+                                             compiled.switches)
+    with pytest.raises(LaneUnsupported,
+                       match="^a diagram with external inputs$"):
+        fused_evaluations(compiled.graph, dx_plan, full_plan,
+                          compiled._slices, (False,) * compiled.nparams)
     assert compiled.lane_batch("RK45") is None      # not a fixed step
     discrete = sb.compile(ct.ss([[0.5]], [[0.0]], [[1.0]], [[0.0]], dt=0.1,
                                 name="map"))
