@@ -10,16 +10,22 @@ In one run, on this machine, medians of interleaved repeats:
   the best a batch of each kind can do);
 * the Fig. 7 obstacle loop (60 s) and the kinematic loop of law (7) (60 s),
   lanes against one run per thread;
-* the Fig. 3 batch at the default accuracy (adaptive RK45 with located
-  switches, rtol 1e-7): the lanes do not cover adaptive steps, so this is
-  the one-run-per-thread rate.
+* the same three loops at the default accuracy (adaptive RK45 with
+  located switches, rtol 1e-7, 60 s): the adaptive lanes (per-lane steps
+  with masks, :mod:`smtrack_blocks.compiled.lane_adaptive`) against one
+  run per thread.
 
 Also printed: the largest relative difference of any figure between the
 lane rows and the one-run-per-thread rows, and each lane module's compile
-time (first use in this cache).
+time (first use in this cache).  For the adaptive loops, beside it, the
+integrator's own spread: the largest difference one run per thread shows
+when every initial state moves by one ulp.  Adaptive steps amplify
+rounding (a step size is a continuous function of the state), so the lane
+rows can differ from the one-run-per-thread rows by as much as that, not
+by 1e-13 as at a fixed step.
 
     python benchmarks/lane_speed.py
-    python benchmarks/lane_speed.py --runs 512 --repeats 5
+    python benchmarks/lane_speed.py --runs 512 --repeats 5 --only adaptive
 """
 
 from __future__ import annotations
@@ -53,7 +59,21 @@ def _gap(a, b) -> float:
     return float(np.nanmax(rel))
 
 
-def _compare(name, system, rows, x0, repeats, extra=None, **settings):
+def _ulp_spread(system, rows, x0, **settings) -> float:
+    """Largest figure gap one run per thread shows for initial states one
+    ulp away (a rounding-size change)."""
+    x0 = np.asarray(x0, dtype=float)
+    runs = len(rows)
+    base = sb.simulate_batch(system, rows, np.tile(x0, (runs, 1)),
+                             lanes=False, **settings)
+    moved = sb.simulate_batch(system, rows,
+                              np.tile(np.nextafter(x0, np.inf), (runs, 1)),
+                              lanes=False, **settings)
+    return _gap(moved, base)
+
+
+def _compare(name, system, rows, x0, repeats, extra=None, spread=False,
+             **settings):
     """Lanes against one run per thread on one diagram, interleaved."""
     runs = len(rows)
     start = time.perf_counter()
@@ -79,6 +99,10 @@ def _compare(name, system, rows, x0, repeats, extra=None, **settings):
     print(f"\n{name}: {runs} runs, lane module first use "
           f"{compile_seconds:.1f} s; largest figure gap lanes vs one run per "
           f"thread {_gap(lanes, scalar):.1e}")
+    if spread:
+        print(f"  the integrator's own spread (initial states one ulp away, "
+              f"one run per thread): "
+              f"{_ulp_spread(system, rows, x0, **settings):.1e}")
     for label, value in medians.items():
         print(f"  {label:>28}: {value:8.1f} runs/s  "
               f"({value / base:.2f}x one run per thread)")
@@ -89,55 +113,60 @@ def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=256)
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--only", choices=("fixed", "adaptive"),
+                        help="only the fixed-step or the adaptive loops")
     args = parser.parse_args(argv)
     warnings.simplefilter("ignore")
+    masses = np.linspace(0.5, 1.5, args.runs)
+    fig3, fig7 = sb.scenarios.get("fig3"), sb.scenarios.get("fig7")
+    loop, loop7 = fig3.system(), fig7.system()
+    kin = sb.kinematic_loop(law=7)
+    loops = [
+        ("Fig. 3 loop", loop, [{**fig3.params, "mass": m} for m in masses],
+         fig3.initial_state(loop)),
+        ("Fig. 7 obstacle loop", loop7,
+         [{**fig7.params, "mass": m} for m in masses],
+         fig7.initial_state(loop7)),
+        ("kinematic loop, law (7)", kin,
+         [{"alpha": a} for a in np.linspace(0.01, 1.0, args.runs)],
+         sb.initial_state(kin, xt=[1.0, 1.0])),
+    ]
+    if args.only != "adaptive":
+        _fixed_steps(loops, masses, args.repeats)
+    if args.only != "fixed":
+        default = dict(horizon=60.0, error_estimate=False, progress=False,
+                       window=20.0)
+        for name, system, rows, x0 in loops:
+            _compare(f"{name}, default accuracy (RK45, rtol 1e-7)", system,
+                     rows, x0, args.repeats, spread=True, **default)
+
+
+def _fixed_steps(loops, masses, repeats) -> None:
+    """The three loops at RK4 1 ms, the Fig. 3 one with the hand-fused
+    kernels beside it."""
     import fused_fig3
     import fused_fig3_lanes
 
     fixed = dict(horizon=60.0, method="rk4", dt=1e-3, error_estimate=False,
-                 progress=False)
-    masses = np.linspace(0.5, 1.5, args.runs)
-
-    fig3 = sb.scenarios.get("fig3")
-    loop = fig3.system()
-    x0 = fig3.initial_state(loop)
-    rows = [{**fig3.params, "mass": m} for m in masses]
+                 progress=False, window=20.0)
+    (_, loop, rows, x0), *others = loops
+    runs = len(rows)
     c = fused_fig3.FIG3.copy()
-    X0 = np.tile(x0, (args.runs, 1))
+    X0 = np.tile(x0, (runs, 1))
     fused_fig3.batch_final_states(X0[:2], c, 1e-3, 10)
     # one mass for all: the hand-fused kernel has the mass in c
     hand = {"hand-fused scalar, prange": lambda: fused_fig3.batch_final_states(
         X0, c, 1e-3, 60000)}
-    groups = fused_fig3_lanes.LANES * max(1, args.runs
-                                          // fused_fig3_lanes.LANES)
+    groups = fused_fig3_lanes.LANES * max(1, runs // fused_fig3_lanes.LANES)
     fused_fig3_lanes.batch_final_states(X0[:groups], masses[:groups], c,
                                         1e-3, 10)
     hand["hand-fused lanes, prange"] = (
         lambda: fused_fig3_lanes.batch_final_states(
             X0[:groups], masses[:groups], c, 1e-3, 60000))
-    _compare("Fig. 3 loop, RK4 1 ms", loop, rows, x0, args.repeats,
-             extra=hand, window=20.0, **fixed)
-
-    fig7 = sb.scenarios.get("fig7")
-    loop7 = fig7.system()
-    rows7 = [{**fig7.params, "mass": m} for m in masses]
-    _compare("Fig. 7 obstacle loop, RK4 1 ms", loop7, rows7,
-             fig7.initial_state(loop7), args.repeats, window=20.0, **fixed)
-
-    kin = sb.kinematic_loop(law=7)
-    rows_k = [{"alpha": a} for a in np.linspace(0.01, 1.0, args.runs)]
-    _compare("kinematic loop, law (7), RK4 1 ms", kin, rows_k,
-             sb.initial_state(kin, xt=[1.0, 1.0]), args.repeats,
-             window=20.0, **fixed)
-
-    default = dict(horizon=60.0, error_estimate=False, progress=False,
-                   window=20.0)
-    sb.simulate_batch(loop, rows[:2], x0, **default)
-    rates = [_rate(args.runs, lambda: sb.simulate_batch(loop, rows, x0,
-                                                        **default))
-             for _ in range(args.repeats)]
-    print(f"\nFig. 3 loop at the default accuracy (RK45, rtol 1e-7, located "
-          f"switches; no lanes): {statistics.median(rates):.1f} runs/s")
+    _compare("Fig. 3 loop, RK4 1 ms", loop, rows, x0, repeats, extra=hand,
+             **fixed)
+    for name, system, rows, x0 in others:
+        _compare(f"{name}, RK4 1 ms", system, rows, x0, repeats, **fixed)
 
 
 if __name__ == "__main__":

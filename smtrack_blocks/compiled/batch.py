@@ -27,7 +27,7 @@ from .cache import quiet_first_class
 from .engine import (CompiledSystem, _nacc, _tolerances, compiled_for,
                      resolve_method)
 from .graph import UnsupportedBlockError, analyse
-from .lane_batch import LANE_METHODS, LANES
+from .lane_batch import LANES
 from .metrics_kernel import METRIC_NAMES, SCALE_NAMES
 
 __all__ = ["simulate_batch", "BatchTrajectories", "DEFAULT_MAX_MEMORY"]
@@ -202,19 +202,23 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
         why (:mod:`.serial_batch`).  ``'python-control'``: one at a time
         on python-control.
     lanes : bool, optional
-        Run fixed-step batches with the runs as SIMD lanes
-        (:mod:`.lane_batch`: 32 runs per group, one loop per evaluation
-        that LLVM vectorises; rows equal to the one-run-per-thread rows to
-        rounding).  ``True``: in lanes, or, for a diagram the lanes do not
-        cover, one run per thread with an
-        :class:`~smtrack_blocks.EngineFallbackWarning` saying why;
-        ``False``: one run per thread.  ``None`` (default): in lanes for a
-        fixed-step batch of at least ``LANE_MIN_RUNS`` (64) runs when the
+        Run the batch with the runs as SIMD lanes, 32 runs per group, each
+        evaluation one loop over the lanes that LLVM vectorises: fixed
+        steps in :mod:`.lane_batch` (the lanes share their time), adaptive
+        ones in :mod:`.lane_adaptive` (each lane keeps its own time, step
+        and switches; a lane that starts to slide or fails runs again one
+        run per thread).  Rows equal the one-run-per-thread rows to
+        rounding, as amplified by the integrator (adaptive steps: as much
+        as a one-ulp change of the initial state moves them).  ``True``:
+        in lanes, or, for a diagram the lanes do not cover, one run per
+        thread with an :class:`~smtrack_blocks.EngineFallbackWarning`
+        saying why; ``False``: one run per thread.  ``None`` (default): in
+        lanes for a batch of at least ``LANE_MIN_RUNS`` (64) runs when the
         diagram has them, else one run per thread, silently (a lane
-        module's first compile, ~20 s per diagram and pattern of shared
-        parameters, then cached on disk, is not worth it for fewer runs;
-        ``lane_note`` of the compiled diagram says why it has no lanes).
-        The adaptive methods always run one run per thread.
+        module's first compile, per diagram, method family and pattern of
+        shared parameters, then cached on disk, is not worth it for fewer
+        runs; ``lane_note`` of the compiled diagram says why it has no
+        lanes).
 
     Returns
     -------
@@ -320,7 +324,7 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
     def run(a, b, rtol_, atol_, h, store, XS_, YS_, M_, OK_):
         if adaptive:
             with quiet_first_class():
-                compiled.kernel("adaptive_batch")(
+                (lane_kernel or compiled.kernel("adaptive_batch"))(
                     ADAPTIVE_METHODS[kind], compiled.model, T, X0[a:b],
                     PP[a:b], rtol_, atol_, max_step, store, XS_[a:b],
                     YS_[a:b], mi, mf, nacc, M_[a:b], OK_[a:b],
@@ -377,16 +381,12 @@ def _lane_kernel(compiled, kind: str, lanes: bool | None, PP: np.ndarray):
     from ..simulate import EngineFallbackWarning
 
     if lanes is None:
-        if kind not in LANE_METHODS or PP.shape[0] < LANE_MIN_RUNS:
+        if PP.shape[0] < LANE_MIN_RUNS:
             return None
         # None: no lanes
         return compiled.lane_batch(kind, _shared_entries(PP))
     if not lanes:
         return None
-    if kind not in LANE_METHODS:
-        raise ValueError(f"parameter 'lanes' = True needs a fixed-step "
-                         f"method ({', '.join(LANE_METHODS)}); method "
-                         f"{kind!r} sets its step per run")
     kernel = compiled.lane_batch(kind, _shared_entries(PP))
     if kernel is None:
         warnings.warn(f"simulate_batch: {compiled.name!r} runs one run per "

@@ -239,9 +239,11 @@ class CompiledSystem:
         }
 
     def lane_batch(self, kind: str, uniform=None):
-        """The lane batch kernel of fixed-step ``kind`` (:mod:`.lane_batch`),
-        compiled; None if the diagram has none (``lane_note`` says why).
+        """The lane batch kernel of ``kind`` compiled, or None if the
+        diagram has none (``lane_note`` says why).
 
+        Fixed-step methods: :mod:`.lane_batch`; the adaptive ones:
+        :mod:`.lane_adaptive` (the signature of ``adaptive_batch``).
         ``uniform`` (one bool per packed parameter entry, default all
         False) marks the entries every run of the batch shares; each
         pattern is its own module (compiled once, then cached).
@@ -250,43 +252,72 @@ class CompiledSystem:
 
         import numba
 
+        from .lane_adaptive import AdaptiveLanes, adaptive_lane_module
         from .lane_batch import LANE_METHODS, lane_module
         from .lanes import LaneUnsupported
 
-        if kind not in LANE_METHODS:
+        if kind in LANE_METHODS:
+            family, name = "fixed", f"_batch_lanes_{kind}"
+        elif kind in adaptive.METHODS:
+            family, name = "adaptive", "_batch_lanes_adaptive"
+        else:
             return None
         uniform = tuple(bool(flag) for flag in (
             uniform if uniform is not None else [False] * self.nparams))
         state = self._lane_state
-        if "reason" in state:
+        if family in state.get("reasons", {}):
             return None
         modules = state.setdefault("modules", {})
-        if uniform not in modules:
-            try:
-                source, functions = lane_module(self, uniform)
-                modules[uniform], _ = load_kernel(source, functions)
-            except LaneUnsupported as err:
-                state["reason"] = str(err)
-                return None
-        name = f"_batch_lanes_{kind}"
-        func = getattr(modules[uniform], name)
-        pattern = hashlib.sha256(repr(uniform).encode()).hexdigest()[:8]
-        key = f"{name} [{pattern}]"
-        if key in self.compile_log:
-            return func
+        what = f"the lanes ({kind}) of {self.name!r}"
+        loading = 0.0
         try:
-            self._compile(key, name, func,
-                          f"the lanes ({kind}) of {self.name!r}")
+            if (family, uniform) not in modules:
+                if family == "fixed":
+                    source, functions = lane_module(self, uniform)
+                    modules[family, uniform], _ = load_kernel(source,
+                                                              functions)
+                else:
+                    with quiet_first_class():
+                        library = load_library()
+                    source, functions = adaptive_lane_module(self, uniform,
+                                                             library)
+                    # its group has an explicit signature (the model's
+                    # function types), so it compiles as the module loads
+                    start = time.perf_counter()
+                    with compile_notice(what), quiet_first_class():
+                        modules[family, uniform], _ = load_kernel(source,
+                                                                  functions)
+                    loading = time.perf_counter() - start
+            module = modules[family, uniform]
+            func = getattr(module, name) if family == "fixed" else \
+                AdaptiveLanes(module)
+            pattern = hashlib.sha256(repr(uniform).encode()).hexdigest()[:8]
+            key = f"{name} [{pattern}]"
+            if key not in self.compile_log:
+                with quiet_first_class():
+                    self._compile(key, name, func, what)
+                self.compile_log[key]["seconds"] += loading
+                self.compile_seconds += loading
+        except LaneUnsupported as err:
+            state.setdefault("reasons", {})[family] = str(err)
+            return None
         except numba.core.errors.NumbaError as err:
-            state["reason"] = f"numba: {numba_reason(err)}"
+            state.setdefault("reasons", {})[family] = \
+                f"numba: {numba_reason(err)}"
             return None
         return func
 
     @property
     def lane_note(self) -> str | None:
-        """Why the diagram runs its fixed-step batches one run per thread
-        instead of in lanes (None: it has lanes, or none were asked for)."""
-        return self._lane_state.get("reason")
+        """Why the diagram runs its batches one run per thread instead of
+        in lanes (None: it has lanes, or none were asked for).  When the
+        fixed-step and the adaptive lanes were refused for different
+        reasons, both, each named."""
+        reasons = self._lane_state.get("reasons", {})
+        if len(set(reasons.values())) > 1:
+            return "; ".join(f"{family}-step lanes: {reasons[family]}"
+                             for family in ("fixed", "adaptive"))
+        return next(iter(reasons.values()), None)
 
     def _warm(self, name: str, func) -> None:
         # the tiny run calls FMU blocks too: from a freshly initialized state
@@ -312,7 +343,7 @@ class CompiledSystem:
                 func(0, self.model, T, x0, P, 1e-3, 1e-6, np.inf, True,
                      *store, False, acc, mi, mf, np.zeros((4, 3)),
                      np.zeros(8, dtype=np.int64))
-            elif name == "adaptive_batch":
+            elif name in ("adaptive_batch", "_batch_lanes_adaptive"):
                 func(0, self.model, T, x0[None, :], P[None, :], 1e-3, 1e-6,
                      np.inf, False, np.zeros((1, 0, 0)), np.zeros((1, 0, 0)),
                      mi, mf, nacc, np.zeros((1, 10)),

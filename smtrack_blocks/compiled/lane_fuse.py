@@ -463,9 +463,10 @@ def _local_input(row: int) -> str:
 
 
 def _plan_lines(graph, plan, slices, uniform, namespace, count,
-                dx_plan=None) -> list[str]:
+                dx_plan=None, lane=", _l") -> list[str]:
     """The body statements of one evaluation plan (``eval_dx`` expands to
-    ``dx_plan``'s)."""
+    ``dx_plan``'s); ``lane`` follows a row index (see
+    :func:`fused_evaluations`)."""
     lines: list[str] = []
     for step, k in plan:
         if step == "comment":
@@ -473,7 +474,7 @@ def _plan_lines(graph, plan, slices, uniform, namespace, count,
             continue
         if step == "eval_dx":
             lines.extend(_plan_lines(graph, dx_plan, slices, uniform,
-                                     namespace, count))
+                                     namespace, count, lane=lane))
             continue
         if step == "external":
             raise LaneUnsupported("a diagram with external inputs")
@@ -493,16 +494,16 @@ def _plan_lines(graph, plan, slices, uniform, namespace, count,
         if lti is not None:
             M, N = lti
             lines.extend(f"{target}{offset + i} = " + _lti_row(
-                leaf, M, N, i, "X", ", _l", inputs=_local_input)
+                leaf, M, N, i, "X", lane, inputs=_local_input)
                 for i in range(M.shape[0]))
             continue
         xo, uo, po = leaf.state_offset, leaf.input_offset, slices[k][0]
         refs = BlockRefs(
             f"b{k}{which[0]}",
-            x=lambda i, xo=xo: f"X[{xo + i}, _l]",
+            x=lambda i, xo=xo: f"X[{xo + i}{lane}]",
             u=lambda i, uo=uo: _local_input(uo + i),
             p=lambda i, po=po: (f"PU[{po + i}]" if uniform[po + i]
-                                else f"P[{po + i}, _l]"),
+                                else f"P[{po + i}{lane}]"),
             y=lambda i, t=target, o=offset: f"{t}{o + i}")
         lines.extend(specialise_kernel(getattr(leaf.definition, which), refs,
                                        namespace, count))
@@ -549,7 +550,8 @@ def hoist(lines: list[str], count=None) -> tuple[list[str], list[str]]:
     return text, [ast.unparse(ast.fix_missing_locations(s)) for s in lanes]
 
 
-def fused_evaluations(graph, dx_plan, full_plan, slices, uniform) -> dict:
+def fused_evaluations(graph, dx_plan, full_plan, slices, uniform,
+                      signal_rows=None, flat=False) -> dict:
     """The two evaluations of a lane group as single lane loops.
 
     Parameters
@@ -561,14 +563,27 @@ def fused_evaluations(graph, dx_plan, full_plan, slices, uniform) -> dict:
         Per leaf, its ``(start, stop)`` in the packed parameters.
     uniform : tuple of bool
         Per packed parameter: the same in every run (read from ``PU``).
+    signal_rows : sequence of int, optional
+        For the adaptive lanes (:mod:`.lane_adaptive`), whose lanes each
+        keep their own time: the rows of ``U`` that carry the switches'
+        signals.  The evaluations then take the lanes' times ``T`` (one
+        per lane) instead of ``t``, and write the signals into ``G``
+        (row ``k``: switch ``k``).
 
     Returns
     -------
     dict
         ``"_F_dx"``: ``(t, X, P, PU, DX)``, the state derivatives of the
         ``LANES`` lanes of ``X``; ``"_F_all"``: ``(t, X, P, PU, YO, DX)``,
-        the same plus the diagram's outputs into ``YO``.  Plain functions,
-        ready for :func:`.jitlib.jitted`.
+        the same plus the diagram's outputs into ``YO``.  With
+        ``signal_rows``: ``(T, X, P, PU, DX, G)`` and ``(T, X, P, PU, YO,
+        DX, G)``.  Plain functions, ready for :func:`.jitlib.jitted`.
+    flat : bool
+        Index the lane arrays flat, row ``r`` of lane ``_l`` at ``r *
+        LANES + _l`` (the arrays passed are 1-D views).  LLVM then checks
+        one range per array for overlap, not one per row; with rows it
+        gave up vectorising an evaluation that is not inlined where the
+        arrays are allocated ("too many memory checks needed").
 
     Raises
     ------
@@ -579,13 +594,22 @@ def fused_evaluations(graph, dx_plan, full_plan, slices, uniform) -> dict:
 
     namespace: dict = {"LANES": LANES}
     count = itertools.count()      # fresh names, the same in every process
-    dx_lines = _plan_lines(graph, dx_plan, slices, uniform, namespace, count)
+    lane = " * LANES + _l" if flat else ", _l"
+    dx_lines = _plan_lines(graph, dx_plan, slices, uniform, namespace, count,
+                           lane=lane)
     all_lines = _plan_lines(graph, full_plan, slices, uniform, namespace,
-                            count, dx_plan)
-    stores = [f"DX[{i}, _l] = _dx{i}" for i in range(graph.nstates)]
+                            count, dx_plan, lane=lane)
+    stores = [f"DX[{i}{lane}] = _dx{i}" for i in range(graph.nstates)]
+    lane_time = signal_rows is not None
+    if lane_time:
+        # the lane's own time first: everything that reads it is per lane
+        dx_lines = ["t = T[_l]"] + dx_lines
+        all_lines = ["t = T[_l]"] + all_lines
+        stores += [f"G[{k}{lane}] = {_local_input(row)}"
+                   for k, row in enumerate(signal_rows)]
     # the diagram's outputs, from the leaves' (lanes have no external
     # inputs, so Q is not read)
-    outputs = [f"YO[{i}, _l] = " + _signal_terms(
+    outputs = [f"YO[{i}{lane}] = " + _signal_terms(
         graph.P[i], graph.Q[i], _leaf_outputs(graph), signal=_local_output)
         for i in range(graph.P.shape[0])]
 
@@ -596,8 +620,10 @@ def fused_evaluations(graph, dx_plan, full_plan, slices, uniform) -> dict:
                           *(f"        {line}" for line in lanes or ["pass"])])
         return f"def {name}({args}):\n{text}\n"
 
-    source = (function("_F_dx", "t, X, P, PU, DX", dx_lines + stores) + "\n"
-              + function("_F_all", "t, X, P, PU, YO, DX",
+    time, signals = ("T", ", G") if lane_time else ("t", "")
+    source = (function("_F_dx", f"{time}, X, P, PU, DX{signals}",
+                       dx_lines + stores) + "\n"
+              + function("_F_all", f"{time}, X, P, PU, YO, DX{signals}",
                          all_lines + outputs + stores))
     exec(compile(source, f"<fused lanes of {graph.system.name}>", "exec"),
          namespace)

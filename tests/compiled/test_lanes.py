@@ -130,10 +130,6 @@ def test_lane_arguments_are_checked():
     with pytest.raises(ValueError, match="'lanes' = 'yes' must be True, "
                                          "False or None"):
         sb.simulate_batch(loop, [{}], x0, horizon=1.0, lanes="yes")
-    with pytest.raises(ValueError, match="'lanes' = True needs a "
-                                         "fixed-step method"):
-        sb.simulate_batch(loop, [{}], x0, horizon=1.0, window=0.5,
-                          lanes=True)
 
 
 def test_a_diagram_without_lanes_says_why():
@@ -156,7 +152,9 @@ def test_a_diagram_without_lanes_says_why():
                        match="^a diagram with external inputs$"):
         fused_evaluations(compiled.graph, dx_plan, full_plan,
                           compiled._slices, (False,) * compiled.nparams)
-    assert compiled.lane_batch("RK45") is None      # not a fixed step
+    assert compiled.lane_batch("dopri5") is None    # nor adaptive lanes
+    assert compiled.lane_note == "a diagram with external inputs"
+    assert compiled.lane_batch("lsoda") is None     # no such kernel
     discrete = sb.compile(ct.ss([[0.5]], [[0.0]], [[1.0]], [[0.0]], dt=0.1,
                                 name="map"))
     assert discrete.lane_batch("rk4") is None
@@ -200,7 +198,6 @@ def test_large_fixed_step_batches_run_in_lanes_by_default(kinematic_batches):
         warnings.simplefilter("error")          # and silently
         assert _lane_kernel(compiled, "rk4", None, PP) is not None
         assert _lane_kernel(compiled, "rk4", None, PP[:-1]) is None
-        assert _lane_kernel(compiled, "rk45", None, PP) is None
         assert _lane_kernel(compiled, "rk4", False, PP) is None
 
 
@@ -247,7 +244,7 @@ def test_per_block_lane_loops_equal_one_run_per_thread(monkeypatch):
     lanes = sb.simulate_batch(loop, rows, x0, lanes=True, **settings)
     scalar = sb.simulate_batch(loop, rows, x0, lanes=False, **settings)
     state = sb.compile(loop)._lane_state
-    assert "reason" not in state
+    assert "reasons" not in state
     assert any("FUSED = False" in open(m.__file__).read()
                for m in state["modules"].values())
     for name in FIGURES:

@@ -1,0 +1,621 @@
+"""Adaptive batches with the runs as SIMD lanes: per-lane steps, masks.
+
+The engine's default methods (:mod:`.adaptive`: Dormand-Prince 5(4) or
+Bogacki-Shampine 3(2), switches locked between located crossings) give
+every run its own steps, so the lanes of a group cannot share a time as
+the fixed-step lanes do (:mod:`.lane_batch`).  Each lane keeps its own
+time, step and switch modes instead, and each iteration of a group tries
+one step in every lane that is still running:
+
+* the stages are one lane loop each (:mod:`.lane_fuse`, every lane at its
+  own time; the target's sines are per lane again), and so are the error
+  norm and the dense-output coefficients;
+* each lane accepts or rejects its own step and picks its next one, with
+  the scalar integrator's rules, operation for operation;
+* the output times inside the accepted steps are sampled in passes of
+  ``LANES`` slots, a slot being one output time of one lane (one lane loop
+  per pass); then each lane checks its switches and feeds its metrics at
+  its times, in order;
+* a lane whose switch has switched locates the instant and decides it
+  with the scalar integrator's own functions (:mod:`.sliding`), on its own
+  copy of the state: events are rare next to steps (Fig. 3: 513 events in
+  11,524 steps), so they need not be vectorised.
+
+Why per-lane masks, not one common step per group (lockstep): every
+lane's events would end the common step, so a group would take at least
+``max(steps) + sum(events)`` steps; ``benchmarks/adaptive_lanes_estimate.py``
+counts 0.54 of the one-run-per-thread work for lockstep and 0.26 for masks
+on Fig. 3 (at a 4x faster lane evaluation).
+
+What the lanes leave to the scalar integrator: a lane that starts to
+slide (its switch takes an equivalent value, :mod:`.sliding`) or ends
+other than finished (non-finite state, step underflow, Zeno, singular
+sliding) is run again from its start by the scalar ``_integrate``, after
+its group, so its row is exactly the one-run-per-thread row.  A lane
+costs nothing more while the others run.
+
+The arithmetic per lane is the scalar integrator's; only the
+transcendental functions of the evaluations differ (:mod:`.vmath`, within
+1e-13 of libm's), so lane and scalar rows agree to rounding as long as
+no accept/reject decision or switch hangs on that rounding.
+"""
+
+from __future__ import annotations
+
+from . import adaptive, metrics_kernel, sliding
+from .codegen import evaluation_plans
+from .lane_fuse import fused_evaluations
+from .lanes import LaneUnsupported
+
+__all__ = ["adaptive_lane_module", "AdaptiveLanes", "LIBRARY_FUNCTIONS"]
+
+# what the lane module calls in the scalar library (:func:`.cache.load_library`)
+LIBRARY_FUNCTIONS = ("_integrate", "_start_modes", "_rhs", "_sample",
+                     "_margin", "_locate", "_apply", "_rms")
+
+# the two evaluations, compiled once each (one call site each in the
+# group), over flat views of the lane arrays (see lane_fuse.fused_evaluations)
+_EVALUATIONS = '''
+@njit(cache=True, error_model="numpy")
+def _eval_dx_lanes(T, X, P, PU, DX, G):
+    _F_dx(T, X.reshape(X.size), P.reshape(P.size), PU, DX.reshape(DX.size),
+          G.reshape(G.size))
+
+
+@njit(cache=True, error_model="numpy")
+def _eval_lanes(T, X, P, PU, YO, DX, G):
+    _F_all(T, X.reshape(X.size), P.reshape(P.size), PU, YO.reshape(YO.size),
+           DX.reshape(DX.size), G.reshape(G.size))
+'''
+
+_GROUP = '''
+@njit(types.void(types.int64, MODEL, a1, a2, a2, types.UniTuple(f8, NP),
+                 types.int64, types.int64, f8, f8, f8, types.boolean, a3, a3,
+                 i1, a1, types.int64, a2, b1, i2),
+      cache=True, nogil=True, error_model="numpy")
+def _adaptive_group(method, model, Tgrid, X0, PP, PU, a, used, rtol, atol,
+                    max_step, store, XS, YS, mi, mf, nacc, M, OK, INFO):
+    L = LANES
+    if method == DOPRI5:
+        C, A, Bw, E = _C_DP, _A_DP, _B_DP, _E_DP
+        ns, expo, order = 7, 5.0, 4.0
+    else:
+        C, A, Bw, E = _C_BS, _A_BS, _B_BS, _E_BS
+        ns, expo, order = 4, 3.0, 2.0
+    rows = model[3]
+    slot_idx = model[5]
+    dims = model[6]
+    nind = rows.shape[0]
+    ni = max(nind, 1)
+    nT = Tgrid.shape[0]
+    tend = Tgrid[nT - 1]
+    no = dims[2]
+    # the lanes: row i of lane l is [i, l]
+    X = np.zeros((NX, L))
+    XN = np.zeros((NX, L))
+    XST = np.zeros((NX, L))
+    XD = np.zeros((NX, L))
+    W = np.zeros((NX, L))
+    K = np.zeros((7, NX, L))
+    Q = np.zeros((4, NX, L))
+    P = np.zeros((NP, L))
+    YO = np.zeros((NO, L))
+    G = np.zeros((ni, L))
+    GO = np.zeros((ni, L))
+    T = np.zeros(L)
+    TS = np.zeros(L)
+    TN = np.zeros(L)
+    TD = np.zeros(L)
+    TH = np.zeros(L)
+    H = np.zeros(L)
+    HABS = np.zeros(L)
+    MINS = np.zeros(L)
+    EN = np.zeros(L)
+    SUM = np.zeros(L)
+    LO = np.zeros(L)
+    HI = np.zeros(L)
+    HYST = np.zeros(L)
+    EXC = np.zeros(L)
+    LAST = np.full(L, -np.inf)
+    IR = np.zeros(L, dtype=np.int64)
+    NSTEP = np.zeros(L, dtype=np.int64)
+    NREJ = np.zeros(L, dtype=np.int64)
+    NEV = np.zeros(L, dtype=np.int64)
+    REP = np.zeros(L, dtype=np.int64)
+    live = np.zeros(L, dtype=np.bool_)       # integrating in the lanes
+    again = np.zeros(L, dtype=np.bool_)      # to be run by _integrate
+    accepted = np.zeros(L, dtype=np.bool_)
+    rejected = np.zeros(L, dtype=np.bool_)   # this step was rejected once
+    # the slots of an output pass: lane, time, parameters
+    SL = np.zeros(L, dtype=np.int64)
+    CUR = np.zeros(L, dtype=np.int64)
+    PS = np.zeros((NP, L))
+    # each lane's switches and parameters, rows the library reads as its own
+    PK = np.zeros((L, NP))
+    MODE = np.ones((L, ni))
+    SIG = np.zeros((L, ni))
+    SLIDE = np.zeros((L, ni), dtype=np.bool_)
+    BAND = np.zeros((L, ni))
+    GS = np.zeros((L, ni))
+    RD = np.zeros((L, ni), dtype=np.int64)
+    ACC = np.zeros((L, nacc))
+    acc = np.zeros(nacc)
+    # one lane at a time: the library's scratch and a lane's own copies
+    ws = (np.zeros(dims[0]), np.zeros(dims[1]), np.zeros((10, NX)),
+          np.zeros((ni, NX)), np.zeros((ni, ni)), np.zeros(ni),
+          np.zeros(ni), np.zeros(ni, dtype=np.int64),
+          np.zeros(ni, dtype=np.int64), np.zeros((6, NX)))
+    EV = np.zeros((1, 3))
+    x = np.zeros(NX)
+    xd = np.zeros(NX)
+    xs = np.zeros(NX)
+    sc = np.zeros(NX)
+    err = np.zeros(NX)
+    k0 = np.zeros(NX)
+    k1 = np.zeros(NX)
+    q = np.zeros((4, NX))
+    yo = np.zeros(no)
+    ro = np.zeros(no)
+    yb = np.zeros(no)
+    gend = np.zeros(ni)
+    zero = np.int64(0)
+    iterations = 0
+    passes = 0
+    # start: the scalar integrator's, lane by lane
+    for l in range(L):
+        r = a + min(l, used - 1)     # spare lanes repeat the last run
+        pk = PK[l]
+        for i in range(NP):
+            pk[i] = PP[r, i]
+        for i in range(NX):
+            x[i] = X0[r, i]
+        st = (MODE[l], SIG[l], SLIDE[l], BAND[l], GS[l], RD[l])
+        t = Tgrid[0]
+        _metric_start(acc)
+        xscale = 1.0
+        for i in range(NX):
+            xscale = max(xscale, abs(x[i]))
+        HYST[l] = 1e-9 * xscale
+        EXC[l] = SLIDE_EXCURSION * (atol + rtol * xscale)
+        nslide = np.int64(0)
+        nev = np.int64(0)
+        if nind > 0:
+            nslide, nev = _start_modes(model, t, x, pk, st, ws, EV)
+        ok = _rhs(model, t, x, pk, st, ws, nslide, k0)
+        _sample(model, t, x, pk, st, ws, nslide, yo, ro, yb)
+        if nslide > 0 or not ok:
+            again[l] = True
+            continue
+        _metric_add(acc, zero, t, yo, ro, SLIDE[l], mi, mf)
+        ACC[l] = acc
+        if store and l < used:
+            for i in range(NX):
+                XS[r, 0, i] = x[i]
+            for i in range(no):
+                YS[r, 0, i] = yo[i]
+        # initial step: scipy's select_initial_step
+        for i in range(NX):
+            sc[i] = atol + abs(x[i]) * rtol
+            xs[i] = x[i] / sc[i]
+            err[i] = k0[i] / sc[i]
+        d0 = _rms(xs)
+        d1 = _rms(err)
+        if d0 < 1e-5 or d1 < 1e-5:
+            h0 = 1e-6
+        else:
+            h0 = 0.01 * d0 / d1
+        h0 = min(h0, tend - t)
+        for i in range(NX):
+            xs[i] = x[i] + h0 * k0[i]
+        _rhs(model, t + h0, xs, pk, st, ws, nslide, k1)
+        for i in range(NX):
+            err[i] = (k1[i] - k0[i]) / sc[i]
+        d2 = _rms(err) / h0
+        if d1 <= 1e-15 and d2 <= 1e-15:
+            h1 = max(1e-6, h0 * 1e-3)
+        else:
+            h1 = (0.01 / max(d1, d2)) ** (1.0 / (order + 1.0))
+        HABS[l] = min(100.0 * h0, h1, tend - t, max_step)
+        T[l] = t
+        IR[l] = 1
+        NEV[l] = nev
+        for i in range(NP):
+            P[i, l] = pk[i]
+            PS[i, l] = pk[i]
+        for i in range(NX):
+            X[i, l] = x[i]
+            K[0, i, l] = k0[i]
+        live[l] = t < tend
+    while True:
+        # a step in every running lane (a rejected one is tried again)
+        running = 0
+        for l in range(L):
+            H[l] = 0.0
+            if not live[l]:
+                continue
+            if not rejected[l]:
+                MINS[l] = 10.0 * abs(np.nextafter(T[l], np.inf) - T[l])
+                if HABS[l] > max_step:
+                    HABS[l] = max_step
+                elif HABS[l] < MINS[l]:
+                    HABS[l] = MINS[l]
+            if HABS[l] < MINS[l]:
+                live[l] = False
+                again[l] = True
+                continue
+            tn = T[l] + HABS[l]
+            if tn - tend > 0:
+                tn = tend
+            TN[l] = tn
+            H[l] = tn - T[l]
+            HABS[l] = abs(H[l])
+            running += 1
+        if running == 0:
+            break
+        iterations += 1
+        # the stages, the last one the new point itself (FSAL)
+        for s in range(1, ns):
+            m = s if s < ns - 1 else ns - 1
+            for i in range(NX):
+                for l in range(L):
+                    SUM[l] = 0.0
+                for j in range(m):
+                    c = A[s, j] if s < ns - 1 else Bw[j]
+                    for l in range(L):
+                        SUM[l] += K[j, i, l] * c
+                if s < ns - 1:
+                    for l in range(L):
+                        XST[i, l] = X[i, l] + SUM[l] * H[l]
+                else:
+                    for l in range(L):
+                        XN[i, l] = X[i, l] + H[l] * SUM[l]
+                        XST[i, l] = XN[i, l]
+            for l in range(L):
+                TS[l] = T[l] + C[s] * H[l] if s < ns - 1 else TN[l]
+            _eval_dx_lanes(TS, XST, P, PU, K[s], G)
+        # each lane's error, then its decision
+        for l in range(L):
+            EN[l] = 0.0
+        for i in range(NX):
+            for l in range(L):
+                scl = atol + max(abs(X[i, l]), abs(XN[i, l])) * rtol
+                e = 0.0
+                for j in range(ns):
+                    e += K[j, i, l] * E[j]
+                v = e * H[l] / scl
+                EN[l] += v * v
+        for l in range(L):
+            accepted[l] = False
+            if not live[l]:
+                continue
+            en = np.sqrt(EN[l] / max(NX, 1))
+            if en != en:
+                live[l] = False
+                again[l] = True
+            elif en < 1.0:
+                if en == 0.0:
+                    factor = 10.0
+                else:
+                    factor = min(10.0, 0.9 * en ** (-1.0 / expo))
+                if rejected[l]:
+                    factor = min(1.0, factor)
+                HABS[l] *= factor
+                accepted[l] = True
+                rejected[l] = False
+                NSTEP[l] += 1
+            else:
+                HABS[l] *= max(0.2, 0.9 * en ** (-1.0 / expo))
+                rejected[l] = True
+                NREJ[l] += 1
+        # the dense output of the accepted steps (_dense_prepare's)
+        if method == DOPRI5:
+            for mm in range(4):
+                for i in range(NX):
+                    for l in range(L):
+                        SUM[l] = 0.0
+                    for j in range(7):
+                        c = _P_DP[j, mm]
+                        for l in range(L):
+                            SUM[l] += K[j, i, l] * c
+                    for l in range(L):
+                        Q[mm, i, l] = H[l] * SUM[l]
+        else:
+            for i in range(NX):
+                for l in range(L):
+                    Q[0, i, l] = H[l] * K[0, i, l]
+                    Q[1, i, l] = 3.0 * (XN[i, l] - X[i, l]) - H[l] * (
+                        2.0 * K[0, i, l] + K[3, i, l])
+                    Q[2, i, l] = 2.0 * (X[i, l] - XN[i, l]) + H[l] * (
+                        K[0, i, l] + K[3, i, l])
+                    Q[3, i, l] = 0.0
+        # the output times inside the accepted steps, LANES at a time: a
+        # slot of a pass is one (lane, time), so a lane with many times in
+        # its step fills several slots and a pass is full but for the last
+        # (one time per lane per pass left three slots in four empty)
+        nextl = 0
+        for l in range(L):
+            LO[l] = 0.0
+            HI[l] = -1.0
+            CUR[l] = IR[l]
+        while True:
+            n = 0
+            while nextl < L and n < L:
+                l = nextl
+                if (accepted[l] and CUR[l] < nT
+                        and Tgrid[min(CUR[l], nT - 1)] <= TN[l]):
+                    SL[n] = l
+                    TD[n] = Tgrid[CUR[l]]
+                    TH[n] = (TD[n] - T[l]) / H[l]
+                    CUR[l] += 1
+                    n += 1
+                else:
+                    nextl += 1
+            if n == 0:
+                break
+            passes += 1
+            for k in range(n, L):       # the spare slots repeat the last
+                SL[k] = SL[n - 1]
+                TD[k] = TD[n - 1]
+                TH[k] = TH[n - 1]
+            for k in range(L):
+                l = SL[k]
+                th = TH[k]
+                for i in range(NX):
+                    XD[i, k] = X[i, l] + th * (Q[0, i, l] + th * (
+                        Q[1, i, l] + th * (Q[2, i, l] + th * Q[3, i, l])))
+                for j in range(NVARY):
+                    PS[VARY[j], k] = P[VARY[j], l]
+            _eval_lanes(TD, XD, PS, PU, YO, W, GO)
+            # in time order per lane: a lane whose switch has switched by a
+            # time stops there (its later slots are dropped)
+            for k in range(n):
+                l = SL[k]
+                if HI[l] >= 0.0:
+                    continue
+                if nind > 0:
+                    gs = GS[l]
+                    for j in range(nind):
+                        gs[j] = GO[j, k]
+                    st = (MODE[l], SIG[l], SLIDE[l], BAND[l], gs, RD[l])
+                    if _margin(gs, st, HYST[l]) < 0.0:
+                        HI[l] = TH[k]
+                        continue
+                for i in range(no):
+                    yo[i] = YO[i, k]
+                _metric_add(ACC[l], IR[l], TD[k], yo, ro, SLIDE[l], mi, mf)
+                if store and l < used:
+                    r = a + l
+                    for i in range(NX):
+                        XS[r, IR[l], i] = XD[i, k]
+                    for i in range(no):
+                        YS[r, IR[l], i] = yo[i]
+                LO[l] = TH[k]
+                IR[l] += 1
+        # each accepted lane: its switches, then on to the new point
+        for l in range(L):
+            if not accepted[l]:
+                continue
+            st = (MODE[l], SIG[l], SLIDE[l], BAND[l], GS[l], RD[l])
+            if nind > 0 and HI[l] < 0.0:
+                for k in range(nind):
+                    gend[k] = G[k, l]
+                if _margin(gend, st, HYST[l]) < 0.0:
+                    HI[l] = 1.0
+            if HI[l] >= 0.0:
+                # a switch has switched: located and decided by the
+                # scalar integrator's functions, on this lane's copy
+                pk = PK[l]
+                for i in range(NX):
+                    x[i] = X[i, l]
+                    for mm in range(4):
+                        q[mm, i] = Q[mm, i, l]
+                th = _locate(model, LO[l], HI[l], T[l], H[l], x, q, xd, pk,
+                             st, ws, zero, HYST[l])
+                t = T[l] + th * H[l] if th < 1.0 else TN[l]
+                _dense(x, q, th, xd)
+                x[:] = xd
+                nslide, nev, ok = _apply(model, t, x, pk, st, ws, zero, EV,
+                                         NEV[l], HYST[l], EXC[l])
+                NEV[l] = nev
+                if t - LAST[l] <= 1e-9 * max(1.0, abs(t)):
+                    REP[l] += 1
+                    if REP[l] > 50:
+                        ok = False
+                else:
+                    REP[l] = 0
+                LAST[l] = t
+                if ok:
+                    ok = _rhs(model, t, x, pk, st, ws, nslide, k0)
+                if nslide > 0 or not ok:
+                    live[l] = False
+                    again[l] = True
+                    continue
+                T[l] = t
+                for i in range(NX):
+                    X[i, l] = x[i]
+                    K[0, i, l] = k0[i]
+                for j in range(slot_idx.shape[0]):
+                    P[slot_idx[j], l] = pk[slot_idx[j]]
+            else:
+                for k in range(nind):
+                    if BAND[l, k] > 0.0 and MODE[l, k] * G[k, l] > BAND[l, k]:
+                        BAND[l, k] = 0.0
+                T[l] = TN[l]
+                for i in range(NX):
+                    X[i, l] = XN[i, l]
+                    K[0, i, l] = K[ns - 1, i, l]
+            for i in range(NX):
+                if not np.isfinite(X[i, l]):
+                    live[l] = False
+                    again[l] = True
+            if live[l] and not T[l] < tend:
+                live[l] = False
+    # the finished lanes' figures; the others run again, one by one
+    none2 = np.zeros((0, 1))
+    noneb = np.zeros((0, 1), dtype=np.bool_)
+    for l in range(used):
+        r = a + l
+        INFO[r, 6] = iterations
+        INFO[r, 7] = passes
+        if again[l]:
+            acc = np.zeros(nacc)
+            _metric_start(acc)
+            status = _integrate(method, model, Tgrid, X0[r], PP[r], rtol,
+                                atol, max_step, store, XS[r], YS[r], none2,
+                                noneb, none2, True, acc, mi, mf, EV, INFO[r])
+            OK[r] = status == 0
+            _metric_finish(acc, Tgrid, mi, M[r], status == 0)
+            INFO[r, 5] = 1
+            continue
+        OK[r] = True
+        _metric_finish(ACC[l], Tgrid, mi, M[r], True)
+        INFO[r, 0] = 0
+        INFO[r, 1] = NSTEP[l]
+        INFO[r, 2] = NREJ[l]
+        INFO[r, 3] = NEV[l]
+        INFO[r, 4] = IR[l]
+        INFO[r, 5] = 0
+
+
+'''
+
+
+def adaptive_lane_module(compiled, uniform, library) -> tuple[str, dict]:
+    """Source and functions of the adaptive lane module of a diagram.
+
+    Parameters
+    ----------
+    compiled : CompiledSystem
+        The diagram.
+    uniform : sequence of bool
+        Per packed parameter entry: equal in every run (as for
+        :func:`.lane_batch.lane_module`).  The switches' mode slots are
+        per lane whatever it says: each lane locks its own switches.
+    library : module
+        The adaptive library (:func:`.cache.load_library`), whose file name
+        goes into the text (a new library is a new module) and whose
+        functions the module calls (``LIBRARY_FUNCTIONS``).
+
+    Returns
+    -------
+    source : str
+    functions : dict
+        Name in the source -> function to inject.
+
+    Raises
+    ------
+    LaneUnsupported
+        For a diagram the lanes do not cover (see :mod:`.lane_batch`), or
+        one whose evaluation cannot be fused (:mod:`.lane_fuse`): the
+        adaptive lanes have no per-block fallback.
+    """
+    from pathlib import Path
+
+    from .lane_batch import LANES
+
+    graph = compiled.graph
+    if graph.dt:
+        raise LaneUnsupported("a discrete-time diagram")
+    if graph.ninputs:
+        raise LaneUnsupported("a diagram with external inputs")
+    if not compiled.nparams:
+        raise LaneUnsupported("a diagram without parameters")
+    uniform = [bool(flag) for flag in uniform]
+    if len(uniform) != compiled.nparams:
+        raise ValueError(f"uniform has {len(uniform)} entries; the diagram "
+                         f"packs {compiled.nparams} parameters")
+    switches = compiled.switches
+    for j in switches.slot_idx:
+        uniform[int(j)] = False
+    uniform = tuple(uniform)
+    dx_plan, full_plan, _ = evaluation_plans(graph, switches)
+    functions = fused_evaluations(graph, dx_plan, full_plan, compiled._slices,
+                                  uniform,
+                                  signal_rows=[int(r) for r in switches.rows],
+                                  flat=True)
+    for name in LIBRARY_FUNCTIONS:
+        functions[name] = getattr(library, name)
+    nY = sum(leaf.noutputs for leaf in graph.leaves)
+    nU = sum(leaf.ninputs for leaf in graph.leaves)
+    nparams = compiled.nparams
+    library_key = Path(library.__file__).stem
+    header = adaptive._HEADER.replace(
+        "smtrack_blocks.compiled.adaptive",
+        f"smtrack_blocks.compiled.lane_adaptive for {graph.system.name!r}, "
+        f"over library {library_key}")
+    lines = [
+        header,
+        f"LANES = {LANES}",
+        f"NX = {graph.nstates}",
+        f"NY = {max(nY, 1)}",
+        f"NU = {max(nU, 1)}",
+        f"NO = {max(graph.noutputs, 1)}",
+        f"NP = {nparams}",
+        # which parameters every run shares: part of the cache key
+        f"UNIFORM = {uniform!r}",
+        # the per-lane ones, gathered into an output pass's slots
+        f"VARY = np.array({[i for i, flag in enumerate(uniform) if not flag]!r}"
+        f", dtype=np.int64)",
+        f"NVARY = {uniform.count(False)}",
+        "",
+        "",
+        '@njit(cache=True, error_model="numpy")',
+        "def _uniform_tuple(p):",
+        f"    return ({''.join(f'p[{i}], ' for i in range(nparams))})",
+        "",
+        sliding._CONSTANTS,
+    ]
+    source = "\n".join([*lines, metrics_kernel.SOURCE, adaptive._TABLEAUS,
+                        _EVALUATIONS, _GROUP])
+    return source, functions
+
+
+class AdaptiveLanes:
+    """The adaptive lane batch of one lane module: ``adaptive_batch``'s
+    signature, one group of ``LANES`` runs per task on numba's threads.
+
+    The groups are spread by a :class:`concurrent.futures.ThreadPoolExecutor`
+    over ``_adaptive_group``, which releases the GIL, rather than by a numba
+    ``prange``: the parallel loop cost ~20 s more to compile here (53 s
+    against ~30 s for the Fig. 3 module), for a loop whose every iteration
+    runs for a second.
+
+    Parameters
+    ----------
+    module : module
+        The loaded lane module (:func:`adaptive_lane_module`'s source).
+    """
+
+    def __init__(self, module):
+        self.module = module
+        self.group = module._adaptive_group
+
+    @property
+    def stats(self):
+        """The group kernel's compile statistics (numba's)."""
+        return self.group.stats
+
+    def __call__(self, method, model, Tgrid, X0, PP, rtol, atol, max_step,
+                 store, XS, YS, mi, mf, nacc, M, OK, INFO):
+        from concurrent.futures import ThreadPoolExecutor
+
+        import numba
+
+        lanes = self.module.LANES
+        runs = X0.shape[0]
+        shared = self.module._uniform_tuple(PP[0])
+
+        def group(a):
+            self.group(method, model, Tgrid, X0, PP, shared, a,
+                       min(lanes, runs - a), rtol, atol, max_step, store, XS,
+                       YS, mi, mf, nacc, M, OK, INFO)
+
+        starts = range(0, runs, lanes)
+        workers = min(numba.get_num_threads(), len(starts))
+        if workers <= 1:
+            for a in starts:
+                group(a)
+            return
+        with ThreadPoolExecutor(max_workers=workers) as pool:
+            for done in [pool.submit(group, a) for a in starts]:
+                done.result()

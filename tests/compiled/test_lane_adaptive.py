@@ -1,0 +1,187 @@
+"""Adaptive batches in lanes (issue 13): per-lane steps with masks
+(:mod:`smtrack_blocks.compiled.lane_adaptive`) against one run per thread.
+
+The tolerance is the integrator's own: an adaptive step is a continuous
+function of the state, so a rounding-size change anywhere moves every
+later step, and the figures move with it.  The lanes change the rounding
+of the transcendental functions (:mod:`.vmath`, within 1e-13 of libm's);
+the one-run-per-thread rows are checked here to move as much when every
+initial state moves by one ulp.  The lane rows must stay within a few
+times that spread (``SPREAD_FACTOR``): on the 60 s Fig. 3 and Fig. 7
+batches of ``benchmarks/lane_speed.py`` they were 1.3 and 1.9 times it.
+
+Two lane modules are compiled here (Fig. 3 over the mass, the kinematic
+loop over alpha), 20-35 s each on first use.
+"""
+
+import warnings
+
+import numpy as np
+import pytest
+
+import smtrack_blocks as sb
+from smtrack_blocks.compiled import batch, engine
+from smtrack_blocks.compiled.adaptive import METHODS
+from smtrack_blocks.compiled.cache import quiet_first_class
+from smtrack_blocks.compiled.lane_batch import LANES
+
+numba = pytest.importorskip("numba")
+
+FIGURES = list(sb.metrics.FIGURE_NAMES)
+SPREAD_FACTOR = 10.0
+SETTINGS = dict(horizon=8.0, window=4.0, progress=False)
+
+
+def _gap(a, b):
+    """Per column, the largest absolute difference (equal values, NaN with
+    NaN and inf with inf count as none)."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    same = (a == b) | (np.isnan(a) & np.isnan(b))
+    with np.errstate(invalid="ignore"):
+        gap = np.where(same, 0.0, np.abs(a - b))
+    return np.nanmax(gap, axis=0)
+
+
+def _within_spread(lanes, scalar, ulp, what):
+    """Every column of ``lanes`` within SPREAD_FACTOR times the spread
+    ``ulp`` shows from ``scalar`` (at least 1e-12 of the column's size)."""
+    gap, spread = _gap(lanes, scalar), _gap(ulp, scalar)
+    size = np.nanmax(np.abs(np.where(np.isinf(scalar), np.nan, scalar)),
+                     axis=0)
+    for name, g, s, z in zip(what, gap, spread, size):
+        assert g <= max(SPREAD_FACTOR * s, 1e-12 * z), (name, g, s)
+    return spread
+
+
+@pytest.fixture(scope="module")
+def fig3_batches():
+    """40 Fig. 3 runs over the mass (one full group of LANES and a partial
+    one), at the default accuracy: in lanes, one run per thread, and one
+    run per thread from initial states one ulp away."""
+    assert LANES < 40 < 2 * LANES
+    fig3 = sb.scenarios.get("fig3")
+    loop = fig3.system()
+    x0 = fig3.initial_state(loop)
+    rows = [{"mass": m} for m in np.linspace(0.5, 1.5, 40)]
+    moved = np.tile(np.nextafter(x0, np.inf), (len(rows), 1))
+    lanes = sb.simulate_batch(loop, rows, x0, lanes=True,
+                              return_trajectories=True, **SETTINGS)
+    scalar = sb.simulate_batch(loop, rows, x0, lanes=False,
+                               return_trajectories=True, **SETTINGS)
+    ulp = sb.simulate_batch(loop, rows, moved, lanes=False,
+                            return_trajectories=True, **SETTINGS)
+    return loop, x0, rows, lanes, scalar, ulp
+
+
+def test_adaptive_lane_rows_agree_to_the_integrators_own_spread(
+        fig3_batches):
+    *_, (lanes, lane_paths), (scalar, paths), (ulp, ulp_paths) = fig3_batches
+    assert scalar["success"].all() and lanes["success"].all()
+    columns = FIGURES + [f"{name}_error" for name in FIGURES]
+    spread = _within_spread(lanes[columns].to_numpy(),
+                            scalar[columns].to_numpy(),
+                            ulp[columns].to_numpy(), columns)
+    assert spread.max() > 0.0        # the integrator does amplify rounding
+    # the trajectories too, sample by sample
+    scale = np.abs(paths.outputs).max(axis=(0, 2), keepdims=True)
+    lane_gap = np.abs(lane_paths.outputs - paths.outputs) / scale
+    ulp_gap = np.abs(ulp_paths.outputs - paths.outputs) / scale
+    assert lane_gap.max() <= max(SPREAD_FACTOR * ulp_gap.max(), 1e-12)
+
+
+def test_adaptive_lane_rows_agree_with_single_runs(fig3_batches):
+    loop, x0, rows, (lanes, _), (scalar, _), (ulp, _) = fig3_batches
+    spread = _gap(ulp[FIGURES].to_numpy(), scalar[FIGURES].to_numpy())
+    for run in (0, 31, 39):          # first group, both ends
+        single = sb.simulate(loop, SETTINGS["horizon"], x0,
+                             params=rows[run])
+        figures = sb.metrics.summary(single, window=SETTINGS["window"],
+                                     warn=False)
+        single_row = np.array([[figures[name] for name in FIGURES]])
+        # the single run is the one-run-per-thread row (same kernel) ...
+        np.testing.assert_allclose(scalar[FIGURES].iloc[[run]], single_row,
+                                   rtol=1e-12)
+        # ... and the lane row is within the batch's spread of it
+        gap = _gap(lanes[FIGURES].iloc[[run]].to_numpy(), single_row)
+        assert (gap <= np.maximum(SPREAD_FACTOR * spread,
+                                  1e-12 * np.abs(single_row[0]))).all(), \
+            dict(zip(FIGURES, gap))
+
+
+def test_large_adaptive_batches_run_in_lanes_by_default(fig3_batches):
+    # the fixture compiled this pattern (the mass per run)
+    from smtrack_blocks.compiled.lane_adaptive import AdaptiveLanes
+
+    loop = fig3_batches[0]
+    compiled = sb.compile(loop)
+    rows = [{"mass": m} for m in np.linspace(0.5, 1.5, batch.LANE_MIN_RUNS)]
+    PP = batch._pack_rows(compiled, rows)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")          # and silently
+        assert isinstance(batch._lane_kernel(compiled, "dopri5", None, PP),
+                          AdaptiveLanes)
+        assert isinstance(batch._lane_kernel(compiled, "bs3", None, PP),
+                          AdaptiveLanes)
+        assert batch._lane_kernel(compiled, "dopri5", None, PP[:-1]) is None
+        assert batch._lane_kernel(compiled, "dopri5", False, PP) is None
+
+
+def _kernel_rows(compiled, kernel, rows, x0, horizon):
+    """Figures, success and counters of ``kernel`` (adaptive_batch's
+    signature) over ``rows``, at the default accuracy."""
+    method, rtol, atol = sb.numerics.default_settings("compiled", None, None,
+                                                      None)
+    kind = engine.resolve_method(method)
+    rtol, atol, max_step = engine._tolerances(rtol, atol, None)
+    PP = batch._pack_rows(compiled, rows)
+    runs = len(rows)
+    X0 = np.tile(x0, (runs, 1))
+    T = compiled.time_points(horizon, kind, None)
+    mi, mf = compiled._metric_spec(T, horizon / 2, 0.1, 1e-2)
+    M = np.full((runs, 10), np.nan)
+    OK = np.zeros(runs, dtype=np.bool_)
+    INFO = np.zeros((runs, 8), dtype=np.int64)
+    with quiet_first_class():
+        kernel(METHODS[kind], compiled.model, T, X0, PP, rtol, atol,
+               max_step, False, np.zeros((runs, 0, 0)),
+               np.zeros((runs, 0, 0)), mi, mf, engine._nacc(mi), M, OK, INFO)
+    return M, OK, INFO, PP
+
+
+def test_a_lane_that_slides_runs_again_one_run_per_thread():
+    # the kinematic loop of law (7) slides on grad J = 0 (relative degree
+    # one): every lane leaves the lanes, and its row is the scalar one, bit
+    # for bit
+    loop = sb.kinematic_loop(law=7)
+    compiled = sb.compile(loop)
+    x0 = sb.initial_state(loop, xt=[1.0, 1.0])
+    rows = [{"alpha": a} for a in np.linspace(0.2, 1.0, LANES + 1)]
+    PP = batch._pack_rows(compiled, rows)
+    kernel = compiled.lane_batch("dopri5", batch._shared_entries(PP))
+    M, OK, INFO, _ = _kernel_rows(compiled, kernel, rows, x0, 3.0)
+    Ms, OKs, INFOs, _ = _kernel_rows(
+        compiled, compiled.kernel("adaptive_batch"), rows, x0, 3.0)
+    assert OK.all() and OKs.all()
+    assert (INFO[:, 5] == 1).all()      # run again, one by one
+    np.testing.assert_array_equal(M, Ms)
+    np.testing.assert_array_equal(INFO[:, :5], INFOs[:, :5])
+
+
+def test_lanes_that_stay_keep_the_scalar_step_counts(fig3_batches):
+    # the same accepted and rejected steps and located events as one run
+    # per thread (the decisions hang on no rounding here), and the group's
+    # iterations: its slowest lane's attempts
+    loop = fig3_batches[0]
+    compiled = sb.compile(loop)
+    rows = [{"mass": m} for m in np.linspace(0.5, 1.5, 40)]
+    x0 = sb.scenarios.get("fig3").initial_state(loop)
+    PP = batch._pack_rows(compiled, rows)
+    kernel = compiled.lane_batch("dopri5", batch._shared_entries(PP))
+    M, OK, INFO, _ = _kernel_rows(compiled, kernel, rows, x0, 4.0)
+    Ms, OKs, INFOs, _ = _kernel_rows(
+        compiled, compiled.kernel("adaptive_batch"), rows, x0, 4.0)
+    assert OK.all() and (INFO[:, 5] == 0).all()     # none left the lanes
+    np.testing.assert_array_equal(INFO[:, :5], INFOs[:, :5])
+    for group in (slice(0, LANES), slice(LANES, 40)):
+        attempts = INFOs[group, 1] + INFOs[group, 2]
+        assert (INFO[group, 6] == attempts.max()).all()
