@@ -51,7 +51,72 @@ __all__ = ["adaptive_lane_module", "AdaptiveLanes", "LIBRARY_FUNCTIONS"]
 
 # what the lane module calls in the scalar library (:func:`.cache.load_library`)
 LIBRARY_FUNCTIONS = ("_integrate", "_start_modes", "_rhs", "_sample",
-                     "_margin", "_locate", "_apply", "_rms")
+                     "_locate", "_apply", "_rms")
+
+# What a lane does at each of its output times, on the group's 2-D arrays
+# by index: metrics_kernel's _metric_add (row l of A the lane's
+# accumulator, column k of YO its outputs) and sliding's _margin (column k
+# of G its switches' signals), with the same arithmetic.  Without sliding
+# (a lane that slides leaves the lanes) the relay's ripple is zero and the
+# margin is that of locked switches.  Row views of the group's arrays, as
+# the library's functions take them, cost an atomic reference count each:
+# at ~10 views per output time that was 45 % of a group's time (Fig. 3).
+# tests/compiled/test_lane_adaptive.py checks both against the originals.
+_SLOT = '''
+@njit(cache=True, error_model="numpy", inline="always")
+def _margin_slot(G, k, MODE, BAND, l, nind, hyst):
+    v = np.inf
+    for j in range(nind):
+        m = MODE[l, j]
+        if m == 0.0:
+            w = hyst - abs(G[j, k])
+        else:
+            w = m * G[j, k]
+            if w < 0.0 and w >= -BAND[l, j]:
+                w = 0.0
+        v = min(v, w)
+    return v
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _metric_add_slot(A, l, i, t, YO, k, mi, mf):
+    itail = mi[0]
+    d = YO[mi[1], k]
+    ns = mi[2]
+    nu = mi[3]
+    A[l, 0] = d
+    s2 = 0.0
+    for j in range(ns):
+        v = YO[mi[4 + j], k]
+        s2 += v * v
+    if i >= itail:
+        if i == itail or d > A[l, 1] or d != d:
+            A[l, 1] = d
+        A[l, 2] += d
+        A[l, 3] += 1.0
+        A[l, 7] += s2 + 0.0
+        for j in range(ns):
+            sg = np.sign(YO[mi[4 + j], k])
+            if i > itail and sg != A[l, 14 + j]:
+                A[l, 6] += 1.0
+            A[l, 14 + j] = sg
+    if d > A[l, 12]:
+        A[l, 12] = d
+    if s2 > A[l, 13]:
+        A[l, 13] = s2
+    if d > mf[0]:
+        A[l, 4] = i
+    if A[l, 5] < 0.0 and np.sqrt(s2) <= mf[1]:
+        A[l, 5] = i
+    power = 0.0
+    for j in range(nu):
+        v = YO[mi[4 + ns + j], k]
+        power += v * v + 0.0
+    if i > 0:
+        A[l, 8] += 0.5 * (power + A[l, 9]) * (t - A[l, 10])
+    A[l, 9] = power
+    A[l, 10] = t
+'''
 
 # the two evaluations, compiled once each (one call site each in the
 # group), over flat views of the lane arrays (see lane_fuse.fused_evaluations)
@@ -157,7 +222,6 @@ def _adaptive_group(method, model, Tgrid, X0, PP, PU, a, used, rtol, atol,
     yo = np.zeros(no)
     ro = np.zeros(no)
     yb = np.zeros(no)
-    gend = np.zeros(ni)
     zero = np.int64(0)
     iterations = 0
     passes = 0
@@ -372,38 +436,30 @@ def _adaptive_group(method, model, Tgrid, X0, PP, PU, a, used, rtol, atol,
                 l = SL[k]
                 if HI[l] >= 0.0:
                     continue
-                if nind > 0:
-                    gs = GS[l]
-                    for j in range(nind):
-                        gs[j] = GO[j, k]
-                    st = (MODE[l], SIG[l], SLIDE[l], BAND[l], gs, RD[l])
-                    if _margin(gs, st, HYST[l]) < 0.0:
-                        HI[l] = TH[k]
-                        continue
-                for i in range(no):
-                    yo[i] = YO[i, k]
-                _metric_add(ACC[l], IR[l], TD[k], yo, ro, SLIDE[l], mi, mf)
+                if nind > 0 and _margin_slot(GO, k, MODE, BAND, l, nind,
+                                             HYST[l]) < 0.0:
+                    HI[l] = TH[k]
+                    continue
+                _metric_add_slot(ACC, l, IR[l], TD[k], YO, k, mi, mf)
                 if store and l < used:
                     r = a + l
                     for i in range(NX):
                         XS[r, IR[l], i] = XD[i, k]
                     for i in range(no):
-                        YS[r, IR[l], i] = yo[i]
+                        YS[r, IR[l], i] = YO[i, k]
                 LO[l] = TH[k]
                 IR[l] += 1
         # each accepted lane: its switches, then on to the new point
         for l in range(L):
             if not accepted[l]:
                 continue
-            st = (MODE[l], SIG[l], SLIDE[l], BAND[l], GS[l], RD[l])
-            if nind > 0 and HI[l] < 0.0:
-                for k in range(nind):
-                    gend[k] = G[k, l]
-                if _margin(gend, st, HYST[l]) < 0.0:
-                    HI[l] = 1.0
+            if nind > 0 and HI[l] < 0.0 and _margin_slot(
+                    G, l, MODE, BAND, l, nind, HYST[l]) < 0.0:
+                HI[l] = 1.0
             if HI[l] >= 0.0:
                 # a switch has switched: located and decided by the
                 # scalar integrator's functions, on this lane's copy
+                st = (MODE[l], SIG[l], SLIDE[l], BAND[l], GS[l], RD[l])
                 pk = PK[l]
                 for i in range(NX):
                     x[i] = X[i, l]
@@ -566,7 +622,7 @@ def adaptive_lane_module(compiled, uniform, library) -> tuple[str, dict]:
         sliding._CONSTANTS,
     ]
     source = "\n".join([*lines, metrics_kernel.SOURCE, adaptive._TABLEAUS,
-                        _EVALUATIONS, _GROUP])
+                        _SLOT, _EVALUATIONS, _GROUP])
     return source, functions
 
 

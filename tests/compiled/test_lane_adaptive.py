@@ -185,3 +185,49 @@ def test_lanes_that_stay_keep_the_scalar_step_counts(fig3_batches):
     for group in (slice(0, LANES), slice(LANES, 40)):
         attempts = INFOs[group, 1] + INFOs[group, 2]
         assert (INFO[group, 6] == attempts.max()).all()
+
+
+def test_the_lanes_forms_of_the_metrics_and_the_margin_equal_the_originals(
+        fig3_batches):
+    # _metric_add_slot and _margin_slot read the group's 2-D arrays by
+    # index (no row views); they must do what metrics_kernel's _metric_add
+    # and sliding's _margin do, bit for bit
+    from smtrack_blocks.compiled.cache import load_library
+
+    loop = fig3_batches[0]
+    compiled = sb.compile(loop)
+    module = next(m for (family, _), m in
+                  compiled._lane_state["modules"].items()
+                  if family == "adaptive")
+    library = load_library()
+    rng = np.random.default_rng(7)
+    T = np.linspace(0.0, 1.0, 60)
+    mi, mf = compiled._metric_spec(T, 0.5, 0.1, 0.05)
+    nacc = engine._nacc(mi)
+    no = compiled.noutputs
+    acc = np.zeros(nacc)
+    library._metric_start(acc)
+    A = np.zeros((3, nacc))
+    A[1] = acc
+    YO = np.zeros((no, 4))
+    ro = np.zeros(no)
+    slide = np.zeros(len(compiled.switches), dtype=np.bool_)
+    for i, t in enumerate(T):
+        yo = rng.normal(scale=0.2, size=no)
+        if i == 40:
+            yo[mi[1]] = np.nan          # a distance that is not a number
+        YO[:, 2] = yo
+        library._metric_add(acc, i, t, yo, ro, slide, mi, mf)
+        module._metric_add_slot(A, 1, i, t, YO, 2, mi, mf)
+        np.testing.assert_array_equal(A[1], acc)
+    assert (A[[0, 2]] == 0.0).all()     # only the lane's own row
+    nind = 3
+    for _ in range(200):
+        G = rng.normal(size=(nind, 5))
+        MODE = rng.choice([-1.0, 0.0, 1.0], size=(4, nind))
+        BAND = np.where(rng.random((4, nind)) < 0.5, 0.0,
+                        rng.random((4, nind)))
+        st = (MODE[2].copy(), np.zeros(nind), np.zeros(nind, dtype=np.bool_),
+              BAND[2].copy(), np.zeros(nind), np.zeros(nind, dtype=np.int64))
+        expected = library._margin(G[:, 3].copy(), st, 0.3)
+        assert module._margin_slot(G, 3, MODE, BAND, 2, nind, 0.3) == expected
