@@ -11,11 +11,14 @@ Usage::
     python benchmarks/sweep_throughput.py --runs 512 --chunk-size 128 --out
     python benchmarks/sweep_throughput.py --runner formula    # machinery only
     python benchmarks/sweep_throughput.py --lanes off         # no lanes
+    python benchmarks/sweep_throughput.py --method default    # adaptive
 
-Both sides run RK4 at the scenario's step, with error estimates.  The
-compiled runner's default (``--lanes auto``) runs batches of 64 runs or
-more, hence the sweep's default chunks, as SIMD lanes; ``on``/``off``
-pass ``lanes=True``/``False`` through ``functools.partial``.
+Both sides run RK4 at the scenario's step (``--method default``: the
+engine's default, adaptive RK45 with located switches, output every
+step), with error estimates.  The compiled runner's default (``--lanes
+auto``) runs batches of 64 runs or more, hence the sweep's default
+chunks, as SIMD lanes; ``on``/``off`` pass ``lanes=True``/``False``
+through ``functools.partial``.
 """
 
 from __future__ import annotations
@@ -54,6 +57,9 @@ def main(argv=None) -> int:
                         default="auto",
                         help="the compiled runner's lanes (default: its own "
                              "choice, lanes=None)")
+    parser.add_argument("--method", default="rk4",
+                        help="'rk4' (default) or 'default': the engine's "
+                             "default method")
     args = parser.parse_args(argv)
 
     runner = formula_runner if args.runner == "formula" else default_runner()
@@ -72,23 +78,23 @@ def main(argv=None) -> int:
               table[["mass"]].to_dict("records")]
     x0 = np.tile(sc.initial_state(system), (args.runs, 1))
     target = system
+    method = None if args.method == "default" else args.method
     if args.runner == "compiled":
         from smtrack_blocks.compiled import compile as compile_system
         target = compile_system(system)
 
     def direct():
         runner(target, params=params, initial_states=x0, timepts=horizon,
-               method="rk4", dt=sc.dt, window=window, delta=0.1,
+               method=method, dt=sc.dt, window=window, delta=0.1,
                s_tol=1e-2)
 
     def via_sweep():
         folder = Path(tempfile.mkdtemp()) if args.out else None
         try:
-            # the same method and step as direct() (the sweep's default
-            # would be the adaptive method)
+            # the same method and step as direct()
             sweep(sc, samples=samples, runs=args.runs, seed=0,
                   horizon=horizon, window=window, chunk_size=args.chunk_size,
-                  progress=False, runner=runner, method="rk4", dt=sc.dt,
+                  progress=False, runner=runner, method=method, dt=sc.dt,
                   out=None if folder is None else folder / "s.csv")
         finally:
             if folder is not None:
@@ -107,7 +113,8 @@ def main(argv=None) -> int:
     d, s = statistics.median(t_direct), statistics.median(t_sweep)
     print(f"{args.scenario}, {args.runs} runs, {horizon:g} s horizon, "
           f"dt {sc.dt:g}, runner {args.runner}"
-          f", lanes {args.lanes}, chunk {args.chunk_size}, "
+          f", method {args.method}, lanes {args.lanes}, "
+          f"chunk {args.chunk_size}, "
           f"out {'yes' if args.out else 'no'}; medians of {args.repeat}")
     print(f"simulate_batch direct : {args.runs / d:10.1f} runs/s ({d:.3f} s)")
     print(f"sweep (local)         : {args.runs / s:10.1f} runs/s ({s:.3f} s)")

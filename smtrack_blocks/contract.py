@@ -35,17 +35,19 @@ them into one numba kernel (measured on the Fig. 3 loop):
   every crossing whatever the method's order; locating the crossings is
   what makes the defaults converge (measured in ``benchmarks/convergence_map.py``).
 
-For the SIMD lanes of fixed-step batches (:mod:`smtrack_blocks.compiled.lane_fuse`,
-:mod:`smtrack_blocks.compiled.lanes`), where each kernel is rewritten from
-its source into the body of one loop over 32 runs:
+For the SIMD lanes of batches (:mod:`smtrack_blocks.compiled.lane_fuse`,
+:mod:`smtrack_blocks.compiled.lanes`; fixed steps in
+:mod:`smtrack_blocks.compiled.lane_batch`, adaptive ones in
+:mod:`smtrack_blocks.compiled.lane_adaptive`), where each kernel is
+rewritten from its source into the body of one loop over 32 runs:
 
 * loop with ``for ... in range(...)`` whose bounds are literals once the
   closure is known (the dimension, the obstacle count), index the four
   arrays by what is then a literal, and branch with ``if``/``else`` blocks
   that only assign: each is unrolled or turned into selects;
 * no ``while``, ``break``, early ``return``, nested function or array
-  passed on or sliced: such a kernel gets a loop of its own per block, or,
-  for the last two, no lanes;
+  passed on or sliced: such a kernel gets a loop of its own per block at
+  fixed steps (none at adaptive ones), or, for the last two, no lanes;
 * call arithmetic, ``abs``/``min``/``max``, ``math.sqrt``/``copysign`` and
   ``math.tanh``/``exp``/``sin``/``cos``, which become the call-free
   versions of :mod:`smtrack_blocks.compiled.vmath` (within 1e-13 of

@@ -23,8 +23,9 @@ long as no sign switch is decided by that rounding.
 
 Not covered, and run by the scalar batch instead (:func:`lane_module`
 raises :class:`~.lanes.LaneUnsupported` with the reason): diagrams with
-external inputs, discrete-time diagrams, blocks whose kernels the rewrite
-refuses, and the adaptive methods (their step sizes differ per run).
+external inputs, discrete-time diagrams and blocks whose kernels the
+rewrite refuses.  The adaptive methods, whose steps differ per run, have
+lanes of their own (:mod:`.lane_adaptive`).
 """
 
 from __future__ import annotations
