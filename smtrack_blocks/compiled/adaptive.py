@@ -156,6 +156,54 @@ def _dense(x, Q, th, out):
 '''
 
 _KERNEL = '''
+@njit(cache=True, error_model="numpy")
+def _tableau(method):
+    """Nodes, coefficients, weights and error weights of ``method``, its
+    stages, its step-size exponent and the order of its error estimate."""
+    if method == DOPRI5:
+        return _C_DP, _A_DP, _B_DP, _E_DP, 7, 5.0, 4.0
+    return _C_BS, _A_BS, _B_BS, _E_BS, 4, 3.0, 2.0
+
+
+@njit(cache=True, error_model="numpy")
+def _workspace(dims, nx, ni):
+    """Scratch of the switches' handling (``ws``, see :mod:`.sliding`)."""
+    return (np.zeros(dims[0]), np.zeros(dims[1]), np.zeros((10, nx)),
+            np.zeros((ni, nx)), np.zeros((ni, ni)), np.zeros(ni),
+            np.zeros(ni), np.zeros(ni, dtype=np.int64),
+            np.zeros(ni, dtype=np.int64), np.zeros((6, nx)))
+
+
+@njit(cache=True, error_model="numpy")
+def _initial_step(model, t, x, k0, pk, st, ws, nslide, rtol, atol,
+                  max_step, tend, order, sc, xs, err, k1):
+    """scipy's select_initial_step, from the field ``k0`` at (t, x); the
+    last four arguments are scratch."""
+    nx = x.shape[0]
+    for i in range(nx):
+        sc[i] = atol + abs(x[i]) * rtol
+        xs[i] = x[i] / sc[i]
+        err[i] = k0[i] / sc[i]
+    d0 = _rms(xs)
+    d1 = _rms(err)
+    if d0 < 1e-5 or d1 < 1e-5:
+        h0 = 1e-6
+    else:
+        h0 = 0.01 * d0 / d1
+    h0 = min(h0, tend - t)
+    for i in range(nx):
+        xs[i] = x[i] + h0 * k0[i]
+    _rhs(model, t + h0, xs, pk, st, ws, nslide, k1)
+    for i in range(nx):
+        err[i] = (k1[i] - k0[i]) / sc[i]
+    d2 = _rms(err) / h0
+    if d1 <= 1e-15 and d2 <= 1e-15:
+        h1 = max(1e-6, h0 * 1e-3)
+    else:
+        h1 = (0.01 / max(d1, d2)) ** (1.0 / (order + 1.0))
+    return min(100.0 * h0, h1, tend - t, max_step)
+
+
 @njit(cache=True, error_model="numpy", inline="always")
 def _record(ir, t, xd, yo, ro, st, ripple, store, Xo, Yo, So, Lo, Ro, metric,
             acc, mi, mf):
@@ -177,12 +225,7 @@ def _record(ir, t, xd, yo, ro, st, ripple, store, Xo, Yo, So, Lo, Ro, metric,
 @njit(cache=True, error_model="numpy")
 def _integrate(method, model, Tgrid, x0, params, rtol, atol, max_step,
                store, Xo, Yo, So, Lo, Ro, metric, acc, mi, mf, EV, info):
-    if method == DOPRI5:
-        C, A, Bw, E = _C_DP, _A_DP, _B_DP, _E_DP
-        ns, expo, order = 7, 5.0, 4.0
-    else:
-        C, A, Bw, E = _C_BS, _A_BS, _B_BS, _E_BS
-        ns, expo, order = 4, 3.0, 2.0
+    C, A, Bw, E, ns, expo, order = _tableau(method)
     rows = model[3]
     dims = model[6]
     nind = rows.shape[0]
@@ -207,10 +250,7 @@ def _integrate(method, model, Tgrid, x0, params, rtol, atol, max_step,
     st = (np.ones(ni), np.zeros(ni), np.zeros(ni, dtype=np.bool_),
           np.zeros(ni), np.zeros(ni), np.zeros(ni, dtype=np.int64))
     mode, sig, slide, band, gs, rd = st
-    ws = (np.zeros(dims[0]), np.zeros(dims[1]), np.zeros((10, nx)),
-          np.zeros((ni, nx)), np.zeros((ni, ni)), np.zeros(ni),
-          np.zeros(ni), np.zeros(ni, dtype=np.int64),
-          np.zeros(ni, dtype=np.int64), np.zeros((6, nx)))
+    ws = _workspace(dims, nx, ni)
     Y = ws[0]
     U = ws[1]
     W3 = ws[9][0]
@@ -241,29 +281,8 @@ def _integrate(method, model, Tgrid, x0, params, rtol, atol, max_step,
     _record(np.int64(0), t, x, yo, ro, st, nslide > 0, store, Xo, Yo, So, Lo, Ro,
             metric, acc, mi, mf)
     ir = np.int64(1)
-    # initial step: scipy's select_initial_step
-    for i in range(nx):
-        sc[i] = atol + abs(x[i]) * rtol
-        xs[i] = x[i] / sc[i]
-        err[i] = K[0, i] / sc[i]
-    d0 = _rms(xs)
-    d1 = _rms(err)
-    if d0 < 1e-5 or d1 < 1e-5:
-        h0 = 1e-6
-    else:
-        h0 = 0.01 * d0 / d1
-    h0 = min(h0, tend - t)
-    for i in range(nx):
-        xs[i] = x[i] + h0 * K[0, i]
-    _rhs(model, t + h0, xs, pk, st, ws, nslide, K[1])
-    for i in range(nx):
-        err[i] = (K[1, i] - K[0, i]) / sc[i]
-    d2 = _rms(err) / h0
-    if d1 <= 1e-15 and d2 <= 1e-15:
-        h1 = max(1e-6, h0 * 1e-3)
-    else:
-        h1 = (0.01 / max(d1, d2)) ** (1.0 / (order + 1.0))
-    h_abs = min(100.0 * h0, h1, tend - t, max_step)
+    h_abs = _initial_step(model, t, x, K[0], pk, st, ws, nslide, rtol, atol,
+                          max_step, tend, order, sc, xs, err, K[1])
     last_t = -np.inf
     repeats = 0
     while t < tend and status == 0:

@@ -50,8 +50,8 @@ from .lanes import LaneUnsupported
 __all__ = ["adaptive_lane_module", "AdaptiveLanes", "LIBRARY_FUNCTIONS"]
 
 # what the lane module calls in the scalar library (:func:`.cache.load_library`)
-LIBRARY_FUNCTIONS = ("_integrate", "_start_modes", "_rhs", "_sample",
-                     "_locate", "_apply", "_rms")
+LIBRARY_FUNCTIONS = ("_integrate", "_tableau", "_workspace", "_start_modes",
+                     "_rhs", "_sample", "_initial_step", "_locate", "_apply")
 
 # What a lane does at each of its output times, on the group's 2-D arrays
 # by index: metrics_kernel's _metric_add (row l of A the lane's
@@ -141,12 +141,7 @@ _GROUP = '''
 def _adaptive_group(method, model, Tgrid, X0, PP, PU, a, used, rtol, atol,
                     max_step, store, XS, YS, mi, mf, nacc, M, OK, INFO):
     L = LANES
-    if method == DOPRI5:
-        C, A, Bw, E = _C_DP, _A_DP, _B_DP, _E_DP
-        ns, expo, order = 7, 5.0, 4.0
-    else:
-        C, A, Bw, E = _C_BS, _A_BS, _B_BS, _E_BS
-        ns, expo, order = 4, 3.0, 2.0
+    C, A, Bw, E, ns, expo, order = _tableau(method)
     rows = model[3]
     slot_idx = model[5]
     dims = model[6]
@@ -206,10 +201,7 @@ def _adaptive_group(method, model, Tgrid, X0, PP, PU, a, used, rtol, atol,
     ACC = np.zeros((L, nacc))
     acc = np.zeros(nacc)
     # one lane at a time: the library's scratch and a lane's own copies
-    ws = (np.zeros(dims[0]), np.zeros(dims[1]), np.zeros((10, NX)),
-          np.zeros((ni, NX)), np.zeros((ni, ni)), np.zeros(ni),
-          np.zeros(ni), np.zeros(ni, dtype=np.int64),
-          np.zeros(ni, dtype=np.int64), np.zeros((6, NX)))
+    ws = _workspace(dims, NX, ni)
     EV = np.zeros((1, 3))
     x = np.zeros(NX)
     xd = np.zeros(NX)
@@ -257,29 +249,8 @@ def _adaptive_group(method, model, Tgrid, X0, PP, PU, a, used, rtol, atol,
                 XS[r, 0, i] = x[i]
             for i in range(no):
                 YS[r, 0, i] = yo[i]
-        # initial step: scipy's select_initial_step
-        for i in range(NX):
-            sc[i] = atol + abs(x[i]) * rtol
-            xs[i] = x[i] / sc[i]
-            err[i] = k0[i] / sc[i]
-        d0 = _rms(xs)
-        d1 = _rms(err)
-        if d0 < 1e-5 or d1 < 1e-5:
-            h0 = 1e-6
-        else:
-            h0 = 0.01 * d0 / d1
-        h0 = min(h0, tend - t)
-        for i in range(NX):
-            xs[i] = x[i] + h0 * k0[i]
-        _rhs(model, t + h0, xs, pk, st, ws, nslide, k1)
-        for i in range(NX):
-            err[i] = (k1[i] - k0[i]) / sc[i]
-        d2 = _rms(err) / h0
-        if d1 <= 1e-15 and d2 <= 1e-15:
-            h1 = max(1e-6, h0 * 1e-3)
-        else:
-            h1 = (0.01 / max(d1, d2)) ** (1.0 / (order + 1.0))
-        HABS[l] = min(100.0 * h0, h1, tend - t, max_step)
+        HABS[l] = _initial_step(model, t, x, k0, pk, st, ws, nslide, rtol,
+                                atol, max_step, tend, order, sc, xs, err, k1)
         T[l] = t
         IR[l] = 1
         NEV[l] = nev
@@ -405,7 +376,7 @@ def _adaptive_group(method, model, Tgrid, X0, PP, PU, a, used, rtol, atol,
             n = 0
             while nextl < L and n < L:
                 l = nextl
-                if (accepted[l] and CUR[l] < nT
+                if (accepted[l] and HI[l] < 0.0 and CUR[l] < nT
                         and Tgrid[min(CUR[l], nT - 1)] <= TN[l]):
                     SL[n] = l
                     TD[n] = Tgrid[CUR[l]]
