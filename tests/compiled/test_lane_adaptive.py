@@ -231,3 +231,18 @@ def test_the_lanes_forms_of_the_metrics_and_the_margin_equal_the_originals(
               BAND[2].copy(), np.zeros(nind), np.zeros(nind, dtype=np.int64))
         expected = library._margin(G[:, 3].copy(), st, 0.3)
         assert module._margin_slot(G, 3, MODE, BAND, 2, nind, 0.3) == expected
+
+
+def test_bogacki_shampine_lanes_agree_too(fig3_batches):
+    # RK23 (bs3): three stages and a Hermite dense output instead of
+    # Dormand-Prince's; the same module (the method is an argument)
+    loop, x0, rows = fig3_batches[:3]
+    settings = dict(SETTINGS, horizon=4.0, window=2.0, method="RK23",
+                    error_estimate=False)
+    moved = np.tile(np.nextafter(x0, np.inf), (len(rows), 1))
+    lanes = sb.simulate_batch(loop, rows, x0, lanes=True, **settings)
+    scalar = sb.simulate_batch(loop, rows, x0, lanes=False, **settings)
+    ulp = sb.simulate_batch(loop, rows, moved, lanes=False, **settings)
+    assert lanes["success"].all()
+    _within_spread(lanes[FIGURES].to_numpy(), scalar[FIGURES].to_numpy(),
+                   ulp[FIGURES].to_numpy(), FIGURES)
