@@ -31,13 +31,17 @@ What the lanes leave to the scalar integrator: a lane that starts to
 slide (its switch takes an equivalent value, :mod:`.sliding`) or ends
 other than finished (non-finite state, step underflow, Zeno, singular
 sliding) is run again from its start by the scalar ``_integrate``, after
-its group, so its row is exactly the one-run-per-thread row.  A lane
-costs nothing more while the others run.
+its group, so its row is exactly the one-run-per-thread row; in the
+group it is masked from then on.
 
 The arithmetic per lane is the scalar integrator's; only the
 transcendental functions of the evaluations differ (:mod:`.vmath`, within
-1e-13 of libm's), so lane and scalar rows agree to rounding as long as
-no accept/reject decision or switch hangs on that rounding.
+1e-13 of libm's).  An adaptive step is a continuous function of the
+state, so that rounding moves every later step a little, as any
+rounding-size change does: the rows agree with the one-run-per-thread
+rows as closely as those agree with themselves when every initial state
+moves by one ulp (Fig. 3: 3.6e-6 against 2.8e-6 relative, see
+``benchmarks/lane_speed.py``), with the same steps and events.
 """
 
 from __future__ import annotations
@@ -599,13 +603,21 @@ def adaptive_lane_module(compiled, uniform, library) -> tuple[str, dict]:
 
 class AdaptiveLanes:
     """The adaptive lane batch of one lane module: ``adaptive_batch``'s
-    signature, one group of ``LANES`` runs per task on numba's threads.
+    signature, one group of ``LANES`` runs per task, on as many threads as
+    numba's (``numba.get_num_threads()``).
 
     The groups are spread by a :class:`concurrent.futures.ThreadPoolExecutor`
     over ``_adaptive_group``, which releases the GIL, rather than by a numba
     ``prange``: the parallel loop cost ~20 s more to compile here (53 s
     against ~30 s for the Fig. 3 module), for a loop whose every iteration
-    runs for a second.
+    runs for a second.  A free thread takes the next group, which also
+    balances groups of unequal length.
+
+    ``INFO`` gets ``adaptive_batch``'s counters per run (status, accepted
+    and rejected steps, events, output times reached) and three more:
+    ``[:, 5]`` 1 for a run that left the lanes and ran again one run per
+    thread, ``[:, 6]`` and ``[:, 7]`` its group's iterations and output
+    passes.
 
     Parameters
     ----------
