@@ -569,6 +569,12 @@ def fused_evaluations(graph, dx_plan, full_plan, slices, uniform,
         signals.  The evaluations then take the lanes' times ``T`` (one
         per lane) instead of ``t``, and write the signals into ``G``
         (row ``k``: switch ``k``).
+    flat : bool
+        Index the lane arrays flat, row ``r`` of lane ``_l`` at ``r *
+        LANES + _l`` (the arrays passed are 1-D views).  LLVM then checks
+        one range per array for overlap, not one per row; with rows it
+        gave up vectorising an evaluation that is not inlined where the
+        arrays are allocated ("too many memory checks needed").
 
     Returns
     -------
@@ -578,12 +584,6 @@ def fused_evaluations(graph, dx_plan, full_plan, slices, uniform,
         the same plus the diagram's outputs into ``YO``.  With
         ``signal_rows``: ``(T, X, P, PU, DX, G)`` and ``(T, X, P, PU, YO,
         DX, G)``.  Plain functions, ready for :func:`.jitlib.jitted`.
-    flat : bool
-        Index the lane arrays flat, row ``r`` of lane ``_l`` at ``r *
-        LANES + _l`` (the arrays passed are 1-D views).  LLVM then checks
-        one range per array for overlap, not one per row; with rows it
-        gave up vectorising an evaluation that is not inlined where the
-        arrays are allocated ("too many memory checks needed").
 
     Raises
     ------
