@@ -156,7 +156,7 @@ def _dense(x, Q, th, out):
 '''
 
 _KERNEL = '''
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _tableau(method):
     """Nodes, coefficients, weights and error weights of ``method``, its
     stages, its step-size exponent and the order of its error estimate."""
@@ -165,7 +165,7 @@ def _tableau(method):
     return _C_BS, _A_BS, _B_BS, _E_BS, 4, 3.0, 2.0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _workspace(dims, nx, ni):
     """Scratch of the switches' handling (``ws``, see :mod:`.sliding`)."""
     return (np.zeros(dims[0]), np.zeros(dims[1]), np.zeros((10, nx)),
