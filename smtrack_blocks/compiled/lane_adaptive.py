@@ -190,7 +190,8 @@ def _adaptive_group(method, model, Tgrid, X0, PP, PU, a, used, rtol, atol,
     again = np.zeros(L, dtype=np.bool_)      # to be run by _integrate
     accepted = np.zeros(L, dtype=np.bool_)
     rejected = np.zeros(L, dtype=np.bool_)   # this step was rejected once
-    # the slots of an output pass: lane, time, parameters
+    # the slots of an output pass: lane, time, parameters (the rows VARY:
+    # the evaluation reads the others from PU)
     SL = np.zeros(L, dtype=np.int64)
     CUR = np.zeros(L, dtype=np.int64)
     PS = np.zeros((NP, L))
@@ -260,7 +261,6 @@ def _adaptive_group(method, model, Tgrid, X0, PP, PU, a, used, rtol, atol,
         NEV[l] = nev
         for i in range(NP):
             P[i, l] = pk[i]
-            PS[i, l] = pk[i]
         for i in range(NX):
             X[i, l] = x[i]
             K[0, i, l] = k0[i]
@@ -381,7 +381,7 @@ def _adaptive_group(method, model, Tgrid, X0, PP, PU, a, used, rtol, atol,
             while nextl < L and n < L:
                 l = nextl
                 if (accepted[l] and HI[l] < 0.0 and CUR[l] < nT
-                        and Tgrid[min(CUR[l], nT - 1)] <= TN[l]):
+                        and Tgrid[CUR[l]] <= TN[l]):
                     SL[n] = l
                     TD[n] = Tgrid[CUR[l]]
                     TH[n] = (TD[n] - T[l]) / H[l]
