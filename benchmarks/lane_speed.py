@@ -59,17 +59,14 @@ def _gap(a, b) -> float:
     return float(np.nanmax(rel))
 
 
-def _ulp_spread(system, rows, x0, **settings) -> float:
+def _ulp_spread(system, rows, x0, scalar, **settings) -> float:
     """Largest figure gap one run per thread shows for initial states one
-    ulp away (a rounding-size change)."""
+    ulp away (a rounding-size change) from its rows ``scalar``."""
     x0 = np.asarray(x0, dtype=float)
-    runs = len(rows)
-    base = sb.simulate_batch(system, rows, np.tile(x0, (runs, 1)),
-                             lanes=False, **settings)
     moved = sb.simulate_batch(system, rows,
-                              np.tile(np.nextafter(x0, np.inf), (runs, 1)),
+                              np.tile(np.nextafter(x0, np.inf), (len(rows), 1)),
                               lanes=False, **settings)
-    return _gap(moved, base)
+    return _gap(moved, scalar)
 
 
 def _compare(name, system, rows, x0, repeats, extra=None, spread=False,
@@ -102,7 +99,7 @@ def _compare(name, system, rows, x0, repeats, extra=None, spread=False,
     if spread:
         print(f"  the integrator's own spread (initial states one ulp away, "
               f"one run per thread): "
-              f"{_ulp_spread(system, rows, x0, **settings):.1e}")
+              f"{_ulp_spread(system, rows, x0, scalar, **settings):.1e}")
     for label, value in medians.items():
         print(f"  {label:>28}: {value:8.1f} runs/s  "
               f"({value / base:.2f}x one run per thread)")

@@ -145,7 +145,7 @@ def _kernel_rows(compiled, kernel, rows, x0, horizon):
         kernel(METHODS[kind], compiled.model, T, X0, PP, rtol, atol,
                max_step, False, np.zeros((runs, 0, 0)),
                np.zeros((runs, 0, 0)), mi, mf, engine._nacc(mi), M, OK, INFO)
-    return M, OK, INFO, PP
+    return M, OK, INFO
 
 
 def test_a_lane_that_slides_runs_again_one_run_per_thread():
@@ -158,8 +158,8 @@ def test_a_lane_that_slides_runs_again_one_run_per_thread():
     rows = [{"alpha": a} for a in np.linspace(0.2, 1.0, LANES + 1)]
     PP = batch._pack_rows(compiled, rows)
     kernel = compiled.lane_batch("dopri5", batch._shared_entries(PP))
-    M, OK, INFO, _ = _kernel_rows(compiled, kernel, rows, x0, 3.0)
-    Ms, OKs, INFOs, _ = _kernel_rows(
+    M, OK, INFO = _kernel_rows(compiled, kernel, rows, x0, 3.0)
+    Ms, OKs, INFOs = _kernel_rows(
         compiled, compiled.kernel("adaptive_batch"), rows, x0, 3.0)
     assert OK.all() and OKs.all()
     assert (INFO[:, 5] == 1).all()      # run again, one by one
@@ -171,14 +171,12 @@ def test_lanes_that_stay_keep_the_scalar_step_counts(fig3_batches):
     # the same accepted and rejected steps and located events as one run
     # per thread (the decisions hang on no rounding here), and the group's
     # iterations: its slowest lane's attempts
-    loop = fig3_batches[0]
+    loop, x0, rows = fig3_batches[:3]
     compiled = sb.compile(loop)
-    rows = [{"mass": m} for m in np.linspace(0.5, 1.5, 40)]
-    x0 = sb.scenarios.get("fig3").initial_state(loop)
     PP = batch._pack_rows(compiled, rows)
     kernel = compiled.lane_batch("dopri5", batch._shared_entries(PP))
-    M, OK, INFO, _ = _kernel_rows(compiled, kernel, rows, x0, 4.0)
-    Ms, OKs, INFOs, _ = _kernel_rows(
+    M, OK, INFO = _kernel_rows(compiled, kernel, rows, x0, 4.0)
+    Ms, OKs, INFOs = _kernel_rows(
         compiled, compiled.kernel("adaptive_batch"), rows, x0, 4.0)
     assert OK.all() and (INFO[:, 5] == 0).all()     # none left the lanes
     np.testing.assert_array_equal(INFO[:, :5], INFOs[:, :5])
