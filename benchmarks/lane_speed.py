@@ -8,9 +8,11 @@ In one run, on this machine, medians of interleaved repeats:
   ``fused_fig3.py`` under ``prange`` and the hand-fused lane kernel of
   ``fused_fig3_lanes.py`` (both recording nothing but the final states:
   the best a batch of each kind can do);
-* the Fig. 7 obstacle loop (60 s) and the kinematic loop of law (7) (60 s),
-  lanes against one run per thread;
-* the same three loops at the default accuracy (adaptive RK45 with
+* the Fig. 7 obstacle loop (60 s), the kinematic loop of law (7) (60 s)
+  and the Fig. 3 loop with its plant written as a user's ``ct.nlsys``
+  (:func:`user_plant`: the same point mass, the python-control way), lanes
+  against one run per thread;
+* the same four loops at the default accuracy (adaptive RK45 with
   located switches, rtol 1e-7, 60 s): the adaptive lanes (per-lane steps
   with masks, :mod:`smtrack_blocks.compiled.lane_adaptive`) against one
   run per thread.
@@ -42,6 +44,25 @@ import numpy as np
 import smtrack_blocks as sb
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+
+def _plant_update(t, x, u, params):
+    # M v' = u - a sin(w t): the paper's point mass, as a user writes it
+    m, a, w = params["mass"], params.get("amplitude", 1.0), \
+        params.get("frequency", 0.2)
+    d = a * np.sin(w * t)
+    return np.array([x[2], x[3], (u[0] - d) / m, (u[1] - d) / m])
+
+
+def user_plant():
+    """The point-mass plant as a plain ``ct.nlsys`` (numpy, params dict)."""
+    import control as ct
+
+    return ct.nlsys(_plant_update, lambda t, x, u, params: x,
+                    inputs=["u[0]", "u[1]"],
+                    states=["xp[0]", "xp[1]", "vp[0]", "vp[1]"],
+                    outputs=["xp[0]", "xp[1]", "vp[0]", "vp[1]"],
+                    name="plant", params={"mass": 1.0})
 
 
 def _rate(runs: int, func) -> float:
@@ -118,6 +139,7 @@ def main(argv=None) -> None:
     fig3, fig7 = sb.scenarios.get("fig3"), sb.scenarios.get("fig7")
     loop, loop7 = fig3.system(), fig7.system()
     kin = sb.kinematic_loop(law=7)
+    user = sb.dynamic_loop(**{**fig3.options, "plant": user_plant()})
     loops = [
         ("Fig. 3 loop", loop, [{**fig3.params, "mass": m} for m in masses],
          fig3.initial_state(loop)),
@@ -127,6 +149,8 @@ def main(argv=None) -> None:
         ("kinematic loop, law (7)", kin,
          [{"alpha": a} for a in np.linspace(0.01, 1.0, args.runs)],
          sb.initial_state(kin, xt=[1.0, 1.0])),
+        ("Fig. 3 loop, plant a user's ct.nlsys", user,
+         [{"mass": m} for m in masses], fig3.initial_state(user)),
     ]
     if args.only != "adaptive":
         _fixed_steps(loops, masses, args.repeats)
@@ -139,8 +163,8 @@ def main(argv=None) -> None:
 
 
 def _fixed_steps(loops, masses, repeats) -> None:
-    """The three loops at RK4 1 ms, the Fig. 3 one with the hand-fused
-    kernels beside it."""
+    """The loops at RK4 1 ms, the Fig. 3 one with the hand-fused kernels
+    beside it."""
     import fused_fig3
     import fused_fig3_lanes
 

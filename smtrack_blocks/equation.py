@@ -20,6 +20,7 @@ a block without states, its outputs) as a number or an array.
 
 from __future__ import annotations
 
+import ast
 import dis
 import inspect
 from typing import Callable, Mapping
@@ -65,10 +66,53 @@ def _reads_input(func: Callable) -> bool:
                for ins in dis.get_instructions(func))
 
 
+def _equation_body(func: Callable, offsets: dict, role: str):
+    """``(t, x, u, p)`` names and the statements of ``func`` as a contract
+    kernel's body: each parameter argument assigned its read from ``p``
+    first.  None where its source cannot be read."""
+    from .compiled.graph import UnsupportedBlockError
+    from .compiled.nlsys_blocks import function_node
+
+    try:
+        node = function_node(func, func.__qualname__, role)
+    except UnsupportedBlockError:
+        return None
+    args = [a.arg for a in node.args.args]
+    if node.args.vararg or node.args.kwonlyargs or node.args.posonlyargs:
+        return None
+    p = "_smtrack_p"
+    prelude = [ast.parse(f"{name} = {indexed_read(p, *offsets[name])}").body[0]
+               for name in args[3:]]
+    body = node.body if isinstance(node, ast.FunctionDef) else \
+        [ast.Return(node.body)]
+    return (*args[:3], p), prelude + body
+
+
 def _kernel(func: Callable, names: list[str], offsets: dict, size: int,
-            role: str) -> Callable:
-    """``role(t, x, u, p, out)`` calling ``func`` with its parameters read
-    from ``p`` by index (a vector as an array of its entries)."""
+            role: str, nstates: int, ninputs: int) -> Callable:
+    """``role(t, x, u, p, out)`` computing ``func`` with its parameters read
+    from ``p`` by index (a vector as an array of its entries).
+
+    Where the returned vector's elements can be read off its form, the
+    kernel is the function's body itself, writing them into ``out``
+    (:func:`.compiled.nlsys_blocks.direct_kernel`); else it calls ``func``
+    and copies the array it returns, with that body as its ``lane_form``
+    for a single returned value.
+    """
+    from .compiled.graph import UnsupportedBlockError
+    from .compiled.nlsys_blocks import direct_kernel, with_lane_form
+
+    found = _equation_body(func, offsets, role)
+    if found is not None:
+        argnames, body = found
+        lengths = {argnames[1]: nstates, argnames[2]: ninputs}
+        try:
+            made = direct_kernel(func, argnames, body, size, role,
+                                 func.__qualname__, lengths)
+        except UnsupportedBlockError:         # a closure it cannot carry
+            made = found = None
+        if made is not None:
+            return made
     args = [indexed_read("p", *offsets[name]) for name in names]
     source = (f"def {role}(t, x, u, p, out):\n"
               f"    r = np.asarray(_equation(t, x, u, {', '.join(args)}),\n"
@@ -82,7 +126,10 @@ def _kernel(func: Callable, names: list[str], offsets: dict, size: int,
     kernel.__qualname__ = f"{func.__qualname__}_{role}"
     kernel.__module__ = func.__module__
     kernel.user_function = func          # named in numba's refusals
-    return kernel
+    if found is None:
+        return kernel
+    return with_lane_form(kernel, func, argnames, body, size, role,
+                          func.__qualname__, lengths)
 
 
 def equation_block(*, inputs, states=None, outputs=None,
@@ -165,13 +212,15 @@ def equation_block(*, inputs, states=None, outputs=None,
         if update is not None:
             update_kernel = _kernel(update, _param_names(update, params,
                                                          "update"),
-                                    offsets, len(state_labels), "update")
+                                    offsets, len(state_labels), "update",
+                                    len(state_labels), len(input_labels))
         if out is None:
             output_kernel = state_output(len(out_labels))
             through = False
         else:
             output_kernel = _kernel(out, _param_names(out, params, "output"),
-                                    offsets, len(out_labels), "output")
+                                    offsets, len(out_labels), "output",
+                                    len(state_labels), len(input_labels))
             through = _reads_input(out)
         definition = BlockDefinition(
             kind=func.__name__, update=update_kernel, output=output_kernel,

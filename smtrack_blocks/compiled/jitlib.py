@@ -38,6 +38,11 @@ JIT_OPTIONS = {"error_model": "numpy", "inline": "always"}
 # site: numba's own inlining of the fused lane body's ~20 helper calls cost
 # most of its compile time.
 LANE_JIT_OPTIONS = {"error_model": "numpy", "forceinline": True}
+# Names of the lane stand-ins of math and numpy (.lanes.lane_globals): a
+# user's kernel lives outside the package, but their vmath functions are
+# jitted all the same.
+LANE_MODULES = ("smtrack_blocks.compiled.lane_math",
+                "smtrack_blocks.compiled.lane_numpy")
 
 
 def _is_foreign(module_name: str | None) -> bool:
@@ -204,7 +209,7 @@ def jitted(func, lanes: bool = False):
             namespace[name] = jitted(value, lanes)
         elif _is_own_module(value, root) or (
                 lanes and isinstance(value, types.ModuleType)
-                and value.__name__.endswith(".lane_math")):
+                and value.__name__ in LANE_MODULES):
             namespace[name] = _proxy(value, {a for g, a in attrs if g == name},
                                      lanes)
     # A kernel may call a function it closes over (a sampled block calls

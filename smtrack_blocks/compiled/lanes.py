@@ -25,8 +25,9 @@ kernels index their four arrays by scalars only (no slices, no ``len``,
 no passing an array on), have no ``return`` (a lane cannot leave the loop
 alone), and call only arithmetic, ``abs``/``min``/``max``,
 ``math.sqrt``/``copysign`` and the transcendental functions of
-:mod:`.vmath`, which replace ``math.tanh``/``exp``/``sin``/``cos`` in the
-kernel and in every helper it calls (:func:`lane_globals`).  A kernel that
+:mod:`.vmath`, which replace ``tanh``/``exp``/``sin``/``cos`` of ``math``
+and of ``numpy`` in the kernel and in every helper it calls
+(:func:`lane_globals`).  A kernel that
 breaks the first two rules raises :class:`LaneUnsupported`; the batch then
 runs its scalar kernel instead.  A libm call that is left (``math.atan2``)
 is correct but keeps the loop scalar.
@@ -40,6 +41,8 @@ import inspect
 import math
 import textwrap
 import types
+
+import numpy as np
 
 __all__ = ["LaneUnsupported", "lane_kernel", "lane_globals", "LANE_MATH"]
 
@@ -111,11 +114,16 @@ class _LaneIndexing(ast.NodeTransformer):
 
 
 def _function_def(func) -> ast.FunctionDef:
-    try:
-        source = textwrap.dedent(inspect.getsource(func))
-    except (OSError, TypeError) as exc:
-        raise LaneUnsupported(f"{func.__qualname__}: no source to rewrite "
-                              f"({exc})") from None
+    """The ``def`` of a kernel: from its file, or, for a kernel generated
+    at run time (a user's ``ct.nlsys``, :mod:`.nlsys_blocks`), from the
+    source it keeps as ``kernel_source``."""
+    source = getattr(func, "kernel_source", None)
+    if source is None:
+        try:
+            source = textwrap.dedent(inspect.getsource(func))
+        except (OSError, TypeError) as exc:
+            raise LaneUnsupported(f"{func.__qualname__}: no source to "
+                                  f"rewrite ({exc})") from None
     tree = ast.parse(source)
     node = tree.body[0]
     if not isinstance(node, ast.FunctionDef):
@@ -130,7 +138,8 @@ def lane_kernel(func, uniform: tuple = ()):
     ----------
     func : function
         A block's ``output`` or ``update`` (plain Python, the contract's
-        signature).
+        signature); its ``lane_form`` where it has one (a user's kernel,
+        :func:`.nlsys_blocks.with_lane_form`).
     uniform : tuple of bool
         Per entry of the batch's packed parameters: whether every run has
         the same value (then it is read from the tuple ``PU``, not from
@@ -149,6 +158,7 @@ def lane_kernel(func, uniform: tuple = ()):
     LaneUnsupported
         When the kernel breaks the rules of the module docstring.
     """
+    func = getattr(func, "lane_form", func)
     where = func.__qualname__
     node = _function_def(func)
     names = [a.arg for a in node.args.args]
@@ -201,15 +211,16 @@ def lane_kernel(func, uniform: tuple = ()):
 
 
 @functools.lru_cache(maxsize=None)
-def _lane_math() -> types.ModuleType:
-    """``math`` with tanh, exp, sin and cos from :mod:`.vmath` (one
-    stand-in per process)."""
+def _lane_module(module: types.ModuleType) -> types.ModuleType:
+    """``math`` or ``numpy`` with tanh, exp, sin and cos from :mod:`.vmath`
+    (one stand-in per module and process).  In a lane kernel every value
+    is a scalar, so numpy's functions are called on scalars only."""
     from . import vmath
 
     # named inside the package, so that jitlib proxies it and jits the
     # vmath functions it holds
-    proxy = types.ModuleType("smtrack_blocks.compiled.lane_math")
-    proxy.__dict__.update({key: value for key, value in math.__dict__.items()
+    proxy = types.ModuleType(f"smtrack_blocks.compiled.lane_{module.__name__}")
+    proxy.__dict__.update({key: value for key, value in module.__dict__.items()
                            if not key.startswith("__")})
     for name, lane_name in LANE_MATH.items():
         setattr(proxy, name, getattr(vmath, lane_name))
@@ -218,16 +229,21 @@ def _lane_math() -> types.ModuleType:
 
 def lane_globals(namespace: dict) -> dict:
     """A copy of a function's globals in which ``math`` (and a name bound to
-    ``math.tanh`` and the like) is the lane stand-in.  The kernel gets it
-    here, its helpers from :func:`.jitlib.jitted` with ``lanes=True``."""
+    ``math.tanh`` and the like) is the lane stand-in, and so is ``numpy``
+    for code outside this package (a user's ``ct.nlsys``; the package's
+    kernels call ``math``, and :mod:`.vmath` needs numpy itself).  The
+    kernel gets it here, its helpers from :func:`.jitlib.jitted` with
+    ``lanes=True``."""
     from . import vmath
 
-    swaps = {id(getattr(math, name)): getattr(vmath, lane_name)
-             for name, lane_name in LANE_MATH.items()}
+    modules = (math,) if namespace.get("__name__", "").split(".")[0] == \
+        __name__.split(".")[0] else (math, np)
+    swaps = {id(getattr(module, name)): getattr(vmath, lane_name)
+             for module in modules for name, lane_name in LANE_MATH.items()}
     out = dict(namespace)
     for name, value in namespace.items():
-        if value is math:
-            out[name] = _lane_math()
+        if any(value is module for module in modules):
+            out[name] = _lane_module(value)
         elif id(value) in swaps:
             out[name] = swaps[id(value)]
     return out

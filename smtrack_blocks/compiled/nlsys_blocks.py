@@ -15,8 +15,12 @@ each function once:
 * numbers and arrays the function reads from its globals or closure become
   closure constants of the rewritten copy (numba folds them, and the kernel
   cache key sees their values);
-* the returned value is copied into the contract's output buffer
-  (``update(t, x, u, p, dx)``, ``output(t, x, u, p, y)``).
+* the returned value goes into the contract's output buffer
+  (``update(t, x, u, p, dx)``, ``output(t, x, u, p, y)``): element by
+  element where the return's form says its elements (a list or tuple,
+  in ``np.array``/``np.asarray`` or bare, ``x``, ``x[0:2]``), so that the
+  kernel is the user's body itself, allocates nothing and can run in
+  lanes (:mod:`.lanes`); else the kernel copies the array returned.
 
 The result is a :class:`~smtrack_blocks.contract.BlockDefinition` like the
 project's own blocks, fused into the same kernel.  A function that uses
@@ -41,7 +45,8 @@ import numpy as np
 
 from .graph import UnsupportedBlockError
 
-__all__ = ["definition_from_nlsys", "is_user_nlsys", "params_read"]
+__all__ = ["definition_from_nlsys", "direct_kernel", "with_lane_form",
+           "function_node", "is_user_nlsys", "params_read"]
 
 
 def is_user_nlsys(sys) -> bool:
@@ -67,7 +72,7 @@ def params_read(sys) -> set[str]:
         if not isinstance(func, types.FunctionType):
             continue
         try:
-            node = _function_node(func, sys.name, "")
+            node = function_node(func, sys.name, "")
         except UnsupportedBlockError:
             continue
         args = [a.arg for a in node.args.args]
@@ -95,7 +100,7 @@ def _refuse(path: str, what: str, func, why: str) -> UnsupportedBlockError:
 _NODES: dict[types.CodeType, ast.AST] = {}
 
 
-def _function_node(func, path: str, what: str):
+def function_node(func, path: str, what: str):
     """The ``def`` or ``lambda`` node of ``func`` in its source (a copy).
 
     The whole file is parsed (a lambda is often one argument of a call
@@ -194,7 +199,7 @@ class _ParamReads(ast.NodeTransformer):
 
 def _rewrite(func, path: str, what: str, specs: dict, defaults: dict):
     """The function with params reads replaced, and whether it reads u."""
-    node = _function_node(func, path, what)
+    node = function_node(func, path, what)
     args = [a.arg for a in node.args.args]
     if len(args) != 4 or node.args.vararg or node.args.kwonlyargs:
         raise _refuse(path, what, func, "does not take (t, x, u, params)")
@@ -267,14 +272,171 @@ def _constants(func, body, path: str, what: str) -> dict:
             if name in scope and _is_constant(scope[name])}
 
 
+class _UnpackArrays(ast.NodeTransformer):
+    """``a, b = x`` -> ``a = x[0]`` and ``b = x[1]`` when ``x`` is an
+    argument array of exactly that length (else the statement stays, and
+    numba checks the length at run time)."""
+
+    def __init__(self, lengths: dict[str, int]):
+        self.lengths = lengths
+
+    def visit_Assign(self, node):
+        value = node.value
+        if len(node.targets) == 1 and isinstance(node.targets[0], ast.Tuple) \
+                and isinstance(value, ast.Name) and value.id in self.lengths \
+                and len(node.targets[0].elts) == self.lengths[value.id] \
+                and all(isinstance(e, ast.Name) for e in node.targets[0].elts):
+            return [ast.copy_location(ast.Assign(
+                [ast.Name(e.id, ast.Store())],
+                ast.Subscript(ast.Name(value.id, ast.Load()), ast.Constant(i),
+                              ast.Load())), node)
+                for i, e in enumerate(node.targets[0].elts)]
+        return node
+
+
+def _returned_items(value, lengths: dict[str, int], scope: dict):
+    """The elements of a returned vector, as expressions, when its form
+    says what they are: a list or tuple display (in ``np.array(...)`` or
+    ``np.asarray(...)`` or bare), an argument array (``x``) or a slice of
+    one with literal bounds (``x[0:2]``).  Else None."""
+    if isinstance(value, ast.Call) and isinstance(value.func, ast.Attribute) \
+            and isinstance(value.func.value, ast.Name) \
+            and scope.get(value.func.value.id) is np \
+            and value.func.attr in ("array", "asarray") \
+            and len(value.args) == 1 and not value.keywords:
+        value = value.args[0]
+    if isinstance(value, (ast.List, ast.Tuple)):
+        if any(isinstance(e, ast.Starred) for e in value.elts):
+            return None
+        return list(value.elts)
+    name, lower, upper = None, 0, None
+    if isinstance(value, ast.Name):
+        name = value.id
+    elif isinstance(value, ast.Subscript) and isinstance(value.value, ast.Name) \
+            and isinstance(value.slice, ast.Slice) \
+            and value.slice.step is None:
+        name = value.value.id
+        bounds = [value.slice.lower, value.slice.upper]
+        if not all(b is None or (isinstance(b, ast.Constant) and
+                                 type(b.value) is int and b.value >= 0)
+                   for b in bounds):
+            return None
+        lower = bounds[0].value if bounds[0] is not None else 0
+        upper = bounds[1].value if bounds[1] is not None else None
+    if name not in lengths:
+        return None
+    stop = lengths[name] if upper is None else min(upper, lengths[name])
+    return [ast.Subscript(ast.Name(name, ast.Load()), ast.Constant(i),
+                          ast.Load()) for i in range(lower, stop)]
+
+
+def _direct_body(body, size: int, lengths: dict[str, int], scope: dict,
+                 out: str, scalar_return: bool = False):
+    """The body with its return written into the output array element by
+    element (``out[0] = ...``), or None where the form of what it returns
+    does not say its elements.
+
+    ``scalar_return``: a single output may be returned as any expression
+    (taken to be a number; if it is an array, numba refuses the kernel).
+    """
+    *head, last = body
+    if not isinstance(last, ast.Return) or last.value is None or any(
+            isinstance(n, (ast.Return, ast.FunctionDef, ast.Lambda, ast.Yield,
+                           ast.YieldFrom, ast.Global, ast.Nonlocal))
+            for stmt in head for n in ast.walk(stmt)):
+        return None
+    # an argument the body assigns to is no longer the argument array
+    stored = {n.id for stmt in head for n in ast.walk(stmt)
+              if isinstance(n, ast.Name) and not isinstance(n.ctx, ast.Load)}
+    lengths = {name: n for name, n in lengths.items() if name not in stored}
+    items = _returned_items(last.value, lengths, scope)
+    if items is None and scalar_return and size == 1:
+        items = [last.value]
+    if items is None or len(items) != size:
+        return None
+    unpack = _UnpackArrays(lengths)
+    head = [unpack.visit(stmt) for stmt in head]
+    flat = [s for stmt in head for s in (stmt if isinstance(stmt, list)
+                                          else [stmt])]
+    writes = [ast.copy_location(ast.Assign(
+        [ast.Subscript(ast.Name(out, ast.Load()), ast.Constant(i),
+                       ast.Store())], item), last)
+        for i, item in enumerate(items)]
+    return flat + writes
+
+
+def direct_kernel(func, argnames, body, size: int, which: str, path: str,
+                  lengths: dict[str, int], scalar_return: bool = False):
+    """A contract kernel ``which(t, x, u, p, out)`` that is the user's body
+    itself, writing what it returns into ``out`` element by element; None
+    where the form of the return does not say its elements
+    (:func:`_direct_body`).
+
+    It allocates nothing per call, and it is what the lane rewrite
+    (:mod:`.lanes`) can take: scalars in, scalars out.  Its source is kept
+    as ``kernel_source`` (it has no file).
+
+    Parameters
+    ----------
+    func : function
+        The user's function (its globals; numbers and arrays of its closure
+        become closure constants of the kernel).
+    argnames : tuple of str
+        The kernel's names of ``(t, x, u, p)``, as ``body`` reads them.
+    body : list of ast.stmt
+        The function's statements, parameters read from ``p`` already,
+        ending in its one ``return``.
+    size : int
+        Number of values returned.
+    which : {'update', 'output'}
+    path : str
+        The block's name in the diagram (for messages).
+    lengths : dict
+        Length of the argument arrays by the body's name (``x``, ``u``):
+        ``return x`` and ``a, b = x`` are read by element.
+    scalar_return : bool
+        A single value may be returned as any expression.
+    """
+    t, x, u, p = argnames
+    body = copy.deepcopy(body)          # unpacking is rewritten in place
+    constants = _constants(func, body, path, which)
+    namespace = dict(func.__globals__)
+    namespace.setdefault("np", np)
+    scope = dict(namespace)
+    scope.update(_closure_values(func))
+    out = "_smtrack_out"
+    direct = _direct_body(body, size, lengths, scope, out, scalar_return)
+    if direct is None:
+        return None
+    # A template, parsed (not AST nodes built by hand: their fields differ
+    # between Python versions); the user's body is put into it.
+    module = ast.parse(textwrap.dedent(f"""
+        def _make({", ".join(constants)}):
+            def {which}({t}, {x}, {u}, {p}, {out}):
+                pass
+            return {which}
+    """))
+    module.body[0].body[0].body = direct
+    module = ast.fix_missing_locations(module)
+    exec(compile(module, f"<{which} of {func.__qualname__}>", "exec"),
+         namespace)
+    made = namespace.pop("_make")(**constants)
+    made.kernel_source = ast.unparse(module.body[0].body[0])
+    made.__qualname__ = f"{func.__qualname__}_{which}"
+    made.__module__ = getattr(func, "__module__", None)
+    made.user_function = func       # named in numba's refusals
+    return made
+
+
 def _build(func, argnames, body, offsets: dict, size: int, which: str,
-           path: str):
-    """Source of the contract kernel around the rewritten body, compiled
-    with the function's globals and its constants as closure cells."""
+           path: str, lengths: dict[str, int]):
+    """The contract kernel around the rewritten body: the body itself
+    where the return's elements can be read off its form
+    (:func:`direct_kernel`), else a kernel that calls the rewritten user
+    function and copies the array it returns."""
     from ..contract import indexed_read
 
     t, x, u, p = argnames
-    constants = _constants(func, body, path, which)
 
     class _Reads(ast.NodeTransformer):
         def visit_Call(self, node):
@@ -286,8 +448,11 @@ def _build(func, argnames, body, offsets: dict, size: int, which: str,
             return node
 
     body = [_Reads().visit(stmt) for stmt in body]
-    # A template, parsed (not AST nodes built by hand: their fields differ
-    # between Python versions); the user's body is put into it.
+    lengths = {x: lengths["x"], u: lengths["u"]}
+    made = direct_kernel(func, argnames, body, size, which, path, lengths)
+    if made is not None:
+        return made
+    constants = _constants(func, body, path, which)
     module = ast.parse(textwrap.dedent(f"""
         def _make({", ".join(constants)}):
             def _user_{which}({t}, {x}, {u}, {p}):
@@ -315,7 +480,32 @@ def _build(func, argnames, body, offsets: dict, size: int, which: str,
     made.__qualname__ = f"{func.__qualname__}_{which}"
     made.user_function = func       # named in numba's refusals
     made.__module__ = made_module
-    return made
+    return with_lane_form(made, func, argnames, body, size, which, path,
+                          lengths)
+
+
+def with_lane_form(kernel, func, argnames, body, size: int, which: str,
+                   path: str, lengths: dict[str, int]):
+    """``kernel`` (one that copies the array the user's function returns),
+    given the direct form of a single returned expression as its
+    ``lane_form`` where there is one.
+
+    A single value returned as an expression (``return kp * (u[0] -
+    u[1])``) may be a number or a one-element array, which the direct
+    kernel cannot tell before numba types it, so the scalar kernel keeps
+    copying.  The lane rewrite (:mod:`.lanes`) takes the direct form; if
+    the value is an array after all, numba refuses the lane module and the
+    batch runs one run per thread.
+    """
+    if size == 1:
+        try:
+            form = direct_kernel(func, argnames, body, size, which, path,
+                                 lengths, scalar_return=True)
+        except UnsupportedBlockError:
+            form = None
+        if form is not None:
+            kernel.lane_form = form
+    return kernel
 
 
 def definition_from_nlsys(sys, path: str):
@@ -366,11 +556,12 @@ def definition_from_nlsys(sys, path: str):
         start += max(arr.size, 1)
     kernels = {}
     feedthrough = False
+    lengths = {"x": sys.nstates, "u": sys.ninputs}
     for what, (func, argnames, body, reads_u) in parts.items():
         size = sys.nstates if what == "update" else sys.noutputs
         try:
             kernels[what] = _build(func, argnames, body, offsets, size, what,
-                                   path)
+                                   path, lengths)
         except SyntaxError as err:
             raise _refuse(path, what, func, f"could not be rewritten "
                           f"({err})") from None

@@ -1,0 +1,220 @@
+"""A user's ``ct.nlsys`` in lanes (issue 13): the direct kernel form of
+:mod:`smtrack_blocks.compiled.nlsys_blocks`, numpy's transcendental
+functions in lane code, and a batch of the Fig. 3 loop with a user's plant.
+
+One lane module is compiled here (the Fig. 3 loop with a user's plant, RK4:
+~15 s on this machine, then cached).
+"""
+
+import math
+import warnings
+
+import control as ct
+import numpy as np
+import pytest
+
+import smtrack_blocks as sb
+from smtrack_blocks.compiled import vmath
+from smtrack_blocks.compiled.lanes import lane_globals, lane_kernel
+from smtrack_blocks.compiled.nlsys_blocks import definition_from_nlsys
+
+FIGURES = list(sb.metrics.FIGURE_NAMES)
+
+
+def _plant_update(t, x, u, params):
+    # the paper's point mass, written the python-control way
+    m, a, w = params["mass"], params.get("amplitude", 1.0), \
+        params.get("frequency", 0.2)
+    d = a * np.sin(w * t)
+    return np.array([x[2], x[3], (u[0] - d) / m, (u[1] - d) / m])
+
+
+def _user_plant():
+    return ct.nlsys(_plant_update, lambda t, x, u, params: x,
+                    inputs=["u[0]", "u[1]"],
+                    states=["xp[0]", "xp[1]", "vp[0]", "vp[1]"],
+                    outputs=["xp[0]", "xp[1]", "vp[0]", "vp[1]"],
+                    name="plant", params={"mass": 1.0})
+
+
+def _unpacked(t, x, u, params):
+    p, v = x
+    return [v, -params["k"] * p + u[0]]
+
+
+def _branchy(t, x, u, params):
+    if x[0] > 0.0:
+        return np.array([x[1], -params["k"] * x[0]])
+    return np.array([x[1], -2.0 * params["k"] * x[0] + u[0]])
+
+
+def _built(t, x, u, params):
+    r = np.zeros(2)
+    r[0] = x[1]
+    r[1] = -params["k"] * x[0] + u[0]
+    return r
+
+
+def _reassigned(t, x, u, params):
+    x = np.array([x[1], -params["k"] * x[0]])
+    return x
+
+
+# (update, output, direct update?, direct output?)
+FORMS = [
+    (lambda t, x, u, params: np.array([x[1], -params["k"] * x[0] + u[0]]),
+     lambda t, x, u, params: x[0:1], True, True),
+    (lambda t, x, u, params: (x[1], -params["k"] * x[0] + u[0]),
+     lambda t, x, u, params: np.asarray([x[0] + u[0]]), True, True),
+    (_unpacked, lambda t, x, u, params: x[1:], True, True),
+    (_branchy, lambda t, x, u, params: x[:1], False, True),
+    (_built, lambda t, x, u, params: -params["k"] * x[0:1], False, False),
+    (_reassigned, lambda t, x, u, params: x[0:5], False, False),
+]
+
+
+@pytest.mark.parametrize("update, output, direct_update, direct_output",
+                         FORMS)
+def test_kernels_compute_what_the_user_functions_return(
+        update, output, direct_update, direct_output):
+    # the kernels are plain Python: called here without numba, against the
+    # user's functions on the same arguments
+    sys = ct.nlsys(update, output, inputs=1, states=2, outputs=1,
+                   name="blk", params={"k": 3.0})
+    definition = definition_from_nlsys(sys, "blk")
+    assert hasattr(definition.update, "kernel_source") == direct_update
+    assert hasattr(definition.output, "kernel_source") == direct_output
+    rng = np.random.default_rng(1)
+    for _ in range(5):
+        t, x, u = rng.normal(), rng.normal(size=2), rng.normal(size=1)
+        for kernel, user, size in ((definition.update, update, 2),
+                                   (definition.output, output, 1)):
+            out = np.full(size, np.nan)
+            kernel(t, x.copy(), u.copy(), (3.0,), out)
+            np.testing.assert_array_equal(
+                out, np.asarray(user(t, x.copy(), u, {"k": 3.0}),
+                                dtype=float).reshape(-1)[:size])
+
+
+def test_a_single_returned_expression_has_a_direct_lane_form():
+    # `return x[0] + u[0]` may be a number or a one-element array: the
+    # scalar kernel copies, the lane rewrite takes the direct form
+    sys = ct.nlsys(lambda t, x, u, params: [-params["k"] * x[0]],
+                   lambda t, x, u, params: x[0] + u[0], inputs=1, states=1,
+                   outputs=1, name="blk", params={"k": 2.0})
+    definition = definition_from_nlsys(sys, "blk")
+    assert not hasattr(definition.output, "kernel_source")
+    assert "_smtrack_out[0] = x[0] + u[0]" in \
+        definition.output.lane_form.kernel_source
+    assert not hasattr(definition.update, "lane_form")     # direct itself
+    out = np.zeros(1)
+    definition.output.lane_form(0.0, np.array([1.5]), np.array([0.25]),
+                                (2.0,), out)
+    assert out[0] == 1.75
+
+
+@sb.equation_block(states=["x[0]", "x[1]"], inputs=["u"],
+                   params={"k": 3.0, "c": 0.5})
+def _oscillator(t, x, u, k, c):
+    return np.array([x[1], -k * x[0] - c * x[1] + u[0]])
+
+
+@sb.equation_block(inputs=["r", "y"], outputs=["f"], params={"kp": 4.0})
+def _proportional(t, x, u, kp):
+    return kp * (u[0] - u[1])
+
+
+def test_equation_blocks_get_the_direct_form_too():
+    definition = _oscillator.definition
+    assert "_smtrack_out[1] = -k * x[0] - c * x[1] + u[0]" in \
+        definition.update.kernel_source
+    dx = np.zeros(2)
+    definition.update(0.0, np.array([1.0, 2.0]), np.array([0.5]),
+                      (3.0, 0.5), dx)
+    np.testing.assert_array_equal(dx, [2.0, -3.0 - 1.0 + 0.5])
+    # one returned expression: copied by the kernel, direct in lanes
+    law = _proportional.definition.output
+    assert not hasattr(law, "kernel_source")
+    for kernel in (law, law.lane_form):
+        y = np.zeros(1)
+        kernel(0.0, np.zeros(0), np.array([1.0, 0.25]), (4.0,), y)
+        assert y[0] == 3.0
+    lanes = lane_kernel(law, (False,))
+    Y, U = np.zeros((1, 3)), np.array([[1.0, 2.0, 3.0], [0.0, 1.0, 1.0]])
+    lanes(0.0, np.zeros((1, 3)), 0, U, 0, np.array([[1.0, 2.0, 4.0]]),
+          (0.0,), 0, Y, 0, 3)
+    np.testing.assert_array_equal(Y[0], [1.0, 2.0, 8.0])
+
+
+def test_lane_code_of_a_user_block_gets_the_lane_math():
+    # numpy's sin in a user's module is vmath's in lane code; the
+    # package's own modules keep numpy (vmath is written with it)
+    user = lane_globals({"__name__": "__main__", "np": np, "sin": np.sin,
+                         "math": math})
+    assert user["np"].sin is vmath.vsin and user["np"].tanh is vmath.vtanh
+    assert user["sin"] is vmath.vsin and user["math"].exp is vmath.vexp
+    assert user["np"].clip is np.clip
+    own = lane_globals(vars(vmath))
+    assert own["np"] is np and own["math"].cos is vmath.vcos
+
+
+def test_the_lane_kernel_of_a_user_block_equals_its_kernel_lane_by_lane():
+    # the per-block lane loop (lanes.lane_kernel), in plain Python
+    definition = definition_from_nlsys(_user_plant(), "plant")
+    p = (0.8, 1.0, 0.2)
+    kernel = lane_kernel(definition.update, (False, True, True))
+    rng = np.random.default_rng(2)
+    lanes = 5
+    X, U = rng.normal(size=(4, lanes)), rng.normal(size=(2, lanes))
+    P = np.repeat(np.array(p)[:, None], lanes, axis=1)
+    P[0] = np.linspace(0.5, 1.5, lanes)            # the mass per lane
+    DX = np.zeros((4, lanes))
+    kernel(3.7, X, 0, U, 0, P, p, 0, DX, 0, lanes)
+    for lane in range(lanes):
+        dx = np.zeros(4)
+        definition.update(3.7, X[:, lane].copy(), U[:, lane].copy(),
+                          (P[0, lane], *p[1:]), dx)
+        np.testing.assert_allclose(DX[:, lane], dx, rtol=1e-14, atol=0.0)
+
+
+@pytest.fixture(scope="module")
+def user_plant_batches():
+    pytest.importorskip("numba")
+    from smtrack_blocks.compiled.batch import LANE_MIN_RUNS
+
+    loop = sb.dynamic_loop(plant=_user_plant())
+    rows = [{"mass": m} for m in np.linspace(0.6, 1.4, LANE_MIN_RUNS)]
+    settings = dict(horizon=12.0, method="rk4", dt=1e-3, window=5.0,
+                    error_estimate=False, progress=False)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", sb.EngineFallbackWarning)
+        lanes = sb.simulate_batch(loop, rows, **settings)   # lanes=None
+    scalar = sb.simulate_batch(loop, rows, lanes=False, **settings)
+    own = sb.simulate_batch(sb.dynamic_loop(), rows, lanes=False, **settings)
+    return loop, lanes, scalar, own
+
+
+def _gap(a, b):
+    x, y = a[FIGURES].to_numpy(float), b[FIGURES].to_numpy(float)
+    same = (x == y) | (np.isnan(x) & np.isnan(y))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return float(np.nanmax(np.where(same, 0.0, np.abs(x - y) / abs(y))))
+
+
+def test_a_loop_with_a_user_plant_runs_in_lanes(user_plant_batches):
+    loop, lanes, scalar, own = user_plant_batches
+    compiled = sb.compile(loop)
+    assert compiled.lane_batch("rk4") is not None
+    assert compiled.lane_note is None
+    # the batch took the lanes by default and agrees with one run per thread
+    assert _gap(lanes, scalar) <= 1e-9
+    assert np.isfinite(lanes[FIGURES].to_numpy(float)).all()
+
+
+def test_a_user_plant_does_the_arithmetic_of_the_project_plant(
+        user_plant_batches):
+    # the same equations as the point-mass block, so the same rows; the
+    # masses move the figures, so the comparison is not between constants
+    _, _, scalar, own = user_plant_batches
+    assert _gap(scalar, own) <= 1e-12
+    assert scalar["steady_state_mean_distance"].std() > 0.0
