@@ -306,7 +306,12 @@ def _returned_items(value, lengths: dict[str, int], scope: dict):
             and len(value.args) == 1 and not value.keywords:
         value = value.args[0]
     if isinstance(value, (ast.List, ast.Tuple)):
-        if any(isinstance(e, ast.Starred) for e in value.elts):
+        # an element that is an array (a starred one, an argument array or
+        # a slice of one) would make the return longer than its display
+        if any(isinstance(e, ast.Starred) or (isinstance(e, ast.Name) and
+                                              e.id in lengths)
+               or (isinstance(e, ast.Subscript) and
+                   isinstance(e.slice, ast.Slice)) for e in value.elts):
             return None
         return list(value.elts)
     name, lower, upper = None, 0, None

@@ -70,6 +70,8 @@ FORMS = [
     (_branchy, lambda t, x, u, params: x[:1], False, True),
     (_built, lambda t, x, u, params: -params["k"] * x[0:1], False, False),
     (_reassigned, lambda t, x, u, params: x[0:5], False, False),
+    (lambda t, x, u, params: np.array([x[1:2], -params["k"] * x[0:1]]),
+     lambda t, x, u, params: np.array([x[0:1]]), False, False),
 ]
 
 
