@@ -135,7 +135,7 @@ def _kernel_rows(compiled, kernel, rows, x0, horizon):
     rtol, atol, max_step = engine._tolerances(rtol, atol, None)
     PP = batch._pack_rows(compiled, rows)
     runs = len(rows)
-    X0 = np.tile(x0, (runs, 1))
+    X0 = np.tile(x0, (runs, 1)) if np.ndim(x0) == 1 else x0
     T = compiled.time_points(horizon, kind, None)
     mi, mf = compiled._metric_spec(T, horizon / 2, 0.1, 1e-2)
     M = np.full((runs, 10), np.nan)
@@ -165,6 +165,34 @@ def test_a_lane_that_slides_runs_again_one_run_per_thread():
     assert (INFO[:, 5] == 1).all()      # run again, one by one
     np.testing.assert_array_equal(M, Ms)
     np.testing.assert_array_equal(INFO[:, :5], INFOs[:, :5])
+
+
+def test_a_lane_that_fails_runs_again_and_leaves_the_others_alone(
+        fig3_batches):
+    # a velocity near the largest float overflows the position within a
+    # few steps: the lane's error norm is not finite, it leaves the lanes,
+    # and one run per thread fails it as it does alone; the other lanes of
+    # its group compute what they compute without it, bit for bit
+    loop, x0, rows = fig3_batches[:3]
+    compiled = sb.compile(loop)
+    PP = batch._pack_rows(compiled, rows)
+    kernel = compiled.lane_batch("dopri5", batch._shared_entries(PP))
+    X0 = np.tile(x0, (len(rows), 1))
+    bad = X0.copy()
+    bad[5, list(loop.state_labels).index("plant_vp[0]")] = 1.5e308
+    M, OK, INFO = _kernel_rows(compiled, kernel, rows, bad, 4.0)
+    Ms, OKs, INFOs = _kernel_rows(
+        compiled, compiled.kernel("adaptive_batch"), rows, bad, 4.0)
+    M0, OK0, INFO0 = _kernel_rows(compiled, kernel, rows, X0, 4.0)
+    assert not OK[5] and not OKs[5] and INFO[5, 0] == INFOs[5, 0] != 0
+    assert INFO[5, 5] == 1 and (np.delete(INFO[:, 5], 5) == 0).all()
+    np.testing.assert_array_equal(M[5], Ms[5])
+    np.testing.assert_array_equal(INFO[5, :5], INFOs[5, :5])
+    assert OK0.all() and np.delete(OK, 5).all()
+    np.testing.assert_array_equal(np.delete(M, 5, axis=0),
+                                  np.delete(M0, 5, axis=0))
+    np.testing.assert_array_equal(np.delete(INFO[:, :6], 5, axis=0),
+                                  np.delete(INFO0[:, :6], 5, axis=0))
 
 
 def test_lanes_that_stay_keep_the_scalar_step_counts(fig3_batches):
