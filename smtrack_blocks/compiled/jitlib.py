@@ -12,15 +12,17 @@ original functions are left untouched.
 
 from __future__ import annotations
 
-import hashlib
 import dis
+import functools
+import hashlib
 import inspect
 import marshal
 import types
 
 import numpy as np
 
-__all__ = ["jitted", "function_fingerprint", "reachable_functions"]
+__all__ = ["jitted", "function_fingerprint", "reachable_functions",
+           "scalar_overloads"]
 
 # Libraries numba implements itself: never jit their Python functions.
 _FOREIGN = ("numpy", "math", "numba", "scipy", "cmath", "builtins")
@@ -172,6 +174,29 @@ def _fingerprint(func) -> str:
     return digest.hexdigest()
 
 
+@functools.lru_cache(maxsize=None)
+def scalar_overloads() -> None:
+    """Teach numba ``np.clip`` on numbers (it implements it for arrays
+    only): a user's ``ct.nlsys`` saturates a scalar input with it, as
+    python-control's own examples do.  Once per process, before the first
+    kernel compiles; numpy's semantics, NaN propagating."""
+    from numba.core import types
+    from numba.extending import overload
+
+    @overload(np.clip)
+    def _clip_numbers(a, a_min, a_max):
+        if not all(isinstance(v, types.Number) for v in (a, a_min, a_max)):
+            return None
+
+        def clip(a, a_min, a_max):
+            r = a_min if a < a_min else a
+            r = a_max if r > a_max else r
+            if a != a or a_min != a_min or a_max != a_max:
+                r = a + a_min + a_max           # NaN, as numpy gives
+            return r
+        return clip
+
+
 def jitted(func, lanes: bool = False):
     """A numba dispatcher for ``func`` with its plain helpers jitted too.
 
@@ -192,6 +217,7 @@ def jitted(func, lanes: bool = False):
 
     if isinstance(func, numba.core.dispatcher.Dispatcher):
         return func
+    scalar_overloads()
     lanes = lanes or hasattr(func, "__lane_source__")
     key = (id(func), lanes)
     hit = _CACHE.get(key)

@@ -23,8 +23,9 @@ left.
 What keeps a block vectorisable (the contract's rule for lanes): its
 kernels index their four arrays by scalars only (no slices, no ``len``,
 no passing an array on), have no ``return`` (a lane cannot leave the loop
-alone), and call only arithmetic, ``abs``/``min``/``max``,
-``math.sqrt``/``copysign`` and the transcendental functions of
+alone), and call only arithmetic, ``abs``/``min``/``max``, ``np.clip`` on
+numbers (:func:`.jitlib.scalar_overloads`), ``math.sqrt``/``copysign``
+and the transcendental functions of
 :mod:`.vmath`, which replace ``tanh``/``exp``/``sin``/``cos`` of ``math``
 and of ``numpy`` in the kernel and in every helper it calls
 (:func:`lane_globals`).  A kernel that

@@ -201,6 +201,22 @@ def test_a_user_style_nlsys_loop_is_fused_and_agrees():
     assert np.asarray(r.outputs)[-1] == pytest.approx(1.0, abs=1e-3)
 
 
+def test_a_block_saturating_a_scalar_with_np_clip_is_compiled():
+    # x' = -x + clip(u, -0.5, 0.5), u = 1: x = 0.5 (1 - exp(-t)), on both
+    # engines (numba itself has np.clip for arrays only)
+    blk = ct.nlsys(lambda t, x, u, params: [-x[0] + np.clip(
+        u[0], -params["limit"], params["limit"])], None, inputs=1, states=1,
+        outputs=1, name="sat", params={"limit": 0.5})
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", EngineFallbackWarning)
+        assert choose_engine(blk) == "compiled"
+    a, b = _both(blk, 3.0, inputs=1.0)
+    assert a.solver["engine"] == "compiled" and _gap(a, b) <= AGREE
+    t = np.asarray(a.time)
+    np.testing.assert_allclose(np.asarray(a.outputs).reshape(-1),
+                               0.5 * (1.0 - np.exp(-t)), atol=1e-12)
+
+
 def test_a_get_default_is_a_parameter_python_control_would_take():
     loop = _user_loop()
     a = sb.simulate(loop, 5.0, inputs=1.0, params={"c": 0.5},

@@ -22,11 +22,15 @@ FIGURES = list(sb.metrics.FIGURE_NAMES)
 
 
 def _plant_update(t, x, u, params):
-    # the paper's point mass, written the python-control way
+    # the paper's point mass, written the python-control way (with an
+    # actuator limit far above the forces the law asks for)
+    px, py, vx, vy = x
     m, a, w = params["mass"], params.get("amplitude", 1.0), \
         params.get("frequency", 0.2)
+    limit = params.get("limit", 1e9)
     d = a * np.sin(w * t)
-    return np.array([x[2], x[3], (u[0] - d) / m, (u[1] - d) / m])
+    fx, fy = np.clip(u[0], -limit, limit), np.clip(u[1], -limit, limit)
+    return np.array([vx, vy, (fx - d) / m, (fy - d) / m])
 
 
 def _user_plant():
@@ -163,8 +167,8 @@ def test_lane_code_of_a_user_block_gets_the_lane_math():
 def test_the_lane_kernel_of_a_user_block_equals_its_kernel_lane_by_lane():
     # the per-block lane loop (lanes.lane_kernel), in plain Python
     definition = definition_from_nlsys(_user_plant(), "plant")
-    p = (0.8, 1.0, 0.2)
-    kernel = lane_kernel(definition.update, (False, True, True))
+    p = (0.8, 1.0, 0.2, 1.5)
+    kernel = lane_kernel(definition.update, (False, True, True, True))
     rng = np.random.default_rng(2)
     lanes = 5
     X, U = rng.normal(size=(4, lanes)), rng.normal(size=(2, lanes))
@@ -177,6 +181,28 @@ def test_the_lane_kernel_of_a_user_block_equals_its_kernel_lane_by_lane():
         definition.update(3.7, X[:, lane].copy(), U[:, lane].copy(),
                           (P[0, lane], *p[1:]), dx)
         np.testing.assert_allclose(DX[:, lane], dx, rtol=1e-14, atol=0.0)
+
+
+def test_np_clip_on_numbers_is_numpys():
+    # numba implements np.clip for arrays only; users saturate scalars
+    numba = pytest.importorskip("numba")
+    from smtrack_blocks.compiled.jitlib import scalar_overloads
+
+    scalar_overloads()
+    clip = numba.njit(lambda a, lo, hi: np.clip(a, lo, hi))
+    values = [-np.inf, -2.0, -0.0, 0.0, 0.5, 1.0, 3.0, np.inf, np.nan]
+    for a in values:
+        for lo in values:
+            for hi in values:
+                expected = np.clip(a, lo, hi)
+                got = clip(a, lo, hi)
+                assert got == expected or (np.isnan(got) and
+                                           np.isnan(expected)), (a, lo, hi)
+                if got == 0.0:
+                    assert np.signbit(got) == np.signbit(expected)
+    assert clip(3, 0, 2) == 2
+    np.testing.assert_array_equal(clip(np.arange(5.0), 1.0, 3.0),
+                                  [1.0, 1.0, 2.0, 3.0, 3.0])     # numba's
 
 
 @pytest.fixture(scope="module")
