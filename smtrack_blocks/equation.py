@@ -93,8 +93,9 @@ def _kernel(func: Callable, names: list[str], offsets: dict, size: int,
     """``role(t, x, u, p, out)`` computing ``func`` with its parameters read
     from ``p`` by index (a vector as an array of its entries).
 
-    Where the returned vector's elements can be read off its form, the
-    kernel is the function's body itself, writing them into ``out``
+    Where the returned vector's elements can be read off its form (for
+    one output: where it is a number for certain), the kernel is the
+    function's body itself, writing them into ``out``
     (:func:`.compiled.nlsys_blocks.direct_kernel`); else it calls ``func``
     and copies the array it returns, with that body as its ``lane_form``
     for a single returned value.

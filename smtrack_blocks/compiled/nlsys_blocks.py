@@ -18,7 +18,8 @@ each function once:
 * the returned value goes into the contract's output buffer
   (``update(t, x, u, p, dx)``, ``output(t, x, u, p, y)``): element by
   element where the return's form says its elements (a list or tuple,
-  in ``np.array``/``np.asarray`` or bare, ``x``, ``x[0:2]``), so that the
+  in ``np.array``/``np.asarray`` or bare, ``x``, ``x[0:2]``, or for one
+  output an expression that is a number for certain), so that the
   kernel is the user's body itself, allocates nothing and can run in
   lanes (:mod:`.lanes`); else the kernel copies the array returned.
 
@@ -33,9 +34,11 @@ taken to feed its input through when the output function reads ``u`` at all.
 from __future__ import annotations
 
 import ast
+import builtins
 import copy
 import inspect
 import linecache
+import math
 import numbers
 import textwrap
 import types
@@ -335,14 +338,89 @@ def _returned_items(value, lengths: dict[str, int], scope: dict):
                           ast.Load()) for i in range(lower, stop)]
 
 
+# numpy functions that give a number for numbers
+_NUMPY_SCALAR = frozenset((
+    "sin", "cos", "tan", "arcsin", "arccos", "arctan", "arctan2", "sinh",
+    "cosh", "tanh", "exp", "log", "log10", "sqrt", "hypot", "abs", "fabs",
+    "sign", "clip", "floor", "ceil", "minimum", "maximum", "float64"))
+
+
+class _Numbers:
+    """Which expressions of a body are numbers for certain: literals,
+    elements of the argument arrays by a literal index, names only ever
+    assigned numbers at the top level, and arithmetic, ``abs``/``min``/
+    ``max``/``float``, ``math`` functions and numpy's scalar functions
+    of those.  Anything else is not known to be one."""
+
+    def __init__(self, head, arrays: set[str], numbers: set[str],
+                 scope: dict):
+        self.arrays, self.scope = arrays, scope
+        simple = {id(stmt) for stmt in head if isinstance(stmt, ast.Assign)
+                  and len(stmt.targets) == 1
+                  and isinstance(stmt.targets[0], ast.Name)}
+        # names assigned any other way (in a loop, a branch, augmented,
+        # unpacked) are not followed
+        self.unknown = {n.id for stmt in head if id(stmt) not in simple
+                        for n in ast.walk(stmt) if isinstance(n, ast.Name)
+                        and not isinstance(n.ctx, ast.Load)}
+        self.known = set(numbers) - self.unknown
+        for stmt in head:
+            if id(stmt) in simple:
+                name = stmt.targets[0].id
+                if name not in self.unknown and self(stmt.value):
+                    self.known.add(name)
+                else:
+                    self.known.discard(name)
+
+    def __call__(self, node) -> bool:
+        if isinstance(node, ast.Constant):
+            return isinstance(node.value, (int, float)) and \
+                not isinstance(node.value, complex)
+        if isinstance(node, ast.Name):
+            if node.id in self.known:
+                return True
+            value = self.scope.get(node.id)
+            return node.id not in self.unknown and node.id not in \
+                self.arrays and isinstance(value, (int, float)) and \
+                not isinstance(value, bool)
+        if isinstance(node, ast.Subscript):
+            return (isinstance(node.value, ast.Name)
+                    and node.value.id in self.arrays
+                    and isinstance(node.slice, ast.Constant)
+                    and type(node.slice.value) is int)
+        if isinstance(node, ast.BinOp):
+            return self(node.left) and self(node.right)
+        if isinstance(node, ast.UnaryOp):
+            return self(node.operand)
+        if isinstance(node, ast.IfExp):
+            return self(node.body) and self(node.orelse)
+        if isinstance(node, ast.Call) and not node.keywords and node.args \
+                and all(self(a) for a in node.args):
+            f = node.func
+            if isinstance(f, ast.Name):
+                return f.id in ("abs", "min", "max", "float") and \
+                    self.scope.get(f.id, getattr(builtins, f.id, None)) is \
+                    getattr(builtins, f.id)
+            if isinstance(f, ast.Attribute) and isinstance(f.value, ast.Name):
+                module = self.scope.get(f.value.id)
+                return (module is math and callable(getattr(math, f.attr,
+                                                            None))) or (
+                    module is np and f.attr in _NUMPY_SCALAR)
+        return False
+
+
 def _direct_body(body, size: int, lengths: dict[str, int], scope: dict,
-                 out: str, scalar_return: bool = False):
+                 out: str, scalar_return: bool = False, t: str = "",
+                 p: str = ""):
     """The body with its return written into the output array element by
     element (``out[0] = ...``), or None where the form of what it returns
     does not say its elements.
 
-    ``scalar_return``: a single output may be returned as any expression
-    (taken to be a number; if it is an array, numba refuses the kernel).
+    A single output may be returned as an expression that is a number
+    for certain (:class:`_Numbers`), or, with ``scalar_return``, as any
+    expression (taken to be a number; if it is an array, numba refuses the
+    kernel).  ``t`` names the time, a number, and ``p`` the parameters,
+    whose elements are numbers.
     """
     *head, last = body
     if not isinstance(last, ast.Return) or last.value is None or any(
@@ -355,7 +433,8 @@ def _direct_body(body, size: int, lengths: dict[str, int], scope: dict,
               if isinstance(n, ast.Name) and not isinstance(n.ctx, ast.Load)}
     lengths = {name: n for name, n in lengths.items() if name not in stored}
     items = _returned_items(last.value, lengths, scope)
-    if items is None and scalar_return and size == 1:
+    if items is None and size == 1 and (scalar_return or _Numbers(
+            head, set(lengths) | {p}, {t}, scope)(last.value)):
         items = [last.value]
     if items is None or len(items) != size:
         return None
@@ -410,7 +489,8 @@ def direct_kernel(func, argnames, body, size: int, which: str, path: str,
     scope = dict(namespace)
     scope.update(_closure_values(func))
     out = "_smtrack_out"
-    direct = _direct_body(body, size, lengths, scope, out, scalar_return)
+    direct = _direct_body(body, size, lengths, scope, out, scalar_return,
+                          t, p)
     if direct is None:
         return None
     # A template, parsed (not AST nodes built by hand: their fields differ
@@ -495,10 +575,10 @@ def with_lane_form(kernel, func, argnames, body, size: int, which: str,
     given the direct form of a single returned expression as its
     ``lane_form`` where there is one.
 
-    A single value returned as an expression (``return kp * (u[0] -
-    u[1])``) may be a number or a one-element array, which the direct
-    kernel cannot tell before numba types it, so the scalar kernel keeps
-    copying.  The lane rewrite (:mod:`.lanes`) takes the direct form; if
+    A single value returned as an expression that is not a number for
+    certain (``return kp * np.sum(u)``; :class:`_Numbers`) may be a
+    one-element array, which the direct kernel cannot tell before numba
+    types it, so the scalar kernel keeps copying.  The lane rewrite (:mod:`.lanes`) takes the direct form; if
     the value is an array after all, numba refuses the lane module and the
     batch runs one run per thread.
     """

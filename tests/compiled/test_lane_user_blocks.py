@@ -64,6 +64,18 @@ def _reassigned(t, x, u, params):
     return x
 
 
+def _numbers_of_numbers(t, x, u, params):
+    gain = params["k"] * 2.0
+    return math.tanh(t) + abs(u[0]) * gain + max(x[0], np.sin(x[1]))
+
+
+def _reassigned_in_a_loop(t, x, u, params):
+    y = u[0]
+    for _ in range(2):
+        y = y + x[0]
+    return y
+
+
 # (update, output, direct update?, direct output?)
 FORMS = [
     (lambda t, x, u, params: np.array([x[1], -params["k"] * x[0] + u[0]]),
@@ -76,6 +88,12 @@ FORMS = [
     (_reassigned, lambda t, x, u, params: x[0:5], False, False),
     (lambda t, x, u, params: np.array([x[1:2], -params["k"] * x[0:1]]),
      lambda t, x, u, params: np.array([x[0:1]]), False, False),
+    # one output as an expression: direct where it is a number for certain
+    (_unpacked, lambda t, x, u, params: params["k"] * (u[0] - x[0]), True,
+     True),
+    (_unpacked, _numbers_of_numbers, True, True),
+    (_unpacked, lambda t, x, u, params: 2.0 * x, True, False),
+    (_unpacked, _reassigned_in_a_loop, True, False),
 ]
 
 
@@ -106,11 +124,11 @@ def test_a_single_returned_expression_has_a_direct_lane_form():
     # `return x[0] + u[0]` may be a number or a one-element array: the
     # scalar kernel copies, the lane rewrite takes the direct form
     sys = ct.nlsys(lambda t, x, u, params: [-params["k"] * x[0]],
-                   lambda t, x, u, params: x[0] + u[0], inputs=1, states=1,
-                   outputs=1, name="blk", params={"k": 2.0})
+                   lambda t, x, u, params: np.sum(x) + u[0], inputs=1,
+                   states=1, outputs=1, name="blk", params={"k": 2.0})
     definition = definition_from_nlsys(sys, "blk")
     assert not hasattr(definition.output, "kernel_source")
-    assert "_smtrack_out[0] = x[0] + u[0]" in \
+    assert "_smtrack_out[0] = np.sum(x) + u[0]" in \
         definition.output.lane_form.kernel_source
     assert not hasattr(definition.update, "lane_form")     # direct itself
     out = np.zeros(1)
@@ -130,6 +148,11 @@ def _proportional(t, x, u, kp):
     return kp * (u[0] - u[1])
 
 
+@sb.equation_block(inputs=["r", "y"], outputs=["f"], params={"kp": 4.0})
+def _summed(t, x, u, kp):
+    return kp * np.sum(u) - 2.0 * kp * u[1]
+
+
 def test_equation_blocks_get_the_direct_form_too():
     definition = _oscillator.definition
     assert "_smtrack_out[1] = -k * x[0] - c * x[1] + u[0]" in \
@@ -138,10 +161,13 @@ def test_equation_blocks_get_the_direct_form_too():
     definition.update(0.0, np.array([1.0, 2.0]), np.array([0.5]),
                       (3.0, 0.5), dx)
     np.testing.assert_array_equal(dx, [2.0, -3.0 - 1.0 + 0.5])
-    # one returned expression: copied by the kernel, direct in lanes
+    # one returned number: direct too; one returned expression that may be
+    # an array: copied by the kernel, direct in lanes
     law = _proportional.definition.output
-    assert not hasattr(law, "kernel_source")
-    for kernel in (law, law.lane_form):
+    assert "_smtrack_out[0] = kp * (u[0] - u[1])" in law.kernel_source
+    summed = _summed.definition.output
+    assert not hasattr(summed, "kernel_source")
+    for kernel in (law, summed, summed.lane_form):
         y = np.zeros(1)
         kernel(0.0, np.zeros(0), np.array([1.0, 0.25]), (4.0,), y)
         assert y[0] == 3.0
