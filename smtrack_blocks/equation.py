@@ -96,22 +96,25 @@ def _kernel(func: Callable, names: list[str], offsets: dict, size: int,
     Where the returned vector's elements can be read off its form (for
     one output: where it is a number for certain), the kernel is the
     function's body itself, writing them into ``out``
-    (:func:`.compiled.nlsys_blocks.direct_kernel`); else it calls ``func``
+    (:func:`.compiled.direct_kernels.direct_kernel`); else it calls ``func``
     and copies the array it returns, with that body as its ``lane_form``
     for a single returned value.
     """
+    from .compiled.direct_kernels import direct_kernel, with_lane_form
     from .compiled.graph import UnsupportedBlockError
-    from .compiled.nlsys_blocks import direct_kernel, with_lane_form
+    from .compiled.nlsys_blocks import closure_constants
 
     found = _equation_body(func, offsets, role)
     if found is not None:
         argnames, body = found
         lengths = {argnames[1]: nstates, argnames[2]: ninputs}
         try:
-            made = direct_kernel(func, argnames, body, size, role,
-                                 func.__qualname__, lengths)
+            constants = closure_constants(func, body, func.__qualname__, role)
         except UnsupportedBlockError:         # a closure it cannot carry
-            made = found = None
+            found = None
+    if found is not None:
+        made = direct_kernel(func, argnames, body, size, role, lengths,
+                             constants)
         if made is not None:
             return made
     args = [indexed_read("p", *offsets[name]) for name in names]
@@ -129,8 +132,8 @@ def _kernel(func: Callable, names: list[str], offsets: dict, size: int,
     kernel.user_function = func          # named in numba's refusals
     if found is None:
         return kernel
-    return with_lane_form(kernel, func, argnames, body, size, role,
-                          func.__qualname__, lengths)
+    return with_lane_form(kernel, func, argnames, body, size, role, lengths,
+                          constants)
 
 
 def equation_block(*, inputs, states=None, outputs=None,

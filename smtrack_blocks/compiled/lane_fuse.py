@@ -188,7 +188,7 @@ class _Fold(ast.NodeTransformer):
 
 class _Specialiser:
     def __init__(self, func, refs: BlockRefs, namespace: dict, count):
-        func = getattr(func, "lane_form", func)      # nlsys_blocks
+        func = getattr(func, "lane_form", func)      # direct_kernels
         self.count = count
         self.refs = refs
         self.where = func.__qualname__

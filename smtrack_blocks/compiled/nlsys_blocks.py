@@ -21,7 +21,8 @@ each function once:
   in ``np.array``/``np.asarray`` or bare, ``x``, ``x[0:2]``, or for one
   output an expression that is a number for certain), so that the
   kernel is the user's body itself, allocates nothing and can run in
-  lanes (:mod:`.lanes`); else the kernel copies the array returned.
+  lanes (:mod:`.direct_kernels`); else the kernel copies the array
+  returned.
 
 The result is a :class:`~smtrack_blocks.contract.BlockDefinition` like the
 project's own blocks, fused into the same kernel.  A function that uses
@@ -34,11 +35,9 @@ taken to feed its input through when the output function reads ``u`` at all.
 from __future__ import annotations
 
 import ast
-import builtins
 import copy
 import inspect
 import linecache
-import math
 import numbers
 import textwrap
 import types
@@ -46,10 +45,11 @@ import types
 import control as ct
 import numpy as np
 
+from .direct_kernels import closure_values, direct_kernel, with_lane_form
 from .graph import UnsupportedBlockError
 
-__all__ = ["definition_from_nlsys", "direct_kernel", "with_lane_form",
-           "function_node", "is_user_nlsys", "params_read"]
+__all__ = ["definition_from_nlsys", "function_node", "closure_constants",
+           "is_user_nlsys", "params_read"]
 
 
 def is_user_nlsys(sys) -> bool:
@@ -236,7 +236,7 @@ def _default_value(func, key: str, node, sys_params: dict, path: str):
         return np.nan      # from an enclosing interconnect's params, or fails
     try:
         return eval(compile(ast.Expression(node), "<default>", "eval"),
-                    dict(func.__globals__), _closure_values(func))
+                    dict(func.__globals__), closure_values(func))
     except Exception as err:  # noqa: BLE001 - any failure refuses the block
         raise UnsupportedBlockError(
             f"block {path!r}: the default of params.get({key!r}, ...) cannot "
@@ -245,17 +245,12 @@ def _default_value(func, key: str, node, sys_params: dict, path: str):
                                f"constant") from None
 
 
-def _closure_values(func) -> dict:
-    return {name: cell.cell_contents for name, cell in
-            zip(func.__code__.co_freevars, func.__closure__ or ())}
-
-
 def _is_constant(value) -> bool:
     return isinstance(value, (numbers.Number, np.ndarray, tuple)) and \
         not isinstance(value, bool)
 
 
-def _constants(func, body, path: str, what: str) -> dict:
+def closure_constants(func, body, path: str, what: str) -> dict:
     """Numbers and arrays the function reads from globals or its closure.
 
     Anything else from its closure (an object, a function) cannot reach
@@ -263,7 +258,7 @@ def _constants(func, body, path: str, what: str) -> dict:
     """
     names = {n.id for stmt in body for n in ast.walk(stmt)
              if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Load)}
-    closure = _closure_values(func)
+    closure = closure_values(func)
     for name in sorted(names & set(closure)):
         if not _is_constant(closure[name]):
             raise _refuse(path, what, func, f"reads {name!r} "
@@ -273,244 +268,6 @@ def _constants(func, body, path: str, what: str) -> dict:
     scope.update(closure)
     return {name: scope[name] for name in names
             if name in scope and _is_constant(scope[name])}
-
-
-class _UnpackArrays(ast.NodeTransformer):
-    """``a, b = x`` -> ``a = x[0]`` and ``b = x[1]`` when ``x`` is an
-    argument array of exactly that length (else the statement stays, and
-    numba checks the length at run time)."""
-
-    def __init__(self, lengths: dict[str, int]):
-        self.lengths = lengths
-
-    def visit_Assign(self, node):
-        value = node.value
-        if len(node.targets) == 1 and isinstance(node.targets[0], ast.Tuple) \
-                and isinstance(value, ast.Name) and value.id in self.lengths \
-                and len(node.targets[0].elts) == self.lengths[value.id] \
-                and all(isinstance(e, ast.Name) for e in node.targets[0].elts):
-            return [ast.copy_location(ast.Assign(
-                [ast.Name(e.id, ast.Store())],
-                ast.Subscript(ast.Name(value.id, ast.Load()), ast.Constant(i),
-                              ast.Load())), node)
-                for i, e in enumerate(node.targets[0].elts)]
-        return node
-
-
-def _returned_items(value, lengths: dict[str, int], scope: dict):
-    """The elements of a returned vector, as expressions, when its form
-    says what they are: a list or tuple display (in ``np.array(...)`` or
-    ``np.asarray(...)`` or bare), an argument array (``x``) or a slice of
-    one with literal bounds (``x[0:2]``).  Else None."""
-    if isinstance(value, ast.Call) and isinstance(value.func, ast.Attribute) \
-            and isinstance(value.func.value, ast.Name) \
-            and scope.get(value.func.value.id) is np \
-            and value.func.attr in ("array", "asarray") \
-            and len(value.args) == 1 and not value.keywords:
-        value = value.args[0]
-    if isinstance(value, (ast.List, ast.Tuple)):
-        # an element that is an array (a starred one, an argument array or
-        # a slice of one) would make the return longer than its display
-        if any(isinstance(e, ast.Starred) or (isinstance(e, ast.Name) and
-                                              e.id in lengths)
-               or (isinstance(e, ast.Subscript) and
-                   isinstance(e.slice, ast.Slice)) for e in value.elts):
-            return None
-        return list(value.elts)
-    name, lower, upper = None, 0, None
-    if isinstance(value, ast.Name):
-        name = value.id
-    elif isinstance(value, ast.Subscript) and isinstance(value.value, ast.Name) \
-            and isinstance(value.slice, ast.Slice) \
-            and value.slice.step is None:
-        name = value.value.id
-        bounds = [value.slice.lower, value.slice.upper]
-        if not all(b is None or (isinstance(b, ast.Constant) and
-                                 type(b.value) is int and b.value >= 0)
-                   for b in bounds):
-            return None
-        lower = bounds[0].value if bounds[0] is not None else 0
-        upper = bounds[1].value if bounds[1] is not None else None
-    if name not in lengths:
-        return None
-    stop = lengths[name] if upper is None else min(upper, lengths[name])
-    return [ast.Subscript(ast.Name(name, ast.Load()), ast.Constant(i),
-                          ast.Load()) for i in range(lower, stop)]
-
-
-# numpy functions that give a number for numbers
-_NUMPY_SCALAR = frozenset((
-    "sin", "cos", "tan", "arcsin", "arccos", "arctan", "arctan2", "sinh",
-    "cosh", "tanh", "exp", "log", "log10", "sqrt", "hypot", "abs", "fabs",
-    "sign", "clip", "floor", "ceil", "minimum", "maximum", "float64"))
-
-
-class _Numbers:
-    """Which expressions of a body are numbers for certain: literals,
-    elements of the argument arrays by a literal index, names only ever
-    assigned numbers at the top level, and arithmetic, ``abs``/``min``/
-    ``max``/``float``, ``math`` functions and numpy's scalar functions
-    of those.  Anything else is not known to be one."""
-
-    def __init__(self, head, arrays: set[str], numbers: set[str],
-                 scope: dict):
-        self.arrays, self.scope = arrays, scope
-        simple = {id(stmt) for stmt in head if isinstance(stmt, ast.Assign)
-                  and len(stmt.targets) == 1
-                  and isinstance(stmt.targets[0], ast.Name)}
-        # names assigned any other way (in a loop, a branch, augmented,
-        # unpacked) are not followed
-        self.unknown = {n.id for stmt in head if id(stmt) not in simple
-                        for n in ast.walk(stmt) if isinstance(n, ast.Name)
-                        and not isinstance(n.ctx, ast.Load)}
-        self.known = set(numbers) - self.unknown
-        for stmt in head:
-            if id(stmt) in simple:
-                name = stmt.targets[0].id
-                if name not in self.unknown and self(stmt.value):
-                    self.known.add(name)
-                else:
-                    self.known.discard(name)
-
-    def __call__(self, node) -> bool:
-        if isinstance(node, ast.Constant):
-            return isinstance(node.value, (int, float)) and \
-                not isinstance(node.value, complex)
-        if isinstance(node, ast.Name):
-            if node.id in self.known:
-                return True
-            value = self.scope.get(node.id)
-            return node.id not in self.unknown and node.id not in \
-                self.arrays and isinstance(value, (int, float)) and \
-                not isinstance(value, bool)
-        if isinstance(node, ast.Subscript):
-            return (isinstance(node.value, ast.Name)
-                    and node.value.id in self.arrays
-                    and isinstance(node.slice, ast.Constant)
-                    and type(node.slice.value) is int)
-        if isinstance(node, ast.BinOp):
-            return self(node.left) and self(node.right)
-        if isinstance(node, ast.UnaryOp):
-            return self(node.operand)
-        if isinstance(node, ast.IfExp):
-            return self(node.body) and self(node.orelse)
-        if isinstance(node, ast.Call) and not node.keywords and node.args \
-                and all(self(a) for a in node.args):
-            f = node.func
-            if isinstance(f, ast.Name):
-                return f.id in ("abs", "min", "max", "float") and \
-                    self.scope.get(f.id, getattr(builtins, f.id, None)) is \
-                    getattr(builtins, f.id)
-            if isinstance(f, ast.Attribute) and isinstance(f.value, ast.Name):
-                module = self.scope.get(f.value.id)
-                return (module is math and callable(getattr(math, f.attr,
-                                                            None))) or (
-                    module is np and f.attr in _NUMPY_SCALAR)
-        return False
-
-
-def _direct_body(body, size: int, lengths: dict[str, int], scope: dict,
-                 out: str, scalar_return: bool = False, t: str = "",
-                 p: str = ""):
-    """The body with its return written into the output array element by
-    element (``out[0] = ...``), or None where the form of what it returns
-    does not say its elements.
-
-    A single output may be returned as an expression that is a number
-    for certain (:class:`_Numbers`), or, with ``scalar_return``, as any
-    expression (taken to be a number; if it is an array, numba refuses the
-    kernel).  ``t`` names the time, a number, and ``p`` the parameters,
-    whose elements are numbers.
-    """
-    *head, last = body
-    if not isinstance(last, ast.Return) or last.value is None or any(
-            isinstance(n, (ast.Return, ast.FunctionDef, ast.Lambda, ast.Yield,
-                           ast.YieldFrom, ast.Global, ast.Nonlocal))
-            for stmt in head for n in ast.walk(stmt)):
-        return None
-    # an argument the body assigns to is no longer the argument array
-    stored = {n.id for stmt in head for n in ast.walk(stmt)
-              if isinstance(n, ast.Name) and not isinstance(n.ctx, ast.Load)}
-    lengths = {name: n for name, n in lengths.items() if name not in stored}
-    items = _returned_items(last.value, lengths, scope)
-    if items is None and size == 1 and (scalar_return or _Numbers(
-            head, set(lengths) | {p}, {t}, scope)(last.value)):
-        items = [last.value]
-    if items is None or len(items) != size:
-        return None
-    unpack = _UnpackArrays(lengths)
-    head = [unpack.visit(stmt) for stmt in head]
-    flat = [s for stmt in head for s in (stmt if isinstance(stmt, list)
-                                          else [stmt])]
-    writes = [ast.copy_location(ast.Assign(
-        [ast.Subscript(ast.Name(out, ast.Load()), ast.Constant(i),
-                       ast.Store())], item), last)
-        for i, item in enumerate(items)]
-    return flat + writes
-
-
-def direct_kernel(func, argnames, body, size: int, which: str, path: str,
-                  lengths: dict[str, int], scalar_return: bool = False):
-    """A contract kernel ``which(t, x, u, p, out)`` that is the user's body
-    itself, writing what it returns into ``out`` element by element; None
-    where the form of the return does not say its elements
-    (:func:`_direct_body`).
-
-    It allocates nothing per call, and it is what the lane rewrite
-    (:mod:`.lanes`) can take: scalars in, scalars out.  Its source is kept
-    as ``kernel_source`` (it has no file).
-
-    Parameters
-    ----------
-    func : function
-        The user's function (its globals; numbers and arrays of its closure
-        become closure constants of the kernel).
-    argnames : tuple of str
-        The kernel's names of ``(t, x, u, p)``, as ``body`` reads them.
-    body : list of ast.stmt
-        The function's statements, parameters read from ``p`` already,
-        ending in its one ``return``.
-    size : int
-        Number of values returned.
-    which : {'update', 'output'}
-    path : str
-        The block's name in the diagram (for messages).
-    lengths : dict
-        Length of the argument arrays by the body's name (``x``, ``u``):
-        ``return x`` and ``a, b = x`` are read by element.
-    scalar_return : bool
-        A single value may be returned as any expression.
-    """
-    t, x, u, p = argnames
-    body = copy.deepcopy(body)          # unpacking is rewritten in place
-    constants = _constants(func, body, path, which)
-    namespace = dict(func.__globals__)
-    namespace.setdefault("np", np)
-    scope = dict(namespace)
-    scope.update(_closure_values(func))
-    out = "_smtrack_out"
-    direct = _direct_body(body, size, lengths, scope, out, scalar_return,
-                          t, p)
-    if direct is None:
-        return None
-    # A template, parsed (not AST nodes built by hand: their fields differ
-    # between Python versions); the user's body is put into it.
-    module = ast.parse(textwrap.dedent(f"""
-        def _make({", ".join(constants)}):
-            def {which}({t}, {x}, {u}, {p}, {out}):
-                pass
-            return {which}
-    """))
-    module.body[0].body[0].body = direct
-    module = ast.fix_missing_locations(module)
-    exec(compile(module, f"<{which} of {func.__qualname__}>", "exec"),
-         namespace)
-    made = namespace.pop("_make")(**constants)
-    made.kernel_source = ast.unparse(module.body[0].body[0])
-    made.__qualname__ = f"{func.__qualname__}_{which}"
-    made.__module__ = getattr(func, "__module__", None)
-    made.user_function = func       # named in numba's refusals
-    return made
 
 
 def _build(func, argnames, body, offsets: dict, size: int, which: str,
@@ -534,10 +291,11 @@ def _build(func, argnames, body, offsets: dict, size: int, which: str,
 
     body = [_Reads().visit(stmt) for stmt in body]
     lengths = {x: lengths["x"], u: lengths["u"]}
-    made = direct_kernel(func, argnames, body, size, which, path, lengths)
+    constants = closure_constants(func, body, path, which)
+    made = direct_kernel(func, argnames, body, size, which, lengths,
+                         constants)
     if made is not None:
         return made
-    constants = _constants(func, body, path, which)
     module = ast.parse(textwrap.dedent(f"""
         def _make({", ".join(constants)}):
             def _user_{which}({t}, {x}, {u}, {p}):
@@ -565,32 +323,8 @@ def _build(func, argnames, body, offsets: dict, size: int, which: str,
     made.__qualname__ = f"{func.__qualname__}_{which}"
     made.user_function = func       # named in numba's refusals
     made.__module__ = made_module
-    return with_lane_form(made, func, argnames, body, size, which, path,
-                          lengths)
-
-
-def with_lane_form(kernel, func, argnames, body, size: int, which: str,
-                   path: str, lengths: dict[str, int]):
-    """``kernel`` (one that copies the array the user's function returns),
-    given the direct form of a single returned expression as its
-    ``lane_form`` where there is one.
-
-    A single value returned as an expression that is not a number for
-    certain (``return kp * np.sum(u)``; :class:`_Numbers`) may be a
-    one-element array, which the direct kernel cannot tell before numba
-    types it, so the scalar kernel keeps copying.  The lane rewrite (:mod:`.lanes`) takes the direct form; if
-    the value is an array after all, numba refuses the lane module and the
-    batch runs one run per thread.
-    """
-    if size == 1:
-        try:
-            form = direct_kernel(func, argnames, body, size, which, path,
-                                 lengths, scalar_return=True)
-        except UnsupportedBlockError:
-            form = None
-        if form is not None:
-            kernel.lane_form = form
-    return kernel
+    return with_lane_form(made, func, argnames, body, size, which, lengths,
+                          constants)
 
 
 def definition_from_nlsys(sys, path: str):

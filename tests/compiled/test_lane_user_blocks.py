@@ -1,5 +1,5 @@
-"""A user's ``ct.nlsys`` in lanes (issue 13): the direct kernel form of
-:mod:`smtrack_blocks.compiled.nlsys_blocks`, numpy's transcendental
+"""A user's ``ct.nlsys`` in lanes (issue 13): the direct kernels of
+:mod:`smtrack_blocks.compiled.direct_kernels`, numpy's transcendental
 functions in lane code, and a batch of the Fig. 3 loop with a user's plant.
 
 One lane module is compiled here (the Fig. 3 loop with a user's plant, RK4:
