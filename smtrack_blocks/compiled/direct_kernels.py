@@ -127,6 +127,9 @@ class _Numbers:
         self.unknown = {n.id for stmt in head if id(stmt) not in simple
                         for n in ast.walk(stmt) if isinstance(n, ast.Name)
                         and not isinstance(n.ctx, ast.Load)}
+        # a name the body assigns is a local: never its global's value
+        self.local = self.unknown | {stmt.targets[0].id for stmt in head
+                                     if id(stmt) in simple}
         self.known = set(numbers) - self.unknown
         for stmt in head:
             if id(stmt) in simple:
@@ -144,7 +147,7 @@ class _Numbers:
             if node.id in self.known:
                 return True
             value = self.scope.get(node.id)
-            return node.id not in self.unknown and node.id not in \
+            return node.id not in self.local and node.id not in \
                 self.arrays and isinstance(value, (int, float)) and \
                 not isinstance(value, bool)
         if isinstance(node, ast.Subscript):

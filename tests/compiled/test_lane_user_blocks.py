@@ -69,6 +69,14 @@ def _numbers_of_numbers(t, x, u, params):
     return math.tanh(t) + abs(u[0]) * gain + max(x[0], np.sin(x[1]))
 
 
+GAIN = 2.0
+
+
+def _shadowing_a_number(t, x, u, params):
+    GAIN = np.ones(1) * u[0]       # a local array, not the global number
+    return GAIN
+
+
 def _reassigned_in_a_loop(t, x, u, params):
     y = u[0]
     for _ in range(2):
@@ -94,6 +102,8 @@ FORMS = [
     (_unpacked, _numbers_of_numbers, True, True),
     (_unpacked, lambda t, x, u, params: 2.0 * x, True, False),
     (_unpacked, _reassigned_in_a_loop, True, False),
+    (_unpacked, _shadowing_a_number, True, False),
+    (_unpacked, lambda t, x, u, params: GAIN * u[0], True, True),
 ]
 
 
