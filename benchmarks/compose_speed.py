@@ -14,6 +14,10 @@ compile time is printed):
    RK4, 1 ms (the python-control engine's default), so they do the same
    arithmetic; the steady-state distance of both is printed.
 
+   Also README's "Your own blocks" loop: a ``ct.nlsys`` cart and the
+   ``sb.equation_block`` proportional law, its 20 s step response, both
+   engines at RK4 1 ms.
+
 3. The Fig. 5 loop with the exported plant as a Model Exchange FMU (FMI 2
    and 3): the same FMU block on both engines (RK4, 1 ms); the sampled
    Fig. 5 loop with the plant as a Co-Simulation FMU (h = 1 ms), compiled
@@ -21,7 +25,7 @@ compile time is printed):
    evaluation of the ME block from compiled code.
 
 Run: ``python benchmarks/compose_speed.py [--repeats 5] [--python-repeats 1]
-[--fmu-horizon 10] [--only-fmu]``.
+[--fmu-horizon 10] [--only-fmu | --only-user]``.
 Prints medians and the ratios.
 """
 
@@ -106,6 +110,25 @@ def user_fig3_loop() -> ct.InterconnectedSystem:
                            name="user_fig3")
 
 
+def _cart(t, x, u, params):                   # m v' = f - c v - k x
+    m, c = params["m"], params.get("c", 0.5)
+    return np.array([x[1], (u[0] - c * x[1] - 3.0 * x[0]) / m])
+
+
+def readme_user_loop() -> ct.InterconnectedSystem:
+    """README's "Your own blocks, fast" loop, as written there."""
+    plant = ct.nlsys(_cart, lambda t, x, u, params: x[0:1], inputs=["f"],
+                     outputs=["y"], states=2, name="plant",
+                     params={"m": 2.0})
+
+    @sb.equation_block(inputs=["r", "y"], outputs=["f"], params={"kp": 4.0})
+    def proportional(t, x, u, kp):
+        return kp * (u[0] - u[1])
+
+    return ct.interconnect([plant, proportional(kp=6.0)], inputs="r",
+                           outputs="y", name="loop")
+
+
 def steady_distance(response, window: float = 20.0) -> float:
     y = np.asarray(response.outputs)
     d = np.hypot(y[0] - y[2], y[1] - y[3])
@@ -126,13 +149,23 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--python-repeats", type=int, default=1)
     parser.add_argument("--fmu-horizon", type=float, default=10.0)
-    parser.add_argument("--only-fmu", action="store_true")
+    only = parser.add_mutually_exclusive_group()
+    only.add_argument("--only-fmu", action="store_true")
+    only.add_argument("--only-user", action="store_true",
+                      help="only the users' blocks (2.)")
     args = parser.parse_args()
     if args.only_fmu:
         fmu_figures(args)
         return
+    if not args.only_user:
+        snippet_figures(args)
+    user_figures(args)
+    if not args.only_user:
+        fmu_figures(args)
 
-    # 1. README's snippet, as written
+
+def snippet_figures(args) -> None:
+    """1. README's Jupyter snippet, as written."""
     loop = sb.dynamic_loop(mu=0.1, gamma_t=2.0)
     x0 = sb.initial_state(loop, xt=[1, 1])
     start = time.perf_counter()
@@ -159,7 +192,12 @@ def main() -> None:
           f"(estimated error {d_fast.error[key]:.1e}) vs {d_slow[key]:.5f} "
           f"(python-control engine {100 * error:.1f} % off)")
 
-    # 2. the Fig. 3 loop as plain ct.nlsys blocks
+
+
+def user_figures(args) -> None:
+    """2. The Fig. 3 loop as plain ct.nlsys blocks, and README's loop of
+    a ct.nlsys and an equation block."""
+    key = "steady_state_max_distance"
     user = user_fig3_loop()
     labels = list(user.state_labels)
     x0 = np.zeros(user.nstates)
@@ -184,8 +222,21 @@ def main() -> None:
     print(f"   the project's Fig. 3 loop at the defaults: "
           f"{sb.metrics.summary(ref, warn=False)[key]:.6f}")
 
-    # 3. the Fig. 5 loop with the exported plant as a Model Exchange FMU
-    fmu_figures(args)
+    loop = readme_user_loop()
+    run = dict(method="rk4", dt=1e-3, error_estimate=False)
+    sb.step_response(loop, 20.0, **run)           # compile or cache load
+    fast, r_fast = median_seconds(
+        lambda: sb.step_response(loop, 20.0, **run), args.repeats)
+    slow, r_slow = median_seconds(
+        lambda: sb.step_response(loop, 20.0, engine="python-control",
+                                 **run), args.python_repeats)
+    gap = float(np.max(np.abs(np.asarray(r_fast.outputs)
+                              - np.asarray(r_slow.outputs))))
+    print(f"README's own-blocks loop (ct.nlsys cart + equation_block law, "
+          f"20 s step, RK4 1 ms): default engine "
+          f"({r_fast.solver['engine']}) {fast * 1e3:.2f} ms, python-control "
+          f"engine {slow:.2f} s: {slow / fast:.0f}x; largest output "
+          f"difference {gap:.1e}")
 
 
 def fmu_figures(args) -> None:
