@@ -48,11 +48,17 @@ rewritten from its source into the body of one loop over 32 runs:
 * no ``while``, ``break``, early ``return``, nested function or array
   passed on or sliced: such a kernel gets a loop of its own per block at
   fixed steps (none at adaptive ones), or, for the last two, no lanes;
-* call arithmetic, ``abs``/``min``/``max``, ``math.sqrt``/``copysign`` and
-  ``math.tanh``/``exp``/``sin``/``cos``, which become the call-free
-  versions of :mod:`smtrack_blocks.compiled.vmath` (within 1e-13 of
-  libm's); any other libm call (``math.atan2``) is correct but keeps the
-  lane loop scalar; helpers obey the same rules.
+* call arithmetic, ``abs``/``min``/``max``, ``np.clip`` on numbers,
+  ``math.sqrt``/``copysign`` and ``math.tanh``/``exp``/``sin``/``cos``
+  (in a user's module numpy's too), which become the call-free versions
+  of :mod:`smtrack_blocks.compiled.vmath` (within 1e-13 of libm's); any
+  other libm call (``math.atan2``) is correct but keeps the lane loop
+  scalar; helpers obey the same rules.
+
+A user's function that *returns* its vector (a ``ct.nlsys``, an
+:func:`~smtrack_blocks.equation_block`) reaches the lanes as a kernel that
+is its own body, where the return's form says its elements
+(:mod:`smtrack_blocks.compiled.direct_kernels`).
 
 From that definition come
 
