@@ -95,28 +95,34 @@ def _kernel(func: Callable, names: list[str], offsets: dict, size: int,
 
     Where the returned vector's elements can be read off its form (for
     one output: where it is a number for certain), the kernel is the
-    function's body itself, writing them into ``out``
-    (:func:`.compiled.direct_kernels.direct_kernel`); else it calls ``func``
-    and copies the array it returns, with that body as its ``lane_form``
-    for a single returned value.
+    function's body itself, writing them into ``out``; else it calls
+    ``func`` and copies the array it returns, with that body as its
+    ``lane_form`` for a single returned value
+    (:func:`.compiled.direct_kernels.body_kernel`).
     """
-    from .compiled.direct_kernels import direct_kernel, with_lane_form
+    from .compiled.direct_kernels import body_kernel
     from .compiled.graph import UnsupportedBlockError
     from .compiled.nlsys_blocks import closure_constants
 
+    def copying():
+        return _copying(func, names, offsets, size, role)
+
     found = _equation_body(func, offsets, role)
-    if found is not None:
-        argnames, body = found
-        lengths = {argnames[1]: nstates, argnames[2]: ninputs}
-        try:
-            constants = closure_constants(func, body, func.__qualname__, role)
-        except UnsupportedBlockError:         # a closure it cannot carry
-            found = None
-    if found is not None:
-        made = direct_kernel(func, argnames, body, size, role, lengths,
-                             constants)
-        if made is not None:
-            return made
+    if found is None:
+        return copying()
+    argnames, body = found
+    try:
+        constants = closure_constants(func, body, func.__qualname__, role)
+    except UnsupportedBlockError:             # a closure it cannot carry
+        return copying()
+    return body_kernel(copying, func, argnames, body, size, role,
+                       {argnames[1]: nstates, argnames[2]: ninputs},
+                       constants)
+
+
+def _copying(func: Callable, names: list[str], offsets: dict, size: int,
+             role: str) -> Callable:
+    """The kernel that calls ``func`` and copies the array it returns."""
     args = [indexed_read("p", *offsets[name]) for name in names]
     source = (f"def {role}(t, x, u, p, out):\n"
               f"    r = np.asarray(_equation(t, x, u, {', '.join(args)}),\n"
@@ -130,10 +136,7 @@ def _kernel(func: Callable, names: list[str], offsets: dict, size: int,
     kernel.__qualname__ = f"{func.__qualname__}_{role}"
     kernel.__module__ = func.__module__
     kernel.user_function = func          # named in numba's refusals
-    if found is None:
-        return kernel
-    return with_lane_form(kernel, func, argnames, body, size, role, lengths,
-                          constants)
+    return kernel
 
 
 def equation_block(*, inputs, states=None, outputs=None,

@@ -16,7 +16,7 @@ written out element by element (``out[0] = ...``):
 
 Any other single expression may be a one-element array, which numba would
 refuse to store as a number: the kernel keeps copying, and the direct form
-is its ``lane_form``, for the lanes only (:func:`with_lane_form`).  The
+is its ``lane_form``, for the lanes only (:func:`body_kernel`).  The
 kernel's source is kept as ``kernel_source``, since it has no file.
 """
 
@@ -30,7 +30,7 @@ import textwrap
 
 import numpy as np
 
-__all__ = ["direct_kernel", "with_lane_form", "closure_values"]
+__all__ = ["direct_kernel", "body_kernel", "closure_values"]
 
 
 def closure_values(func) -> dict:
@@ -281,19 +281,34 @@ def direct_kernel(func, argnames, body, size: int, which: str,
     return made
 
 
-def with_lane_form(kernel, func, argnames, body, size: int, which: str,
-                   lengths: dict[str, int], constants: dict):
-    """``kernel`` (one that copies the array the user's function returns),
-    given the direct form of a single returned expression as its
-    ``lane_form`` where there is one (arguments as :func:`direct_kernel`'s).
+def body_kernel(copying, func, argnames, body, size: int, which: str,
+                lengths: dict[str, int], constants: dict):
+    """The kernel of a user's function that returns its vector: the direct
+    kernel where the return's form says its elements, else ``copying()``,
+    with the direct form of a single returned expression as its
+    ``lane_form`` where there is one.
 
     A single value returned as an expression that is not a number for
     certain (``return kp * np.sum(u)``; :class:`_Numbers`) may be a
     one-element array, which the direct kernel cannot tell before numba
-    types it, so the scalar kernel keeps copying.  The lane rewrite (:mod:`.lanes`) takes the direct form; if
-    the value is an array after all, numba refuses the lane module and the
-    batch runs one run per thread.
+    types it, so the scalar kernel keeps copying.  The lane rewrite
+    (:mod:`.lanes`) takes the direct form; if the value is an array after
+    all, numba refuses the lane module and the batch runs one run per
+    thread.
+
+    Parameters
+    ----------
+    copying : callable
+        ``copying()`` builds the kernel that calls the user's function and
+        copies the array it returns.
+    func, argnames, body, size, which, lengths, constants
+        As :func:`direct_kernel`'s.
     """
+    made = direct_kernel(func, argnames, body, size, which, lengths,
+                         constants)
+    if made is not None:
+        return made
+    kernel = copying()
     if size == 1:
         form = direct_kernel(func, argnames, body, size, which, lengths,
                              constants, scalar_return=True)

@@ -140,7 +140,7 @@ def lane_kernel(func, uniform: tuple = ()):
     func : function
         A block's ``output`` or ``update`` (plain Python, the contract's
         signature); its ``lane_form`` where it has one (a user's kernel,
-        :func:`.direct_kernels.with_lane_form`).
+        :func:`.direct_kernels.body_kernel`).
     uniform : tuple of bool
         Per entry of the batch's packed parameters: whether every run has
         the same value (then it is read from the tuple ``PU``, not from

@@ -45,7 +45,7 @@ import types
 import control as ct
 import numpy as np
 
-from .direct_kernels import closure_values, direct_kernel, with_lane_form
+from .direct_kernels import body_kernel, closure_values
 from .graph import UnsupportedBlockError
 
 __all__ = ["definition_from_nlsys", "function_node", "closure_constants",
@@ -271,11 +271,11 @@ def closure_constants(func, body, path: str, what: str) -> dict:
 
 
 def _build(func, argnames, body, offsets: dict, size: int, which: str,
-           path: str, lengths: dict[str, int]):
+           path: str, nstates: int, ninputs: int):
     """The contract kernel around the rewritten body: the body itself
-    where the return's elements can be read off its form
-    (:func:`direct_kernel`), else a kernel that calls the rewritten user
-    function and copies the array it returns."""
+    where the return's elements can be read off its form, else a kernel
+    that calls the rewritten user function and copies the array it
+    returns (:func:`.direct_kernels.body_kernel`)."""
     from ..contract import indexed_read
 
     t, x, u, p = argnames
@@ -290,12 +290,19 @@ def _build(func, argnames, body, offsets: dict, size: int, which: str,
             return node
 
     body = [_Reads().visit(stmt) for stmt in body]
-    lengths = {x: lengths["x"], u: lengths["u"]}
     constants = closure_constants(func, body, path, which)
-    made = direct_kernel(func, argnames, body, size, which, lengths,
-                         constants)
-    if made is not None:
-        return made
+    return body_kernel(
+        lambda: _copying(func, argnames, body, size, which, constants),
+        func, argnames, body, size, which, {x: nstates, u: ninputs},
+        constants)
+
+
+def _copying(func, argnames, body, size: int, which: str, constants: dict):
+    """The kernel that calls the rewritten user function (the body, its
+    constants as closure cells) and copies the array it returns."""
+    t, x, u, p = argnames
+    # A template, parsed (not AST nodes built by hand: their fields differ
+    # between Python versions); the user's body is put into it.
     module = ast.parse(textwrap.dedent(f"""
         def _make({", ".join(constants)}):
             def _user_{which}({t}, {x}, {u}, {p}):
@@ -323,8 +330,7 @@ def _build(func, argnames, body, offsets: dict, size: int, which: str,
     made.__qualname__ = f"{func.__qualname__}_{which}"
     made.user_function = func       # named in numba's refusals
     made.__module__ = made_module
-    return with_lane_form(made, func, argnames, body, size, which, lengths,
-                          constants)
+    return made
 
 
 def definition_from_nlsys(sys, path: str):
@@ -375,12 +381,11 @@ def definition_from_nlsys(sys, path: str):
         start += max(arr.size, 1)
     kernels = {}
     feedthrough = False
-    lengths = {"x": sys.nstates, "u": sys.ninputs}
     for what, (func, argnames, body, reads_u) in parts.items():
         size = sys.nstates if what == "update" else sys.noutputs
         try:
             kernels[what] = _build(func, argnames, body, offsets, size, what,
-                                   path, lengths)
+                                   path, sys.nstates, sys.ninputs)
         except SyntaxError as err:
             raise _refuse(path, what, func, f"could not be rewritten "
                           f"({err})") from None
