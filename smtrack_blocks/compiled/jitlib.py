@@ -40,11 +40,6 @@ JIT_OPTIONS = {"error_model": "numpy", "inline": "always"}
 # site: numba's own inlining of the fused lane body's ~20 helper calls cost
 # most of its compile time.
 LANE_JIT_OPTIONS = {"error_model": "numpy", "forceinline": True}
-# Names of the lane stand-ins of math and numpy (.lanes.lane_globals): a
-# user's kernel lives outside the package, but their vmath functions are
-# jitted all the same.
-LANE_MODULES = ("smtrack_blocks.compiled.lane_math",
-                "smtrack_blocks.compiled.lane_numpy")
 
 
 def _is_foreign(module_name: str | None) -> bool:
@@ -227,13 +222,15 @@ def jitted(func, lanes: bool = False):
     used, attrs = _uses(func.__code__)
     namespace = dict(func.__globals__)
     if lanes:
-        from .lanes import lane_globals
+        from .lanes import LANE_MODULES, lane_globals
         namespace = lane_globals(namespace)
     for name in used:
         value = namespace.get(name)
         if _is_plain(value) and value is not func:
             namespace[name] = jitted(value, lanes)
         elif _is_own_module(value, root) or (
+                # a user's kernel lives outside the package; the vmath
+                # functions of its lane stand-ins are jitted all the same
                 lanes and isinstance(value, types.ModuleType)
                 and value.__name__ in LANE_MODULES):
             namespace[name] = _proxy(value, {a for g, a in attrs if g == name},

@@ -45,10 +45,21 @@ import types
 
 import numpy as np
 
-__all__ = ["LaneUnsupported", "lane_kernel", "lane_globals", "LANE_MATH"]
+__all__ = ["LaneUnsupported", "lane_kernel", "lane_globals", "LANE_MATH",
+           "LANE_MODULES"]
 
 # math functions -> their vectorisable versions in .vmath, in lane kernels
 LANE_MATH = {"tanh": "vtanh", "exp": "vexp", "sin": "vsin", "cos": "vcos"}
+
+
+def _lane_name(module: types.ModuleType) -> str:
+    # inside the package, so that jitlib proxies the stand-in and jits the
+    # vmath functions it holds
+    return f"{__package__}.lane_{module.__name__}"
+
+
+# names of the stand-ins of math and numpy (_lane_module)
+LANE_MODULES = (_lane_name(math), _lane_name(np))
 
 
 class LaneUnsupported(ValueError):
@@ -218,9 +229,7 @@ def _lane_module(module: types.ModuleType) -> types.ModuleType:
     is a scalar, so numpy's functions are called on scalars only."""
     from . import vmath
 
-    # named inside the package, so that jitlib proxies it and jits the
-    # vmath functions it holds
-    proxy = types.ModuleType(f"smtrack_blocks.compiled.lane_{module.__name__}")
+    proxy = types.ModuleType(_lane_name(module))
     proxy.__dict__.update({key: value for key, value in module.__dict__.items()
                            if not key.startswith("__")})
     for name, lane_name in LANE_MATH.items():
