@@ -18,13 +18,12 @@ In one run, on this machine, medians of interleaved repeats:
   run per thread.
 
 Also printed: the largest relative difference of any figure between the
-lane rows and the one-run-per-thread rows, and each lane module's compile
-time (first use in this cache).  For the adaptive loops, beside it, the
-integrator's own spread: the largest difference one run per thread shows
-when every initial state moves by one ulp.  Adaptive steps amplify
-rounding (a step size is a continuous function of the state), so the lane
-rows can differ from the one-run-per-thread rows by as much as that, not
-by 1e-13 as at a fixed step.
+lane rows and the one-run-per-thread rows (0: every kernel calls the same
+math, :mod:`smtrack_blocks.compiled.kernel_math`), and each lane module's
+compile time (first use in this cache).  For the adaptive loops, beside
+it, what that equality is worth: the largest difference one run per
+thread shows when every initial state moves by one ulp (adaptive steps
+amplify rounding; a step size is a continuous function of the state).
 
     python benchmarks/lane_speed.py
     python benchmarks/lane_speed.py --runs 512 --repeats 5 --only adaptive

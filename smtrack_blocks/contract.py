@@ -51,9 +51,11 @@ rewritten from its source into the body of one loop over 32 runs:
 * call arithmetic, ``abs``/``min``/``max``, ``np.clip`` on numbers,
   ``math.sqrt``/``copysign`` and ``math.tanh``/``exp``/``sin``/``cos``
   (in a user's module numpy's too), which become the call-free versions
-  of :mod:`smtrack_blocks.compiled.vmath` (within 1e-13 of libm's); any
-  other libm call (``math.atan2``) is correct but keeps the lane loop
-  scalar; helpers obey the same rules.
+  of :mod:`smtrack_blocks.compiled.vmath` (within 1e-13 of libm's) in
+  every compiled kernel, scalar or lanes, so that both give the same bits
+  (:mod:`smtrack_blocks.compiled.kernel_math`); any other libm call
+  (``math.atan2``) is correct but keeps the lane loop scalar; helpers
+  obey the same rules.
 
 A user's function that *returns* its vector (a ``ct.nlsys``, an
 :func:`~smtrack_blocks.equation_block`) reaches the lanes as a kernel that

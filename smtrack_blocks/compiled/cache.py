@@ -2,7 +2,8 @@
 
 Each diagram's kernel is written as a module ``k_<hash>.py`` in the cache
 directory, the hash covering the generated source, the code of every block
-function it calls (transitively) and the numba/numpy/Python versions.  All
+function it calls (transitively), the engine's math (:mod:`.kernel_math`)
+and the numba/numpy/Python versions.  All
 its functions are ``@njit(cache=True)``, so numba stores the machine code
 next to it (in ``__pycache__``); a second process that builds the same
 diagram finds the same file unchanged and loads the code instead of
@@ -37,6 +38,7 @@ from pathlib import Path
 
 from .jitlib import (JIT_OPTIONS, LANE_JIT_OPTIONS, function_fingerprint,
                      jitted)
+from .kernel_math import math_fingerprint
 
 __all__ = ["cache_dir", "kernel_key", "load_kernel", "load_library",
            "load_batch_library", "quiet_first_class", "check_private",
@@ -109,7 +111,7 @@ def kernel_key(source: str, functions: dict) -> str:
         digest.update(function_fingerprint(functions[name]).encode())
     digest.update(f"{numba.__version__} {numpy.__version__} "
                   f"{platform.python_version()} {JIT_OPTIONS} "
-                  f"{LANE_JIT_OPTIONS}".encode())
+                  f"{LANE_JIT_OPTIONS} {math_fingerprint()}".encode())
     return digest.hexdigest()[:24]
 
 

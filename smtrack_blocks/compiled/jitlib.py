@@ -6,8 +6,9 @@ globals when it compiles it, and a plain helper such as
 :func:`smtrack_blocks.switching.switch` is not callable from nopython code.
 :func:`jitted` therefore compiles a *copy* of the function whose globals see
 numba dispatchers instead of the plain helpers (recursively; modules of the
-same package are replaced by proxies with the same substitution).  The
-original functions are left untouched.
+same package are replaced by proxies with the same substitution), and
+whose ``math.tanh`` and the like are the engine's (:mod:`.kernel_math`).
+The original functions are left untouched.
 """
 
 from __future__ import annotations
@@ -200,9 +201,10 @@ def jitted(func, lanes: bool = False):
     func : function
         A block kernel function ``(t, x, u, p, out)`` or a helper.
     lanes : bool
-        Compile the helpers with the vectorisable math of :mod:`.vmath`
-        (``math.tanh`` and the like swapped, :func:`.lanes.lane_globals`);
-        implied for a kernel rewritten by :func:`.lanes.lane_kernel`.
+        Lane code: compiled to be inlined by LLVM, with numpy's functions
+        taken for functions of numbers (:func:`.kernel_math.kernel_globals`;
+        every kernel gets :mod:`.vmath`'s ``tanh`` and the like); implied
+        for a kernel rewritten by :func:`.lanes.lane_kernel`.
 
     Returns
     -------
@@ -218,21 +220,20 @@ def jitted(func, lanes: bool = False):
     hit = _CACHE.get(key)
     if hit is not None and hit[0] is func:
         return hit[1]
+    from .kernel_math import STAND_INS, kernel_globals
+
     root = (func.__module__ or "").split(".")[0]
     used, attrs = _uses(func.__code__)
-    namespace = dict(func.__globals__)
-    if lanes:
-        from .lanes import LANE_MODULES, lane_globals
-        namespace = lane_globals(namespace)
+    namespace = kernel_globals(func.__globals__, lanes)
     for name in used:
         value = namespace.get(name)
         if _is_plain(value) and value is not func:
             namespace[name] = jitted(value, lanes)
         elif _is_own_module(value, root) or (
                 # a user's kernel lives outside the package; the vmath
-                # functions of its lane stand-ins are jitted all the same
-                lanes and isinstance(value, types.ModuleType)
-                and value.__name__ in LANE_MODULES):
+                # functions of its stand-ins are jitted all the same
+                isinstance(value, types.ModuleType)
+                and value.__name__ in STAND_INS):
             namespace[name] = _proxy(value, {a for g, a in attrs if g == name},
                                      lanes)
     # A kernel may call a function it closes over (a sampled block calls

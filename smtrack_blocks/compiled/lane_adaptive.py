@@ -34,14 +34,13 @@ sliding) is run again from its start by the scalar ``_integrate``, after
 its group, so its row is exactly the one-run-per-thread row; in the
 group it is masked from then on.
 
-The arithmetic per lane is the scalar integrator's; only the
-transcendental functions of the evaluations differ (:mod:`.vmath`, within
-1e-13 of libm's).  An adaptive step is a continuous function of the
-state, so that rounding moves every later step a little, as any
-rounding-size change does: the rows agree with the one-run-per-thread
-rows as closely as those agree with themselves when every initial state
-moves by one ulp (Fig. 3: 3.6e-6 against 2.8e-6 relative, see
-``benchmarks/lane_speed.py``), with the same steps and events.
+The arithmetic per lane is the scalar integrator's, operation for
+operation, and the evaluations call the scalar kernels' transcendental
+functions (:mod:`.kernel_math`), so the rows equal the one-run-per-thread
+rows bit for bit.  They would not otherwise: an adaptive step is a
+continuous function of the state, so a rounding-size change moves every
+later step; with libm in the scalar kernels the rows differed by what one
+ulp of initial state moves them (Fig. 3: 3.6e-6 relative).
 """
 
 from __future__ import annotations

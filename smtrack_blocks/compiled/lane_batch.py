@@ -17,9 +17,8 @@ results are dropped.
 The module of one diagram is generated from the same evaluation plan as
 the scalar kernel (:func:`.codegen.evaluation_plans`) and cached on disk
 like it.  The arithmetic of a step is the scalar kernel's, operation for
-operation, except the transcendental functions (:mod:`.vmath`, within
-1e-13 of libm's) -- so a lane run equals a scalar run to rounding, as
-long as no sign switch is decided by that rounding.
+operation, with the same transcendental functions (:mod:`.kernel_math`),
+so a lane run equals a scalar run bit for bit.
 
 Not covered, and run by the scalar batch instead (:func:`lane_module`
 raises :class:`~.lanes.LaneUnsupported` with the reason): diagrams with

@@ -35,7 +35,8 @@ import itertools
 import numbers
 
 from .codegen import _lti_row, _signal_terms, leaf_evaluation
-from .lanes import LaneUnsupported, _function_def, lane_globals
+from .kernel_math import kernel_globals
+from .lanes import LaneUnsupported, _function_def
 
 __all__ = ["specialise_kernel", "BlockRefs", "if_convert", "hoist",
            "fused_evaluations"]
@@ -204,7 +205,7 @@ class _Specialiser:
         self.closure = dict(zip(func.__code__.co_freevars,
                                 (c.cell_contents for c in
                                  func.__closure__ or ())))
-        self.globals_ = lane_globals(func.__globals__)
+        self.globals_ = kernel_globals(func.__globals__, lanes=True)
         builtins = self.globals_.get("__builtins__", __builtins__)
         self.builtins = (builtins if isinstance(builtins, dict)
                          else vars(builtins))

@@ -28,7 +28,7 @@ numbers (:func:`.jitlib.scalar_overloads`), ``math.sqrt``/``copysign``
 and the transcendental functions of
 :mod:`.vmath`, which replace ``tanh``/``exp``/``sin``/``cos`` of ``math``
 and of ``numpy`` in the kernel and in every helper it calls
-(:func:`lane_globals`).  A kernel that
+(:mod:`.kernel_math`, as in every kernel the engine compiles).  A kernel that
 breaks the first two rules raises :class:`LaneUnsupported`; the batch then
 runs its scalar kernel instead.  A libm call that is left (``math.atan2``)
 is correct but keeps the loop scalar.
@@ -37,29 +37,12 @@ is correct but keeps the loop scalar.
 from __future__ import annotations
 
 import ast
-import functools
 import inspect
-import math
 import textwrap
-import types
 
-import numpy as np
+from .kernel_math import kernel_globals
 
-__all__ = ["LaneUnsupported", "lane_kernel", "lane_globals", "LANE_MATH",
-           "LANE_MODULES"]
-
-# math functions -> their vectorisable versions in .vmath, in lane kernels
-LANE_MATH = {"tanh": "vtanh", "exp": "vexp", "sin": "vsin", "cos": "vcos"}
-
-
-def _lane_name(module: types.ModuleType) -> str:
-    # inside the package, so that jitlib proxies the stand-in and jits the
-    # vmath functions it holds
-    return f"{__package__}.lane_{module.__name__}"
-
-
-# names of the stand-ins of math and numpy (_lane_module)
-LANE_MODULES = (_lane_name(math), _lane_name(np))
+__all__ = ["LaneUnsupported", "lane_kernel"]
 
 
 class LaneUnsupported(ValueError):
@@ -162,7 +145,8 @@ def lane_kernel(func, uniform: tuple = ()):
     function
         ``func_lanes(t, X, xo, U, uo, P, PU, po, Y, yo, L)``: plain Python,
         with the same closure values and globals as ``func`` except that
-        ``math`` is :func:`lane_globals`' stand-in and ``_UNIFORM`` is
+        ``math`` (and a user's ``numpy``) is
+        :func:`.kernel_math.kernel_globals`' stand-in and ``_UNIFORM`` is
         ``uniform``.
 
     Raises
@@ -207,7 +191,7 @@ def lane_kernel(func, uniform: tuple = ()):
         body=[lanes, ast.Return(ast.Name(lanes.name, ast.Load()))],
         decorator_list=[], returns=None, type_params=[])
     module = ast.fix_missing_locations(ast.Module([factory], []))
-    namespace = lane_globals(func.__globals__)
+    namespace = kernel_globals(func.__globals__, lanes=True)
     # a constant to numba: each read's choice of P or PU is made at compile
     namespace["_UNIFORM"] = tuple(bool(flag) for flag in uniform) or (False,)
     exec(compile(module, f"<lanes of {where}>", "exec"), namespace)
@@ -215,45 +199,8 @@ def lane_kernel(func, uniform: tuple = ()):
     result = namespace["_factory"](*values)
     result.__qualname__ = f"{where}_lanes"
     result.__module__ = func.__module__
-    # marks a lane kernel (jitlib.jitted gives its helpers the lane math);
+    # marks a lane kernel (jitlib.jitted compiles its helpers as lane code);
     # the text is there to read, the function has no source file
     result.__lane_source__ = (f"{ast.unparse(lanes)}\n# uniform "
                               f"{namespace['_UNIFORM']}")
     return result
-
-
-@functools.lru_cache(maxsize=None)
-def _lane_module(module: types.ModuleType) -> types.ModuleType:
-    """``math`` or ``numpy`` with tanh, exp, sin and cos from :mod:`.vmath`
-    (one stand-in per module and process).  In a lane kernel every value
-    is a scalar, so numpy's functions are called on scalars only."""
-    from . import vmath
-
-    proxy = types.ModuleType(_lane_name(module))
-    proxy.__dict__.update({key: value for key, value in module.__dict__.items()
-                           if not key.startswith("__")})
-    for name, lane_name in LANE_MATH.items():
-        setattr(proxy, name, getattr(vmath, lane_name))
-    return proxy
-
-
-def lane_globals(namespace: dict) -> dict:
-    """A copy of a function's globals in which ``math`` (and a name bound to
-    ``math.tanh`` and the like) is the lane stand-in, and so is ``numpy``
-    for code outside this package (a user's ``ct.nlsys``; the package's
-    kernels call ``math``, and :mod:`.vmath` needs numpy itself).  The
-    kernel gets it here, its helpers from :func:`.jitlib.jitted` with
-    ``lanes=True``."""
-    from . import vmath
-
-    modules = (math,) if namespace.get("__name__", "").split(".")[0] == \
-        __name__.split(".")[0] else (math, np)
-    swaps = {id(getattr(module, name)): getattr(vmath, lane_name)
-             for module in modules for name, lane_name in LANE_MATH.items()}
-    out = dict(namespace)
-    for name, value in namespace.items():
-        if any(value is module for module in modules):
-            out[name] = _lane_module(value)
-        elif id(value) in swaps:
-            out[name] = swaps[id(value)]
-    return out

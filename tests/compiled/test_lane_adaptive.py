@@ -1,14 +1,15 @@
 """Adaptive batches in lanes (issue 13): per-lane steps with masks
-(:mod:`smtrack_blocks.compiled.lane_adaptive`) against one run per thread.
+(:mod:`smtrack_blocks.compiled.lane_adaptive`) against one run per thread
+and single runs.
 
-The tolerance is the integrator's own: an adaptive step is a continuous
-function of the state, so a rounding-size change anywhere moves every
-later step, and the figures move with it.  The lanes change the rounding
-of the transcendental functions (:mod:`.vmath`, within 1e-13 of libm's);
-the one-run-per-thread rows are checked here to move as much when every
-initial state moves by one ulp.  The lane rows must stay within a few
-times that spread (``SPREAD_FACTOR``): on the 60 s Fig. 3 and Fig. 7
-batches of ``benchmarks/lane_speed.py`` they were 1.3 and 1.9 times it.
+The lanes do the scalar integrator's arithmetic, operation for operation,
+and every kernel the engine compiles calls the same transcendental
+functions (:mod:`smtrack_blocks.compiled.kernel_math`), so the rows are
+equal bit for bit.  That equality is not the figures' insensitivity: an
+adaptive step is a continuous function of the state, so a rounding-size
+change anywhere moves every later step, and the figures with it; the
+one-run-per-thread rows from initial states one ulp away are checked here
+to move.
 
 Two lane modules are compiled here (Fig. 3 over the mass, the kinematic
 loop over alpha), 20-35 s each on first use.
@@ -28,7 +29,6 @@ from smtrack_blocks.compiled.lane_batch import LANES
 numba = pytest.importorskip("numba")
 
 FIGURES = list(sb.metrics.FIGURE_NAMES)
-SPREAD_FACTOR = 10.0
 SETTINGS = dict(horizon=8.0, window=4.0, progress=False)
 
 
@@ -42,15 +42,13 @@ def _gap(a, b):
     return np.nanmax(gap, axis=0)
 
 
-def _within_spread(lanes, scalar, ulp, what):
-    """Every column of ``lanes`` within SPREAD_FACTOR times the spread
-    ``ulp`` shows from ``scalar`` (at least 1e-12 of the column's size)."""
-    gap, spread = _gap(lanes, scalar), _gap(ulp, scalar)
-    size = np.nanmax(np.abs(np.where(np.isinf(scalar), np.nan, scalar)),
-                     axis=0)
-    for name, g, s, z in zip(what, gap, spread, size):
-        assert g <= max(SPREAD_FACTOR * s, 1e-12 * z), (name, g, s)
-    return spread
+def _equal_and_sensitive(lanes, scalar, ulp, what):
+    """Every column of ``lanes`` equal to ``scalar``'s, bit for bit (NaN
+    where both are), although the one-ulp rows ``ulp`` move some."""
+    for name, a, b in zip(what, np.asarray(lanes, float).T,
+                          np.asarray(scalar, float).T):
+        np.testing.assert_array_equal(a, b, err_msg=name)
+    assert _gap(ulp, scalar).max() > 0.0    # rounding would show
 
 
 @pytest.fixture(scope="module")
@@ -73,39 +71,37 @@ def fig3_batches():
     return loop, x0, rows, lanes, scalar, ulp
 
 
-def test_adaptive_lane_rows_agree_to_the_integrators_own_spread(
+def test_adaptive_lane_rows_equal_one_run_per_thread_bit_for_bit(
         fig3_batches):
     *_, (lanes, lane_paths), (scalar, paths), (ulp, ulp_paths) = fig3_batches
     assert scalar["success"].all() and lanes["success"].all()
     columns = FIGURES + [f"{name}_error" for name in FIGURES]
-    spread = _within_spread(lanes[columns].to_numpy(),
-                            scalar[columns].to_numpy(),
-                            ulp[columns].to_numpy(), columns)
-    assert spread.max() > 0.0        # the integrator does amplify rounding
+    _equal_and_sensitive(lanes[columns].to_numpy(),
+                         scalar[columns].to_numpy(),
+                         ulp[columns].to_numpy(), columns)
     # the trajectories too, sample by sample
-    scale = np.abs(paths.outputs).max(axis=(0, 2), keepdims=True)
-    lane_gap = np.abs(lane_paths.outputs - paths.outputs) / scale
-    ulp_gap = np.abs(ulp_paths.outputs - paths.outputs) / scale
-    assert lane_gap.max() <= max(SPREAD_FACTOR * ulp_gap.max(), 1e-12)
+    np.testing.assert_array_equal(lane_paths.outputs, paths.outputs)
+    np.testing.assert_array_equal(lane_paths.states, paths.states)
+    assert np.abs(ulp_paths.outputs - paths.outputs).max() > 0.0
 
 
-def test_adaptive_lane_rows_agree_with_single_runs(fig3_batches):
-    loop, x0, rows, (lanes, _), (scalar, _), (ulp, _) = fig3_batches
-    spread = _gap(ulp[FIGURES].to_numpy(), scalar[FIGURES].to_numpy())
+def test_adaptive_lane_rows_equal_single_runs(fig3_batches):
+    loop, x0, rows, (lanes, lane_paths), (scalar, paths), _ = fig3_batches
     for run in (0, 31, 39):          # first group, both ends
         single = sb.simulate(loop, SETTINGS["horizon"], x0,
                              params=rows[run])
+        # a single sb.simulate run is its lane run and its run of one run
+        # per thread, to the bit
+        np.testing.assert_array_equal(single.time, lane_paths.time)
+        np.testing.assert_array_equal(single.outputs, lane_paths.outputs[run])
+        np.testing.assert_array_equal(single.states, paths.states[run])
+        # its figures, from metrics.summary in numpy (the batch accumulates
+        # them in the kernel: the control energy's sum may round otherwise)
         figures = sb.metrics.summary(single, window=SETTINGS["window"],
                                      warn=False)
-        single_row = np.array([[figures[name] for name in FIGURES]])
-        # the single run is the one-run-per-thread row (same kernel) ...
-        np.testing.assert_allclose(scalar[FIGURES].iloc[[run]], single_row,
-                                   rtol=1e-12)
-        # ... and the lane row is within the batch's spread of it
-        gap = _gap(lanes[FIGURES].iloc[[run]].to_numpy(), single_row)
-        assert (gap <= np.maximum(SPREAD_FACTOR * spread,
-                                  1e-12 * np.abs(single_row[0]))).all(), \
-            dict(zip(FIGURES, gap))
+        np.testing.assert_allclose(
+            lanes[FIGURES].iloc[run].to_numpy(float),
+            [figures[name] for name in FIGURES], rtol=1e-14, atol=0.0)
 
 
 def test_large_adaptive_batches_run_in_lanes_by_default(fig3_batches):
@@ -195,9 +191,9 @@ def test_a_lane_that_fails_runs_again_and_leaves_the_others_alone(
                                   np.delete(INFO0[:, :6], 5, axis=0))
 
 
-def test_lanes_that_stay_keep_the_scalar_step_counts(fig3_batches):
-    # the same accepted and rejected steps and located events as one run
-    # per thread (the decisions hang on no rounding here), and the group's
+def test_lanes_that_stay_keep_the_scalar_steps_and_figures(fig3_batches):
+    # the same accepted and rejected steps, located events and figures as
+    # one run per thread (the same arithmetic), and the group's
     # iterations: its slowest lane's attempts
     loop, x0, rows = fig3_batches[:3]
     compiled = sb.compile(loop)
@@ -208,6 +204,7 @@ def test_lanes_that_stay_keep_the_scalar_step_counts(fig3_batches):
         compiled, compiled.kernel("adaptive_batch"), rows, x0, 4.0)
     assert OK.all() and (INFO[:, 5] == 0).all()     # none left the lanes
     np.testing.assert_array_equal(INFO[:, :5], INFOs[:, :5])
+    np.testing.assert_array_equal(M, Ms)
     for group in (slice(0, LANES), slice(LANES, 40)):
         attempts = INFOs[group, 1] + INFOs[group, 2]
         assert (INFO[group, 6] == attempts.max()).all()
@@ -270,5 +267,6 @@ def test_bogacki_shampine_lanes_agree_too(fig3_batches):
     scalar = sb.simulate_batch(loop, rows, x0, lanes=False, **settings)
     ulp = sb.simulate_batch(loop, rows, moved, lanes=False, **settings)
     assert lanes["success"].all()
-    _within_spread(lanes[FIGURES].to_numpy(), scalar[FIGURES].to_numpy(),
-                   ulp[FIGURES].to_numpy(), FIGURES)
+    _equal_and_sensitive(lanes[FIGURES].to_numpy(),
+                         scalar[FIGURES].to_numpy(),
+                         ulp[FIGURES].to_numpy(), FIGURES)

@@ -15,7 +15,8 @@ import pytest
 
 import smtrack_blocks as sb
 from smtrack_blocks.compiled import vmath
-from smtrack_blocks.compiled.lanes import lane_globals, lane_kernel
+from smtrack_blocks.compiled.kernel_math import kernel_globals
+from smtrack_blocks.compiled.lanes import lane_kernel
 from smtrack_blocks.compiled.nlsys_blocks import definition_from_nlsys
 
 FIGURES = list(sb.metrics.FIGURE_NAMES)
@@ -191,13 +192,45 @@ def test_equation_blocks_get_the_direct_form_too():
 def test_lane_code_of_a_user_block_gets_the_lane_math():
     # numpy's sin in a user's module is vmath's in lane code; the
     # package's own modules keep numpy (vmath is written with it)
-    user = lane_globals({"__name__": "__main__", "np": np, "sin": np.sin,
-                         "math": math})
+    user = kernel_globals({"__name__": "__main__", "np": np, "sin": np.sin,
+                           "math": math}, lanes=True)
     assert user["np"].sin is vmath.vsin and user["np"].tanh is vmath.vtanh
     assert user["sin"] is vmath.vsin and user["math"].exp is vmath.vexp
     assert user["np"].clip is np.clip
-    own = lane_globals(vars(vmath))
+    own = kernel_globals(vars(vmath), lanes=True)
     assert own["np"] is np and own["math"].cos is vmath.vcos
+
+
+def test_scalar_kernels_get_the_lane_math_on_numbers_only():
+    # a scalar kernel may call np.sin on an array: vmath's on a number
+    # (the bits of the lanes), numpy's own on an array or a complex number
+    from smtrack_blocks.compiled.jitlib import jitted
+
+    scalar = kernel_globals({"__name__": "__main__", "np": np,
+                             "math": math}, lanes=False)
+    assert scalar["math"].tanh is vmath.vtanh
+    assert scalar["np"].sin is not vmath.vsin and scalar["np"].clip is np.clip
+
+    # arguments at which vmath and numpy differ by an ulp
+    s, th, e = 0.5076538269134567, 0.10145072536268135, 0.11160580290145072
+    assert (vmath.vsin(s) != np.sin(s) and vmath.vtanh(th) != np.tanh(th)
+            and vmath.vexp(e) != np.exp(e))
+
+    def kernel(t, x, u, p, out):
+        a = np.sin(x)
+        out[0] = np.sin(x[0])
+        out[1] = np.tanh(u[0])
+        out[2] = np.exp(p[0])
+        out[3] = a[1]
+        out[4] = np.cos(np.int64(3))
+        out[5] = np.exp(1j * t).real
+
+    out = np.zeros(6)
+    jitted(kernel)(0.4, np.array([s, s]), np.array([th]), (e,), out)
+    assert out[0] == vmath.vsin(s) and out[1] == vmath.vtanh(th)
+    assert out[2] == vmath.vexp(e) and out[4] == vmath.vcos(3.0)
+    assert out[3] == np.sin(np.array([s]))[0]
+    assert out[5] == pytest.approx(math.cos(0.4), rel=1e-15)
 
 
 def test_the_lane_kernel_of_a_user_block_equals_its_kernel_lane_by_lane():
@@ -270,8 +303,8 @@ def test_a_loop_with_a_user_plant_runs_in_lanes(user_plant_batches):
     compiled = sb.compile(loop)
     assert compiled.lane_batch("rk4") is not None
     assert compiled.lane_note is None
-    # the batch took the lanes by default and agrees with one run per thread
-    assert _gap(lanes, scalar) <= 1e-9
+    # the batch took the lanes by default and equals one run per thread
+    assert _gap(lanes, scalar) == 0.0
     assert np.isfinite(lanes[FIGURES].to_numpy(float)).all()
 
 
@@ -280,5 +313,5 @@ def test_a_user_plant_does_the_arithmetic_of_the_project_plant(
     # the same equations as the point-mass block, so the same rows; the
     # masses move the figures, so the comparison is not between constants
     _, _, scalar, own = user_plant_batches
-    assert _gap(scalar, own) <= 1e-12
+    assert _gap(scalar, own) == 0.0
     assert scalar["steady_state_mean_distance"].std() > 0.0

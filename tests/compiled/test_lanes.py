@@ -41,8 +41,8 @@ def _lanes_equal_columns(block, which, nx, nu, ny, readings, lanes=8,
         for lane in range(lanes):
             y = np.zeros(ny)
             scalar(0.7, X[1:, lane].copy(), U[1:, lane].copy(), tuple(p), y)
-            np.testing.assert_allclose(Y[1:, lane], y, rtol=1e-13,
-                                       atol=1e-300)
+            # the same math in both (kernel_math): the same bits
+            np.testing.assert_array_equal(Y[1:, lane], y)
         assert np.all(Y[0] == 0.0)      # nothing written before the offset
 
 
@@ -100,28 +100,33 @@ def test_lane_rows_equal_one_run_per_thread_rows(kinematic_batches):
     ok = scalar["success"].to_numpy()
     assert ok[:-1].all() and not ok[-1]
     np.testing.assert_array_equal(lanes["success"], scalar["success"])
+    # bit for bit (NaN where both are)
     for name in FIGURES + [f"{f}_error" for f in FIGURES]:
-        np.testing.assert_allclose(lanes[name], scalar[name], rtol=1e-9,
-                                   atol=0.0, err_msg=name)
-    np.testing.assert_allclose(lane_paths.outputs[:-1],
-                               scalar_paths.outputs[:-1], rtol=1e-9,
-                               atol=1e-12)
+        np.testing.assert_array_equal(lanes[name], scalar[name],
+                                      err_msg=name)
+    np.testing.assert_array_equal(lane_paths.outputs, scalar_paths.outputs)
+    np.testing.assert_array_equal(lane_paths.states, scalar_paths.states)
     # the diverged run is NaN from where it stopped, in both
     assert np.isnan(lane_paths.states[-1][:, -1]).all()
 
 
 def test_lane_rows_equal_single_runs(kinematic_batches):
-    loop, x0, rows, (lanes, _), _ = kinematic_batches
+    loop, x0, rows, (lanes, lane_paths), _ = kinematic_batches
     for run in (0, 17, 35):          # first group, both ends
         single = sb.simulate(loop, 10.0, x0, params=rows[run],
                              method="rk4", dt=1e-3)
+        # the run, to the bit
+        np.testing.assert_array_equal(single.outputs, lane_paths.outputs[run])
+        np.testing.assert_array_equal(single.states, lane_paths.states[run])
+        # its figures, from metrics.summary in numpy (the batch accumulates
+        # them in the kernel, whose sums may round otherwise)
         figures = sb.metrics.summary(single, window=5.0, warn=False)
         for name in FIGURES:
             a, b = lanes[name][run], figures[name]
             if math.isnan(b) or math.isinf(b):
                 assert a == b or (math.isnan(a) and math.isnan(b)), name
             else:
-                assert a == pytest.approx(b, rel=1e-9, abs=1e-300), name
+                assert a == pytest.approx(b, rel=1e-14, abs=1e-300), name
 
 
 def test_lane_arguments_are_checked():
@@ -248,5 +253,5 @@ def test_per_block_lane_loops_equal_one_run_per_thread(monkeypatch):
     assert any("FUSED = False" in open(m.__file__).read()
                for m in state["modules"].values())
     for name in FIGURES:
-        np.testing.assert_allclose(lanes[name], scalar[name], rtol=1e-9,
-                                   atol=0.0, err_msg=name)
+        np.testing.assert_array_equal(lanes[name], scalar[name],
+                                      err_msg=name)

@@ -187,8 +187,13 @@ def test_batch_rows_carry_the_errors_of_single_runs(sign_compiled,
         for name, value in figs.items():
             assert table.loc[i, name] == pytest.approx(
                 value, rel=1e-12, abs=1e-12, nan_ok=True), name
+            # an error is the difference of two figures, each summed in
+            # the kernel here and in numpy by summary: their sums' rounding
+            # (~1e-15 of the figure; 1.3e-12 of a control energy of 530)
+            # is the error's tolerance, not a part of the error's size
             assert table.loc[i, f"{name}_error"] == pytest.approx(
-                figs.error[name], rel=1e-9, abs=1e-12), name
+                figs.error[name], rel=1e-9,
+                abs=max(1e-12, 1e-13 * abs(value))), name
         assert table.loc[i, "within_tolerance"]
 
 

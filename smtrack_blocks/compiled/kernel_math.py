@@ -1,0 +1,148 @@
+"""The transcendental functions every compiled kernel calls.
+
+The engine computes ``tanh``, ``exp``, ``sin`` and ``cos`` with the
+call-free versions of :mod:`.vmath` in *every* kernel it compiles: the
+lane kernels, whose loops they let LLVM vectorise, and the scalar kernels
+of single runs and of one-run-per-thread batches alike.  So a run gives
+the same bits whichever path computes it.  That matters at the default
+accuracy: an adaptive step is a continuous function of the state, so two
+paths whose functions differ by an ulp (vmath against libm) give rows
+that differ by what one ulp of initial state moves them (Fig. 3:
+3.6e-6 relative); with the same functions everywhere the lane rows and
+single ``sb.simulate`` runs are equal bit for bit.  vmath is within 2 ulp
+of libm (:mod:`.vmath`), far below any step's truncation error.
+
+What is swapped, in a function's globals (:func:`kernel_globals`, called
+by :func:`.jitlib.jitted` for every function it compiles):
+
+* ``math`` (and a name bound to ``math.tanh`` and the like) becomes a
+  stand-in module whose four functions are vmath's;
+* ``numpy`` likewise, in a user's module only (the package's own kernels
+  call ``math``; vmath is written with numpy).  In a lane kernel every
+  value is a number, so the stand-in holds vmath's functions themselves;
+  a scalar kernel may call ``np.sin`` on an array, so its stand-in holds
+  functions that are vmath's on a real number and numpy's on anything
+  else (:func:`_numpy_functions`).
+
+The python-control engine is not touched: it calls the block functions in
+Python, with libm.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import inspect
+import math
+import types
+
+import numpy as np
+
+from . import vmath
+
+__all__ = ["MATH", "STAND_INS", "kernel_globals", "math_fingerprint"]
+
+# math's functions -> their versions in .vmath
+MATH = {"tanh": "vtanh", "exp": "vexp", "sin": "vsin", "cos": "vcos"}
+
+
+def _stand_in_name(module: types.ModuleType, flavour: str) -> str:
+    # inside the package, so that jitlib proxies the stand-in and jits the
+    # vmath functions it holds
+    return f"{__package__}.{flavour}_{module.__name__}"
+
+
+# names of the stand-ins: math's (one for all kernels) and numpy's (one
+# for lane kernels, one for scalar kernels)
+STAND_INS = (_stand_in_name(math, "kernel"), _stand_in_name(np, "lane"),
+             _stand_in_name(np, "kernel"))
+
+
+@functools.lru_cache(maxsize=None)
+def math_fingerprint() -> str:
+    """Hash of vmath's source: part of every kernel's cache key, since the
+    swap is in the globals, which numba's cache does not see."""
+    return hashlib.sha256(inspect.getsource(vmath).encode()).hexdigest()[:16]
+
+
+@functools.lru_cache(maxsize=None)
+def _stand_in(module: types.ModuleType, lanes: bool) -> types.ModuleType:
+    """``module`` with tanh, exp, sin and cos swapped (one stand-in per
+    module and flavour, per process)."""
+    if module is math:
+        flavour, functions = "kernel", {name: getattr(vmath, vname)
+                                        for name, vname in MATH.items()}
+    elif lanes:
+        flavour, functions = "lane", {name: getattr(vmath, vname)
+                                      for name, vname in MATH.items()}
+    else:
+        flavour, functions = "kernel", _numpy_functions()
+    proxy = types.ModuleType(_stand_in_name(module, flavour))
+    proxy.__dict__.update({key: value for key, value in module.__dict__.items()
+                           if not key.startswith("__")})
+    for name, function in functions.items():
+        setattr(proxy, name, function)
+    return proxy
+
+
+@functools.lru_cache(maxsize=None)
+def _numpy_functions() -> dict:
+    """numpy's four functions for scalar kernels: vmath's on a real number
+    (an int or bool as numpy would, converted to float), numpy's own on
+    an array or a complex number.  numba dispatchers, each calling a stub
+    whose overload picks by the argument's type when the caller compiles."""
+    import numba
+    from numba.core import types as nbtypes
+    from numba.extending import overload
+
+    from .jitlib import JIT_OPTIONS, jitted
+
+    real = (nbtypes.Float, nbtypes.Integer, nbtypes.Boolean)
+
+    def dispatcher(on_number, on_other):
+        def stub(x):
+            raise NotImplementedError("compiled by numba only")
+
+        @overload(stub, jit_options=JIT_OPTIONS)
+        def typed(x):
+            if isinstance(x, real):
+                return lambda x: on_number(float(x))
+            return lambda x: on_other(x)
+
+        return numba.njit(lambda x: stub(x), **JIT_OPTIONS)
+
+    return {name: dispatcher(jitted(getattr(vmath, vname)), getattr(np, name))
+            for name, vname in MATH.items()}
+
+
+def kernel_globals(namespace: dict, lanes: bool) -> dict:
+    """A copy of a function's globals with the engine's math swapped in.
+
+    Parameters
+    ----------
+    namespace : dict
+        The function's ``__globals__``.
+    lanes : bool
+        For a lane kernel or a helper it calls (every value a number).
+
+    Returns
+    -------
+    dict
+        ``namespace`` with ``math``, and ``numpy`` outside this package,
+        replaced by their stand-ins, and a name bound to one of their four
+        functions by the stand-in's function (see the module doc).
+    """
+    own = namespace.get("__name__", "").split(".")[0] == \
+        __name__.split(".")[0]
+    modules = (math,) if own else (math, np)
+    stand_ins = {id(module): _stand_in(module, lanes and module is np)
+                 for module in modules}
+    swaps = {id(getattr(module, name)): getattr(stand_ins[id(module)], name)
+             for module in modules for name in MATH}
+    out = dict(namespace)
+    for name, value in namespace.items():
+        if id(value) in stand_ins and isinstance(value, types.ModuleType):
+            out[name] = stand_ins[id(value)]
+        elif id(value) in swaps:
+            out[name] = swaps[id(value)]
+    return out
