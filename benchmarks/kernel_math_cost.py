@@ -14,7 +14,8 @@ and times, interleaved, medians of ``--repeats``:
   (one run per thread) at both.
 
 Also printed: the largest relative difference between the two variants'
-figures (the rounding of libm against vmath, amplified by the steps).
+figures, and in how many rows (vmath and libm differ by an ulp at a few
+arguments in a thousand, so a run may meet none).
 
     python benchmarks/kernel_math_cost.py --repeats 5
 """
@@ -30,39 +31,47 @@ import warnings
 import numpy as np
 
 import smtrack_blocks as sb
-from smtrack_blocks.compiled import cache, jitlib, kernel_math
+from smtrack_blocks.compiled import cache, engine, jitlib, kernel_math
 
 
 @contextlib.contextmanager
 def _libm():
     """Compile with the functions' own globals (libm's math) under a
-    cache key of their own."""
+    cache key of their own, reusing none of this process's kernels (an
+    equal diagram reuses them, engine._STRUCTURES, and a scenario's loop
+    is one object, whose kernels engine._COMPILED keeps)."""
     saved = kernel_math.kernel_globals, cache.math_fingerprint
     kernel_math.kernel_globals = lambda namespace, lanes: dict(namespace)
     cache.math_fingerprint = lambda: "libm"
-    jitlib._CACHE.clear()
+    _forget()
     try:
         yield
     finally:
         kernel_math.kernel_globals, cache.math_fingerprint = saved
-        jitlib._CACHE.clear()
+        _forget()
+
+
+def _forget():
+    for table in (jitlib._CACHE, engine._STRUCTURES, engine._COMPILED):
+        table.clear()
 
 
 def _cases(fig3, runs):
+    """name -> (function of a CompiledSystem and an initial state, runs)."""
     rows = [{**fig3.params, "mass": m} for m in np.linspace(0.5, 1.5, runs)]
     default = dict(error_estimate=False, progress=False)
     rk4 = dict(default, method="rk4", dt=1e-3)
 
     def single(settings):
-        def run(loop, x0):
-            return sb.simulate(loop, 60.0, x0, params=fig3.params,
-                               **{k: v for k, v in settings.items()
-                                  if k in ("method", "dt")})
+        def run(compiled, x0):
+            return compiled.run(60.0, x0, params=fig3.params,
+                                method=settings.get("method"),
+                                dt=settings.get("dt"))
         return run
 
     def batch(settings):
-        def run(loop, x0):
-            return sb.simulate_batch(loop, rows, x0, horizon=60.0,
+        def run(compiled, x0):
+            return sb.simulate_batch(compiled, rows, x0, horizon=60.0,
                                      lanes=False, **settings)
         return run
 
@@ -79,10 +88,12 @@ def _figures(result):
     return np.array([[figures[name] for name in sb.metrics.FIGURE_NAMES]])
 
 
-def _gap(a, b) -> float:
+def _gap(a, b) -> str:
+    """Largest relative difference, and in how many rows."""
     same = (a == b) | (np.isnan(a) & np.isnan(b))
     with np.errstate(invalid="ignore", divide="ignore"):
-        return float(np.nanmax(np.where(same, 0.0, np.abs(a - b) / abs(b))))
+        gap = float(np.nanmax(np.where(same, 0.0, np.abs(a - b) / abs(b))))
+    return f"{gap:.1e} ({int((~same.all(axis=1)).sum())} of {len(a)} rows)"
 
 
 def main(argv=None) -> None:
@@ -97,20 +108,22 @@ def main(argv=None) -> None:
     for label, context in (("vmath (the engine)", contextlib.nullcontext),
                            ("libm", _libm)):
         with context():
-            loop = fig3.system()
-            x0 = fig3.initial_state(loop)
+            # the CompiledSystem itself from here on: looking the loop up
+            # again would find whichever variant the process kept
+            compiled = sb.compile(fig3.system())
+            x0 = fig3.initial_state(compiled.system)
             start = time.perf_counter()
-            outputs = {name: run(loop, x0) for name, (run, _) in
+            outputs = {name: run(compiled, x0) for name, (run, _) in
                        cases.items()}         # compiles every kernel
             print(f"{label}: compiled and ran once in "
                   f"{time.perf_counter() - start:.1f} s")
-        variants[label] = (loop, x0, outputs)
+        variants[label] = (compiled, x0, outputs)
     times = {(v, name): [] for v in variants for name in cases}
     for _ in range(args.repeats):
         for name, (run, _) in cases.items():
-            for label, (loop, x0, _) in variants.items():
+            for label, (compiled, x0, _) in variants.items():
                 start = time.perf_counter()
-                run(loop, x0)
+                run(compiled, x0)
                 times[label, name].append(time.perf_counter() - start)
     (engine, (_, _, ours)), (base, (_, _, theirs)) = variants.items()
     print(f"\nFig. 3, 60 s, medians of {args.repeats} interleaved repeats")
@@ -119,7 +132,7 @@ def main(argv=None) -> None:
         b = statistics.median(times[base, name])
         print(f"  {name:>32}: {engine} {runs / a:8.2f} runs/s, {base} "
               f"{runs / b:8.2f} runs/s: {b / a:.3f}x; figures differ by "
-              f"{_gap(_figures(ours[name]), _figures(theirs[name])):.1e}")
+              f"{_gap(_figures(ours[name]), _figures(theirs[name]))}")
 
 
 if __name__ == "__main__":

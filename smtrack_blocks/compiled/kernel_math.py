@@ -54,8 +54,8 @@ def _stand_in_name(module: types.ModuleType, flavour: str) -> str:
 
 # names of the stand-ins: math's (one for all kernels) and numpy's (one
 # for lane kernels, one for scalar kernels)
-STAND_INS = (_stand_in_name(math, "kernel"), _stand_in_name(np, "lane"),
-             _stand_in_name(np, "kernel"))
+STAND_INS = (_stand_in_name(math, "engine"), _stand_in_name(np, "lane"),
+             _stand_in_name(np, "engine"))
 
 
 @functools.lru_cache(maxsize=None)
@@ -70,13 +70,13 @@ def _stand_in(module: types.ModuleType, lanes: bool) -> types.ModuleType:
     """``module`` with tanh, exp, sin and cos swapped (one stand-in per
     module and flavour, per process)."""
     if module is math:
-        flavour, functions = "kernel", {name: getattr(vmath, vname)
+        flavour, functions = "engine", {name: getattr(vmath, vname)
                                         for name, vname in MATH.items()}
     elif lanes:
         flavour, functions = "lane", {name: getattr(vmath, vname)
                                       for name, vname in MATH.items()}
     else:
-        flavour, functions = "kernel", _numpy_functions()
+        flavour, functions = "engine", _numpy_functions()
     proxy = types.ModuleType(_stand_in_name(module, flavour))
     proxy.__dict__.update({key: value for key, value in module.__dict__.items()
                            if not key.startswith("__")})
