@@ -290,7 +290,7 @@ class CompiledSystem:
                     loading = time.perf_counter() - start
             module = modules[family, uniform]
             func = getattr(module, name) if family == "fixed" else \
-                AdaptiveLanes(module)
+                AdaptiveLanes(module, lambda: self.kernel("adaptive_batch"))
             pattern = hashlib.sha256(repr(uniform).encode()).hexdigest()[:8]
             key = f"{name} [{pattern}]"
             if key not in self.compile_log:

@@ -612,21 +612,32 @@ class AdaptiveLanes:
     runs for a second.  A free thread takes the next group, which also
     balances groups of unequal length.
 
+    A diagram whose every lane leaves the lanes (the kinematic loop of law
+    (7) slides from its first seconds, and a sliding lane runs again one
+    run per thread) would pay for each run twice.  So the first groups, one
+    per thread, run alone; if none of their lanes stayed, the other runs go
+    to the one-run-per-thread kernel (``scalar``) straight away.  The rows
+    are the same either way, bit for bit.
+
     ``INFO`` gets ``adaptive_batch``'s counters per run (status, accepted
     and rejected steps, events, output times reached) and three more:
-    ``[:, 5]`` 1 for a run that left the lanes and ran again one run per
-    thread, ``[:, 6]`` and ``[:, 7]`` its group's iterations and output
-    passes.
+    ``[:, 5]`` 1 for a run that left the lanes or never entered them and
+    ran one run per thread, ``[:, 6]`` and ``[:, 7]`` its group's
+    iterations and output passes (0 for a run that never entered them).
 
     Parameters
     ----------
     module : module
         The loaded lane module (:func:`adaptive_lane_module`'s source).
+    scalar : callable, optional
+        Returns the one-run-per-thread kernel (``adaptive_batch``), called
+        the first time it is needed; without it every group runs in lanes.
     """
 
-    def __init__(self, module):
+    def __init__(self, module, scalar=None):
         self.module = module
         self.group = module._adaptive_group
+        self.scalar = scalar
 
     @property
     def stats(self):
@@ -648,12 +659,30 @@ class AdaptiveLanes:
                        min(lanes, runs - a), rtol, atol, max_step, store, XS,
                        YS, mi, mf, nacc, M, OK, INFO)
 
+        def groups(starts):
+            if workers <= 1:
+                for a in starts:
+                    group(a)
+                return
+            with ThreadPoolExecutor(max_workers=workers) as pool:
+                for done in [pool.submit(group, a) for a in starts]:
+                    done.result()
+
         starts = range(0, runs, lanes)
         workers = min(numba.get_num_threads(), len(starts))
-        if workers <= 1:
-            for a in starts:
-                group(a)
+        if self.scalar is None or len(starts) <= workers:
+            groups(starts)
             return
-        with ThreadPoolExecutor(max_workers=workers) as pool:
-            for done in [pool.submit(group, a) for a in starts]:
-                done.result()
+        groups(starts[:workers])
+        rest = workers * lanes
+        if not (INFO[:rest, 5] == 1).all():
+            groups(starts[workers:])
+            return
+        # no lane of the first groups stayed: the others run one run per
+        # thread from the start (rows are sliced along their first axis,
+        # so the slices stay C-contiguous)
+        self.scalar()(method, model, Tgrid, X0[rest:], PP[rest:], rtol, atol,
+                      max_step, store, XS[rest:], YS[rest:], mi, mf, nacc,
+                      M[rest:], OK[rest:], INFO[rest:])
+        INFO[rest:, 5] = 1
+        INFO[rest:, 6:8] = 0

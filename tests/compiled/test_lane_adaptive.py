@@ -163,6 +163,46 @@ def test_a_lane_that_slides_runs_again_one_run_per_thread():
     np.testing.assert_array_equal(INFO[:, :5], INFOs[:, :5])
 
 
+def test_when_no_lane_of_the_first_groups_stays_the_rest_skip_the_lanes():
+    # every kinematic lane slides: after the first group per thread, the
+    # other runs go to one run per thread directly, with the same rows
+    import numba
+
+    loop = sb.kinematic_loop(law=7)
+    compiled = sb.compile(loop)
+    x0 = sb.initial_state(loop, xt=[1.0, 1.0])
+    workers = numba.get_num_threads()
+    rows = [{"alpha": a} for a in np.linspace(0.2, 1.0, (workers + 1) * LANES
+                                              + 3)]
+    PP = batch._pack_rows(compiled, rows)
+    kernel = compiled.lane_batch("dopri5", batch._shared_entries(PP))
+    M, OK, INFO = _kernel_rows(compiled, kernel, rows, x0, 3.0)
+    Ms, OKs, INFOs = _kernel_rows(
+        compiled, compiled.kernel("adaptive_batch"), rows, x0, 3.0)
+    first = workers * LANES
+    assert OK.all() and (INFO[:, 5] == 1).all()
+    assert (INFO[:first, 6] > 0).all() and (INFO[first:, 6:8] == 0).all()
+    np.testing.assert_array_equal(M, Ms)
+    np.testing.assert_array_equal(INFO[:, :5], INFOs[:, :5])
+
+
+def test_lanes_that_stay_keep_every_group_in_the_lanes(fig3_batches):
+    # the Fig. 3 lanes stay: every group runs in lanes, past the first
+    import numba
+
+    loop, x0 = fig3_batches[:2]
+    compiled = sb.compile(loop)
+    rows = [{"mass": m} for m in np.linspace(0.5, 1.5, (
+        numba.get_num_threads() + 1) * LANES)]
+    PP = batch._pack_rows(compiled, rows)
+    kernel = compiled.lane_batch("dopri5", batch._shared_entries(PP))
+    M, OK, INFO = _kernel_rows(compiled, kernel, rows, x0, 2.0)
+    assert OK.all() and (INFO[:, 5] == 0).all() and (INFO[:, 6] > 0).all()
+    Ms, _, _ = _kernel_rows(compiled, compiled.kernel("adaptive_batch"),
+                            rows, x0, 2.0)
+    np.testing.assert_array_equal(M, Ms)
+
+
 def test_a_lane_that_fails_runs_again_and_leaves_the_others_alone(
         fig3_batches):
     # a velocity near the largest float overflows the position within a
