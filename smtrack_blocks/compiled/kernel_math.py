@@ -34,6 +34,7 @@ import functools
 import hashlib
 import inspect
 import math
+import sys
 import types
 
 import numpy as np
@@ -60,9 +61,12 @@ STAND_INS = (_stand_in_name(math, "engine"), _stand_in_name(np, "lane"),
 
 @functools.lru_cache(maxsize=None)
 def math_fingerprint() -> str:
-    """Hash of vmath's source: part of every kernel's cache key, since the
-    swap is in the globals, which numba's cache does not see."""
-    return hashlib.sha256(inspect.getsource(vmath).encode()).hexdigest()[:16]
+    """Hash of vmath's source and this module's: part of every kernel's
+    cache key, since the swap is in the globals, which numba's cache does
+    not see."""
+    digest = hashlib.sha256(inspect.getsource(vmath).encode())
+    digest.update(inspect.getsource(sys.modules[__name__]).encode())
+    return digest.hexdigest()[:16]
 
 
 @functools.lru_cache(maxsize=None)
