@@ -93,8 +93,9 @@ def _stand_in(module: types.ModuleType, lanes: bool) -> types.ModuleType:
 def _numpy_functions() -> dict:
     """numpy's four functions for scalar kernels: vmath's on a real number
     (an int or bool as numpy would, converted to float), numpy's own on
-    an array or a complex number.  numba dispatchers, each calling a stub
-    whose overload picks by the argument's type when the caller compiles."""
+    an array, a complex number or with an out array (``np.exp(x, out)``).
+    numba dispatchers, each calling a stub whose overload picks by the
+    arguments' types when the caller compiles."""
     import numba
     from numba.core import types as nbtypes
     from numba.extending import overload
@@ -104,16 +105,18 @@ def _numpy_functions() -> dict:
     real = (nbtypes.Float, nbtypes.Integer, nbtypes.Boolean)
 
     def dispatcher(on_number, on_other):
-        def stub(x):
+        def stub(x, out=None):
             raise NotImplementedError("compiled by numba only")
 
         @overload(stub, jit_options=JIT_OPTIONS)
-        def typed(x):
-            if isinstance(x, real):
-                return lambda x: on_number(float(x))
-            return lambda x: on_other(x)
+        def typed(x, out=None):
+            if out is None or isinstance(out, nbtypes.NoneType):
+                if isinstance(x, real):
+                    return lambda x, out=None: on_number(float(x))
+                return lambda x, out=None: on_other(x)
+            return lambda x, out=None: on_other(x, out)
 
-        return numba.njit(lambda x: stub(x), **JIT_OPTIONS)
+        return numba.njit(lambda x, out=None: stub(x, out), **JIT_OPTIONS)
 
     return {name: dispatcher(jitted(getattr(vmath, vname)), getattr(np, name))
             for name, vname in MATH.items()}

@@ -224,12 +224,15 @@ def test_scalar_kernels_get_the_lane_math_on_numbers_only():
         out[3] = a[1]
         out[4] = np.cos(np.int64(3))
         out[5] = np.exp(1j * t).real
+        b = np.zeros(2)
+        np.sin(x, b)                    # numpy's, into an out array
+        out[6] = b[0]
 
-    out = np.zeros(6)
+    out = np.zeros(7)
     jitted(kernel)(0.4, np.array([s, s]), np.array([th]), (e,), out)
     assert out[0] == vmath.vsin(s) and out[1] == vmath.vtanh(th)
     assert out[2] == vmath.vexp(e) and out[4] == vmath.vcos(3.0)
-    assert out[3] == np.sin(np.array([s]))[0]
+    assert out[3] == out[6] == np.sin(np.array([s]))[0]
     assert out[5] == pytest.approx(math.cos(0.4), rel=1e-15)
 
 
