@@ -221,7 +221,9 @@ def main() -> None:
     # (c) batch at the default accuracy
     masses = np.linspace(0.5, 1.5, args.batch_runs)
     rows = [{"mass": float(m)} for m in masses]
-    simulate_batch(compiled, rows[:2], x0, horizon=1.0, progress=False)
+    # warm (a window shorter than the 1 s run, which the checks demand)
+    simulate_batch(compiled, rows[:2], x0, horizon=1.0, window=0.5,
+                   progress=False)
     for estimate in (False, True):
         t_batch = median_time(lambda: simulate_batch(
             compiled, rows, x0, horizon=HORIZON, progress=False,
