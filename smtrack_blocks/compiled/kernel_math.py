@@ -73,14 +73,12 @@ def math_fingerprint() -> str:
 def _stand_in(module: types.ModuleType, lanes: bool) -> types.ModuleType:
     """``module`` with tanh, exp, sin and cos swapped (one stand-in per
     module and flavour, per process)."""
-    if module is math:
-        flavour, functions = "engine", {name: getattr(vmath, vname)
-                                        for name, vname in MATH.items()}
-    elif lanes:
-        flavour, functions = "lane", {name: getattr(vmath, vname)
-                                      for name, vname in MATH.items()}
-    else:
+    if module is np and not lanes:
         flavour, functions = "engine", _numpy_functions()
+    else:
+        flavour = "lane" if module is np else "engine"
+        functions = {name: getattr(vmath, vname)
+                     for name, vname in MATH.items()}
     proxy = types.ModuleType(_stand_in_name(module, flavour))
     proxy.__dict__.update({key: value for key, value in module.__dict__.items()
                            if not key.startswith("__")})

@@ -653,6 +653,8 @@ class AdaptiveLanes:
         lanes = self.module.LANES
         runs = X0.shape[0]
         shared = self.module._uniform_tuple(PP[0])
+        starts = range(0, runs, lanes)
+        workers = min(numba.get_num_threads(), len(starts))
 
         def group(a):
             self.group(method, model, Tgrid, X0, PP, shared, a,
@@ -668,8 +670,6 @@ class AdaptiveLanes:
                 for done in [pool.submit(group, a) for a in starts]:
                     done.result()
 
-        starts = range(0, runs, lanes)
-        workers = min(numba.get_num_threads(), len(starts))
         if self.scalar is None or len(starts) <= workers:
             groups(starts)
             return
