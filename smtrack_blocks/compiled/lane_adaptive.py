@@ -510,7 +510,8 @@ def _adaptive_group(method, model, Tgrid, X0, PP, PU, a, used, rtol, atol,
 '''
 
 
-def adaptive_lane_module(compiled, uniform, library) -> tuple[str, dict]:
+def adaptive_lane_module(compiled, uniform, library, group=None
+                         ) -> tuple[str, dict]:
     """Source and functions of the adaptive lane module of a diagram.
 
     Parameters
@@ -525,6 +526,11 @@ def adaptive_lane_module(compiled, uniform, library) -> tuple[str, dict]:
         The adaptive library (:func:`.cache.load_library`), whose file name
         goes into the text (a new library is a new module) and whose
         functions the module calls (``LIBRARY_FUNCTIONS``).
+    group : str, optional
+        Text of another ``_adaptive_group`` of the same signature, and of
+        what it calls beyond the module (default: per-lane steps with
+        masks).  ``benchmarks/lockstep_lanes.py`` passes its lockstep group
+        (one common step per group) to measure it against the masks.
 
     Returns
     -------
@@ -596,7 +602,7 @@ def adaptive_lane_module(compiled, uniform, library) -> tuple[str, dict]:
         sliding._CONSTANTS,
     ]
     source = "\n".join([*lines, metrics_kernel.SOURCE, adaptive._TABLEAUS,
-                        _SLOT, _EVALUATIONS, _GROUP])
+                        _SLOT, _EVALUATIONS, group or _GROUP])
     return source, functions
 
 

@@ -553,7 +553,7 @@ def hoist(lines: list[str], count=None) -> tuple[list[str], list[str]]:
 
 
 def fused_evaluations(graph, dx_plan, full_plan, slices, uniform,
-                      signal_rows=None, flat=False) -> dict:
+                      signal_rows=None, flat=False, lane_time=True) -> dict:
     """The two evaluations of a lane group as single lane loops.
 
     Parameters
@@ -571,6 +571,10 @@ def fused_evaluations(graph, dx_plan, full_plan, slices, uniform,
         signals.  The evaluations then take the lanes' times ``T`` (one
         per lane) instead of ``t``, and write the signals into ``G``
         (row ``k``: switch ``k``).
+    lane_time : bool
+        With ``signal_rows``: False for one time ``t`` shared by all the
+        lanes (lockstep lanes, ``benchmarks/lockstep_lanes.py``), so that what
+        depends on it alone is computed once, as without ``signal_rows``.
     flat : bool
         Index the lane arrays flat, row ``r`` of lane ``_l`` at ``r *
         LANES + _l`` (the arrays passed are 1-D views).  LLVM then checks
@@ -585,7 +589,7 @@ def fused_evaluations(graph, dx_plan, full_plan, slices, uniform,
         ``LANES`` lanes of ``X``; ``"_F_all"``: ``(t, X, P, PU, YO, DX)``,
         the same plus the diagram's outputs into ``YO``.  With
         ``signal_rows``: ``(T, X, P, PU, DX, G)`` and ``(T, X, P, PU, YO,
-        DX, G)``.  Plain functions, ready for :func:`.jitlib.jitted`.
+        DX, G)`` (``t`` for ``T`` when not ``lane_time``).  Plain functions, ready for :func:`.jitlib.jitted`.
 
     Raises
     ------
@@ -602,11 +606,12 @@ def fused_evaluations(graph, dx_plan, full_plan, slices, uniform,
     all_lines = _plan_lines(graph, full_plan, slices, uniform, namespace,
                             count, dx_plan, lane=lane)
     stores = [f"DX[{i}{lane}] = _dx{i}" for i in range(graph.nstates)]
-    lane_time = signal_rows is not None
+    lane_time = signal_rows is not None and lane_time
     if lane_time:
         # the lane's own time first: everything that reads it is per lane
         dx_lines = ["t = T[_l]"] + dx_lines
         all_lines = ["t = T[_l]"] + all_lines
+    if signal_rows is not None:
         stores += [f"G[{k}{lane}] = {_local_input(row)}"
                    for k, row in enumerate(signal_rows)]
     # the diagram's outputs, from the leaves' (lanes have no external
@@ -622,7 +627,8 @@ def fused_evaluations(graph, dx_plan, full_plan, slices, uniform,
                           *(f"        {line}" for line in lanes or ["pass"])])
         return f"def {name}({args}):\n{text}\n"
 
-    time, signals = ("T", ", G") if lane_time else ("t", "")
+    time = "T" if lane_time else "t"
+    signals = ", G" if signal_rows is not None else ""
     source = (function("_F_dx", f"{time}, X, P, PU, DX{signals}",
                        dx_lines + stores) + "\n"
               + function("_F_all", f"{time}, X, P, PU, YO, DX{signals}",

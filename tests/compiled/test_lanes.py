@@ -255,3 +255,52 @@ def test_per_block_lane_loops_equal_one_run_per_thread(monkeypatch):
     for name in FIGURES:
         np.testing.assert_array_equal(lanes[name], scalar[name],
                                       err_msg=name)
+
+
+def test_one_time_for_all_lanes_evaluates_as_the_lanes_own_times():
+    # fused_evaluations(lane_time=False): the evaluation at one time t for
+    # every lane (lockstep lanes, benchmarks/lockstep_lanes.py) computes
+    # what depends on t alone once, before the lane loop, and gives the
+    # bits of the lane-time evaluation with every lane at t
+    from smtrack_blocks.compiled.codegen import evaluation_plans
+    from smtrack_blocks.compiled.lane_fuse import fused_evaluations
+
+    compiled = sb.compile(sb.scenarios.get("fig3").system())
+    switches = compiled.switches
+    dx_plan, full_plan, _ = evaluation_plans(compiled.graph, switches)
+    uniform = [True] * compiled.nparams
+    for j in switches.slot_idx:
+        uniform[int(j)] = False
+    rows = [int(r) for r in switches.rows]
+    assert rows, "the Fig. 3 loop has switches"
+
+    def evaluation(lane_time):
+        return fused_evaluations(compiled.graph, dx_plan, full_plan,
+                                 compiled._slices, tuple(uniform),
+                                 signal_rows=rows, flat=True,
+                                 lane_time=lane_time)["_F_dx"]
+
+    per_lane, shared = evaluation(True), evaluation(False)
+    text = shared.__lane_source__.split("def _F_all")[0]
+    head, loop = text.split("for _l in range(LANES):")
+    assert "T[_l]" not in text and "sin(" in head and "sin(" not in loop
+    rng = np.random.default_rng(3)
+    nx, p = compiled.graph.nstates, compiled._default_packed.copy()
+    p[switches.slot_idx] = 1.0        # the switches locked at +1 ...
+    X = rng.normal(size=nx * LANES)
+    P = np.repeat(p[:, None], LANES, axis=1)
+    # ... but each lane's own mode slots, some at -1
+    P[switches.slot_idx] = rng.choice([-1.0, 1.0],
+                                      size=(len(switches.slot_idx), LANES))
+    P = P.reshape(-1)
+    for t in (0.0, 0.37, 41.9):
+        outputs = []
+        for func, time in ((jitted(per_lane), np.full(LANES, t)),
+                           (jitted(shared), t)):
+            DX = np.zeros(nx * LANES)
+            G = np.zeros(len(rows) * LANES)
+            func(time, X, P, tuple(p), DX, G)
+            outputs.append((DX, G))
+        np.testing.assert_array_equal(outputs[0][0], outputs[1][0])
+        np.testing.assert_array_equal(outputs[0][1], outputs[1][1])
+        assert np.isfinite(outputs[0][0]).all() and outputs[0][0].any()
