@@ -29,6 +29,7 @@ lanes of their own (:mod:`.lane_adaptive`).
 
 from __future__ import annotations
 
+import numpy as np
 
 from . import metrics_kernel
 from .codegen import (_lti_row, _signal_terms, evaluation_plans,
@@ -85,75 +86,68 @@ _STAGES = {
 ''',
 }
 
-# metrics_kernel's _metric_add for all the lanes at once, with the same
-# definitions and the same arithmetic per lane; the lanes are the inner
-# loops and every per-lane choice a select, so that LLVM vectorises it
-# (one run per lane at a time cost a third of a step).  A: (nacc, LANES).
-_METRICS_LANES = '''
-@njit(cache=True, error_model="numpy")
-def _metric_add_lanes(A, i, t, YO, ro, slide, mi, mf, S2, PW):
-    L = LANES
-    itail = mi[0]
-    drow = mi[1]
-    ns = mi[2]
-    nu = mi[3]
-    r2 = 0.0
-    for j in range(ns):
-        r2 += ro[mi[4 + j]]
-    for l in range(L):
-        S2[l] = 0.0
-        PW[l] = 0.0
-    for j in range(ns):
-        row = mi[4 + j]
-        for l in range(L):
-            S2[l] += YO[row, l] * YO[row, l]
-    for j in range(nu):
-        row = mi[4 + ns + j]
-        rr = ro[row]
-        for l in range(L):
-            PW[l] += YO[row, l] * YO[row, l] + rr
-    delta = mf[0]
-    tol = mf[1]
-    # branches on i (the same in every lane) outside the lane loops; & and
-    # | on bools, not and/or, which would branch per lane
-    for l in range(L):
-        d = YO[drow, l]
-        A[0, l] = d
-        A[12, l] = d if d > A[12, l] else A[12, l]
-        A[13, l] = S2[l] if S2[l] > A[13, l] else A[13, l]
-        A[4, l] = float(i) if d > delta else A[4, l]
-        found = (A[5, l] < 0.0) & (np.sqrt(S2[l]) <= tol)
-        A[5, l] = float(i) if found else A[5, l]
-    if i >= itail:
-        first = i == itail
-        for l in range(L):
-            d = YO[drow, l]
-            new = first | (d > A[1, l]) | (d != d)
-            A[1, l] = d if new else A[1, l]
-            A[2, l] += d
-            A[3, l] += 1.0
-            A[7, l] += S2[l] + r2
-        for j in range(ns):
-            row = mi[4 + j]
-            if i > itail:
-                for l in range(L):
-                    sg = np.sign(YO[row, l])
-                    A[6, l] += 1.0 if sg != A[14 + j, l] else 0.0
-                    A[14 + j, l] = sg
-            else:
-                for l in range(L):
-                    A[14 + j, l] = np.sign(YO[row, l])
-            k = mi[4 + ns + nu + j]
-            if k >= 0 and slide[k]:
-                for l in range(L):
-                    A[11, l] = 1.0
-    if i > 0:
-        for l in range(L):
-            A[8, l] += 0.5 * (PW[l] + A[9, l]) * (t - A[10, l])
-    for l in range(L):
-        A[9, l] = PW[l]
-        A[10, l] = t
-'''
+def _metric_lanes_source(mi) -> str:
+    """metrics_kernel's ``_metric_add`` for all the lanes at once.
+
+    The same definitions and the same arithmetic per lane, as one loop over
+    the lanes whose rows of ``YO`` are literals (the diagram's, from the
+    metric description ``mi``; only its ``itail`` is read at run time), the
+    accumulators in registers and every choice a select, so that LLVM
+    vectorises it; inlined into the group.  It took 18 % of a Fig. 3 step
+    with the rows read from ``mi`` in a loop per row (10 % more runs per
+    second written out).  Fixed steps never slide, so the slide flag of a
+    component of s that is a switch's own signal (``A[11]``) stays 0, as in
+    the scalar fixed-step kernels.  ``A``: (nacc, LANES).
+    """
+    drow, ns, nu = int(mi[1]), int(mi[2]), int(mi[3])
+    s_rows = [int(r) for r in mi[4:4 + ns]]
+    u_rows = [int(r) for r in mi[4 + ns:4 + ns + nu]]
+    lines = [
+        "        d = YO[%d, l]" % drow,
+        "        s2 = 0.0",
+        *(f"        s2 += YO[{r}, l] * YO[{r}, l]" for r in s_rows),
+        "        pw = 0.0",
+        # + 0.0: the scalar kernel adds the relay's ripple, 0 here
+        *(f"        pw += YO[{r}, l] * YO[{r}, l] + 0.0" for r in u_rows),
+        "        A[0, l] = d",
+        "        A[12, l] = d if d > A[12, l] else A[12, l]",
+        "        A[13, l] = s2 if s2 > A[13, l] else A[13, l]",
+        "        A[4, l] = fi if d > delta else A[4, l]",
+        "        found = (A[5, l] < 0.0) & (np.sqrt(s2) <= tol)",
+        "        A[5, l] = fi if found else A[5, l]",
+        # & and | on bools, not and/or, which would branch per lane
+        "        new = tail & (first | (d > A[1, l]) | (d != d))",
+        "        A[1, l] = d if new else A[1, l]",
+        "        A[2, l] = A[2, l] + d if tail else A[2, l]",
+        "        A[3, l] = A[3, l] + 1.0 if tail else A[3, l]",
+        "        A[7, l] = A[7, l] + (s2 + 0.0) if tail else A[7, l]",
+    ]
+    for j, r in enumerate(s_rows):
+        lines += [
+            f"        sg = np.sign(YO[{r}, l])",
+            f"        A[6, l] = A[6, l] + 1.0 if later & (sg != A[{14 + j}, l])"
+            f" else A[6, l]",
+            f"        A[{14 + j}, l] = sg if tail else A[{14 + j}, l]"]
+    lines += [
+        "        A[8, l] = A[8, l] + 0.5 * (pw + A[9, l]) * (t - A[10, l]) "
+        "if started else A[8, l]",
+        "        A[9, l] = pw",
+        "        A[10, l] = t"]
+    return "\n".join([
+        "",
+        '@njit(cache=True, error_model="numpy", forceinline=True)',
+        "def _metric_add_lanes(A, i, t, YO, mi, mf):",
+        "    itail = mi[0]",
+        "    delta = mf[0]",
+        "    tol = mf[1]",
+        "    tail = i >= itail",
+        "    first = i == itail",
+        "    later = i > itail",
+        "    started = i > 0",
+        "    fi = float(i)",
+        "    for l in range(LANES):",
+        *lines, "", ""])
+
 
 # One group of lanes from T0 to tend; the step grid, the clipped last step,
 # the recording and the metrics are the scalar _fixed_<method>'s.
@@ -170,10 +164,6 @@ def _group_NAME(T0, hnom, tend, nsteps, rec, X, P, PU, store, XS, YS, r0,
     Y = np.zeros((NY, L))
     U = np.zeros((NU, L))
     YO = np.zeros((NO, L))
-    S2 = np.zeros(L)
-    PW = np.zeros(L)
-    ro = np.zeros(NO)
-    slide = np.zeros(max(NIND, 1), dtype=np.bool_)
     nrec = rec.shape[0]
     ir = 0
     t = T0
@@ -183,8 +173,7 @@ def _group_NAME(T0, hnom, tend, nsteps, rec, X, P, PU, store, XS, YS, r0,
             _eval_lanes(t, X, P, PU, Y, U, YO, k1)
             # a lane that is not finite any more is not recorded (scalar
             # kernel: it stops); its figures are dropped at the end
-            _metric_add_lanes(ACC, ir, Tgrid[ir], YO, ro, slide, mi, mf, S2,
-                              PW)
+            _metric_add_lanes(ACC, ir, Tgrid[ir], YO, mi, mf)
             if store:
                 for l in range(used):
                     if ok[l]:
@@ -392,6 +381,9 @@ def lane_module(compiled, uniform) -> tuple[str, dict]:
         _GROUP.replace("NAME", name).replace("STAGES\n",
                                              _STAGES[name].lstrip("\n"))
         for name in LANE_METHODS)
+    # the rows of the figures' outputs, as every batch of it reads them
+    mi, _ = compiled._metric_spec(np.array([0.0, 1.0]), 1.0, 0.1, 1e-2,
+                                  required=False)
     source = "\n".join(["\n".join(header), metrics_kernel.SOURCE,
-                        _METRICS_LANES, groups])
+                        _metric_lanes_source(mi), groups])
     return source, functions
