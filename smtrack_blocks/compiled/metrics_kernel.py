@@ -33,8 +33,11 @@ METRIC_NAMES = ("final_distance", "steady_state_max_distance",
 # scales of the figures' resolutions (see metrics._resolutions)
 SCALE_NAMES = ("max_distance", "max_s")
 
+# _metric_add is inlined: a call increfs and decrefs its six arrays
+# (atomics; mi and mf are shared by every thread of a batch), once per
+# output time
 SOURCE = '''
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _metric_add(acc, i, t, yo, ro, slide, mi, mf):
     # acc: 0 d, 1 tail max, 2 tail sum, 3 tail count, 4 last i with d > delta,
     # 5 first i with |s| <= tol, 6 sign changes, 7 tail sum |s|^2,

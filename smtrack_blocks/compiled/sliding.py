@@ -226,7 +226,12 @@ def _slide_rhs(model, t, x, pk, st, ws, dx):
     return ok
 
 
-@njit(cache=True, error_model="numpy")
+# _rhs and _phi are inlined: a call increfs and decrefs every array of the
+# tuples it is passed (model, st, ws: ~20, atomics, the model's shared by
+# every thread of a batch), and locating one switch calls _phi ~12 times
+# (with _metric_add inlined too, measured 6 % more runs per second for the
+# Fig. 3 lanes and 8 % for one run per thread at the defaults)
+@njit(cache=True, error_model="numpy", inline="always")
 def _rhs(model, t, x, pk, st, ws, nslide, dx):
     """The field: the diagram's own, or the sliding one while switches
     slide.  ``U`` holds the inputs at (t, x) afterwards."""
@@ -477,7 +482,7 @@ def _start_modes(model, t, x, pk, st, ws, EV):
     return nslide, nev
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _phi(model, th, t, h, x, Q, xd, pk, st, ws, nslide, hyst):
     _dense(x, Q, th, xd)
     _rhs(model, t + th * h, xd, pk, st, ws, nslide, ws[9][0])
