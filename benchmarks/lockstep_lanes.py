@@ -116,6 +116,9 @@ def _adaptive_group(method, model, Tgrid, X0, PP, PU, a, used, rtol, atol,
     cut = np.zeros(L, dtype=np.bool_)
     SL = np.zeros(L, dtype=np.int64)
     CUR = np.zeros(L, dtype=np.int64)
+    IK = np.zeros(L, dtype=np.int64)
+    MG = np.zeros(L)
+    LANE = np.arange(L)
     PS = np.zeros((NP, L))
     PK = np.zeros((L, NP))
     MODE = np.ones((L, ni))
@@ -329,15 +332,17 @@ def _adaptive_group(method, model, Tgrid, X0, PP, PU, a, used, rtol, atol,
                 for j in range(NVARY):
                     PS[VARY[j], k] = P[VARY[j], l]
             _eval_lanes(TD, XD, PS, PU, YO, W, GO)
+            if nind > 0:
+                _margins(GO, SL, n, MODE, BAND, HYST, nind, MG)
             for k in range(n):
                 l = SL[k]
+                IK[k] = -1
                 if HI[l] >= 0.0:
                     continue
-                if nind > 0 and _margin_slot(GO, k, MODE, BAND, l, nind,
-                                             HYST[l]) < 0.0:
+                if nind > 0 and MG[k] < 0.0:
                     HI[l] = TH[k]
                     continue
-                _metric_add_slot(ACC, l, IR[l], TD[k], YO, k, mi, mf)
+                IK[k] = IR[l]
                 if store and l < used:
                     r = a + l
                     for i in range(NX):
@@ -346,14 +351,16 @@ def _adaptive_group(method, model, Tgrid, X0, PP, PU, a, used, rtol, atol,
                         YS[r, IR[l], i] = YO[i, k]
                 LO[l] = TH[k]
                 IR[l] += 1
+            _metric_add_slots(ACC, SL, IK, TD, YO, n, mi, mf)
         # each lane's switching instant, located; the earliest cuts the step
         thmin = 2.0
+        if nind > 0:
+            _margins(G, LANE, L, MODE, BAND, HYST, nind, MG)
         for l in range(L):
             THEV[l] = 2.0
             if not live[l]:
                 continue
-            if nind > 0 and HI[l] < 0.0 and _margin_slot(
-                    G, l, MODE, BAND, l, nind, HYST[l]) < 0.0:
+            if nind > 0 and HI[l] < 0.0 and MG[l] < 0.0:
                 HI[l] = 1.0
             if HI[l] >= 0.0:
                 st = (MODE[l], SIG[l], SLIDE[l], BAND[l], GS[l], RD[l])

@@ -21,11 +21,12 @@ one step in every lane that is still running:
   copy of the state: events are rare next to steps (Fig. 3: 513 events in
   11,524 steps), so they need not be vectorised.
 
-Why per-lane masks, not one common step per group (lockstep): every
-lane's events would end the common step, so a group would take at least
-``max(steps) + sum(events)`` steps; ``benchmarks/adaptive_lanes_estimate.py``
-counts 0.54 of the one-run-per-thread work for lockstep and 0.26 for masks
-on Fig. 3 (at a 4x faster lane evaluation).
+Why per-lane masks, not one common step per group (lockstep): the common
+step is the smallest any lane asks for, and every lane's switching
+instant cuts it for all.  ``benchmarks/lockstep_lanes.py`` builds that
+group over this module (``group=``) and measures it: on Fig. 3 and Fig. 7
+it tries about four times the steps per run, and the masks made 1.5-2.0x
+its converged runs per second.
 
 What the lanes leave to the scalar integrator: a lane that starts to
 slide (its switch takes an equivalent value, :mod:`.sliding`) or ends
@@ -56,69 +57,84 @@ __all__ = ["adaptive_lane_module", "AdaptiveLanes", "LIBRARY_FUNCTIONS"]
 LIBRARY_FUNCTIONS = ("_integrate", "_tableau", "_workspace", "_start_modes",
                      "_rhs", "_sample", "_initial_step", "_locate", "_apply")
 
-# What a lane does at each of its output times, on the group's 2-D arrays
-# by index: metrics_kernel's _metric_add (row l of A the lane's
-# accumulator, column k of YO its outputs) and sliding's _margin (column k
-# of G its switches' signals), with the same arithmetic.  Without sliding
-# (a lane that slides leaves the lanes) the relay's ripple is zero and the
-# margin is that of locked switches.  Row views of the group's arrays, as
-# the library's functions take them, cost an atomic reference count each:
-# at ~10 views per output time that was 45 % of a group's time (Fig. 3).
+# What the lanes do at an output pass's slots, on the group's 2-D arrays
+# by index: sliding's _margin (column k of G the switches' signals of
+# lane SL[k]) and metrics_kernel's _metric_add (row SL[k] of A the lane's
+# accumulator, column k of YO its outputs), with the same arithmetic.
+# Without sliding (a lane that slides leaves the lanes) the relay's ripple
+# is zero and the margin is that of locked switches.  Row views of the
+# group's arrays, as the library's functions take them, cost an atomic
+# reference count each (at ~10 views per output time that was 45 % of a
+# group's time, Fig. 3), and so does every array passed to a function
+# numba inlines (inline="always"), once per call.  So the lanes make one
+# call per pass, not per slot, which LLVM inlines (forceinline): about
+# 1.16x the per-slot calls on Fig. 3, where numba's inlining of the same
+# calls gave about 1.11x (A/B runs in one process, /tmp diagnostics).
 # tests/compiled/test_lane_adaptive.py checks both against the originals.
 _SLOT = '''
-@njit(cache=True, error_model="numpy", inline="always")
-def _margin_slot(G, k, MODE, BAND, l, nind, hyst):
-    v = np.inf
-    for j in range(nind):
-        m = MODE[l, j]
-        if m == 0.0:
-            w = hyst - abs(G[j, k])
-        else:
-            w = m * G[j, k]
-            if w < 0.0 and w >= -BAND[l, j]:
-                w = 0.0
-        v = min(v, w)
-    return v
+@njit(cache=True, error_model="numpy", forceinline=True)
+def _margins(G, SL, n, MODE, BAND, HYST, nind, V):
+    for k in range(n):
+        l = SL[k]
+        v = np.inf
+        for j in range(nind):
+            m = MODE[l, j]
+            if m == 0.0:
+                w = HYST[l] - abs(G[j, k])
+            else:
+                w = m * G[j, k]
+                if w < 0.0 and w >= -BAND[l, j]:
+                    w = 0.0
+            v = min(v, w)
+        V[k] = v
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def _metric_add_slot(A, l, i, t, YO, k, mi, mf):
+@njit(cache=True, error_model="numpy", forceinline=True)
+def _metric_add_slots(A, SL, IK, TD, YO, n, mi, mf):
+    # slot k is output time IK[k] of lane SL[k] (none where IK[k] < 0);
+    # a lane's slots come in its time order, which the sums need
     itail = mi[0]
-    d = YO[mi[1], k]
     ns = mi[2]
     nu = mi[3]
-    A[l, 0] = d
-    s2 = 0.0
-    for j in range(ns):
-        v = YO[mi[4 + j], k]
-        s2 += v * v
-    if i >= itail:
-        if i == itail or d > A[l, 1] or d != d:
-            A[l, 1] = d
-        A[l, 2] += d
-        A[l, 3] += 1.0
-        A[l, 7] += s2 + 0.0
+    for k in range(n):
+        i = IK[k]
+        if i < 0:
+            continue
+        l = SL[k]
+        t = TD[k]
+        d = YO[mi[1], k]
+        A[l, 0] = d
+        s2 = 0.0
         for j in range(ns):
-            sg = np.sign(YO[mi[4 + j], k])
-            if i > itail and sg != A[l, 14 + j]:
-                A[l, 6] += 1.0
-            A[l, 14 + j] = sg
-    if d > A[l, 12]:
-        A[l, 12] = d
-    if s2 > A[l, 13]:
-        A[l, 13] = s2
-    if d > mf[0]:
-        A[l, 4] = i
-    if A[l, 5] < 0.0 and np.sqrt(s2) <= mf[1]:
-        A[l, 5] = i
-    power = 0.0
-    for j in range(nu):
-        v = YO[mi[4 + ns + j], k]
-        power += v * v + 0.0
-    if i > 0:
-        A[l, 8] += 0.5 * (power + A[l, 9]) * (t - A[l, 10])
-    A[l, 9] = power
-    A[l, 10] = t
+            v = YO[mi[4 + j], k]
+            s2 += v * v
+        if i >= itail:
+            if i == itail or d > A[l, 1] or d != d:
+                A[l, 1] = d
+            A[l, 2] += d
+            A[l, 3] += 1.0
+            A[l, 7] += s2 + 0.0
+            for j in range(ns):
+                sg = np.sign(YO[mi[4 + j], k])
+                if i > itail and sg != A[l, 14 + j]:
+                    A[l, 6] += 1.0
+                A[l, 14 + j] = sg
+        if d > A[l, 12]:
+            A[l, 12] = d
+        if s2 > A[l, 13]:
+            A[l, 13] = s2
+        if d > mf[0]:
+            A[l, 4] = i
+        if A[l, 5] < 0.0 and np.sqrt(s2) <= mf[1]:
+            A[l, 5] = i
+        power = 0.0
+        for j in range(nu):
+            v = YO[mi[4 + ns + j], k]
+            power += v * v + 0.0
+        if i > 0:
+            A[l, 8] += 0.5 * (power + A[l, 9]) * (t - A[l, 10])
+        A[l, 9] = power
+        A[l, 10] = t
 '''
 
 # the two evaluations, compiled once each (one call site each in the
@@ -193,6 +209,9 @@ def _adaptive_group(method, model, Tgrid, X0, PP, PU, a, used, rtol, atol,
     # the evaluation reads the others from PU)
     SL = np.zeros(L, dtype=np.int64)
     CUR = np.zeros(L, dtype=np.int64)
+    IK = np.zeros(L, dtype=np.int64)         # a slot's output time (or -1)
+    MG = np.zeros(L)                         # a slot's switch margin
+    LANE = np.arange(L)                      # the slots of lane l at l
     PS = np.zeros((NP, L))
     # each lane's switches and parameters, rows the library reads as its own
     PK = np.zeros((L, NP))
@@ -404,17 +423,19 @@ def _adaptive_group(method, model, Tgrid, X0, PP, PU, a, used, rtol, atol,
                 for j in range(NVARY):
                     PS[VARY[j], k] = P[VARY[j], l]
             _eval_lanes(TD, XD, PS, PU, YO, W, GO)
+            if nind > 0:
+                _margins(GO, SL, n, MODE, BAND, HYST, nind, MG)
             # in time order per lane: a lane whose switch has switched by a
             # time stops there (its later slots are dropped)
             for k in range(n):
                 l = SL[k]
+                IK[k] = -1
                 if HI[l] >= 0.0:
                     continue
-                if nind > 0 and _margin_slot(GO, k, MODE, BAND, l, nind,
-                                             HYST[l]) < 0.0:
+                if nind > 0 and MG[k] < 0.0:
                     HI[l] = TH[k]
                     continue
-                _metric_add_slot(ACC, l, IR[l], TD[k], YO, k, mi, mf)
+                IK[k] = IR[l]
                 if store and l < used:
                     r = a + l
                     for i in range(NX):
@@ -423,12 +444,14 @@ def _adaptive_group(method, model, Tgrid, X0, PP, PU, a, used, rtol, atol,
                         YS[r, IR[l], i] = YO[i, k]
                 LO[l] = TH[k]
                 IR[l] += 1
+            _metric_add_slots(ACC, SL, IK, TD, YO, n, mi, mf)
         # each accepted lane: its switches, then on to the new point
+        if nind > 0:
+            _margins(G, LANE, L, MODE, BAND, HYST, nind, MG)
         for l in range(L):
             if not accepted[l]:
                 continue
-            if nind > 0 and HI[l] < 0.0 and _margin_slot(
-                    G, l, MODE, BAND, l, nind, HYST[l]) < 0.0:
+            if nind > 0 and HI[l] < 0.0 and MG[l] < 0.0:
                 HI[l] = 1.0
             if HI[l] >= 0.0:
                 # a switch has switched: located and decided by the

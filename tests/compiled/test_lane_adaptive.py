@@ -252,9 +252,10 @@ def test_lanes_that_stay_keep_the_scalar_steps_and_figures(fig3_batches):
 
 def test_the_lanes_forms_of_the_metrics_and_the_margin_equal_the_originals(
         fig3_batches):
-    # _metric_add_slot and _margin_slot read the group's 2-D arrays by
-    # index (no row views); they must do what metrics_kernel's _metric_add
-    # and sliding's _margin do, bit for bit
+    # _metric_add_slots and _margins read the group's 2-D arrays by index
+    # (no row views), a pass of slots per call; they must do what
+    # metrics_kernel's _metric_add and sliding's _margin do, bit for bit,
+    # slot by slot in each lane's time order, leaving the other rows alone
     from smtrack_blocks.compiled.cache import load_library
 
     loop = fig3_batches[0]
@@ -268,32 +269,54 @@ def test_the_lanes_forms_of_the_metrics_and_the_margin_equal_the_originals(
     mi, mf = compiled._metric_spec(T, 0.5, 0.1, 0.05)
     nacc = engine._nacc(mi)
     no = compiled.noutputs
-    acc = np.zeros(nacc)
-    library._metric_start(acc)
-    A = np.zeros((3, nacc))
-    A[1] = acc
-    YO = np.zeros((no, 4))
     ro = np.zeros(no)
     slide = np.zeros(len(compiled.switches), dtype=np.bool_)
-    for i, t in enumerate(T):
-        yo = rng.normal(scale=0.2, size=no)
-        if i == 40:
-            yo[mi[1]] = np.nan          # a distance that is not a number
-        YO[:, 2] = yo
-        library._metric_add(acc, i, t, yo, ro, slide, mi, mf)
-        module._metric_add_slot(A, 1, i, t, YO, 2, mi, mf)
-        np.testing.assert_array_equal(A[1], acc)
-    assert (A[[0, 2]] == 0.0).all()     # only the lane's own row
+    # two lanes, rows 1 and 3 of A, their times spread over passes of four
+    # slots: lane 1 takes a pass's first slots, lane 3 the rest, and one
+    # slot per pass is skipped (IK < 0)
+    accs = {1: np.zeros(nacc), 3: np.zeros(nacc)}
+    next_time = {1: 0, 3: 0}
+    A = np.zeros((5, nacc))
+    for lane, acc in accs.items():
+        library._metric_start(acc)
+        A[lane] = acc
+    while min(next_time.values()) < len(T):
+        SL = np.array([1, 1, 3, 3, 3])
+        IK = np.full(5, -1)
+        TD = np.zeros(5)
+        YO = np.zeros((no, 5))
+        skipped = rng.integers(5)
+        for k, lane in enumerate(SL):
+            i = next_time[lane]
+            if k == skipped or i >= len(T):
+                continue
+            yo = rng.normal(scale=0.2, size=no)
+            if i == 40:
+                yo[mi[1]] = np.nan      # a distance that is not a number
+            IK[k], TD[k], YO[:, k] = i, T[i], yo
+            library._metric_add(accs[lane], i, T[i], yo, ro, slide, mi, mf)
+            next_time[lane] += 1
+        module._metric_add_slots(A, SL, IK, TD, YO, 5, mi, mf)
+        for lane, acc in accs.items():
+            np.testing.assert_array_equal(A[lane], acc)
+    assert (A[[0, 2, 4]] == 0.0).all()  # only the lanes' own rows
     nind = 3
     for _ in range(200):
         G = rng.normal(size=(nind, 5))
         MODE = rng.choice([-1.0, 0.0, 1.0], size=(4, nind))
         BAND = np.where(rng.random((4, nind)) < 0.5, 0.0,
                         rng.random((4, nind)))
-        st = (MODE[2].copy(), np.zeros(nind), np.zeros(nind, dtype=np.bool_),
-              BAND[2].copy(), np.zeros(nind), np.zeros(nind, dtype=np.int64))
-        expected = library._margin(G[:, 3].copy(), st, 0.3)
-        assert module._margin_slot(G, 3, MODE, BAND, 2, nind, 0.3) == expected
+        HYST = rng.random(4)
+        SL = rng.integers(4, size=5)
+        V = np.full(5, np.nan)
+        module._margins(G, SL, 4, MODE, BAND, HYST, nind, V)
+        for k in range(4):
+            lane = SL[k]
+            st = (MODE[lane].copy(), np.zeros(nind),
+                  np.zeros(nind, dtype=np.bool_), BAND[lane].copy(),
+                  np.zeros(nind), np.zeros(nind, dtype=np.int64))
+            assert V[k] == library._margin(G[:, k].copy(), st, HYST[lane])
+        assert np.isnan(V[4])           # only the pass's n slots
 
 
 def test_bogacki_shampine_lanes_agree_too(fig3_batches):
