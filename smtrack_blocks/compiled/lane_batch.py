@@ -92,47 +92,56 @@ def _metric_lanes_source(mi) -> str:
     The same definitions and the same arithmetic per lane, as one loop over
     the lanes whose rows of ``YO`` are literals (the diagram's, from the
     metric description ``mi``; only its ``itail`` is read at run time), the
-    accumulators in registers and every choice a select, so that LLVM
-    vectorises it; inlined into the group.  It took 18 % of a Fig. 3 step
-    with the rows read from ``mi`` in a loop per row (10 % more runs per
-    second written out).  Fixed steps never slide, so the slide flag of a
+    accumulators in registers and every per-lane choice a select, so that
+    LLVM vectorises it; inlined into the group.  It took 18 % of a Fig. 3
+    step with the rows read from ``mi`` in a loop per row (10 % more runs
+    per second written out).  Before the tail window (``i < itail``, the
+    same in every lane) a loop of its own leaves out what only the tail
+    accumulates.  Fixed steps never slide, so the slide flag of a
     component of s that is a switch's own signal (``A[11]``) stays 0, as in
     the scalar fixed-step kernels.  ``A``: (nacc, LANES).
     """
     drow, ns, nu = int(mi[1]), int(mi[2]), int(mi[3])
     s_rows = [int(r) for r in mi[4:4 + ns]]
     u_rows = [int(r) for r in mi[4 + ns:4 + ns + nu]]
-    lines = [
-        "        d = YO[%d, l]" % drow,
-        "        s2 = 0.0",
-        *(f"        s2 += YO[{r}, l] * YO[{r}, l]" for r in s_rows),
-        "        pw = 0.0",
+    every = [
+        f"d = YO[{drow}, l]",
+        "s2 = 0.0",
+        *(f"s2 += YO[{r}, l] * YO[{r}, l]" for r in s_rows),
+        "pw = 0.0",
         # + 0.0: the scalar kernel adds the relay's ripple, 0 here
-        *(f"        pw += YO[{r}, l] * YO[{r}, l] + 0.0" for r in u_rows),
-        "        A[0, l] = d",
-        "        A[12, l] = d if d > A[12, l] else A[12, l]",
-        "        A[13, l] = s2 if s2 > A[13, l] else A[13, l]",
-        "        A[4, l] = fi if d > delta else A[4, l]",
-        "        found = (A[5, l] < 0.0) & (np.sqrt(s2) <= tol)",
-        "        A[5, l] = fi if found else A[5, l]",
+        *(f"pw += YO[{r}, l] * YO[{r}, l] + 0.0" for r in u_rows),
+        "A[0, l] = d",
+        "A[12, l] = d if d > A[12, l] else A[12, l]",
+        "A[13, l] = s2 if s2 > A[13, l] else A[13, l]",
+        "A[4, l] = fi if d > delta else A[4, l]",
         # & and | on bools, not and/or, which would branch per lane
-        "        new = tail & (first | (d > A[1, l]) | (d != d))",
-        "        A[1, l] = d if new else A[1, l]",
-        "        A[2, l] = A[2, l] + d if tail else A[2, l]",
-        "        A[3, l] = A[3, l] + 1.0 if tail else A[3, l]",
-        "        A[7, l] = A[7, l] + (s2 + 0.0) if tail else A[7, l]",
+        "found = (A[5, l] < 0.0) & (np.sqrt(s2) <= tol)",
+        "A[5, l] = fi if found else A[5, l]",
+    ]
+    tail = [
+        "new = first | (d > A[1, l]) | (d != d)",
+        "A[1, l] = d if new else A[1, l]",
+        "A[2, l] = A[2, l] + d",
+        "A[3, l] = A[3, l] + 1.0",
+        "A[7, l] = A[7, l] + (s2 + 0.0)",
     ]
     for j, r in enumerate(s_rows):
-        lines += [
-            f"        sg = np.sign(YO[{r}, l])",
-            f"        A[6, l] = A[6, l] + 1.0 if later & (sg != A[{14 + j}, l])"
+        tail += [
+            f"sg = np.sign(YO[{r}, l])",
+            f"A[6, l] = A[6, l] + 1.0 if later & (sg != A[{14 + j}, l])"
             f" else A[6, l]",
-            f"        A[{14 + j}, l] = sg if tail else A[{14 + j}, l]"]
-    lines += [
-        "        A[8, l] = A[8, l] + 0.5 * (pw + A[9, l]) * (t - A[10, l]) "
+            f"A[{14 + j}, l] = sg"]
+    power = [
+        "A[8, l] = A[8, l] + 0.5 * (pw + A[9, l]) * (t - A[10, l]) "
         "if started else A[8, l]",
-        "        A[9, l] = pw",
-        "        A[10, l] = t"]
+        "A[9, l] = pw",
+        "A[10, l] = t"]
+
+    def lane_loop(lines):
+        return ["        for l in range(LANES):",
+                *(f"            {line}" for line in lines)]
+
     return "\n".join([
         "",
         '@njit(cache=True, error_model="numpy", forceinline=True)',
@@ -140,13 +149,15 @@ def _metric_lanes_source(mi) -> str:
         "    itail = mi[0]",
         "    delta = mf[0]",
         "    tol = mf[1]",
-        "    tail = i >= itail",
         "    first = i == itail",
         "    later = i > itail",
         "    started = i > 0",
         "    fi = float(i)",
-        "    for l in range(LANES):",
-        *lines, "", ""])
+        "    if i >= itail:",
+        *lane_loop(every + tail + power),
+        "    else:",
+        *lane_loop(every + power),
+        "", ""])
 
 
 # One group of lanes from T0 to tend; the step grid, the clipped last step,
