@@ -191,11 +191,14 @@ def warn_shared_defaults(sys) -> None:
             seen.setdefault(name, (block.name, value))
 
 
-def check_params(sys, params: Mapping | None) -> dict:
+def check_params(sys, params: Mapping | None, known: set | None = None
+                 ) -> dict:
     """Reject parameter names that no block of ``sys`` has.
 
     python-control passes the whole dictionary to every subsystem and
-    silently ignores a misspelt key; here it is an error.
+    silently ignores a misspelt key; here it is an error.  ``known``: the
+    names of ``sys``'s parameters, if the caller has them already (a batch
+    checks every row against the same ones).
     """
     if params is not None and not isinstance(params, Mapping):
         raise TypeError(f"parameter 'params' = {params!r} must be a dict of "
@@ -204,11 +207,13 @@ def check_params(sys, params: Mapping | None) -> dict:
     for name, value in params.items():
         if np.asarray(value).dtype.kind != "b":   # FMU booleans are values
             number_array(f"params[{name!r}]", value)
-    unknown = set(params) - _known_params(sys)
+    if known is None:
+        known = _known_params(sys)
+    unknown = set(params) - known
     if unknown:
         raise ValueError(
             f"params: no block of {sys.name!r} has parameter(s) "
-            f"{sorted(unknown)}; known are {sorted(_known_params(sys))}")
+            f"{sorted(unknown)}; known are {sorted(known)}")
     return params
 
 

@@ -280,18 +280,30 @@ class BlockDefinition:
             start += spec.size
         return out
 
-    def pack(self, values: Mapping, owner: str | None = None) -> np.ndarray:
+    def pack(self, values: Mapping, owner: str | None = None,
+             coerced: dict | None = None) -> np.ndarray:
         """Pack ``config`` and the parameters into one float64 array.
 
         ``values`` may hold keys of other blocks (python-control passes the
         whole dictionary to every subsystem); they are ignored here.  The
-        mode slots of ``switches`` come last, NaN (unlocked).
+        mode slots of ``switches`` come last, NaN (unlocked).  ``coerced``:
+        values coerced before, by parameter and value (a batch passes one
+        for all its rows, whose values mostly repeat); the block's rule
+        (``check``) is applied to every set of values all the same.
         """
         owner = owner or self.kind
         parts = [np.asarray(self.config, dtype=float)]
         resolved = {}
         for spec in self.params:
-            value = spec.coerce(values.get(spec.name, spec.default), owner)
+            given = values.get(spec.name, spec.default)
+            if coerced is None:
+                value = spec.coerce(given, owner)
+            else:
+                # repr tells -0.0 from 0.0, which coerce keeps apart
+                key = (id(spec), repr(np.asarray(given).tolist()))
+                value = coerced.get(key)
+                if value is None:
+                    value = coerced[key] = spec.coerce(given, owner)
             resolved[spec.name] = value
             parts.append(value)
         if self.check is not None:

@@ -133,16 +133,24 @@ class CompiledSystem:
             Blocks packed before, by their values: a batch passes one for
             all its rows, so a block whose parameters a row leaves as they
             were is not validated again (that was 1 ms per row of the
-            Fig. 3 loop, a quarter of a 256-run lane batch).
+            Fig. 3 loop, a quarter of a 256-run lane batch).  It also keeps
+            the diagram's parameter names and the values coerced so far,
+            for the blocks a row does change.
 
         Raises
         ------
         ValueError
             For a name no block has, or a value breaking a block's rule.
         """
-        from ..arguments import check_params
+        from ..arguments import _known_params, check_params
 
-        params = check_params(self.system, params)
+        known = coerced = None
+        if memo is not None:
+            if "known names" not in memo:
+                memo["known names"] = _known_params(self.system)
+                memo["coerced"] = {}
+            known, coerced = memo["known names"], memo["coerced"]
+        params = check_params(self.system, params, known)
         if self.ninputs and inputs is None:
             inputs = input_table(np.array([0.0, 1.0]),
                                  np.zeros((self.ninputs, 2)))
@@ -164,7 +172,8 @@ class CompiledSystem:
                                 for name in names]))
             if key not in memo:
                 memo[key] = leaf.definition.pack(leaf.merged_params(params),
-                                                 owner=leaf.system.name)
+                                                 owner=leaf.system.name,
+                                                 coerced=coerced)
             out[sl[0]:sl[1]] = memo[key]
         out[self.nparams:self.nparams + table.shape[0]] = table
         return out

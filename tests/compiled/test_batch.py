@@ -168,3 +168,16 @@ def test_rows_packed_once_per_block_values_equal_rows_packed_alone():
     with pytest.raises(ValueError, match=r"params row 2: .*mass"):
         _pack_rows(compiled, [{"mass": 1.0}, {"mass": 1.2},
                               {"mass": -1.0}])
+    # values coerced once per batch are told apart by their bits (a signed
+    # zero is not the zero), and a block's own rule is checked on every
+    # set of values all the same
+    rows = [{"target_phase": 0.0}, {"target_phase": -0.0},
+            {"target_phase": [[0.0], [-0.0]]}]
+    packed = _pack_rows(compiled, rows)
+    for row, got in zip(rows, packed):
+        np.testing.assert_array_equal(got, compiled.pack(row))
+        assert (np.signbit(got) == np.signbit(compiled.pack(row))).all()
+    assert len({tuple(np.signbit(r)) for r in packed}) == 3
+    with pytest.raises(ValueError, match=r"params row 1: .*mass_max"):
+        _pack_rows(compiled, [{"mass_max": 2.0},
+                              {"mass_min": 3.0, "mass_max": 2.0}])
