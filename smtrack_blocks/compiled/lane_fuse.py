@@ -589,7 +589,8 @@ def fused_evaluations(graph, dx_plan, full_plan, slices, uniform,
         ``LANES`` lanes of ``X``; ``"_F_all"``: ``(t, X, P, PU, YO, DX)``,
         the same plus the diagram's outputs into ``YO``.  With
         ``signal_rows``: ``(T, X, P, PU, DX, G)`` and ``(T, X, P, PU, YO,
-        DX, G)`` (``t`` for ``T`` when not ``lane_time``).  Plain functions, ready for :func:`.jitlib.jitted`.
+        DX, G)`` (``t`` for ``T`` when not ``lane_time``).  Plain
+        functions, ready for :func:`.jitlib.jitted`.
 
     Raises
     ------
