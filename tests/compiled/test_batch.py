@@ -181,3 +181,9 @@ def test_rows_packed_once_per_block_values_equal_rows_packed_alone():
     with pytest.raises(ValueError, match=r"params row 1: .*mass_max"):
         _pack_rows(compiled, [{"mass_max": 2.0},
                               {"mass_min": 3.0, "mass_max": 2.0}])
+    # the names found once per batch still refuse a misspelt one in a later
+    # row, naming the row, the name and the known ones
+    with pytest.raises(ValueError, match=r"params row 2: params: no block of "
+                                         r"'dynamic_loop' has parameter\(s\) "
+                                         r"\['masss'\]; known are \['alpha'"):
+        _pack_rows(compiled, [{"mass": 1.0}, {"mass": 1.1}, {"masss": 1.2}])
