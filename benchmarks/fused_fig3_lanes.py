@@ -1,7 +1,8 @@
 """Hand-fused lane kernel of the Fig. 3 loop: the baseline of the lanes.
 
 The loop of ``fused_fig3.py`` written out by hand with the runs as the
-lanes of the innermost loop (states ``(8, LANES)``), the way issue 13
+lanes of the innermost loop (states ``(8, LANES)``, 64 runs per group
+as the package's lane kernels and the issue's), the way issue 13
 describes its throwaway kernel: the sines of the target and of the
 disturbance once per stage for all lanes, one loop over the lanes per
 stage with ``tanh`` from :mod:`smtrack_blocks.compiled.vmath`, RK4 with
@@ -19,7 +20,7 @@ from numba import njit, prange
 
 from smtrack_blocks.compiled import vmath
 
-LANES = 32
+LANES = 64
 
 _vtanh = njit(error_model="numpy", forceinline=True)(vmath.vtanh)
 

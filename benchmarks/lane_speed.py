@@ -126,6 +126,29 @@ def _compare(name, system, rows, x0, repeats, extra=None, spread=False,
     return medians
 
 
+def benchmark_loops(runs: int) -> list:
+    """The four loops measured, as ``(name, system, rows, x0)``: Fig. 3
+    and Fig. 7 over the mass in [0.5, 1.5], the kinematic loop of law (7)
+    over alpha in [0.01, 1], and Fig. 3 with :func:`user_plant`."""
+    masses = np.linspace(0.5, 1.5, runs)
+    fig3, fig7 = sb.scenarios.get("fig3"), sb.scenarios.get("fig7")
+    loop, loop7 = fig3.system(), fig7.system()
+    kin = sb.kinematic_loop(law=7)
+    user = sb.dynamic_loop(**{**fig3.options, "plant": user_plant()})
+    return [
+        ("Fig. 3 loop", loop, [{**fig3.params, "mass": m} for m in masses],
+         fig3.initial_state(loop)),
+        ("Fig. 7 obstacle loop", loop7,
+         [{**fig7.params, "mass": m} for m in masses],
+         fig7.initial_state(loop7)),
+        ("kinematic loop, law (7)", kin,
+         [{"alpha": a} for a in np.linspace(0.01, 1.0, runs)],
+         sb.initial_state(kin, xt=[1.0, 1.0])),
+        ("Fig. 3 loop, plant a user's ct.nlsys", user,
+         [{"mass": m} for m in masses], fig3.initial_state(user)),
+    ]
+
+
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=256)
@@ -135,22 +158,7 @@ def main(argv=None) -> None:
     args = parser.parse_args(argv)
     warnings.simplefilter("ignore")
     masses = np.linspace(0.5, 1.5, args.runs)
-    fig3, fig7 = sb.scenarios.get("fig3"), sb.scenarios.get("fig7")
-    loop, loop7 = fig3.system(), fig7.system()
-    kin = sb.kinematic_loop(law=7)
-    user = sb.dynamic_loop(**{**fig3.options, "plant": user_plant()})
-    loops = [
-        ("Fig. 3 loop", loop, [{**fig3.params, "mass": m} for m in masses],
-         fig3.initial_state(loop)),
-        ("Fig. 7 obstacle loop", loop7,
-         [{**fig7.params, "mass": m} for m in masses],
-         fig7.initial_state(loop7)),
-        ("kinematic loop, law (7)", kin,
-         [{"alpha": a} for a in np.linspace(0.01, 1.0, args.runs)],
-         sb.initial_state(kin, xt=[1.0, 1.0])),
-        ("Fig. 3 loop, plant a user's ct.nlsys", user,
-         [{"mass": m} for m in masses], fig3.initial_state(user)),
-    ]
+    loops = benchmark_loops(args.runs)
     if args.only != "adaptive":
         _fixed_steps(loops, masses, args.repeats)
     if args.only != "fixed":

@@ -1,83 +1,97 @@
-"""Runs per second of the Fig. 3 lane batch for several group widths.
+"""Runs per second of the lane batches for several group widths.
 
-The lane kernel runs ``LANES`` runs per group (32 in the package: two
-groups keep both cores busy on a sweep's 64-run chunk).  Here the lane
-module of the Fig. 3 loop is generated and compiled for each width in
-``--widths`` (one ~20 s compile each, cached), and the batch kernel is
-timed on the same ``--runs`` runs (60 s at RK4 1 ms, figures recorded at
-every step), the widths interleaved in each repeat; medians.
+The lane kernels run ``LANES`` runs per group (64 in the package).  Here
+each loop of ``lane_speed.py`` gets its lane module generated and
+compiled for each width in ``--widths`` (~20 s per module, then cached on
+disk), and ``simulate_batch(..., lanes=True)`` runs the same ``--runs``
+runs (60 s, figures recorded at every step) at RK4 1 ms and at the
+default accuracy (adaptive RK45 with located switches), the widths
+interleaved in each repeat; medians.  Also printed: the largest figure
+gap to the first width (0: the lanes of a group do not see each other).
 
     python benchmarks/lane_width.py
-    python benchmarks/lane_width.py --widths 32 64 128 --repeats 5
+    python benchmarks/lane_width.py --widths 32 64 128 --only fixed
 """
 
 from __future__ import annotations
 
 import argparse
 import statistics
+import sys
 import time
 import warnings
-
-import numpy as np
+from pathlib import Path
 
 import smtrack_blocks as sb
 from smtrack_blocks.compiled import batch, lane_batch
-from smtrack_blocks.compiled.cache import load_kernel
-from smtrack_blocks.compiled.engine import _nacc
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+
+def _with_width(width: int, compiled, lane_states: dict, func):
+    """``func()`` with ``width`` lanes per group: the package's width set
+    for the call, and the lane modules ``compiled`` loaded at that width
+    (kept in ``lane_states`` between calls)."""
+    default = lane_batch.LANES
+    lane_batch.LANES = batch.LANES = width
+    saved = compiled._lane_state
+    compiled._lane_state = lane_states.setdefault(width, {})
+    try:
+        return func()
+    finally:
+        lane_batch.LANES = batch.LANES = default
+        compiled._lane_state = saved
+
+
+def _measure(name, system, rows, x0, widths, repeats, settings) -> None:
+    from lane_speed import _gap
+
+    compiled = batch.compiled_for(system)
+    states: dict = {}
+
+    def run(width, rows):
+        return _with_width(width, compiled, states, lambda: sb.simulate_batch(
+            compiled, rows, x0, lanes=True, **settings))
+
+    for width in widths:
+        run(width, rows[:2])                     # compile (or load)
+    rates = {width: [] for width in widths}
+    figures = {}
+    for _ in range(repeats):
+        for width in widths:
+            start = time.perf_counter()
+            figures[width] = run(width, rows)
+            rates[width].append(len(rows) / (time.perf_counter() - start))
+    print(f"\n{name}:")
+    for width in widths:
+        print(f"  {width:4d} lanes: {statistics.median(rates[width]):7.1f} "
+              f"runs/s  (largest figure gap to {widths[0]} lanes "
+              f"{_gap(figures[width], figures[widths[0]]):.1e})")
 
 
 def main(argv=None) -> None:
+    from lane_speed import benchmark_loops
+
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=256)
     parser.add_argument("--widths", type=int, nargs="+", default=[32, 64, 128])
-    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--only", choices=("fixed", "adaptive"),
+                        help="only the fixed-step or the adaptive batches")
     args = parser.parse_args(argv)
     warnings.simplefilter("ignore")
-    fig3 = sb.scenarios.get("fig3")
-    compiled = sb.compile(fig3.system())
-    rows = [{"mass": m} for m in np.linspace(0.5, 1.5, args.runs)]
-    PP = batch._pack_rows(compiled, rows)
-    uniform = tuple(batch._shared_entries(PP))
-    X0 = np.tile(fig3.initial_state(compiled.system), (args.runs, 1))
-    T = compiled.time_points(60.0, "rk4", 1e-3)
-    mi, mf = compiled._metric_spec(T, 20.0, 0.1, 1e-2)
-    h, rec = compiled._grid(T, 1e-3)
-
-    def call(kernel, R):
-        M = np.full((R, 10), np.nan)
-        OK = np.zeros(R, dtype=np.bool_)
-        empty = np.zeros((R, 0, 0))
-        kernel(T[0], h, T[-1], int(rec[-1]), rec, X0[:R], PP[:R], False,
-               empty, empty, T, mi, mf, _nacc(mi), M, OK)
-        return M
-
-    kernels = {}
-    default = lane_batch.LANES
-    try:
-        for width in args.widths:
-            lane_batch.LANES = width
-            module, _ = load_kernel(*lane_batch.lane_module(compiled,
-                                                            uniform))
-            kernels[width] = module._batch_lanes_rk4
-            call(kernels[width], 2)              # compile (or load)
-    finally:
-        lane_batch.LANES = default
-    rates = {width: [] for width in kernels}
-    figures = {}
-    for _ in range(args.repeats):
-        for width, kernel in kernels.items():
-            start = time.perf_counter()
-            figures[width] = call(kernel, args.runs)
-            rates[width].append(args.runs / (time.perf_counter() - start))
-    base = figures[args.widths[0]]
-    print(f"Fig. 3 lane batch, {args.runs} runs of 60 s at RK4 1 ms, medians "
-          f"of {args.repeats}, widths interleaved")
-    for width in kernels:
-        gap = np.nanmax(np.abs(figures[width] - base)
-                        / np.maximum(np.abs(base), 1e-300))
-        print(f"  {width:4d} lanes: {statistics.median(rates[width]):7.1f} "
-              f"runs/s  (largest figure gap to {args.widths[0]} lanes "
-              f"{gap:.1e})")
+    common = dict(horizon=60.0, error_estimate=False, progress=False,
+                  window=20.0)
+    families = {"fixed": ("RK4 1 ms", dict(common, method="rk4", dt=1e-3)),
+                "adaptive": ("default accuracy (RK45, rtol 1e-7)", common)}
+    print(f"{args.runs} runs of 60 s per batch, medians of {args.repeats}, "
+          f"widths interleaved")
+    for family, (label, settings) in families.items():
+        if args.only not in (None, family):
+            continue
+        for name, system, rows, x0 in benchmark_loops(args.runs):
+            _measure(f"{name}, {label}", system, rows, x0, args.widths,
+                     args.repeats, settings)
 
 
 if __name__ == "__main__":

@@ -39,7 +39,7 @@ For the SIMD lanes of batches (:mod:`smtrack_blocks.compiled.lane_fuse`,
 :mod:`smtrack_blocks.compiled.lanes`; fixed steps in
 :mod:`smtrack_blocks.compiled.lane_batch`, adaptive ones in
 :mod:`smtrack_blocks.compiled.lane_adaptive`), where each kernel is
-rewritten from its source into the body of one loop over 32 runs:
+rewritten from its source into the body of one loop over 64 runs:
 
 * loop with ``for ... in range(...)`` whose bounds are literals once the
   closure is known (the dimension, the obstacle count), index the four

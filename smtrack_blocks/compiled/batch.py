@@ -32,11 +32,12 @@ from .metrics_kernel import METRIC_NAMES, SCALE_NAMES
 
 __all__ = ["simulate_batch", "BatchTrajectories", "DEFAULT_MAX_MEMORY"]
 
-# Fewest runs of a fixed-step batch that runs in lanes by default
-# (simulate_batch(lanes=None)): two groups of lanes, one per core here, and
-# a sweep's default chunk (sweep.DEFAULT_CHUNK_SIZE), so that sweeps and
-# the robustness Monte Carlo run in lanes.  Smaller batches (a test's, a
-# notebook cell's) skip the lane module's first compile.
+# Fewest runs of a batch that runs in lanes by default (simulate_batch(
+# lanes=None)): one group of lanes, on one core, is still several times
+# one run per thread on all of them.  A sweep's default chunk
+# (sweep.DEFAULT_CHUNK_SIZE) is two groups, one per core here.  Smaller
+# batches (a test's, a notebook cell's) skip the lane module's first
+# compile.
 LANE_MIN_RUNS = 64
 
 DEFAULT_MAX_MEMORY = 2 * 1024 ** 3
@@ -202,7 +203,7 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
         why (:mod:`.serial_batch`).  ``'python-control'``: one at a time
         on python-control.
     lanes : bool, optional
-        Run the batch with the runs as SIMD lanes, 32 runs per group, each
+        Run the batch with the runs as SIMD lanes, 64 runs per group, each
         evaluation one loop over the lanes that LLVM vectorises: fixed
         steps in :mod:`.lane_batch` (the lanes share their time), adaptive
         ones in :mod:`.lane_adaptive` (each lane keeps its own time, step

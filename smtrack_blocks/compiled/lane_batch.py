@@ -39,9 +39,11 @@ from .lanes import LaneUnsupported, lane_kernel
 
 __all__ = ["LANES", "lane_module", "LANE_METHODS"]
 
-# Runs per group: 4 AVX2 vectors of doubles per row, deep enough to hide
-# latency, small enough that a group's rows stay in the L1/L2 cache.
-LANES = 32
+# Runs per group: 8 AVX-512 (16 AVX2) vectors of doubles per row, enough
+# to spread the work of a step that the lanes share (the sines of t, the
+# step's bookkeeping) over many runs; benchmarks/lane_width.py measured 64
+# lanes 1.2-2.0x 32 at fixed steps and 1.1-1.3x adaptive, 128 not better.
+LANES = 64
 
 LANE_METHODS = ("rk4", "heun", "euler")
 

@@ -53,14 +53,13 @@ def _equal_and_sensitive(lanes, scalar, ulp, what):
 
 @pytest.fixture(scope="module")
 def fig3_batches():
-    """40 Fig. 3 runs over the mass (one full group of LANES and a partial
-    one), at the default accuracy: in lanes, one run per thread, and one
-    run per thread from initial states one ulp away."""
-    assert LANES < 40 < 2 * LANES
+    """LANES + 8 Fig. 3 runs over the mass (one full group of LANES and a
+    partial one), at the default accuracy: in lanes, one run per thread,
+    and one run per thread from initial states one ulp away."""
     fig3 = sb.scenarios.get("fig3")
     loop = fig3.system()
     x0 = fig3.initial_state(loop)
-    rows = [{"mass": m} for m in np.linspace(0.5, 1.5, 40)]
+    rows = [{"mass": m} for m in np.linspace(0.5, 1.5, LANES + 8)]
     moved = np.tile(np.nextafter(x0, np.inf), (len(rows), 1))
     lanes = sb.simulate_batch(loop, rows, x0, lanes=True,
                               return_trajectories=True, **SETTINGS)
@@ -87,7 +86,7 @@ def test_adaptive_lane_rows_equal_one_run_per_thread_bit_for_bit(
 
 def test_adaptive_lane_rows_equal_single_runs(fig3_batches):
     loop, x0, rows, (lanes, lane_paths), (scalar, paths), _ = fig3_batches
-    for run in (0, 31, 39):          # first group, both ends
+    for run in (0, LANES - 1, LANES + 7):  # group 1, both ends; the last
         single = sb.simulate(loop, SETTINGS["horizon"], x0,
                              params=rows[run])
         # a single sb.simulate run is its lane run and its run of one run
@@ -245,7 +244,7 @@ def test_lanes_that_stay_keep_the_scalar_steps_and_figures(fig3_batches):
     assert OK.all() and (INFO[:, 5] == 0).all()     # none left the lanes
     np.testing.assert_array_equal(INFO[:, :5], INFOs[:, :5])
     np.testing.assert_array_equal(M, Ms)
-    for group in (slice(0, LANES), slice(LANES, 40)):
+    for group in (slice(0, LANES), slice(LANES, len(rows))):
         attempts = INFOs[group, 1] + INFOs[group, 2]
         assert (INFO[group, 6] == attempts.max()).all()
 

@@ -78,13 +78,12 @@ def test_kernels_the_rewrite_cannot_take_are_named():
 
 @pytest.fixture(scope="module")
 def kinematic_batches():
-    """37 runs (one full group of LANES and a partial one) of the
+    """LANES + 5 runs (one full group of LANES and a partial one) of the
     kinematic loop over alpha, the last one diverging (alpha h > 2.8 makes
     RK4 unstable), as lanes and one run per thread."""
-    assert LANES < 37 < 2 * LANES
     loop = sb.kinematic_loop(law=7)
     x0 = sb.initial_state(loop, xt=[1.0, 1.0])
-    rows = [{"alpha": a} for a in np.linspace(0.01, 3.0, 36)]
+    rows = [{"alpha": a} for a in np.linspace(0.01, 3.0, LANES + 4)]
     rows.append({"alpha": 5000.0})
     settings = dict(horizon=10.0, method="rk4", dt=1e-3, window=5.0,
                     return_trajectories=True)
@@ -112,7 +111,7 @@ def test_lane_rows_equal_one_run_per_thread_rows(kinematic_batches):
 
 def test_lane_rows_equal_single_runs(kinematic_batches):
     loop, x0, rows, (lanes, lane_paths), _ = kinematic_batches
-    for run in (0, 17, 35):          # first group, both ends
+    for run in (0, LANES - 1, LANES + 3):  # group 1, both ends; the last
         single = sb.simulate(loop, 10.0, x0, params=rows[run],
                              method="rk4", dt=1e-3)
         # the run, to the bit
