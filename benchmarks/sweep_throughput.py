@@ -8,7 +8,7 @@ Medians of ``--repeat`` timings, after one warm-up (compilation).
 Usage::
 
     python benchmarks/sweep_throughput.py                     # real engine
-    python benchmarks/sweep_throughput.py --runs 512 --chunk-size 128 --out
+    python benchmarks/sweep_throughput.py --runs 512 --chunk-size 256 --out
     python benchmarks/sweep_throughput.py --runner formula    # machinery only
     python benchmarks/sweep_throughput.py --lanes off         # no lanes
     python benchmarks/sweep_throughput.py --method default    # adaptive
@@ -17,8 +17,8 @@ Both sides run RK4 at the scenario's step (``--method default``: the
 engine's default, adaptive RK45 with located switches, output every
 step), with error estimates.  The compiled runner's default (``--lanes
 auto``) runs batches of 64 runs or more, hence the sweep's default
-chunks, as SIMD lanes; ``on``/``off`` pass ``lanes=True``/``False``
-through ``functools.partial``.
+chunks (128 runs: two groups of 64 lanes), as SIMD lanes; ``on``/``off``
+pass ``lanes=True``/``False`` through ``functools.partial``.
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from smtrack_blocks import scenarios
-from smtrack_blocks.sweep import sweep
+from smtrack_blocks.sweep import DEFAULT_CHUNK_SIZE, sweep
 from smtrack_blocks.sweep.execute import default_runner
 from smtrack_blocks.sweep.params import ParameterInfo
 from smtrack_blocks.sweep.space import check_space, run_table
@@ -46,7 +46,7 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default="fig3")
     parser.add_argument("--runs", type=int, default=256)
-    parser.add_argument("--chunk-size", type=int, default=64)
+    parser.add_argument("--chunk-size", type=int, default=DEFAULT_CHUNK_SIZE)
     parser.add_argument("--horizon", type=float, default=None)
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--out", action="store_true",

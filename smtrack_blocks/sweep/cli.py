@@ -91,7 +91,8 @@ def _common(cmd: argparse.ArgumentParser) -> None:
                      help="Dask scheduler address tcp://host:port (default: "
                           "in this process)")
     cmd.add_argument("--chunk-size", type=int, default=None,
-                     help="runs per task, >= 1 (default 64)")
+                     help="runs per task, >= 1 (default 128; resuming "
+                          "--out: the saved sweep's)")
     cmd.add_argument("--horizon", type=float, default=None,
                      help="simulated seconds (default: the scenario's)")
     cmd.add_argument("--dt", type=float, default=None,
@@ -111,8 +112,6 @@ def _common(cmd: argparse.ArgumentParser) -> None:
 def _options(args) -> dict:
     import logging
 
-    from .core import DEFAULT_CHUNK_SIZE
-
     # The client logs a traceback per reconnection attempt when it loses
     # the scheduler; the command ends in its own one-line error instead.
     # (After the import: distributed sets its loggers' levels on import.)
@@ -121,12 +120,10 @@ def _options(args) -> dict:
     except ImportError:  # pragma: no cover - a local sweep needs no cluster
         pass
     logging.getLogger("distributed.client").setLevel(logging.CRITICAL)
-    chunk_size = (DEFAULT_CHUNK_SIZE if args.chunk_size is None
-                  else args.chunk_size)       # 0 is an error, not 64
     if args.trajectories:
         _say_the_trajectory_estimate()
     return dict(seed=args.seed, scheduler=args.scheduler,
-                chunk_size=chunk_size, progress=not args.no_progress,
+                chunk_size=args.chunk_size, progress=not args.no_progress,
                 horizon=args.horizon, dt=args.dt, window=args.window,
                 runner=_runner(args.runner), trajectories=args.trajectories,
                 trajectory_stride=args.trajectory_stride)

@@ -25,10 +25,11 @@ __all__ = ["sweep", "run_sweep_table", "DEFAULT_CHUNK_SIZE",
 
 _LOG = logging.getLogger(__name__)
 
-# Big enough that the batch kernel's prange keeps both cores busy and the
+# Big enough that the batch kernel's prange keeps both cores busy (two
+# groups of SIMD lanes, compiled.lane_batch.LANES = 64 runs each) and the
 # per-chunk Python work (task, CSV) stays small; small enough for progress
 # and for little loss on an interruption.
-DEFAULT_CHUNK_SIZE = 64
+DEFAULT_CHUNK_SIZE = 128
 
 
 def _scenario(scenario) -> "_scenarios.Scenario":
@@ -54,7 +55,9 @@ def _settings(scenario, horizon, method, dt, window, delta, s_tol) -> dict:
             "s_tol": check_positive("s_tol", s_tol)}
 
 
-def _check_chunk_size(chunk_size) -> int:
+def _check_chunk_size(chunk_size) -> int | None:
+    if chunk_size is None:
+        return None                 # the default, or a resumed sweep's own
     if isinstance(chunk_size, bool) or not isinstance(
             chunk_size, numbers.Integral) or chunk_size < 1:
         raise ValueError(f"parameter 'chunk_size' = {chunk_size!r} must be "
@@ -107,7 +110,7 @@ def _table_hash(table: pd.DataFrame) -> str:
 
 def run_sweep_table(scenario, table: pd.DataFrame, info: ParameterInfo,
                     spec: Mapping, settings: Mapping, *, scheduler=None,
-                    out=None, chunk_size: int = DEFAULT_CHUNK_SIZE,
+                    out=None, chunk_size: int | None = None,
                     progress: bool = True, runner: Callable | None = None,
                     s0_norm: bool = False, desc: str = "sweep",
                     trajectory_stride: int = 0) -> pd.DataFrame:
@@ -117,7 +120,13 @@ def run_sweep_table(scenario, table: pd.DataFrame, info: ParameterInfo,
     :func:`~smtrack_blocks.sweep.robustness`; see :func:`sweep` for the
     parameters.  ``spec`` identifies the sweep for resuming;
     ``trajectory_stride`` > 0 keeps the trajectories (every k-th sample).
+    ``chunk_size`` None: the chunk size of the sweep saved in ``out``, so
+    that a sweep started before the default changed still resumes, else
+    ``DEFAULT_CHUNK_SIZE``.
     """
+    store = SweepStore(out) if out is not None else None
+    if chunk_size is None:
+        chunk_size = (store and store.saved_chunk_size()) or DEFAULT_CHUNK_SIZE
     columns = [c for c in table.columns if c != RUN_ID]
     run_ids = table[RUN_ID].to_numpy()
     bounds = range(0, len(table), chunk_size)
@@ -130,7 +139,6 @@ def run_sweep_table(scenario, table: pd.DataFrame, info: ParameterInfo,
                  "runs_total": len(table), "table_sha256": _table_hash(table)}
     if trajectory_stride:
         full_spec["trajectory_stride"] = trajectory_stride
-    store = SweepStore(out) if out is not None else None
     token = full_spec["table_sha256"]
     samples_per_run = None
     if trajectory_stride:
@@ -262,7 +270,7 @@ def _run_tasks(tasks, finished: dict, runs_total: int, store, client,
 def sweep(scenario, grid: Mapping | None = None,
           samples: Mapping | None = None, runs: int | None = None,
           seed: int = 0, scheduler=None, out=None,
-          chunk_size: int = DEFAULT_CHUNK_SIZE, progress: bool = True, *,
+          chunk_size: int | None = None, progress: bool = True, *,
           horizon: float | None = None, method: str | None = None,
           dt: float | None = None, window: float | None = None,
           delta: float = 0.1, s_tol: float = 1e-2,
@@ -296,8 +304,10 @@ def sweep(scenario, grid: Mapping | None = None,
         and a sweep started again with the same ``out`` (and the same
         arguments) computes only the missing chunks.  See
         :mod:`smtrack_blocks.sweep.store`.
-    chunk_size : int
-        Runs per task.
+    chunk_size : int, optional
+        Runs per task (default ``DEFAULT_CHUNK_SIZE``, 128: two groups of
+        SIMD lanes per chunk).  Left out when resuming ``out``: the saved
+        sweep's own.
     progress : bool
         tqdm progress bar (terminal or Jupyter).
     horizon, dt, window : float, optional

@@ -28,7 +28,7 @@ import numpy as np
 import pandas as pd
 
 from .. import gains
-from .core import (DEFAULT_CHUNK_SIZE, _check_chunk_size, _check_scheduler,
+from .core import (_check_chunk_size, _check_scheduler,
                    _scenario, _settings, check_trajectory_options,
                    run_sweep_table)
 from .params import TARGET_SPEED, ParameterInfo
@@ -149,7 +149,7 @@ def plot_robustness(table: pd.DataFrame, summary: dict | None = None,
 
 def robustness(scenario="fig3", runs: int = 200, seed: int = 0,
                scheduler=None, out=None,
-               chunk_size: int = DEFAULT_CHUNK_SIZE, progress: bool = True, *,
+               chunk_size: int | None = None, progress: bool = True, *,
                horizon: float | None = None, method: str | None = None,
                dt: float | None = None, window: float | None = None,
                delta: float = 0.1, s_tol: float = 1e-2,

@@ -190,6 +190,17 @@ class SweepStore:
             return self.open(spec)
         tmp.unlink()
 
+    def saved_chunk_size(self) -> int | None:
+        """The chunk size of the sweep saved in ``out``, or None if there
+        is no readable spec holding one (then the spec's own checks speak)."""
+        try:
+            size = json.loads(self.spec_path.read_text()).get("chunk_size")
+        except (OSError, ValueError, UnicodeDecodeError, AttributeError):
+            return None
+        valid = isinstance(size, int) and not isinstance(size, bool) \
+            and size >= 1
+        return size if valid else None
+
     def check_same(self, spec: Mapping) -> None:
         """Refuse at once (before waiting for the lock) if ``out`` holds a
         readable spec of another sweep."""

@@ -63,7 +63,7 @@ def test_robustness_on_the_engine():
 @pytest.mark.filterwarnings(
     "ignore::smtrack_blocks.metrics.ConvergenceWarning")
 def test_robustness_at_a_fixed_step_runs_in_lanes_as_one_run_per_thread():
-    # chunks of 64 fixed-step runs: simulate_batch's default puts them in
+    # a chunk of 64 fixed-step runs: simulate_batch's default puts it in
     # SIMD lanes; the rows are those of one run per thread to rounding
     import functools
 

@@ -7,7 +7,7 @@ import json
 import pandas as pd
 import pytest
 
-from smtrack_blocks.sweep import robustness, sweep
+from smtrack_blocks.sweep import DEFAULT_CHUNK_SIZE, robustness, sweep
 from smtrack_blocks.sweep.store import SweepStore, read_csv
 from smtrack_blocks.sweep.testing import formula_runner
 
@@ -93,3 +93,26 @@ def test_robustness_resumes_too(tmp_path, counting):
     fresh = robustness("fig3", runs=10, seed=2, chunk_size=3,
                        runner=formula_runner, progress=False)
     pd.testing.assert_frame_equal(result.table, fresh.table, check_exact=True)
+
+
+def test_resume_without_a_chunk_size_keeps_the_saved_sweeps(tmp_path,
+                                                           counting):
+    # a sweep started with another chunk size (an older default, or its
+    # own) resumes when chunk_size is left out, in its own chunks; a fresh
+    # one takes the default
+    out = tmp_path / "s.csv"
+    default = {k: v for k, v in KW.items() if k != "chunk_size"}
+    broken = counting(fail_on_call=3)
+    with pytest.raises(KeyboardInterrupt):
+        sweep("fig3", runner=broken, out=out, **KW)
+    resumed = counting()
+    table = sweep("fig3", runner=resumed, out=out, **default)
+    assert (resumed.calls, resumed.runs) == (4, 21 - 8)
+    assert json.loads(SweepStore(out).spec_path.read_text())[
+        "chunk_size"] == 4
+    pd.testing.assert_frame_equal(
+        table, sweep("fig3", runner=formula_runner, **KW), check_exact=True)
+    fresh = tmp_path / "fresh.csv"
+    sweep("fig3", runner=formula_runner, out=fresh, **default)
+    assert json.loads(SweepStore(fresh).spec_path.read_text())[
+        "chunk_size"] == DEFAULT_CHUNK_SIZE
