@@ -25,8 +25,8 @@ Why per-lane masks, not one common step per group (lockstep): the common
 step is the smallest any lane asks for, and every lane's switching
 instant cuts it for all.  ``benchmarks/lockstep_lanes.py`` builds that
 group over this module (``group=``) and measures it: on Fig. 3 and Fig. 7
-it tries about four times the steps per run, and the masks made 1.5-2.0x
-its converged runs per second.
+it tries four (32 lanes) to five (64 lanes) times the steps per run, and
+the masks made 1.5-2.0x its converged runs per second.
 
 What the lanes leave to the scalar integrator: a lane that starts to
 slide (its switch takes an equivalent value, :mod:`.sliding`) or ends

@@ -41,8 +41,10 @@ __all__ = ["LANES", "lane_module", "LANE_METHODS"]
 
 # Runs per group: 8 AVX-512 (16 AVX2) vectors of doubles per row, enough
 # to spread the work of a step that the lanes share (the sines of t, the
-# step's bookkeeping) over many runs; benchmarks/lane_width.py measured 64
-# lanes 1.2-2.0x 32 at fixed steps and 1.1-1.3x adaptive, 128 not better.
+# step's bookkeeping) over many runs.  benchmarks/lane_width.py: 64 lanes
+# made 1.2-2.2x the runs/s of 32 at RK4 and 1.0-1.2x adaptive; 128 at
+# most 1.1x more at RK4, less adaptive, and a 128-run sweep chunk would
+# then be one group, on one core.
 LANES = 64
 
 LANE_METHODS = ("rk4", "heun", "euler")
