@@ -190,13 +190,19 @@ class SweepStore:
             return self.open(spec)
         tmp.unlink()
 
+    def _peek_spec(self) -> dict | None:
+        """The saved spec, read without the lock and without a word: None
+        if there is none yet or it is torn (open() deals with that)."""
+        try:
+            saved = json.loads(self.spec_path.read_text())
+        except (OSError, ValueError, UnicodeDecodeError):
+            return None
+        return saved if isinstance(saved, dict) else None
+
     def saved_chunk_size(self) -> int | None:
         """The chunk size of the sweep saved in ``out``, or None if there
         is no readable spec holding one (then the spec's own checks speak)."""
-        try:
-            size = json.loads(self.spec_path.read_text()).get("chunk_size")
-        except (OSError, ValueError, UnicodeDecodeError, AttributeError):
-            return None
+        size = (self._peek_spec() or {}).get("chunk_size")
         valid = isinstance(size, int) and not isinstance(size, bool) \
             and size >= 1
         return size if valid else None
@@ -204,11 +210,9 @@ class SweepStore:
     def check_same(self, spec: Mapping) -> None:
         """Refuse at once (before waiting for the lock) if ``out`` holds a
         readable spec of another sweep."""
-        try:
-            saved = json.loads(self.spec_path.read_text())
-        except (OSError, ValueError, UnicodeDecodeError):
-            return              # none yet, or torn: open() deals with it
-        self._refuse_other(saved, to_jsonable(spec))
+        saved = self._peek_spec()
+        if saved is not None:
+            self._refuse_other(saved, to_jsonable(spec))
 
     def _refuse_other(self, saved: Mapping, spec: Mapping) -> None:
         if saved == spec:
