@@ -34,7 +34,8 @@ __all__ = ["simulate_batch", "BatchTrajectories", "DEFAULT_MAX_MEMORY"]
 
 # Fewest runs of a batch that runs in lanes by default (simulate_batch(
 # lanes=None)): one group of lanes, on one core, is still several times
-# one run per thread on all of them.  A sweep's default chunk
+# one run per thread on all of them (benchmarks/lane_speed.py --runs 64:
+# 4.3-5.6x at RK4).  A sweep's default chunk
 # (sweep.DEFAULT_CHUNK_SIZE) is two groups, one per core here.  Smaller
 # batches (a test's, a notebook cell's) skip the lane module's first
 # compile.
