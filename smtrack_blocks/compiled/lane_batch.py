@@ -90,6 +90,13 @@ _STAGES = {
 ''',
 }
 
+def _metric_rows(mi) -> list[int]:
+    """The output rows the metric description ``mi`` reads: the distance,
+    the components of s and of u (see :mod:`.metrics_kernel`)."""
+    drow, ns, nu = int(mi[1]), int(mi[2]), int(mi[3])
+    return [drow, *(int(r) for r in mi[4:4 + ns + nu])]
+
+
 def _metric_lanes_source(mi) -> str:
     """metrics_kernel's ``_metric_add`` for all the lanes at once.
 
@@ -103,44 +110,57 @@ def _metric_lanes_source(mi) -> str:
     same in every lane) a loop of its own leaves out what only the tail
     accumulates.  Fixed steps never slide, so the slide flag of a
     component of s that is a switch's own signal (``A[11]``) stays 0, as in
-    the scalar fixed-step kernels.  ``A``: (nacc, LANES).
+    the scalar fixed-step kernels.
+
+    ``A`` (nacc rows) and ``YO`` come flat, row ``r`` of lane ``l`` at
+    ``r * LANES + l``: with a row's offset a multiple of a literal, LLVM
+    checks one range per array for overlap; with the rows of 2-D arrays it
+    has a range per row (16 written), and the Fig. 3 group made 0.89x the
+    runs/s (benchmarks/lane_choices.py).
     """
     drow, ns, nu = int(mi[1]), int(mi[2]), int(mi[3])
     s_rows = [int(r) for r in mi[4:4 + ns]]
     u_rows = [int(r) for r in mi[4 + ns:4 + ns + nu]]
+
+    def acc(k):
+        return f"A[{k} * LANES + l]"
+
+    def out(r):
+        return f"YO[{r} * LANES + l]"
+
     every = [
-        f"d = YO[{drow}, l]",
+        f"d = {out(drow)}",
         "s2 = 0.0",
-        *(f"s2 += YO[{r}, l] * YO[{r}, l]" for r in s_rows),
+        *(f"s2 += {out(r)} * {out(r)}" for r in s_rows),
         "pw = 0.0",
         # + 0.0: the scalar kernel adds the relay's ripple, 0 here
-        *(f"pw += YO[{r}, l] * YO[{r}, l] + 0.0" for r in u_rows),
-        "A[0, l] = d",
-        "A[12, l] = d if d > A[12, l] else A[12, l]",
-        "A[13, l] = s2 if s2 > A[13, l] else A[13, l]",
-        "A[4, l] = fi if d > delta else A[4, l]",
+        *(f"pw += {out(r)} * {out(r)} + 0.0" for r in u_rows),
+        f"{acc(0)} = d",
+        f"{acc(12)} = d if d > {acc(12)} else {acc(12)}",
+        f"{acc(13)} = s2 if s2 > {acc(13)} else {acc(13)}",
+        f"{acc(4)} = fi if d > delta else {acc(4)}",
         # & and | on bools, not and/or, which would branch per lane
-        "found = (A[5, l] < 0.0) & (np.sqrt(s2) <= tol)",
-        "A[5, l] = fi if found else A[5, l]",
+        f"found = ({acc(5)} < 0.0) & (np.sqrt(s2) <= tol)",
+        f"{acc(5)} = fi if found else {acc(5)}",
     ]
     tail = [
-        "new = first | (d > A[1, l]) | (d != d)",
-        "A[1, l] = d if new else A[1, l]",
-        "A[2, l] = A[2, l] + d",
-        "A[3, l] = A[3, l] + 1.0",
-        "A[7, l] = A[7, l] + (s2 + 0.0)",
+        f"new = first | (d > {acc(1)}) | (d != d)",
+        f"{acc(1)} = d if new else {acc(1)}",
+        f"{acc(2)} = {acc(2)} + d",
+        f"{acc(3)} = {acc(3)} + 1.0",
+        f"{acc(7)} = {acc(7)} + (s2 + 0.0)",
     ]
     for j, r in enumerate(s_rows):
         tail += [
-            f"sg = np.sign(YO[{r}, l])",
-            f"A[6, l] = A[6, l] + 1.0 if later & (sg != A[{14 + j}, l])"
-            f" else A[6, l]",
-            f"A[{14 + j}, l] = sg"]
+            f"sg = np.sign({out(r)})",
+            f"{acc(6)} = {acc(6)} + 1.0 if later & (sg != {acc(14 + j)}) "
+            f"else {acc(6)}",
+            f"{acc(14 + j)} = sg"]
     power = [
-        "A[8, l] = A[8, l] + 0.5 * (pw + A[9, l]) * (t - A[10, l]) "
-        "if started else A[8, l]",
-        "A[9, l] = pw",
-        "A[10, l] = t"]
+        f"{acc(8)} = {acc(8)} + 0.5 * (pw + {acc(9)}) * (t - {acc(10)}) "
+        f"if started else {acc(8)}",
+        f"{acc(9)} = pw",
+        f"{acc(10)} = t"]
 
     def lane_loop(lines):
         return ["        for l in range(LANES):",
@@ -184,11 +204,17 @@ def _group_NAME(T0, hnom, tend, nsteps, rec, X, P, PU, store, XS, YS, r0,
     t = T0
     for k in range(nsteps + 1):
         if ir < nrec and rec[ir] == k:
-            # the first stage, with every output (into YO) where recorded
-            _eval_lanes(t, X, P, PU, Y, U, YO, k1)
+            # the first stage, with the outputs (into YO) where recorded:
+            # all of them for the trajectories, else the metrics' rows
+            if store:
+                _eval_lanes(t, X, P, PU, Y, U, YO, k1)
+            else:
+                _eval_recorded_lanes(t, X, P, PU, Y, U, YO, k1)
+            # flat views (see _metric_lanes_source)
+            _metric_add_lanes(ACC.reshape(ACC.size), ir, Tgrid[ir],
+                              YO.reshape(YO.size), mi, mf)
             # a lane that is not finite any more is not recorded (scalar
             # kernel: it stops); its figures are dropped at the end
-            _metric_add_lanes(ACC, ir, Tgrid[ir], YO, mi, mf)
             if store:
                 for l in range(used):
                     if ok[l]:
@@ -334,12 +360,16 @@ def lane_module(compiled, uniform) -> tuple[str, dict]:
     dx_plan, full_plan, _ = evaluation_plans(graph, compiled.switches)
     nY = sum(leaf.noutputs for leaf in graph.leaves)
     nU = sum(leaf.ninputs for leaf in graph.leaves)
+    # the rows of the figures' outputs, as every batch of it reads them
+    mi, _ = compiled._metric_spec(np.array([0.0, 1.0]), 1.0, 0.1, 1e-2,
+                                  required=False)
     try:
         # one loop over the lanes per evaluation (lane_fuse)
         functions = fused_evaluations(graph, dx_plan, full_plan, slices,
-                                      uniform)
+                                      uniform, recorded_rows=_metric_rows(mi))
         dx_lines = ["    _F_dx(t, X, P, PU, DX)"]
         full_lines = ["    _F_all(t, X, P, PU, YO, DX)"]
+        recorded_lines = ["    _F_rec(t, X, P, PU, YO, DX)"]
         fused = True
     except LaneUnsupported:
         # a loop over the lanes per block (lanes), then the diagram's
@@ -351,6 +381,7 @@ def lane_module(compiled, uniform) -> tuple[str, dict]:
             f"        YO[{i}, l] = "
             f"{_signal_terms(graph.P[i], graph.Q[i], nY, LANE)}"
             for i in range(graph.P.shape[0])]
+        recorded_lines = full_lines
         fused = False
     header = [
         f'"""Lane kernel of {graph.system.name!r} (generated by '
@@ -377,10 +408,13 @@ def lane_module(compiled, uniform) -> tuple[str, dict]:
         f"    return ({''.join(f'p[{i}], ' for i in range(nparams))})",
         "",
         "",
-        # a function of its own, compiled once: inlined into every stage
-        # of a step it was 1.3x slower with a loop per block (Fig. 3), and
-        # no faster with the fused loop
-        '@njit(cache=True, error_model="numpy")',
+        # the fused loop inlined into every stage of a step, where LLVM
+        # sees the arrays the group allocates (a call per stage: 0.90x the
+        # runs/s of Fig. 3, benchmarks/lane_choices.py); with a loop per
+        # block a function of its own, compiled once (inlined, it was 1.3x
+        # slower)
+        '@njit(cache=True, error_model="numpy"'
+        + (', forceinline=True)' if fused else ')'),
         "def _eval_dx_lanes(t, X, P, PU, Y, U, DX):",
         "    L = LANES",
         *dx_lines,
@@ -391,14 +425,21 @@ def lane_module(compiled, uniform) -> tuple[str, dict]:
         "    L = LANES",
         *full_lines,
         "",
+        "",
+        # _eval_lanes for a batch that keeps no trajectories: only the
+        # outputs the metrics read (fused diagrams; else all of them).  All
+        # the outputs at every recorded step: 0.91x the runs/s of Fig. 3
+        # (benchmarks/lane_choices.py)
+        '@njit(cache=True, error_model="numpy", forceinline=True)',
+        "def _eval_recorded_lanes(t, X, P, PU, Y, U, YO, DX):",
+        "    L = LANES",
+        *recorded_lines,
+        "",
     ]
     groups = "\n".join(
         _GROUP.replace("NAME", name).replace("STAGES\n",
                                              _STAGES[name].lstrip("\n"))
         for name in LANE_METHODS)
-    # the rows of the figures' outputs, as every batch of it reads them
-    mi, _ = compiled._metric_spec(np.array([0.0, 1.0]), 1.0, 0.1, 1e-2,
-                                  required=False)
     source = "\n".join(["\n".join(header), metrics_kernel.SOURCE,
                         _metric_lanes_source(mi), groups])
     return source, functions

@@ -553,7 +553,8 @@ def hoist(lines: list[str], count=None) -> tuple[list[str], list[str]]:
 
 
 def fused_evaluations(graph, dx_plan, full_plan, slices, uniform,
-                      signal_rows=None, flat=False, lane_time=True) -> dict:
+                      signal_rows=None, flat=False, lane_time=True,
+                      recorded_rows=None) -> dict:
     """The two evaluations of a lane group as single lane loops.
 
     Parameters
@@ -581,6 +582,11 @@ def fused_evaluations(graph, dx_plan, full_plan, slices, uniform,
         one range per array for overlap, not one per row; with rows it
         gave up vectorising an evaluation that is not inlined where the
         arrays are allocated ("too many memory checks needed").
+    recorded_rows : sequence of int, optional
+        Rows of the diagram's outputs that a batch reads at every
+        recorded step when it keeps no trajectories (its metrics' rows).
+        Adds ``"_F_rec"``: ``_F_all`` writing only those rows of ``YO``, so
+        that LLVM leaves out whatever computes only the others.
 
     Returns
     -------
@@ -589,7 +595,8 @@ def fused_evaluations(graph, dx_plan, full_plan, slices, uniform,
         ``LANES`` lanes of ``X``; ``"_F_all"``: ``(t, X, P, PU, YO, DX)``,
         the same plus the diagram's outputs into ``YO``.  With
         ``signal_rows``: ``(T, X, P, PU, DX, G)`` and ``(T, X, P, PU, YO,
-        DX, G)`` (``t`` for ``T`` when not ``lane_time``).  Plain
+        DX, G)`` (``t`` for ``T`` when not ``lane_time``); ``"_F_rec"``
+        with ``recorded_rows``, the arguments of ``_F_all``.  Plain
         functions, ready for :func:`.jitlib.jitted`.
 
     Raises
@@ -630,14 +637,22 @@ def fused_evaluations(graph, dx_plan, full_plan, slices, uniform,
 
     time = "T" if lane_time else "t"
     signals = ", G" if signal_rows is not None else ""
+    all_args = f"{time}, X, P, PU, YO, DX{signals}"
     source = (function("_F_dx", f"{time}, X, P, PU, DX{signals}",
                        dx_lines + stores) + "\n"
-              + function("_F_all", f"{time}, X, P, PU, YO, DX{signals}",
-                         all_lines + outputs + stores))
+              + function("_F_all", all_args, all_lines + outputs + stores))
+    names = ["_F_dx", "_F_all"]
+    if recorded_rows is not None:
+        # the same statements, in the same order: the rows it writes have
+        # the bits _F_all gives them
+        rows = sorted({int(row) for row in recorded_rows})
+        source += "\n" + function("_F_rec", all_args, all_lines + [
+            outputs[row] for row in rows] + stores)
+        names.append("_F_rec")
     exec(compile(source, f"<fused lanes of {graph.system.name}>", "exec"),
          namespace)
     out = {}
-    for name in ("_F_dx", "_F_all"):
+    for name in names:
         func = namespace[name]
         func.__module__ = __name__
         # marks a lane kernel for jitlib (helpers get the lane math); the

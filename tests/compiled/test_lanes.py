@@ -212,7 +212,7 @@ def test_an_evaluation_is_one_lane_loop_unless_a_block_refuses(monkeypatch):
     uniform = (False,) * compiled.nparams
     source, functions = lane_batch.lane_module(compiled, uniform)
     assert "FUSED = True" in source
-    assert sorted(functions) == ["_F_all", "_F_dx"]
+    assert sorted(functions) == ["_F_all", "_F_dx", "_F_rec"]
     # the same text (hence the same cache entry) when generated again
     from smtrack_blocks.compiled.cache import kernel_key
 
@@ -220,7 +220,7 @@ def test_an_evaluation_is_one_lane_loop_unless_a_block_refuses(monkeypatch):
     assert twins["_F_dx"].__lane_source__ == functions["_F_dx"].__lane_source__
     assert kernel_key(again, twins) == kernel_key(source, functions)
 
-    def refuse(*args):
+    def refuse(*args, **kwargs):
         raise LaneUnsupported("a block with a while loop")
 
     monkeypatch.setattr(lane_batch, "fused_evaluations", refuse)
@@ -236,7 +236,7 @@ def test_per_block_lane_loops_equal_one_run_per_thread(monkeypatch):
     # is generated here with the refusal in place
     from smtrack_blocks.compiled import lane_batch
 
-    def refuse(*args):
+    def refuse(*args, **kwargs):
         raise LaneUnsupported("a block with a while loop")
 
     monkeypatch.setattr(lane_batch, "fused_evaluations", refuse)
@@ -303,3 +303,43 @@ def test_one_time_for_all_lanes_evaluates_as_the_lanes_own_times():
         np.testing.assert_array_equal(outputs[0][0], outputs[1][0])
         np.testing.assert_array_equal(outputs[0][1], outputs[1][1])
         assert np.isfinite(outputs[0][0]).all() and outputs[0][0].any()
+
+
+def test_the_recorded_evaluation_writes_the_metrics_rows_as_the_full_one():
+    # a batch that keeps no trajectories evaluates only the outputs its
+    # metrics read at a recorded step (_F_rec): the same bits in those
+    # rows and in the derivatives as _F_all, and no other row written
+    from smtrack_blocks.compiled.codegen import evaluation_plans
+    from smtrack_blocks.compiled.lane_batch import _metric_rows
+    from smtrack_blocks.compiled.lane_fuse import fused_evaluations
+
+    compiled = sb.compile(sb.scenarios.get("fig3").system())
+    mi, _ = compiled._metric_spec(np.array([0.0, 1.0]), 0.5, 0.1, 1e-2)
+    rows = _metric_rows(mi)
+    labels = [compiled.output_labels[r] for r in rows]
+    assert labels == ["distance", "s[0]", "s[1]", "u[0]", "u[1]"]
+    dx_plan, full_plan, _ = evaluation_plans(compiled.graph,
+                                             compiled.switches)
+    functions = fused_evaluations(compiled.graph, dx_plan, full_plan,
+                                  compiled._slices,
+                                  (False,) * compiled.nparams,
+                                  recorded_rows=rows)
+    rng = np.random.default_rng(5)
+    nx, ny = compiled.graph.nstates, compiled.noutputs
+    p = compiled._default_packed
+    X = rng.normal(size=(nx, LANES))
+    P = np.repeat(p[:, None], LANES, axis=1)
+    heavy, light = compiled.pack({"mass": 1.3}), compiled.pack({"mass": 0.7})
+    mass = np.flatnonzero((heavy != light) & ~np.isnan(heavy))
+    P[mass] = rng.uniform(0.5, 1.5, size=(mass.size, LANES))   # per lane
+    written = {}
+    for name in ("_F_all", "_F_rec"):
+        YO = np.full((ny, LANES), np.nan)
+        DX = np.zeros((nx, LANES))
+        jitted(functions[name])(12.3, X, P, tuple(p), YO, DX)
+        written[name] = YO, DX
+    (full, dx_full), (recorded, dx_recorded) = written.values()
+    np.testing.assert_array_equal(dx_recorded, dx_full)
+    np.testing.assert_array_equal(recorded[rows], full[rows])
+    others = [r for r in range(ny) if r not in rows]
+    assert np.isnan(recorded[others]).all() and np.isfinite(full).all()
