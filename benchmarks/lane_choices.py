@@ -22,8 +22,14 @@ packing, no table), interleaved with the hand-fused lane kernel of
 largest figure gap of each variant to the module as generated is printed
 (0: the choices change no bit).
 
+At the default accuracy (adaptive RK45, located switches; the adaptive
+lanes of :mod:`smtrack_blocks.compiled.lane_adaptive`, called as
+``simulate_batch`` calls them) the one choice of the two that applies:
+the output passes evaluate only the metrics' rows, or ``every output
+recorded``.
+
     python benchmarks/lane_choices.py
-    python benchmarks/lane_choices.py --runs 256 --repeats 9
+    python benchmarks/lane_choices.py --runs 256 --repeats 9 --only fixed
 """
 
 from __future__ import annotations
@@ -39,9 +45,13 @@ from pathlib import Path
 import numpy as np
 
 import smtrack_blocks as sb
+from smtrack_blocks import numerics
+from smtrack_blocks.compiled.adaptive import METHODS
 from smtrack_blocks.compiled.batch import _shared_entries
-from smtrack_blocks.compiled.cache import load_kernel
-from smtrack_blocks.compiled.engine import _nacc
+from smtrack_blocks.compiled.cache import load_kernel, load_library
+from smtrack_blocks.compiled.engine import _nacc, _tolerances, resolve_method
+from smtrack_blocks.compiled.lane_adaptive import (AdaptiveLanes,
+                                                   adaptive_lane_module)
 from smtrack_blocks.compiled.lane_batch import lane_module
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -75,6 +85,12 @@ def every_output(source: str) -> str:
                     "_eval_lanes(t, X, P, PU, Y, U, YO, k1)")
 
 
+def every_output_adaptive(source: str) -> str:
+    return _replace(source,
+                    "_eval_recorded_lanes(TD, XD, PS, PU, YO, W, GO)",
+                    "_eval_lanes(TD, XD, PS, PU, YO, W, GO)")
+
+
 def call_per_stage(source: str) -> str:
     return _replace(source, _INLINED, _INLINED.replace(
         ", forceinline=True)", ")"))
@@ -90,6 +106,105 @@ VARIANTS = {
 }
 
 
+class Fig3:
+    """The Fig. 3 loop's compiled diagram, rows and initial states."""
+
+    def __init__(self, runs):
+        fig3 = sb.scenarios.get("fig3")
+        loop = fig3.system()
+        self.compiled = sb.compile(loop)
+        self.runs = runs
+        self.masses = np.linspace(0.5, 1.5, runs)
+        self.PP = np.array([self.compiled.pack({**fig3.params, "mass": m})
+                            for m in self.masses])
+        self.X0 = np.tile(fig3.initial_state(loop), (runs, 1))
+        self.uniform = _shared_entries(self.PP)
+
+    def outputs(self):
+        """Empty trajectories, the figures and the flags of one batch."""
+        none = np.zeros((self.runs, 0, 0))
+        return (none, none, np.full((self.runs, 10), np.nan),
+                np.zeros(self.runs, dtype=np.bool_))
+
+
+def fixed_cases(fig: Fig3) -> dict:
+    """RK4 1 ms: the module as generated and with each choice undone."""
+    compiled = fig.compiled
+    T = compiled.time_points(60.0, "rk4", 1e-3)
+    h, rec = compiled._grid(T, 1e-3)
+    mi, mf = compiled._metric_spec(T, 20.0, 0.1, 1e-2)
+    source, functions = lane_module(compiled, fig.uniform)
+
+    def runner(module):
+        def run():
+            XS, YS, figures, ok = fig.outputs()
+            module._batch_lanes_rk4(T[0], h, T[-1], int(rec[-1]), rec, fig.X0,
+                                    fig.PP, False, XS, YS, T, mi, mf,
+                                    _nacc(mi), figures, ok)
+            return figures
+        return run
+
+    return {label: runner(load_kernel(edit(source), functions)[0])
+            for label, edit in VARIANTS.items()}
+
+
+def adaptive_cases(fig: Fig3) -> dict:
+    """The default accuracy: the adaptive lanes as generated and with all
+    the outputs evaluated at every output pass."""
+    compiled = fig.compiled
+    method, rtol, atol = numerics.default_settings("compiled", None, None,
+                                                   None)
+    kind = resolve_method(method)
+    rtol, atol, max_step = _tolerances(rtol, atol, None)
+    T = compiled.time_points(60.0, kind, numerics.OUTPUT_DT)
+    mi, mf = compiled._metric_spec(T, 20.0, 0.1, 1e-2)
+    source, functions = adaptive_lane_module(compiled, fig.uniform,
+                                             load_library())
+
+    def runner(module):
+        lanes = AdaptiveLanes(module,
+                              lambda: compiled.kernel("adaptive_batch"))
+
+        def run():
+            XS, YS, figures, ok = fig.outputs()
+            lanes(METHODS[kind], compiled.model, T, fig.X0, fig.PP, rtol,
+                  atol, max_step, False, XS, YS, mi, mf, _nacc(mi), figures,
+                  ok, np.zeros((fig.runs, 8), dtype=np.int64))
+            return figures
+        return run
+
+    return {label: runner(load_kernel(edit(source), functions)[0])
+            for label, edit in (("as generated", lambda text: text),
+                                ("every output recorded",
+                                 every_output_adaptive))}
+
+
+def measure(title, cases, runs, repeats, yardstick=None) -> None:
+    """Interleaved medians of ``cases`` (label -> batch returning its
+    figures), each against the first; ``yardstick`` a batch timed with
+    them whose figures are not compared."""
+    reference = next(iter(cases.values()))()
+    gaps = {label: float(np.nanmax(np.abs(run() - reference)))
+            for label, run in cases.items()}
+    timed = dict(cases)
+    if yardstick is not None:
+        timed[yardstick[0]] = yardstick[1]
+        yardstick[1]()
+    rates = {label: [] for label in timed}
+    for _ in range(repeats):
+        for label, func in timed.items():
+            start = time.perf_counter()
+            func()
+            rates[label].append(runs / (time.perf_counter() - start))
+    medians = {label: statistics.median(v) for label, v in rates.items()}
+    base = next(iter(medians.values()))
+    print(f"{title}, {runs} runs of 60 s, medians of {repeats}")
+    for label, value in medians.items():
+        gap = f", figure gap {gaps[label]:.1e}" if label in gaps else ""
+        print(f"  {label:>38}: {value:8.1f} runs/s  "
+              f"({value / base:.2f}x as generated{gap})")
+
+
 def main(argv=None) -> None:
     import fused_fig3
     import fused_fig3_lanes
@@ -98,66 +213,24 @@ def main(argv=None) -> None:
     parser.add_argument("--runs", type=int, default=128,
                         help="a multiple of fused_fig3_lanes.LANES (64)")
     parser.add_argument("--repeats", type=int, default=9)
+    parser.add_argument("--only", choices=("fixed", "adaptive"))
     args = parser.parse_args(argv)
     lanes = fused_fig3_lanes.LANES
     if args.runs < lanes or args.runs % lanes:
         parser.error(f"--runs {args.runs} must be a positive multiple of "
                      f"{lanes} (the hand-fused kernel's groups)")
     warnings.simplefilter("ignore")
-    fig3 = sb.scenarios.get("fig3")
-    loop = fig3.system()
-    x0 = fig3.initial_state(loop)
-    compiled = sb.compile(loop)
-    masses = np.linspace(0.5, 1.5, args.runs)
-    PP = np.array([compiled.pack({**fig3.params, "mass": m})
-                   for m in masses])
-    X0 = np.tile(x0, (args.runs, 1))
-    T = compiled.time_points(60.0, "rk4", 1e-3)
-    h, rec = compiled._grid(T, 1e-3)
-    mi, mf = compiled._metric_spec(T, 20.0, 0.1, 1e-2)
-    source, functions = lane_module(compiled, _shared_entries(PP))
-
-    def runner(module):
-        def run():
-            figures = np.full((args.runs, 10), np.nan)
-            ok = np.zeros(args.runs, dtype=np.bool_)
-            none = np.zeros((args.runs, 0, 0))
-            module._batch_lanes_rk4(T[0], h, T[-1], int(rec[-1]), rec, X0, PP,
-                                    False, none, none, T, mi, mf, _nacc(mi),
-                                    figures, ok)
-            return figures
-        return run
-
-    cases = {}
-    for label, edit in VARIANTS.items():
-        start = time.perf_counter()
-        module, _ = load_kernel(edit(source), functions)
-        cases[label] = runner(module)
-        cases[label]()                      # compile, or load
-        print(f"  {label}: ready in {time.perf_counter() - start:.1f} s",
-              flush=True)
-    c = fused_fig3.FIG3.copy()
-    hand = "hand-fused lanes (final states only)"
-    cases[hand] = lambda: fused_fig3_lanes.batch_final_states(
-        X0, masses, c, 1e-3, 60000)
-    cases[hand]()
-    reference = cases["as generated"]()
-    gaps = {label: float(np.nanmax(np.abs(cases[label]() - reference)))
-            for label in VARIANTS}
-    rates = {label: [] for label in cases}
-    for _ in range(args.repeats):
-        for label, func in cases.items():
-            start = time.perf_counter()
-            func()
-            rates[label].append(args.runs / (time.perf_counter() - start))
-    medians = {label: statistics.median(v) for label, v in rates.items()}
-    base = medians["as generated"]
-    print(f"Fig. 3 loop, {args.runs} runs of 60 s at RK4 1 ms, the lane "
-          f"group's kernel alone, medians of {args.repeats}")
-    for label, value in medians.items():
-        gap = f", figure gap {gaps[label]:.1e}" if label in gaps else ""
-        print(f"  {label:>38}: {value:8.1f} runs/s  "
-              f"({value / base:.2f}x as generated{gap})")
+    fig = Fig3(args.runs)
+    if args.only != "adaptive":
+        c = fused_fig3.FIG3.copy()
+        hand = ("hand-fused lanes (final states only)",
+                lambda: fused_fig3_lanes.batch_final_states(
+                    fig.X0, fig.masses, c, 1e-3, 60000))
+        measure("Fig. 3 loop, RK4 1 ms, the lane group's kernel alone",
+                fixed_cases(fig), args.runs, args.repeats, hand)
+    if args.only != "fixed":
+        measure("Fig. 3 loop, default accuracy, the adaptive lanes",
+                adaptive_cases(fig), args.runs, args.repeats)
 
 
 if __name__ == "__main__":

@@ -331,7 +331,10 @@ def _adaptive_group(method, model, Tgrid, X0, PP, PU, a, used, rtol, atol,
                         Q[1, i, l] + th * (Q[2, i, l] + th * Q[3, i, l])))
                 for j in range(NVARY):
                     PS[VARY[j], k] = P[VARY[j], l]
-            _eval_lanes(TD, XD, PS, PU, YO, W, GO)
+            if store:
+                _eval_lanes(TD, XD, PS, PU, YO, W, GO)
+            else:
+                _eval_recorded_lanes(TD, XD, PS, PU, YO, W, GO)
             if nind > 0:
                 _margins(GO, SL, n, MODE, BAND, HYST, nind, MG)
             for k in range(n):

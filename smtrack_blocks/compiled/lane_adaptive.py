@@ -150,6 +150,14 @@ def _eval_dx_lanes(T, X, P, PU, DX, G):
 def _eval_lanes(T, X, P, PU, YO, DX, G):
     _F_all(T, X.reshape(X.size), P.reshape(P.size), PU, YO.reshape(YO.size),
            DX.reshape(DX.size), G.reshape(G.size))
+
+
+# an output pass of a batch that keeps no trajectories: only the outputs
+# the metrics read (lane_fuse.fused_evaluations' _F_rec)
+@njit(cache=True, error_model="numpy")
+def _eval_recorded_lanes(T, X, P, PU, YO, DX, G):
+    _F_rec(T, X.reshape(X.size), P.reshape(P.size), PU, YO.reshape(YO.size),
+           DX.reshape(DX.size), G.reshape(G.size))
 '''
 
 _GROUP = '''
@@ -422,7 +430,10 @@ def _adaptive_group(method, model, Tgrid, X0, PP, PU, a, used, rtol, atol,
                         Q[1, i, l] + th * (Q[2, i, l] + th * Q[3, i, l])))
                 for j in range(NVARY):
                     PS[VARY[j], k] = P[VARY[j], l]
-            _eval_lanes(TD, XD, PS, PU, YO, W, GO)
+            if store:
+                _eval_lanes(TD, XD, PS, PU, YO, W, GO)
+            else:
+                _eval_recorded_lanes(TD, XD, PS, PU, YO, W, GO)
             if nind > 0:
                 _margins(GO, SL, n, MODE, BAND, HYST, nind, MG)
             # in time order per lane: a lane whose switch has switched by a
@@ -570,7 +581,9 @@ def adaptive_lane_module(compiled, uniform, library, group=None
     """
     from pathlib import Path
 
-    from .lane_batch import LANES
+    import numpy as np
+
+    from .lane_batch import LANES, _metric_rows
 
     graph = compiled.graph
     if graph.dt:
@@ -588,10 +601,13 @@ def adaptive_lane_module(compiled, uniform, library, group=None
         uniform[int(j)] = False
     uniform = tuple(uniform)
     dx_plan, full_plan, _ = evaluation_plans(graph, switches)
+    # the rows of the figures' outputs, as every batch of it reads them
+    mi, _ = compiled._metric_spec(np.array([0.0, 1.0]), 1.0, 0.1, 1e-2,
+                                  required=False)
     functions = fused_evaluations(graph, dx_plan, full_plan, compiled._slices,
                                   uniform,
                                   signal_rows=[int(r) for r in switches.rows],
-                                  flat=True)
+                                  flat=True, recorded_rows=_metric_rows(mi))
     for name in LIBRARY_FUNCTIONS:
         functions[name] = getattr(library, name)
     nY = sum(leaf.noutputs for leaf in graph.leaves)
