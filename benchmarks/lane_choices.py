@@ -14,7 +14,10 @@ the kernel cache):
   (``_eval_recorded_lanes``);
 * ``a call per stage``: ``_eval_dx_lanes`` compiled as a function of its
   own, not inlined into every stage;
-* ``all three undone``: the group as it was before these choices.
+* ``a finite check per step``: every state of every lane checked after
+  every step, not once at the end (a state not finite stays so; the
+  trajectories, when kept, are checked at every step either way);
+* ``all four undone``: the group as it was before these choices.
 
 Each case calls the module's ``_batch_lanes_rk4`` directly (no row
 packing, no table), interleaved with the hand-fused lane kernel of
@@ -96,13 +99,20 @@ def call_per_stage(source: str) -> str:
         ", forceinline=True)", ")"))
 
 
+def finite_check_per_step(source: str) -> str:
+    return _replace(source, "        if store:\n            # a lane's "
+                    "trajectory stops", "        if True:\n            # a "
+                    "lane's trajectory stops")
+
+
 VARIANTS = {
     "as generated": lambda source: source,
     "2-D metrics": two_d_metrics,
     "every output recorded": every_output,
     "a call per stage": call_per_stage,
-    "all three undone": lambda source: call_per_stage(
-        every_output(two_d_metrics(source))),
+    "a finite check per step": finite_check_per_step,
+    "all four undone": lambda source: finite_check_per_step(call_per_stage(
+        every_output(two_d_metrics(source)))),
 }
 
 

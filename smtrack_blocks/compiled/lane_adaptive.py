@@ -581,9 +581,7 @@ def adaptive_lane_module(compiled, uniform, library, group=None
     """
     from pathlib import Path
 
-    import numpy as np
-
-    from .lane_batch import LANES, _metric_rows
+    from .lane_batch import LANES, _metric_description, _metric_rows
 
     graph = compiled.graph
     if graph.dt:
@@ -601,13 +599,11 @@ def adaptive_lane_module(compiled, uniform, library, group=None
         uniform[int(j)] = False
     uniform = tuple(uniform)
     dx_plan, full_plan, _ = evaluation_plans(graph, switches)
-    # the rows of the figures' outputs, as every batch of it reads them
-    mi, _ = compiled._metric_spec(np.array([0.0, 1.0]), 1.0, 0.1, 1e-2,
-                                  required=False)
+    recorded = _metric_rows(_metric_description(compiled))
     functions = fused_evaluations(graph, dx_plan, full_plan, compiled._slices,
                                   uniform,
                                   signal_rows=[int(r) for r in switches.rows],
-                                  flat=True, recorded_rows=_metric_rows(mi))
+                                  flat=True, recorded_rows=recorded)
     for name in LIBRARY_FUNCTIONS:
         functions[name] = getattr(library, name)
     nY = sum(leaf.noutputs for leaf in graph.leaves)

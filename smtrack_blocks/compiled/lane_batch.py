@@ -90,6 +90,15 @@ _STAGES = {
 ''',
 }
 
+def _metric_description(compiled) -> np.ndarray:
+    """The integer metric description (:mod:`.metrics_kernel`) of the
+    diagram's figures: its output rows as every batch of it reads them
+    (the tail window, read at run time, is a placeholder here)."""
+    mi, _ = compiled._metric_spec(np.array([0.0, 1.0]), 1.0, 0.1, 1e-2,
+                                  required=False)
+    return mi
+
+
 def _metric_rows(mi) -> list[int]:
     """The output rows the metric description ``mi`` reads: the distance,
     the components of s and of u (see :mod:`.metrics_kernel`)."""
@@ -233,9 +242,16 @@ def _group_NAME(T0, hnom, tend, nsteps, rec, X, P, PU, store, XS, YS, r0,
         h = t_new - t
 STAGES
         t = t_new
-        for i in range(NX):
-            for l in range(L):
-                ok[l] = ok[l] & np.isfinite(X[i, l])
+        if store:
+            # a lane's trajectory stops at its first state not finite
+            for i in range(NX):
+                for l in range(L):
+                    ok[l] = ok[l] & np.isfinite(X[i, l])
+    # a state not finite stays so (inf or NaN plus anything is inf or NaN),
+    # so without trajectories one check at the end finds the same lanes
+    for i in range(NX):
+        for l in range(L):
+            ok[l] = ok[l] & np.isfinite(X[i, l])
 
 
 @njit(parallel=True, cache=True, error_model="numpy")
@@ -360,9 +376,7 @@ def lane_module(compiled, uniform) -> tuple[str, dict]:
     dx_plan, full_plan, _ = evaluation_plans(graph, compiled.switches)
     nY = sum(leaf.noutputs for leaf in graph.leaves)
     nU = sum(leaf.ninputs for leaf in graph.leaves)
-    # the rows of the figures' outputs, as every batch of it reads them
-    mi, _ = compiled._metric_spec(np.array([0.0, 1.0]), 1.0, 0.1, 1e-2,
-                                  required=False)
+    mi = _metric_description(compiled)
     try:
         # one loop over the lanes per evaluation (lane_fuse)
         functions = fused_evaluations(graph, dx_plan, full_plan, slices,

@@ -109,6 +109,23 @@ def test_lane_rows_equal_one_run_per_thread_rows(kinematic_batches):
     assert np.isnan(lane_paths.states[-1][:, -1]).all()
 
 
+def test_a_diverging_lane_without_trajectories_fails_as_its_scalar_run(
+        kinematic_batches):
+    # without trajectories the lanes check their states once, at the end
+    # (a state not finite stays so): the same row fails, with the same
+    # figures everywhere else
+    loop, x0, rows, _, (scalar, _) = kinematic_batches
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        lanes = sb.simulate_batch(loop, rows, x0, lanes=True, horizon=10.0,
+                                  method="rk4", dt=1e-3, window=5.0)
+    np.testing.assert_array_equal(lanes["success"], scalar["success"])
+    assert not lanes["success"].iloc[-1]
+    for name in FIGURES:
+        np.testing.assert_array_equal(lanes[name], scalar[name],
+                                      err_msg=name)
+
+
 def test_lane_rows_equal_single_runs(kinematic_batches):
     loop, x0, rows, (lanes, lane_paths), _ = kinematic_batches
     for run in (0, LANES - 1, LANES + 3):  # group 1, both ends; the last
