@@ -193,9 +193,10 @@ def measure(title, cases, runs, repeats, yardstick=None) -> None:
     """Interleaved medians of ``cases`` (label -> batch returning its
     figures), each against the first; ``yardstick`` a batch timed with
     them whose figures are not compared."""
-    reference = next(iter(cases.values()))()
-    gaps = {label: float(np.nanmax(np.abs(run() - reference)))
-            for label, run in cases.items()}
+    figures = {label: run() for label, run in cases.items()}  # and warm
+    reference = next(iter(figures.values()))
+    gaps = {label: float(np.nanmax(np.abs(value - reference)))
+            for label, value in figures.items()}
     timed = dict(cases)
     if yardstick is not None:
         timed[yardstick[0]] = yardstick[1]
