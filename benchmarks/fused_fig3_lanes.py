@@ -12,9 +12,10 @@ every step can reach.  Each lane has its own mass.
 
 ``batch_final_states_reciprocals`` is the same kernel with its four
 divisions per lane and stage (by the mass and by mu) made multiplications
-by reciprocals computed once per group: a rewrite the package's kernels do
-not make, since a run would then no longer divide as the block's source
-does (its bits would change); it measures what the divisions cost.
+by reciprocals computed once per group, as the package's point mass and
+filter are written (``* (1.0 / mass)``; its lanes derive 1/mass once per
+group, ``lane_fuse.derive_parameters``); it measures what the divisions
+cost.
 """
 
 from __future__ import annotations

@@ -13,10 +13,11 @@ The Fig. 3 loop, ``--runs`` runs over the mass in [0.5, 1.5], 60 s at RK4
 * the hand-fused lane kernel (``fused_fig3_lanes.py``: no outputs, no
   metrics, the final states only);
 * the same with its divisions by the mass and mu made multiplications by
-  reciprocals computed once per group, a rewrite the package does not make
-  (it would change a run's bits).  Printed beside it: the largest
-  difference of its final states from the dividing kernel's, relative to
-  each state's largest value over the runs.
+  reciprocals computed once per group, as the package's blocks are now
+  written (``* (1.0 / mass)``, the lanes deriving 1/mass once per group).
+  Printed beside it: the largest difference of its final states from the
+  dividing kernel's, relative to each state's largest value over the
+  runs.
 
     python benchmarks/lane_bounds.py
     python benchmarks/lane_bounds.py --runs 512 --repeats 7 --stride 10

@@ -17,7 +17,11 @@ the kernel cache):
 * ``a finite check per step``: every state of every lane checked after
   every step, not once at the end (a state not finite stays so; the
   trajectories, when kept, are checked at every step either way);
-* ``all four undone``: the group as it was before these choices.
+* ``1/mass at every stage``: the evaluations compute what they read from
+  the derived rows of ``P`` (the point mass's ``1.0 / mass``, a division
+  per lane and stage) where the block does, instead of once per group
+  (``lane_fuse.derive_parameters``);
+* ``all five undone``: the group as it was before these choices.
 
 Each case calls the module's ``_batch_lanes_rk4`` directly (no row
 packing, no table), interleaved with the hand-fused lane kernel of
@@ -105,14 +109,42 @@ def finite_check_per_step(source: str) -> str:
                     "lane's trajectory stops")
 
 
+def derived_per_stage(functions: dict, first_row: int) -> dict:
+    """The fused evaluations with each derived row's read replaced by its
+    expression (computed at every stage, as the block writes it)."""
+    text = functions["_F_dx"].__lane_source__
+    cut = text.index("def _F_derived")
+    head = text[:cut]
+    for row, expression in enumerate(functions["_F_derived"].derived):
+        head = _replace(head, f"P[{first_row + row}, _l]", f"({expression})")
+    text = head + text[cut:]
+    namespace = dict(functions["_F_dx"].__globals__)
+    exec(compile(text, "<lane_choices: derived per stage>", "exec"),
+         namespace)
+    edited = dict(functions)
+    for name in ("_F_dx", "_F_all", "_F_rec"):
+        func = namespace[name]
+        func.__module__ = functions[name].__module__
+        func.__lane_source__ = text     # jitlib: a lane kernel
+        edited[name] = func
+    return edited
+
+
+def _all_undone(source):
+    return finite_check_per_step(call_per_stage(every_output(
+        two_d_metrics(source))))
+
+
+# label: (edit of the module's source, whether the evaluations compute the
+# derived rows at every stage)
 VARIANTS = {
-    "as generated": lambda source: source,
-    "2-D metrics": two_d_metrics,
-    "every output recorded": every_output,
-    "a call per stage": call_per_stage,
-    "a finite check per step": finite_check_per_step,
-    "all four undone": lambda source: finite_check_per_step(call_per_stage(
-        every_output(two_d_metrics(source)))),
+    "as generated": (lambda source: source, False),
+    "2-D metrics": (two_d_metrics, False),
+    "every output recorded": (every_output, False),
+    "a call per stage": (call_per_stage, False),
+    "a finite check per step": (finite_check_per_step, False),
+    "1/mass at every stage": (lambda source: source, True),
+    "all five undone": (_all_undone, True),
 }
 
 
@@ -144,6 +176,7 @@ def fixed_cases(fig: Fig3) -> dict:
     h, rec = compiled._grid(T, 1e-3)
     mi, mf = compiled._metric_spec(T, 20.0, 0.1, 1e-2)
     source, functions = lane_module(compiled, fig.uniform)
+    per_stage = derived_per_stage(functions, compiled.nparams)
 
     def runner(module):
         def run():
@@ -154,8 +187,9 @@ def fixed_cases(fig: Fig3) -> dict:
             return figures
         return run
 
-    return {label: runner(load_kernel(edit(source), functions)[0])
-            for label, edit in VARIANTS.items()}
+    return {label: runner(load_kernel(edit(source),
+                                      per_stage if undo else functions)[0])
+            for label, (edit, undo) in VARIANTS.items()}
 
 
 def adaptive_cases(fig: Fig3) -> dict:

@@ -55,7 +55,12 @@ rewritten from its source into the body of one loop over 64 runs:
   every compiled kernel, scalar or lanes, so that both give the same bits
   (:mod:`smtrack_blocks.compiled.kernel_math`); any other libm call
   (``math.atan2``) is correct but keeps the lane loop scalar; helpers
-  obey the same rules.
+  obey the same rules;
+* divide by a parameter as a product with its reciprocal,
+  ``x * (1.0 / p[k])``, as the point mass and the filter do: what a
+  kernel computes from parameters alone the lanes compute once per run
+  (:func:`smtrack_blocks.compiled.lane_fuse.derive_parameters`), while
+  ``x / p[k]`` is a division at every stage.
 
 A user's function that *returns* its vector (a ``ct.nlsys``, an
 :func:`~smtrack_blocks.equation_block`) reaches the lanes as a kernel that

@@ -27,7 +27,9 @@ def filter_kernels(n, kind, modes):
                 drive = p[2] * locked_sign(u[i], p[modes + i])
             else:
                 drive = p[2] * switch_value(u[i], kind, p[3], p[4])
-            dx[i] = (drive - x[i]) / p[1]
+            # times 1/mu, not over it: computed once per run (or per batch)
+            # in the lanes, with the same bits (see the plant)
+            dx[i] = (drive - x[i]) * (1.0 / p[1])
 
     def filter_output(t, x, u, p, y):
         for i in range(n):

@@ -36,7 +36,9 @@ def plant_kernels(n):
                 shape = disturbance(t, 1.0, w, phi)
             force = p[1 + 2 * n + i] * shape
             dx[i] = v
-            dx[n + i] = (u[i] - p[1 + n + i] * v - force) / p[1 + i]
+            # times 1/mass, not over it: a lane batch computes 1/mass once
+            # per run (lane_fuse's derived rows), with the same bits
+            dx[n + i] = (u[i] - p[1 + n + i] * v - force) * (1.0 / p[1 + i])
 
     def plant_output(t, x, u, p, y):
         for i in range(2 * n):

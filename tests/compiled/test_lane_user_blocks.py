@@ -31,7 +31,8 @@ def _plant_update(t, x, u, params):
     limit = params.get("limit", 1e9)
     d = a * np.sin(w * t)
     fx, fy = np.clip(u[0], -limit, limit), np.clip(u[1], -limit, limit)
-    return np.array([vx, vy, (fx - d) / m, (fy - d) / m])
+    # times 1/m as the point-mass block (the lanes compute 1/m once a run)
+    return np.array([vx, vy, (fx - d) * (1.0 / m), (fy - d) * (1.0 / m)])
 
 
 def _user_plant():
