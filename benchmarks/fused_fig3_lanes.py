@@ -12,10 +12,9 @@ every step can reach.  Each lane has its own mass.
 
 ``batch_final_states_reciprocals`` is the same kernel with its four
 divisions per lane and stage (by the mass and by mu) made multiplications
-by reciprocals computed once per group, as the package's point mass and
-filter are written (``* (1.0 / mass)``; its lanes derive 1/mass once per
-group, ``lane_fuse.derive_parameters``); it measures what the divisions
-cost.
+by reciprocals computed once per group (the package's point mass and
+filter multiply by ``1.0 / mass`` and ``1.0 / mu``, the first computed at
+every stage); it measures what the divisions cost.
 """
 
 from __future__ import annotations

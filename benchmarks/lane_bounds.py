@@ -13,8 +13,9 @@ The Fig. 3 loop, ``--runs`` runs over the mass in [0.5, 1.5], 60 s at RK4
 * the hand-fused lane kernel (``fused_fig3_lanes.py``: no outputs, no
   metrics, the final states only);
 * the same with its divisions by the mass and mu made multiplications by
-  reciprocals computed once per group, as the package's blocks are now
-  written (``* (1.0 / mass)``, the lanes deriving 1/mass once per group).
+  reciprocals computed once per group (the package's point mass and filter
+  multiply by ``1.0 / mass`` and ``1.0 / mu``, the first computed at
+  every stage).
   Printed beside it: the largest difference of its final states from the
   dividing kernel's, relative to each state's largest value over the
   runs.

@@ -17,11 +17,13 @@ the kernel cache):
 * ``a finite check per step``: every state of every lane checked after
   every step, not once at the end (a state not finite stays so; the
   trajectories, when kept, are checked at every step either way);
-* ``1/mass at every stage``: the evaluations compute what they read from
-  the derived rows of ``P`` (the point mass's ``1.0 / mass``, a division
-  per lane and stage) where the block does, instead of once per group
-  (``lane_fuse.derive_parameters``);
-* ``all five undone``: the group as it was before these choices.
+* ``all four undone``: the group as it was before these choices.
+
+And one choice of the blocks, ``dividing by mass and mu``: the point
+mass and the filter multiply by ``1.0 / mass`` and ``1.0 / mu``; the
+variant divides, as they did before (an edit of the fused evaluations'
+source).  Its figures differ from the others in the last bits, so its
+figure gap is not 0.
 
 Each case calls the module's ``_batch_lanes_rk4`` directly (no row
 packing, no table), interleaved with the hand-fused lane kernel of
@@ -33,7 +35,7 @@ At the default accuracy (adaptive RK45, located switches; the adaptive
 lanes of :mod:`smtrack_blocks.compiled.lane_adaptive`, called as
 ``simulate_batch`` calls them) the one choice of the two that applies:
 the output passes evaluate only the metrics' rows, or ``every output
-recorded``.
+recorded``; and ``dividing by mass and mu``.
 
     python benchmarks/lane_choices.py
     python benchmarks/lane_choices.py --runs 256 --repeats 9 --only fixed
@@ -109,42 +111,37 @@ def finite_check_per_step(source: str) -> str:
                     "lane's trajectory stops")
 
 
-def derived_per_stage(functions: dict, first_row: int) -> dict:
-    """The fused evaluations with each derived row's read replaced by its
-    expression (computed at every stage, as the block writes it)."""
+def dividing(functions: dict) -> dict:
+    """The fused evaluations with every ``x * (1.0 / p)`` of a parameter
+    ``p`` written ``x / p``."""
     text = functions["_F_dx"].__lane_source__
-    cut = text.index("def _F_derived")
-    head = text[:cut]
-    for row, expression in enumerate(functions["_F_derived"].derived):
-        head = _replace(head, f"P[{first_row + row}, _l]", f"({expression})")
-    text = head + text[cut:]
+    text, count = re.subn(r"\* \(1\.0 / (P\[[^\]]*_l\]|PU\[\d+\])\)",
+                          r"/ \1", text)
+    if not count:
+        raise SystemExit("lane_choices: the fused evaluations multiply by "
+                         "no reciprocal of a parameter any more; update "
+                         "this benchmark")
     namespace = dict(functions["_F_dx"].__globals__)
-    exec(compile(text, "<lane_choices: derived per stage>", "exec"),
-         namespace)
-    edited = dict(functions)
-    for name in ("_F_dx", "_F_all", "_F_rec"):
-        func = namespace[name]
-        func.__module__ = functions[name].__module__
-        func.__lane_source__ = text     # jitlib: a lane kernel
-        edited[name] = func
+    exec(compile(text, "<lane_choices: dividing>", "exec"), namespace)
+    edited = dict(functions)          # and the adaptive library's
+    for name, func in functions.items():
+        if getattr(func, "__lane_source__", None) is None:
+            continue
+        twin = namespace[name]
+        twin.__module__ = func.__module__
+        twin.__lane_source__ = text        # jitlib: a lane kernel
+        edited[name] = twin
     return edited
 
 
-def _all_undone(source):
-    return finite_check_per_step(call_per_stage(every_output(
-        two_d_metrics(source))))
-
-
-# label: (edit of the module's source, whether the evaluations compute the
-# derived rows at every stage)
 VARIANTS = {
-    "as generated": (lambda source: source, False),
-    "2-D metrics": (two_d_metrics, False),
-    "every output recorded": (every_output, False),
-    "a call per stage": (call_per_stage, False),
-    "a finite check per step": (finite_check_per_step, False),
-    "1/mass at every stage": (lambda source: source, True),
-    "all five undone": (_all_undone, True),
+    "as generated": lambda source: source,
+    "2-D metrics": two_d_metrics,
+    "every output recorded": every_output,
+    "a call per stage": call_per_stage,
+    "a finite check per step": finite_check_per_step,
+    "all four undone": lambda source: finite_check_per_step(call_per_stage(
+        every_output(two_d_metrics(source)))),
 }
 
 
@@ -176,7 +173,6 @@ def fixed_cases(fig: Fig3) -> dict:
     h, rec = compiled._grid(T, 1e-3)
     mi, mf = compiled._metric_spec(T, 20.0, 0.1, 1e-2)
     source, functions = lane_module(compiled, fig.uniform)
-    per_stage = derived_per_stage(functions, compiled.nparams)
 
     def runner(module):
         def run():
@@ -187,14 +183,16 @@ def fixed_cases(fig: Fig3) -> dict:
             return figures
         return run
 
-    return {label: runner(load_kernel(edit(source),
-                                      per_stage if undo else functions)[0])
-            for label, (edit, undo) in VARIANTS.items()}
+    cases = {label: runner(load_kernel(edit(source), functions)[0])
+             for label, edit in VARIANTS.items()}
+    cases["dividing by mass and mu"] = runner(
+        load_kernel(source, dividing(functions))[0])
+    return cases
 
 
 def adaptive_cases(fig: Fig3) -> dict:
-    """The default accuracy: the adaptive lanes as generated and with all
-    the outputs evaluated at every output pass."""
+    """The default accuracy: the adaptive lanes as generated, with all
+    the outputs evaluated at every output pass, and dividing."""
     compiled = fig.compiled
     method, rtol, atol = numerics.default_settings("compiled", None, None,
                                                    None)
@@ -217,10 +215,13 @@ def adaptive_cases(fig: Fig3) -> dict:
             return figures
         return run
 
-    return {label: runner(load_kernel(edit(source), functions)[0])
-            for label, edit in (("as generated", lambda text: text),
-                                ("every output recorded",
-                                 every_output_adaptive))}
+    cases = {label: runner(load_kernel(edit(source), functions)[0])
+             for label, edit in (("as generated", lambda text: text),
+                                 ("every output recorded",
+                                  every_output_adaptive))}
+    cases["dividing by mass and mu"] = runner(
+        load_kernel(source, dividing(functions))[0])
+    return cases
 
 
 def measure(title, cases, runs, repeats, yardstick=None) -> None:

@@ -92,7 +92,7 @@ def _adaptive_group(method, model, Tgrid, X0, PP, PU, a, used, rtol, atol,
     KT = np.zeros((NX, L))
     K = np.zeros((7, NX, L))
     Q = np.zeros((4, NX, L))
-    P = np.zeros((NPD, L))
+    P = np.zeros((NP, L))
     YO = np.zeros((NO, L))
     G = np.zeros((ni, L))
     GO = np.zeros((ni, L))
@@ -119,7 +119,7 @@ def _adaptive_group(method, model, Tgrid, X0, PP, PU, a, used, rtol, atol,
     IK = np.zeros(L, dtype=np.int64)
     MG = np.zeros(L)
     LANE = np.arange(L)
-    PS = np.zeros((NPD, L))
+    PS = np.zeros((NP, L))
     PK = np.zeros((L, NP))
     MODE = np.ones((L, ni))
     SIG = np.zeros((L, ni))
@@ -189,7 +189,6 @@ def _adaptive_group(method, model, Tgrid, X0, PP, PU, a, used, rtol, atol,
             X[i, l] = x[i]
             K[0, i, l] = k0[i]
         live[l] = t < tend
-    _derive_lanes(P, PU)
     # the group's first step: the smallest any lane would take
     habs = np.inf
     for l in range(L):
@@ -508,13 +507,7 @@ def lockstep_kernel(compiled, uniform):
             compiled.graph, dx_plan, full_plan, compiled._slices,
             tuple(uniform),
             signal_rows=[int(r) for r in compiled.switches.rows], flat=True,
-            lane_time=False, derived_row=compiled.nparams)
-        # the same derived rows of P as the module's evaluations read
-        derived = functions["_F_derived"].derived
-        if shared["_F_derived"].derived != derived[:len(
-                shared["_F_derived"].derived)]:
-            raise SystemExit("lockstep_lanes: the shared evaluation derives "
-                             "other parameter rows than the module's")
+            lane_time=False)
         functions["_F_dx_shared"] = shared["_F_dx"]
         start = time.perf_counter()
         module, _ = load_kernel(source, functions)

@@ -57,10 +57,10 @@ rewritten from its source into the body of one loop over 64 runs:
   (``math.atan2``) is correct but keeps the lane loop scalar; helpers
   obey the same rules;
 * divide by a parameter as a product with its reciprocal,
-  ``x * (1.0 / p[k])``, as the point mass and the filter do: what a
-  kernel computes from parameters alone the lanes compute once per run
-  (:func:`smtrack_blocks.compiled.lane_fuse.derive_parameters`), while
-  ``x / p[k]`` is a division at every stage.
+  ``x * (1.0 / p[k])``, as the point mass and the filter do: the
+  reciprocal of a parameter every run shares is computed once, and one
+  per lane does not wait for the state, while ``x / p[k]`` divides at the
+  end of the stage's longest chain (``benchmarks/lane_choices.py``).
 
 A user's function that *returns* its vector (a ``ct.nlsys``, an
 :func:`~smtrack_blocks.equation_block`) reaches the lanes as a kernel that

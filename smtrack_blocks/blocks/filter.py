@@ -27,8 +27,8 @@ def filter_kernels(n, kind, modes):
                 drive = p[2] * locked_sign(u[i], p[modes + i])
             else:
                 drive = p[2] * switch_value(u[i], kind, p[3], p[4])
-            # times 1/mu, not over it: computed once per run (or per batch)
-            # in the lanes, with the same bits (see the plant)
+            # times 1/mu rather than over it: a shared mu's reciprocal is
+            # computed once, not a division per lane (see the plant)
             dx[i] = (drive - x[i]) * (1.0 / p[1])
 
     def filter_output(t, x, u, p, y):

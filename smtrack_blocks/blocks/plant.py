@@ -36,8 +36,9 @@ def plant_kernels(n):
                 shape = disturbance(t, 1.0, w, phi)
             force = p[1 + 2 * n + i] * shape
             dx[i] = v
-            # times 1/mass, not over it: a lane batch computes 1/mass once
-            # per run (lane_fuse's derived rows), with the same bits
+            # times 1/mass rather than over it: 1/mass does not wait for
+            # the state, so the lanes overlap its division with the stage
+            # (benchmarks/lane_choices.py)
             dx[n + i] = (u[i] - p[1 + n + i] * v - force) * (1.0 / p[1 + i])
 
     def plant_output(t, x, u, p, y):

@@ -152,13 +152,6 @@ def _eval_lanes(T, X, P, PU, YO, DX, G):
            DX.reshape(DX.size), G.reshape(G.size))
 
 
-# what the evaluations compute from parameters alone, once per group
-# (lane_fuse.derive_parameters)
-@njit(cache=True, error_model="numpy")
-def _derive_lanes(P, PU):
-    _F_derived(P.reshape(P.size), PU)
-
-
 # an output pass of a batch that keeps no trajectories: only the outputs
 # the metrics read (lane_fuse.fused_evaluations' _F_rec)
 @njit(cache=True, error_model="numpy")
@@ -192,7 +185,7 @@ def _adaptive_group(method, model, Tgrid, X0, PP, PU, a, used, rtol, atol,
     W = np.zeros((NX, L))
     K = np.zeros((7, NX, L))
     Q = np.zeros((4, NX, L))
-    P = np.zeros((NPD, L))
+    P = np.zeros((NP, L))
     YO = np.zeros((NO, L))
     G = np.zeros((ni, L))
     GO = np.zeros((ni, L))
@@ -227,7 +220,7 @@ def _adaptive_group(method, model, Tgrid, X0, PP, PU, a, used, rtol, atol,
     IK = np.zeros(L, dtype=np.int64)         # a slot's output time (or -1)
     MG = np.zeros(L)                         # a slot's switch margin
     LANE = np.arange(L)                      # the slots of lane l at l
-    PS = np.zeros((NPD, L))
+    PS = np.zeros((NP, L))
     # each lane's switches and parameters, rows the library reads as its own
     PK = np.zeros((L, NP))
     MODE = np.ones((L, ni))
@@ -298,7 +291,6 @@ def _adaptive_group(method, model, Tgrid, X0, PP, PU, a, used, rtol, atol,
             X[i, l] = x[i]
             K[0, i, l] = k0[i]
         live[l] = t < tend
-    _derive_lanes(P, PU)
     while True:
         # a step in every running lane (a rejected one is tried again)
         running = 0
@@ -611,17 +603,13 @@ def adaptive_lane_module(compiled, uniform, library, group=None
     functions = fused_evaluations(graph, dx_plan, full_plan, compiled._slices,
                                   uniform,
                                   signal_rows=[int(r) for r in switches.rows],
-                                  flat=True, recorded_rows=recorded,
-                                  derived_row=compiled.nparams)
-    nderived = len(functions["_F_derived"].derived)
+                                  flat=True, recorded_rows=recorded)
     for name in LIBRARY_FUNCTIONS:
         functions[name] = getattr(library, name)
     nY = sum(leaf.noutputs for leaf in graph.leaves)
     nU = sum(leaf.ninputs for leaf in graph.leaves)
     nparams = compiled.nparams
     library_key = Path(library.__file__).stem
-    vary = [i for i, flag in enumerate(uniform) if not flag] + list(
-        range(nparams, nparams + nderived))
     header = adaptive._HEADER.replace(
         "smtrack_blocks.compiled.adaptive",
         f"smtrack_blocks.compiled.lane_adaptive for {graph.system.name!r}, "
@@ -634,15 +622,12 @@ def adaptive_lane_module(compiled, uniform, library, group=None
         f"NU = {max(nU, 1)}",
         f"NO = {max(graph.noutputs, 1)}",
         f"NP = {nparams}",
-        # rows of P beyond NP: what the evaluations compute from parameters
-        # alone (lane_fuse.derive_parameters), once per group
-        f"NPD = {nparams + nderived}",
         # which parameters every run shares: part of the cache key
         f"UNIFORM = {uniform!r}",
-        # the per-lane ones and the derived rows, gathered into an output
-        # pass's slots
-        f"VARY = np.array({vary!r}, dtype=np.int64)",
-        f"NVARY = {len(vary)}",
+        # the per-lane ones, gathered into an output pass's slots
+        f"VARY = np.array({[i for i, flag in enumerate(uniform) if not flag]!r}"
+        f", dtype=np.int64)",
+        f"NVARY = {uniform.count(False)}",
         "",
         "",
         '@njit(cache=True, error_model="numpy")',

@@ -39,7 +39,7 @@ from .kernel_math import kernel_globals
 from .lanes import LaneUnsupported, _function_def
 
 __all__ = ["specialise_kernel", "BlockRefs", "if_convert", "hoist",
-           "derive_parameters", "fused_evaluations"]
+           "fused_evaluations"]
 
 _FOLDABLE = (ast.BinOp, ast.UnaryOp, ast.Compare, ast.BoolOp, ast.IfExp)
 
@@ -552,85 +552,9 @@ def hoist(lines: list[str], count=None) -> tuple[list[str], list[str]]:
     return text, [ast.unparse(ast.fix_missing_locations(s)) for s in lanes]
 
 
-_DERIVABLE_OPS = (ast.Add, ast.Sub, ast.Mult, ast.Div)
-
-
-def _parameter_read(node, name) -> bool:
-    """``node`` reads array ``name`` at a literal row (of lane ``_l``)."""
-    return (isinstance(node, ast.Subscript) and isinstance(node.value, ast.Name)
-            and node.value.id == name
-            and _reads(node.slice) <= {"_l", "LANES"})
-
-
-class _Derive(ast.NodeTransformer):
-    """Replace each largest arithmetic sub-expression of per-lane
-    parameters, shared ones and numbers (``1.0 / P[11, _l]``) by a read of
-    a derived row of ``P``; ``rows`` maps the expression's text to that
-    row's number among the derived ones (shared by every evaluation)."""
-
-    def __init__(self, rows, first_row, lane):
-        self.rows, self.first_row, self.lane = rows, first_row, lane
-
-    @classmethod
-    def _of_parameters(cls, node) -> bool:
-        if isinstance(node, ast.Constant):
-            return isinstance(node.value, numbers.Real) and not isinstance(
-                node.value, bool)
-        if _parameter_read(node, "P") or _parameter_read(node, "PU"):
-            return True
-        return (isinstance(node, ast.BinOp)
-                and isinstance(node.op, _DERIVABLE_OPS)
-                and cls._of_parameters(node.left)
-                and cls._of_parameters(node.right))
-
-    def visit_BinOp(self, node):
-        if self._of_parameters(node) and any(
-                _parameter_read(n, "P") for n in ast.walk(node)):
-            text = ast.unparse(node)
-            row = self.rows.setdefault(text, len(self.rows))
-            return ast.parse(f"P[{self.first_row + row}{self.lane}]",
-                             mode="eval").body
-        return self.generic_visit(node)
-
-
-def derive_parameters(lines, rows, first_row, lane=", _l") -> list[str]:
-    """Lane statements with what they compute from parameters alone read
-    from derived rows of ``P`` instead.
-
-    A sub-expression of ``+ - * /`` over per-lane parameters (``P``),
-    shared ones (``PU``) and numbers, reading at least one per-lane
-    parameter (a block's ``1.0 / mass``), is the same at every stage of
-    every step of a run.  The group computes it once, into row
-    ``first_row + k`` of its ``P`` (``rows`` maps the expression's text to
-    ``k`` and is extended in place), and the statement reads that row: the
-    same operations in the same order, so the same bits, once per run
-    instead of once per stage.  The per-block fallback and the scalar
-    kernels keep computing it where the block does.
-
-    Parameters
-    ----------
-    lines : list of str
-        Statements of a lane loop's body (after :func:`hoist`).
-    rows : dict
-        Expression text -> its index among the derived rows.
-    first_row : int
-        The first derived row: the number of packed parameters.
-    lane : str
-        How a row is indexed for lane ``_l``: ``", _l"`` or flat
-        ``" * LANES + _l"``.
-
-    Returns
-    -------
-    list of str
-    """
-    derive = _Derive(rows, first_row, lane)
-    return [ast.unparse(ast.fix_missing_locations(
-        derive.visit(ast.parse(line).body[0]))) for line in lines]
-
-
 def fused_evaluations(graph, dx_plan, full_plan, slices, uniform,
                       signal_rows=None, flat=False, lane_time=True,
-                      recorded_rows=None, derived_row=None) -> dict:
+                      recorded_rows=None) -> dict:
     """The two evaluations of a lane group as single lane loops.
 
     Parameters
@@ -663,13 +587,6 @@ def fused_evaluations(graph, dx_plan, full_plan, slices, uniform,
         recorded step when it keeps no trajectories (its metrics' rows).
         Adds ``"_F_rec"``: ``_F_all`` writing only those rows of ``YO``, so
         that LLVM leaves out whatever computes only the others.
-    derived_row : int, optional
-        The number of packed parameters.  When given, what the evaluations
-        compute from parameters alone is read from derived rows of ``P``
-        from this row on (:func:`derive_parameters`), and ``"_F_derived"``
-        computes them: ``(P, PU)``, once per group after ``P`` is filled,
-        with the expressions in its attribute ``derived`` (their count is
-        the number of rows ``P`` needs beyond ``derived_row``).
 
     Returns
     -------
@@ -711,12 +628,8 @@ def fused_evaluations(graph, dx_plan, full_plan, slices, uniform,
         graph.P[i], graph.Q[i], _leaf_outputs(graph), signal=_local_output)
         for i in range(graph.P.shape[0])]
 
-    derived: dict[str, int] = {}
-
     def function(name, args, body):
         shared, lanes = hoist(body, count)
-        if derived_row is not None:
-            lanes = derive_parameters(lanes, derived, derived_row, lane)
         text = "\n".join([*(f"    {line}" for line in shared),
                           "    for _l in range(LANES):",
                           *(f"        {line}" for line in lanes or ["pass"])])
@@ -736,13 +649,6 @@ def fused_evaluations(graph, dx_plan, full_plan, slices, uniform,
         source += "\n" + function("_F_rec", all_args, all_lines + [
             outputs[row] for row in rows] + stores)
         names.append("_F_rec")
-    if derived_row is not None:
-        # after the evaluations, which fill ``derived``
-        body = "\n".join(f"        P[{derived_row + row}{lane}] = {text}"
-                         for text, row in derived.items()) or "        pass"
-        source += ("\ndef _F_derived(P, PU):\n    for _l in range(LANES):\n"
-                   f"{body}\n")
-        names.append("_F_derived")
     exec(compile(source, f"<fused lanes of {graph.system.name}>", "exec"),
          namespace)
     out = {}
@@ -753,6 +659,4 @@ def fused_evaluations(graph, dx_plan, full_plan, slices, uniform,
         # text is there to read, the function has no source file
         func.__lane_source__ = source
         out[name] = func
-    if derived_row is not None:
-        out["_F_derived"].derived = list(derived)
     return out

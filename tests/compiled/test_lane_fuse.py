@@ -3,7 +3,6 @@ straight-line statements, checked in plain Python against the kernels
 themselves (no numba compile here), and the cases it refuses.
 """
 
-import ast
 import math
 import re
 
@@ -13,8 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import smtrack_blocks as sb
-from smtrack_blocks.compiled.lane_fuse import (BlockRefs, derive_parameters,
-                                              specialise_kernel)
+from smtrack_blocks.compiled.lane_fuse import BlockRefs, specialise_kernel
 from smtrack_blocks.compiled.lanes import LaneUnsupported
 
 
@@ -173,53 +171,3 @@ def test_kernels_that_cannot_be_specialised_say_why(func, reason):
     with pytest.raises(LaneUnsupported, match=re.escape(reason)) as info:
         specialise_kernel(func, refs, {})
     assert func.__qualname__ in str(info.value)
-
-
-def _unparsed(line):
-    return ast.unparse(ast.parse(line))
-
-
-_LANE_BODY = [
-    "a = (X[0, _l] - PU[1]) * (1.0 / P[3, _l])",
-    "b = X[1, _l] / (P[2, _l] * PU[0] + 2.0)",
-    "c = X[0, _l] * P[3, _l]",                # a bare read stays
-    "d = X[1, _l] * (1.0 / PU[1])",           # shared alone: LLVM's to hoist
-    "e = X[1, _l] + 1.0 / P[3, _l]",          # the first expression again
-    "f = 1.0 / P[3, _l] if X[0, _l] > P[2, _l] else -b",
-    "g = -(P[2, _l] - X[0, _l]) * P[3, _l] ** 2",   # X inside; ** stays
-]
-
-
-@settings(max_examples=50, deadline=None)
-@given(x=st.lists(st.floats(-1e3, 1e3), min_size=2, max_size=2),
-       p=st.lists(st.floats(-1e3, 1e3).filter(lambda v: abs(v) > 1e-3),
-                  min_size=4, max_size=4),
-       flat=st.booleans())
-def test_parameter_expressions_are_derived_once_with_the_same_bits(x, p,
-                                                                   flat):
-    lane = " * LANES + _l" if flat else ", _l"
-    body = [line.replace(", _l]", lane + "]") for line in _LANE_BODY]
-    rows = {}
-    derived = derive_parameters(body, rows, 4, lane)
-    assert list(rows) == [f"1.0 / P[3{lane}]", f"P[2{lane}] * PU[0] + 2.0"]
-    assert "P[4" in derived[0] and "P[4" in derived[4], derived
-    assert "P[5" in derived[1], derived
-    for i in (2, 3, 6):                      # nothing to derive there
-        assert derived[i] == _unparsed(body[i]), (body[i], derived[i])
-
-    def run(lines, P):
-        X = np.array(x, dtype=float)[:, None]
-        scope = {"X": X.ravel() if flat else X, "P": P, "PU": (p[1], p[0]),
-                 "_l": 0, "LANES": 1}
-        exec("\n".join(lines), scope)
-        return [scope[name] for name in "abcdefg"]
-
-    P = np.array(p, dtype=float)[:, None]
-    scope = {"P": P.ravel() if flat else P, "PU": (p[1], p[0]), "_l": 0,
-             "LANES": 1}
-    extra = [eval(text, scope) for text in rows]         # the group's once
-    PD = np.concatenate([P, np.array(extra)[:, None]])
-    want = run(body, P.ravel() if flat else P)
-    got = run(derived, PD.ravel() if flat else PD)
-    assert [v.hex() for v in map(float, got)] == \
-        [v.hex() for v in map(float, want)]

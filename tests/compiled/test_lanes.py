@@ -229,7 +229,7 @@ def test_an_evaluation_is_one_lane_loop_unless_a_block_refuses(monkeypatch):
     uniform = (False,) * compiled.nparams
     source, functions = lane_batch.lane_module(compiled, uniform)
     assert "FUSED = True" in source
-    assert sorted(functions) == ["_F_all", "_F_derived", "_F_dx", "_F_rec"]
+    assert sorted(functions) == ["_F_all", "_F_dx", "_F_rec"]
     # the same text (hence the same cache entry) when generated again
     from smtrack_blocks.compiled.cache import kernel_key
 
@@ -245,29 +245,6 @@ def test_an_evaluation_is_one_lane_loop_unless_a_block_refuses(monkeypatch):
     assert "FUSED = False" in source
     assert functions and all(name.startswith("_L") for name in functions)
     assert all(f"{name}(t, X," in source for name in functions)
-
-
-def test_a_mass_per_lane_is_inverted_once_per_group():
-    # the point mass multiplies by 1.0 / mass: with a mass per lane the
-    # evaluations read 1/mass from rows of P the group derives once
-    from smtrack_blocks.compiled import lane_batch
-
-    compiled = sb.compile(sb.scenarios.get("fig3").system())
-    # the entries a mass sets (the plant's, and the other blocks' copies)
-    mass = np.flatnonzero(compiled.pack({"mass": 1.3})
-                          != compiled.pack({"mass": 0.7}))
-    uniform = tuple(i not in mass for i in range(compiled.nparams))
-    source, functions = lane_batch.lane_module(compiled, uniform)
-    derived = functions["_F_derived"].derived
-    inverted = {f"1.0 / P[{i}, _l]" for i in mass} & set(derived)
-    assert len(inverted) == 2, derived          # the plant's, one per axis
-    evaluations = functions["_F_dx"].__lane_source__
-    assert "P[{}, _l]".format(compiled.nparams) in evaluations
-    assert f"NPD = {compiled.nparams + len(derived)}" in source
-    assert "_derive_lanes(P, PU)" in source
-    # shared, the mass is a value and 1/mass LLVM's to hoist
-    _, shared = lane_batch.lane_module(compiled, (True,) * compiled.nparams)
-    assert shared["_F_derived"].derived == []
 
 
 def test_per_block_lane_loops_equal_one_run_per_thread(monkeypatch):
