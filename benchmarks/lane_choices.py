@@ -39,13 +39,20 @@ recorded``; and ``dividing by mass and mu``.
 
     python benchmarks/lane_choices.py
     python benchmarks/lane_choices.py --runs 256 --repeats 9 --only fixed
+    python benchmarks/lane_choices.py --only fixed --repeats 5 --processes 4
+
+Within one process a variant's ratio can be 10-20 % off its ratio in
+the next; ``--processes`` measures in several fresh processes and prints
+each one's ratios and their medians.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import re
 import statistics
+import subprocess
 import sys
 import time
 import warnings
@@ -224,10 +231,12 @@ def adaptive_cases(fig: Fig3) -> dict:
     return cases
 
 
-def measure(title, cases, runs, repeats, yardstick=None) -> None:
+def measure(title, cases, runs, repeats, yardstick=None,
+            quiet=False) -> dict:
     """Interleaved medians of ``cases`` (label -> batch returning its
     figures), each against the first; ``yardstick`` a batch timed with
-    them whose figures are not compared."""
+    them whose figures are not compared.  Prints them unless ``quiet``;
+    returns the medians (runs/s)."""
     figures = {label: run() for label, run in cases.items()}  # and warm
     reference = next(iter(figures.values()))
     gaps = {label: float(np.nanmax(np.abs(value - reference)))
@@ -244,11 +253,47 @@ def measure(title, cases, runs, repeats, yardstick=None) -> None:
             rates[label].append(runs / (time.perf_counter() - start))
     medians = {label: statistics.median(v) for label, v in rates.items()}
     base = next(iter(medians.values()))
-    print(f"{title}, {runs} runs of 60 s, medians of {repeats}")
-    for label, value in medians.items():
-        gap = f", figure gap {gaps[label]:.1e}" if label in gaps else ""
-        print(f"  {label:>38}: {value:8.1f} runs/s  "
-              f"({value / base:.2f}x as generated{gap})")
+    if not quiet:
+        print(f"{title}, {runs} runs of 60 s, medians of {repeats}")
+        for label, value in medians.items():
+            gap = f", figure gap {gaps[label]:.1e}" if label in gaps else ""
+            print(f"  {label:>38}: {value:8.1f} runs/s  "
+                  f"({value / base:.2f}x as generated{gap})")
+    return medians
+
+
+def across_processes(args) -> None:
+    """Each process's ratios, and their medians: ``args.processes`` fresh
+    processes one after the other, each measuring as one run does.
+
+    Within one process a variant's ratio can sit 10-20 % off its value in
+    the next (each module's machine code lands at its own addresses); the
+    median over processes is the figure to quote."""
+    command = [sys.executable, __file__, "--runs", str(args.runs),
+               "--repeats", str(args.repeats), "--json"]
+    if args.only:
+        command += ["--only", args.only]
+    found: dict = {}        # title -> label -> [(runs/s, ratio) per process]
+    for k in range(args.processes):
+        done = subprocess.run(command, capture_output=True, text=True,
+                              check=False)
+        if done.returncode:
+            raise SystemExit(f"lane_choices: process {k + 1} failed:\n"
+                             f"{done.stderr}")
+        for title, rates in json.loads(done.stdout.splitlines()[-1]).items():
+            base = next(iter(rates.values()))
+            for label, rate in rates.items():
+                found.setdefault(title, {}).setdefault(label, []).append(
+                    (rate, rate / base))
+    for title, cases in found.items():
+        print(f"{title}, {args.runs} runs of 60 s, medians of "
+              f"{args.repeats} in each of {args.processes} processes")
+        for label, values in cases.items():
+            rate = statistics.median(v[0] for v in values)
+            ratio = statistics.median(v[1] for v in values)
+            each = " ".join(f"{v[1]:.2f}" for v in values)
+            print(f"  {label:>38}: {rate:8.1f} runs/s  ({ratio:.2f}x as "
+                  f"generated; processes: {each})")
 
 
 def main(argv=None) -> None:
@@ -260,23 +305,38 @@ def main(argv=None) -> None:
                         help="a multiple of fused_fig3_lanes.LANES (64)")
     parser.add_argument("--repeats", type=int, default=9)
     parser.add_argument("--only", choices=("fixed", "adaptive"))
+    parser.add_argument("--processes", type=int, default=1,
+                        help="measure in this many fresh processes, one "
+                             "after the other, and print the median ratios")
+    parser.add_argument("--json", action="store_true",
+                        help=argparse.SUPPRESS)   # a child's line of rates
     args = parser.parse_args(argv)
     lanes = fused_fig3_lanes.LANES
     if args.runs < lanes or args.runs % lanes:
         parser.error(f"--runs {args.runs} must be a positive multiple of "
                      f"{lanes} (the hand-fused kernel's groups)")
+    if args.processes < 1:
+        parser.error(f"--processes {args.processes} must be >= 1")
+    if args.processes > 1:
+        across_processes(args)
+        return
     warnings.simplefilter("ignore")
     fig = Fig3(args.runs)
+    rates = {}
     if args.only != "adaptive":
         c = fused_fig3.FIG3.copy()
         hand = ("hand-fused lanes (final states only)",
                 lambda: fused_fig3_lanes.batch_final_states(
                     fig.X0, fig.masses, c, 1e-3, 60000))
-        measure("Fig. 3 loop, RK4 1 ms, the lane group's kernel alone",
-                fixed_cases(fig), args.runs, args.repeats, hand)
+        title = "Fig. 3 loop, RK4 1 ms, the lane group's kernel alone"
+        rates[title] = measure(title, fixed_cases(fig), args.runs,
+                               args.repeats, hand, quiet=args.json)
     if args.only != "fixed":
-        measure("Fig. 3 loop, default accuracy, the adaptive lanes",
-                adaptive_cases(fig), args.runs, args.repeats)
+        title = "Fig. 3 loop, default accuracy, the adaptive lanes"
+        rates[title] = measure(title, adaptive_cases(fig), args.runs,
+                               args.repeats, quiet=args.json)
+    if args.json:
+        print(json.dumps(rates))       # the last line, for the parent
 
 
 if __name__ == "__main__":
