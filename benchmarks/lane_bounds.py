@@ -15,10 +15,9 @@ The Fig. 3 loop, ``--runs`` runs over the mass in [0.5, 1.5], 60 s at RK4
 * the same with its divisions by the mass and mu made multiplications by
   reciprocals computed once per group (the package's point mass and filter
   multiply by ``1.0 / mass`` and ``1.0 / mu``, the first computed at
-  every stage).
-  Printed beside it: the largest difference of its final states from the
-  dividing kernel's, relative to each state's largest value over the
-  runs.
+  every stage).  Printed beside it: the largest difference of its final
+  states from the dividing kernel's, relative to each state's largest
+  value over the runs.
 
     python benchmarks/lane_bounds.py
     python benchmarks/lane_bounds.py --runs 512 --repeats 7 --stride 10

@@ -267,8 +267,9 @@ def across_processes(args) -> None:
     processes one after the other, each measuring as one run does.
 
     Within one process a variant's ratio can sit 10-20 % off its value in
-    the next (each module's machine code lands at its own addresses); the
-    median over processes is the figure to quote."""
+    the next (why is not known here; where each module's machine code
+    lands is one guess); the median over processes is the figure to quote.
+    The figure gaps are those of a run in one process."""
     command = [sys.executable, __file__, "--runs", str(args.runs),
                "--repeats", str(args.repeats), "--json"]
     if args.only:

@@ -31,7 +31,7 @@ def _plant_update(t, x, u, params):
     limit = params.get("limit", 1e9)
     d = a * np.sin(w * t)
     fx, fy = np.clip(u[0], -limit, limit), np.clip(u[1], -limit, limit)
-    # times 1/m as the point-mass block (the lanes compute 1/m once a run)
+    # times 1/m, as the point-mass block writes it (the same bits)
     return np.array([vx, vy, (fx - d) * (1.0 / m), (fy - d) * (1.0 / m)])
 
 
