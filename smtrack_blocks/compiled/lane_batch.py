@@ -99,11 +99,18 @@ def _metric_description(compiled) -> np.ndarray:
     return mi
 
 
-def _metric_rows(mi) -> list[int]:
-    """The output rows the metric description ``mi`` reads: the distance,
-    the components of s and of u (see :mod:`.metrics_kernel`)."""
+def _metric_layout(mi) -> tuple[int, list[int], list[int]]:
+    """The output rows the metric description ``mi`` reads (see
+    :mod:`.metrics_kernel`): the distance's, s's and u's."""
     drow, ns, nu = int(mi[1]), int(mi[2]), int(mi[3])
-    return [drow, *(int(r) for r in mi[4:4 + ns + nu])]
+    return (drow, [int(r) for r in mi[4:4 + ns]],
+            [int(r) for r in mi[4 + ns:4 + ns + nu]])
+
+
+def _metric_rows(mi) -> list[int]:
+    """All the output rows the metric description ``mi`` reads."""
+    drow, s_rows, u_rows = _metric_layout(mi)
+    return [drow, *s_rows, *u_rows]
 
 
 def _metric_lanes_source(mi) -> str:
@@ -127,9 +134,7 @@ def _metric_lanes_source(mi) -> str:
     has a range per row (16 written), and the Fig. 3 group made 0.89x the
     runs/s (benchmarks/lane_choices.py).
     """
-    drow, ns, nu = int(mi[1]), int(mi[2]), int(mi[3])
-    s_rows = [int(r) for r in mi[4:4 + ns]]
-    u_rows = [int(r) for r in mi[4 + ns:4 + ns + nu]]
+    drow, s_rows, u_rows = _metric_layout(mi)
 
     def acc(k):
         return f"A[{k} * LANES + l]"
