@@ -35,9 +35,8 @@ Both rely on IEEE evaluation in program order, so compile the callers
 without ``fastmath`` (reassociation would fold the rounding constant
 away).  The engine's kernels use ``error_model="numpy"`` and no fastmath.
 
-The coefficients are Taylor coefficients (``exp``, ``sin``, ``cos``) and a
-Padé approximant from Lambert's continued fraction (``tanh``), each an
-exact rational rounded once; ``tests/compiled/test_vmath.py`` re-derives
+The coefficients are Taylor coefficients (``exp`` and ``tanh`` share
+those of ``e**r``; ``sin``, ``cos``), each an exact rational rounded once; ``tests/compiled/test_vmath.py`` re-derives
 them with :mod:`fractions` and checks them.
 """
 
@@ -77,19 +76,8 @@ _E12 = 1.0 / 479001600.0
 _E13 = 1.0 / 6227020800.0
 
 # --------------------------------------------------------------- tanh ----
-# tanh(x) = x P(x**2) / Q(x**2): the [7/8] Padé approximant (the 7th
-# convergent of Lambert's continued fraction x/(1+x**2/(3+x**2/(5+...)))).
-# On |x| < 0.625 its relative error is below 7e-18.
-_TANH_SMALL = 0.625
-_TP1 = 2.0 / 15.0
-_TP2 = 2.0 / 585.0
-_TP3 = 4.0 / 225225.0
-_TQ1 = 7.0 / 15.0
-_TQ2 = 1.0 / 39.0
-_TQ3 = 2.0 / 6435.0
-_TQ4 = 1.0 / 2027025.0
 # tanh(20) rounds to 1 (it does from 19.06 on); clamping keeps e**(2|x|)
-# finite so that (e - 1)/(e + 1) is 1.0 and never inf/inf.
+# finite, so that the quotient is 1.0 and never inf/inf.
 _TANH_CLAMP = 20.0
 
 # ------------------------------------------------------------ sin/cos ----
@@ -185,12 +173,13 @@ def vexp(x):
 def vtanh(x):
     """Hyperbolic tangent, written so that a loop calling it vectorises.
 
-    ``|x| < 0.625``: ``x P(x**2) / Q(x**2)``, the [7/8] Padé approximant
-    (relative error < 7e-18).  Otherwise ``(e - 1) / (e + 1)`` with
-    ``e = e**(2|x|)`` from the same reduction as :func:`vexp` (``|x|``
-    clamped to 20, where tanh is 1.0), and the sign of ``x`` copied on.
-    Both branches are evaluated and one is selected; there is one
-    division.
+    ``tanh(|x|) = m / (m + 2)`` with ``m = e**u - 1``, ``u = 2|x|``
+    (``|x|`` clamped to 20, where tanh is 1.0), and the sign of ``x``
+    copied on.  ``m`` comes from the reduction of :func:`vexp`,
+    ``u = k ln2 + r``: ``m = 2**k q + (2**k - 1)`` with ``q = e**r - 1``
+    from the Taylor polynomial without its constant term, so that no
+    ``e - 1`` cancels for small ``|x|`` (``k = 0`` there and ``m = q``).
+    One formula for all reals, one division.
 
     Parameters
     ----------
@@ -205,34 +194,32 @@ def vtanh(x):
     Notes
     -----
     Accuracy against ``np.tanh`` over all reals: relative error below 1e-15
-    (measured 4.8e-16, on 1e7 points).  Near 0 the result is
+    (measured 4.8e-16, 3 ulp, on 2e7 points).  Near 0 the result is
     relative-accurate down to the subnormals, where ``tanh(x) = x``
     exactly; ``tanh(+-0) = +-0``.  ``|x| >= 19.07`` gives exactly
     ``+-1.0``, ``tanh(+-inf) = +-1``, NaN gives NaN.
+
+    An earlier form selected a Padé approximant for ``|x| < 0.625``
+    against ``(e - 1) / (e + 1)``: as selects, every lane computed both.
     """
     ax = abs(x)
-    z = x * x
-    num_small = x * (1.0 + z * (_TP1 + z * (_TP2 + z * _TP3)))
-    den_small = 1.0 + z * (_TQ1 + z * (_TQ2 + z * (_TQ3 + z * _TQ4)))
-    # e**u for u = 2|x| in [0, 40], the reduction of vexp
-    u = 2.0 * (_TANH_CLAMP if ax > _TANH_CLAMP else ax)
-    km = u * _LOG2E + _ROUND                      # = k + _ROUND
+    u = 2.0 * (_TANH_CLAMP if ax > _TANH_CLAMP else ax)   # NaN stays NaN
+    km = u * _LOG2E + _ROUND                      # = k + _ROUND, k in [0, 58]
     k = km - _ROUND
     r = (u - k * _LN2_HI) - k * _LN2_LO
     r2 = r * r
     r4 = r2 * r2
-    e = 1.0 + (r + (r2 * (_E2 + r * _E3) + (
+    q = r + (r2 * (_E2 + r * _E3) + (
         r4 * ((_E4 + r * _E5) + r2 * (_E6 + r * _E7))
         + (r4 * r4) * ((_E8 + r * _E9) + r2 * (_E10 + r * _E11)
-                       + r4 * (_E12 + r * _E13)))))
-    # times 2**k, k in [0, 58], written into the exponent field
-    e = e * np.int64(((np.float64(km).view(np.int64) + 1023) & 2047)
-                     << 52).view(np.float64)
-    # e >= e**1.25 here, so e - 1 and e + 1 lose nothing to cancellation.
-    small = ax < _TANH_SMALL          # false for NaN: NaN takes the e path
-    num = num_small if small else e - 1.0
-    den = den_small if small else e + 1.0
-    return math.copysign(num / den, x)
+                       + r4 * (_E12 + r * _E13))))
+    # s = 2**k written into the exponent field.  s * q is exact, and so is
+    # s - 1 for k <= 53 (beyond, its rounding is far below m's last bit),
+    # so m is rounded once; m >= 0.41 when k >= 1: little cancellation.
+    s = np.int64(((np.float64(km).view(np.int64) + 1023) & 2047)
+                 << 52).view(np.float64)
+    m = s * q + (s - 1.0)
+    return math.copysign(m / (m + 2.0), x)
 
 
 def vsin(x):

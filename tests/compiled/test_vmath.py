@@ -93,20 +93,6 @@ with localcontext(DIGITS):
     LN2 = Fraction(Decimal(2).ln())
 
 
-def _lambert_pade(depth: int):
-    """Numerator and denominator coefficients (in x**2) of tanh(x)/x from
-    Lambert's continued fraction x/(1 + x**2/(3 + x**2/(5 + ...)))."""
-    num, den = [Fraction(2 * depth + 1)], [Fraction(1)]
-    for j in range(depth - 1, -1, -1):
-        shifted = [Fraction(0)] + den          # (2j+1) + z den/num
-        size = max(len(num), len(shifted))
-        new = [(2 * j + 1) * (num[i] if i < len(num) else 0)
-               + (shifted[i] if i < len(shifted) else 0) for i in range(size)]
-        num, den = new, num
-    p, q = den, num                            # tanh(x)/x = 1/T_0
-    return [c / q[0] for c in p], [c / q[0] for c in q]
-
-
 def test_coefficients_are_the_derived_rationals():
     v = vmath
     fact = math.factorial
@@ -116,9 +102,6 @@ def test_coefficients_are_the_derived_rationals():
         [float(Fraction((-1) ** j, fact(2 * j + 1))) for j in range(1, 9)]
     assert [getattr(v, f"_C{j}") for j in range(1, 9)] == \
         [float(Fraction((-1) ** j, fact(2 * j))) for j in range(1, 9)]
-    p, q = _lambert_pade(7)
-    assert [float(c) for c in p] == [1.0, v._TP1, v._TP2, v._TP3]
-    assert [float(c) for c in q] == [1.0, v._TQ1, v._TQ2, v._TQ3, v._TQ4]
     # pi/2 in parts of 33 bits (products with |k| < 2**20 exact) + rest.
     rest, parts = Fraction(PI) / 2, []
     for bits in (33, 33, 33, 53):
@@ -137,14 +120,20 @@ def test_coefficients_are_the_derived_rationals():
 # --------------------------------------------------------- dense grids ----
 
 def test_tanh_dense_over_all_reals():
+    # 2|x| = k ln2 + r: where k steps up by one, r jumps from ln(2)/2 to
+    # -ln(2)/2 (the polynomial's ends), and from k = 1 on 2**k q + (2**k - 1)
+    # cancels most (q < 0)
+    steps = (np.arange(59) + 0.5) * math.log(2.0) / 2.0
     x = np.concatenate([
         np.linspace(-25.0, 25.0, 400_001),
-        np.linspace(-0.7, 0.7, 200_001),            # the small branch
-        np.linspace(0.62, 0.63, 10_001),            # the branch switch
+        np.linspace(-0.7, 0.7, 200_001),
+        (steps[:, None] + np.linspace(-1e-6, 1e-6, 201)).ravel(),
         np.geomspace(5e-324, 1.0, 50_000),          # subnormals up to 1
         np.geomspace(19.0, 1.7e308, 2_000)])
     x = np.concatenate([x, -x])
-    assert rel_err(apply("vtanh", x), np.tanh(x)).max() <= BOUND
+    err = rel_err(apply("vtanh", x), np.tanh(x))
+    assert err.max() <= BOUND
+    assert err.max() < 1e-15                        # vtanh's own docstring
 
 
 def test_exp_dense_on_normal_range():
