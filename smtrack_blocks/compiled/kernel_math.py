@@ -61,11 +61,16 @@ STAND_INS = (_stand_in_name(math, "engine"), _stand_in_name(np, "lane"),
 
 @functools.lru_cache(maxsize=None)
 def math_fingerprint() -> str:
-    """Hash of vmath's source and this module's: part of every kernel's
+    """Hash of vmath's source and this module's, and of whether vmath's
+    ``fma`` is fused on this machine (:mod:`.fma`): part of every kernel's
     cache key, since the swap is in the globals, which numba's cache does
     not see."""
+    from . import fma
+
     digest = hashlib.sha256(inspect.getsource(vmath).encode())
     digest.update(inspect.getsource(sys.modules[__name__]).encode())
+    digest.update(inspect.getsource(fma).encode())
+    digest.update(f"fused {fma.FUSED}".encode())
     return digest.hexdigest()[:16]
 
 

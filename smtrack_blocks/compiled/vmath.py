@@ -4,7 +4,8 @@ numba lowers ``math.tanh`` and friends to calls into libm, and a call in a
 loop body keeps LLVM's loop vectoriser from packing the loop over the
 innermost "lane" axis of a batch into SIMD registers (LLVM may still write
 ``llvm.tanh.v4f64``, which the backend splits into four scalar calls).
-The functions here use only float64 arithmetic, comparisons, ``abs``,
+The functions here use only float64 arithmetic (their polynomials with
+:func:`.fma.fma`, one fused multiply-add per step), comparisons, ``abs``,
 ``math.copysign`` and a float64 <-> int64 reinterpretation: no calls, no
 tables (a gather keeps the loop scalar) and no branches beyond
 ``a if c else b`` selects, which LLVM turns into vector blends.  A numba
@@ -13,7 +14,8 @@ loop ``for j in range(L): out[j] = vtanh(x[j])`` then compiles to
 
 They are plain functions, self-contained (no calls to each other: the
 engine jits plain functions itself, and a plain helper would be an
-untyped global to numba); importing this module does not import numba.
+untyped global to numba; :func:`.fma.fma` is a numba function, so
+importing this module imports numba).
 Callers must let numba inline them (the engine's ``inline="always"``):
 ``vexp`` and ``vtanh`` are beyond LLVM's own inlining threshold, and a
 call left in the loop keeps it scalar.
@@ -43,6 +45,8 @@ them with :mod:`fractions` and checks them.
 import math
 
 import numpy as np
+
+from .fma import fma
 
 __all__ = ["vtanh", "vexp", "vsin", "vcos"]
 
@@ -154,10 +158,10 @@ def vexp(x):
     # loop iterations (Horner's was 30% slower); small terms summed first.
     r2 = r * r
     r4 = r2 * r2
-    y = 1.0 + (r + (r2 * (_E2 + r * _E3) + (
-        r4 * ((_E4 + r * _E5) + r2 * (_E6 + r * _E7))
-        + (r4 * r4) * ((_E8 + r * _E9) + r2 * (_E10 + r * _E11)
-                       + r4 * (_E12 + r * _E13)))))
+    y = 1.0 + (r + fma(r2, fma(r, _E3, _E2), fma(
+        r4 * r4, fma(r4, fma(r, _E13, _E12),
+                     fma(r2, fma(r, _E11, _E10), fma(r, _E9, _E8))),
+        r4 * fma(r2, fma(r, _E7, _E6), fma(r, _E5, _E4)))))
     # 2**k = 2**k1 * 2**k2 with |k1|, |k2| <= 539, both normal floats, so
     # the first product is exact and only the second can round (once, for
     # a subnormal result) or overflow.  k1 + _ROUND comes out of the same
@@ -209,10 +213,10 @@ def vtanh(x):
     r = (u - k * _LN2_HI) - k * _LN2_LO
     r2 = r * r
     r4 = r2 * r2
-    q = r + (r2 * (_E2 + r * _E3) + (
-        r4 * ((_E4 + r * _E5) + r2 * (_E6 + r * _E7))
-        + (r4 * r4) * ((_E8 + r * _E9) + r2 * (_E10 + r * _E11)
-                       + r4 * (_E12 + r * _E13))))
+    q = r + fma(r2, fma(r, _E3, _E2), fma(
+        r4 * r4, fma(r4, fma(r, _E13, _E12),
+                     fma(r2, fma(r, _E11, _E10), fma(r, _E9, _E8))),
+        r4 * fma(r2, fma(r, _E7, _E6), fma(r, _E5, _E4))))
     # s = 2**k written into the exponent field.  s * q is exact, and so is
     # s - 1 for k <= 53 (beyond, its rounding is far below m's last bit),
     # so m is rounded once; m >= 0.41 when k >= 1: little cancellation.
@@ -272,12 +276,13 @@ def vsin(x):
     r = x if k == 0.0 else r                 # keeps -0.0 (s2 + 0.0 is +0)
     z = r * r
     z2 = z * z
-    sn = r + r * z * ((_S1 + z * _S2) + z2 * (_S3 + z * _S4) + (z2 * z2) * (
-        (_S5 + z * _S6) + z2 * (_S7 + z * _S8)))              # Estrin
+    sn = fma(r * z, fma(z2 * z2, fma(z2, fma(z, _S8, _S7), fma(z, _S6, _S5)),
+                        fma(z2, fma(z, _S4, _S3), fma(z, _S2, _S1))),
+             r)                                              # Estrin
     # sin r has the sign of r; -0.0 + 0.0 would have lost it for r = -0.0.
     sn = math.copysign(sn, r)
-    cs = 1.0 + z * ((_C1 + z * _C2) + z2 * (_C3 + z * _C4) + (z2 * z2) * (
-        (_C5 + z * _C6) + z2 * (_C7 + z * _C8)))
+    cs = fma(z, fma(z2 * z2, fma(z2, fma(z, _C8, _C7), fma(z, _C6, _C5)),
+                    fma(z2, fma(z, _C4, _C3), fma(z, _C2, _C1))), 1.0)
     q = k - 4.0 * ((k * 0.25 + _ROUND) - _ROUND)   # k mod 4 in [-2, 2]
     v = cs if abs(q) == 1.0 else sn
     # sin: quadrants 0, 1, 2, 3 give s, c, -s, -c; q = -1 is quadrant 3.
@@ -321,10 +326,11 @@ def vcos(x):
     r = s2 + ((e1 + e2) - k * _PIO2_4)
     z = r * r
     z2 = z * z
-    sn = r + r * z * ((_S1 + z * _S2) + z2 * (_S3 + z * _S4) + (z2 * z2) * (
-        (_S5 + z * _S6) + z2 * (_S7 + z * _S8)))              # Estrin
-    cs = 1.0 + z * ((_C1 + z * _C2) + z2 * (_C3 + z * _C4) + (z2 * z2) * (
-        (_C5 + z * _C6) + z2 * (_C7 + z * _C8)))
+    sn = fma(r * z, fma(z2 * z2, fma(z2, fma(z, _S8, _S7), fma(z, _S6, _S5)),
+                        fma(z2, fma(z, _S4, _S3), fma(z, _S2, _S1))),
+             r)                                              # Estrin
+    cs = fma(z, fma(z2 * z2, fma(z2, fma(z, _C8, _C7), fma(z, _C6, _C5)),
+                    fma(z2, fma(z, _C4, _C3), fma(z, _C2, _C1))), 1.0)
     q = k - 4.0 * ((k * 0.25 + _ROUND) - _ROUND)
     v = sn if abs(q) == 1.0 else cs
     # cos: quadrants 0, 1, 2, 3 give c, -s, -c, s; q = -1 is quadrant 3.

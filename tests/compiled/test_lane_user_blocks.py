@@ -202,6 +202,16 @@ def test_lane_code_of_a_user_block_gets_the_lane_math():
     assert own["np"] is np and own["math"].cos is vmath.vcos
 
 
+def _first_difference(vfunc, reference) -> float:
+    """The first of 2,001 points in [0.1, 0.6] where ``vfunc`` and numpy's
+    ``reference`` differ (2-40 % of them do, by the function)."""
+    for x in np.linspace(0.1, 0.6, 2001):
+        if vfunc(float(x)) != reference(x):
+            return float(x)
+    raise AssertionError(f"{vfunc.__name__} equals numpy on all 2,001 "
+                         f"points; pick others")
+
+
 def test_scalar_kernels_get_the_lane_math_on_numbers_only():
     # a scalar kernel may call np.sin on an array: vmath's on a number
     # (the bits of the lanes), numpy's own on an array or a complex number
@@ -213,9 +223,9 @@ def test_scalar_kernels_get_the_lane_math_on_numbers_only():
     assert scalar["np"].sin is not vmath.vsin and scalar["np"].clip is np.clip
 
     # arguments at which vmath and numpy differ by an ulp
-    s, th, e = 0.5076538269134567, 0.10145072536268135, 0.11160580290145072
-    assert (vmath.vsin(s) != np.sin(s) and vmath.vtanh(th) != np.tanh(th)
-            and vmath.vexp(e) != np.exp(e))
+    s, th, e = (_first_difference(getattr(vmath, f"v{name}"),
+                                  getattr(np, name))
+                for name in ("sin", "tanh", "exp"))
 
     def kernel(t, x, u, p, out):
         a = np.sin(x)

@@ -17,7 +17,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from smtrack_blocks.compiled import vmath
+from smtrack_blocks.compiled import fma, vmath
 from smtrack_blocks.compiled.jitlib import JIT_OPTIONS, jitted
 
 BOUND = 1e-13                      # the documented relative bound
@@ -115,6 +115,27 @@ def test_coefficients_are_the_derived_rationals():
     assert v._LN2_LO == float(LN2 - Fraction(v._LN2_HI))
     assert v._LOG2E == float(1 / LN2)
     assert v._SIN_EXACT == pytest.approx(SIN_EXACT, rel=1e-15)
+
+
+# ---------------------------------------------------------------- fma ----
+
+def _fma_exact(a: float, b: float, c: float) -> float:
+    return float(Fraction(a) * Fraction(b) + Fraction(c))   # rounded once
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.floats(-1e150, 1e150), st.floats(-1e150, 1e150),
+       st.floats(-1e300, 1e300))
+def test_fma_rounds_once_where_fused(a, b, c):
+    want = _fma_exact(a, b, c) if fma.FUSED else a * b + c
+    got = fma.fma(a, b, c)
+    assert got == want           # (a Fraction has no -0.0 to compare signs)
+
+
+def test_fma_keeps_what_two_roundings_lose():
+    a, b = 1.0 + 2.0 ** -30, 1.0 - 2.0 ** -30      # a * b = 1 - 2**-60
+    assert a * b - 1.0 == 0.0
+    assert fma.fma(a, b, -1.0) == (-(2.0 ** -60) if fma.FUSED else 0.0)
 
 
 # --------------------------------------------------------- dense grids ----
@@ -322,11 +343,11 @@ def _assert_vectorised(body):
     assert widths and min(widths) >= 2, widths      # 4 on AVX2, 8 on AVX-512
     assert not LIBM_CALL.search(body)
     calls = set(re.findall(r"call [^\n]*?@([\w.]+)\(", body))
-    # what is left are intrinsics that are single instructions
-    assert calls <= {"llvm.fabs.f64", "llvm.fabs.v4f64", "llvm.fabs.v8f64",
-                     "llvm.fabs.v2f64", "llvm.copysign.f64",
-                     "llvm.copysign.v4f64", "llvm.copysign.v8f64",
-                     "llvm.copysign.v2f64"}, calls
+    # what is left are intrinsics that are single instructions (fma only
+    # where the CPU has it: elsewhere it would be a libm call)
+    single = {"fabs", "copysign"} | ({"fma"} if fma.FUSED else set())
+    assert calls <= {f"llvm.{name}.{kind}" for name in single
+                     for kind in ("f64", "v2f64", "v4f64", "v8f64")}, calls
 
 
 @pytest.mark.parametrize("name", NAMES)
