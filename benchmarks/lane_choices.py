@@ -12,12 +12,16 @@ the kernel cache):
 * ``every output recorded``: the recorded step evaluates all the
   diagram's outputs (``_eval_lanes``), not only the metrics' rows
   (``_eval_recorded_lanes``);
-* ``a call per stage``: ``_eval_dx_lanes`` compiled as a function of its
-  own, not inlined into every stage;
+* ``a call per stage``: ``_eval_dx_lanes`` and ``_eval_stage_lanes``
+  compiled as functions of their own, not inlined into every stage;
 * ``a finite check per step``: every state of every lane checked after
   every step, not once at the end (a state not finite stays so; the
   trajectories, when kept, are checked at every step either way);
-* ``all four undone``: the group as it was before these choices.
+* ``all four undone``: the group as it was before these choices;
+* ``stage states in an array``: each stage after the first evaluated at
+  the states of an array filled with ``X + a K`` by a loop of its own,
+  not with the fused loop reading ``X[i, l] + a * K[i, l]`` (``_F_dxs``;
+  the same bits).
 
 And one choice of the blocks, ``dividing by mass and mu``: the point
 mass and the filter multiply by ``1.0 / mass`` and ``1.0 / mu``; the
@@ -76,6 +80,8 @@ _FLAT_CALL = ("_metric_add_lanes(ACC.reshape(ACC.size), ir, Tgrid[ir],\n"
               "                              YO.reshape(YO.size), mi, mf)")
 _INLINED = ('@njit(cache=True, error_model="numpy", forceinline=True)\n'
             'def _eval_dx_lanes')
+_STAGE_INLINED = ('@njit(cache=True, error_model="numpy", forceinline=True)\n'
+                  'def _eval_stage_lanes')
 
 
 def _replace(source: str, old: str, new: str) -> str:
@@ -108,8 +114,20 @@ def every_output_adaptive(source: str) -> str:
 
 
 def call_per_stage(source: str) -> str:
-    return _replace(source, _INLINED, _INLINED.replace(
-        ", forceinline=True)", ")"))
+    for inlined in (_INLINED, _STAGE_INLINED):
+        source = _replace(source, inlined, inlined.replace(
+            ", forceinline=True)", ")"))
+    return source
+
+
+def stage_states_in_an_array(source: str) -> str:
+    """The stages after the first at the states of an array filled with
+    ``X + a K``, as before ``_F_dxs``."""
+    return _replace(source, "    _F_dxs(t, X, K, a, P, PU, DX)\n",
+                    "    for i in range(NX):\n"
+                    "        for l in range(L):\n"
+                    "            XS[i, l] = X[i, l] + a * K[i, l]\n"
+                    "    _eval_dx_lanes(t, XS, P, PU, Y, U, DX)\n")
 
 
 def finite_check_per_step(source: str) -> str:
@@ -149,6 +167,7 @@ VARIANTS = {
     "a finite check per step": finite_check_per_step,
     "all four undone": lambda source: finite_check_per_step(call_per_stage(
         every_output(two_d_metrics(source)))),
+    "stage states in an array": stage_states_in_an_array,
 }
 
 

@@ -55,18 +55,9 @@ LANE = ", l"
 _STAGES = {
     "rk4": '''
         h2 = 0.5 * h
-        for i in range(NX):
-            for l in range(L):
-                xs[i, l] = X[i, l] + h2 * k1[i, l]
-        _eval_dx_lanes(t + 0.5 * h, xs, P, PU, Y, U, k2)
-        for i in range(NX):
-            for l in range(L):
-                xs[i, l] = X[i, l] + h2 * k2[i, l]
-        _eval_dx_lanes(t + 0.5 * h, xs, P, PU, Y, U, k3)
-        for i in range(NX):
-            for l in range(L):
-                xs[i, l] = X[i, l] + h * k3[i, l]
-        _eval_dx_lanes(t + h, xs, P, PU, Y, U, k4)
+        _eval_stage_lanes(t + 0.5 * h, X, k1, h2, xs, P, PU, Y, U, k2)
+        _eval_stage_lanes(t + 0.5 * h, X, k2, h2, xs, P, PU, Y, U, k3)
+        _eval_stage_lanes(t + h, X, k3, h, xs, P, PU, Y, U, k4)
         c = h / 6.0
         for i in range(NX):
             for l in range(L):
@@ -74,10 +65,7 @@ _STAGES = {
                                          + 2.0 * k3[i, l] + k4[i, l])
 ''',
     "heun": '''
-        for i in range(NX):
-            for l in range(L):
-                xs[i, l] = X[i, l] + h * k1[i, l]
-        _eval_dx_lanes(t + h, xs, P, PU, Y, U, k2)
+        _eval_stage_lanes(t + h, X, k1, h, xs, P, PU, Y, U, k2)
         c = 0.5 * h
         for i in range(NX):
             for l in range(L):
@@ -385,7 +373,8 @@ def lane_module(compiled, uniform) -> tuple[str, dict]:
     try:
         # one loop over the lanes per evaluation (lane_fuse)
         functions = fused_evaluations(graph, dx_plan, full_plan, slices,
-                                      uniform, recorded_rows=_metric_rows(mi))
+                                      uniform, recorded_rows=_metric_rows(mi),
+                                      stage_states=True)
         dx_lines = ["    _F_dx(t, X, P, PU, DX)"]
         full_lines = ["    _F_all(t, X, P, PU, YO, DX)"]
         recorded_lines = ["    _F_rec(t, X, P, PU, YO, DX)"]
@@ -437,6 +426,21 @@ def lane_module(compiled, uniform) -> tuple[str, dict]:
         "def _eval_dx_lanes(t, X, P, PU, Y, U, DX):",
         "    L = LANES",
         *dx_lines,
+        "",
+        "",
+        # a stage after the first, at the states X + a K: the fused loop
+        # reads them so (_F_dxs: the bits the array XS holds otherwise,
+        # without its stores and loads; with the array, 0.96x the runs/s
+        # of Fig. 3, benchmarks/lane_choices.py over three processes)
+        '@njit(cache=True, error_model="numpy", forceinline=True)',
+        "def _eval_stage_lanes(t, X, K, a, XS, P, PU, Y, U, DX):",
+        "    L = LANES",
+        *(["    _F_dxs(t, X, K, a, P, PU, DX)"]
+          if "_F_dxs" in functions else [
+              "    for i in range(NX):",
+              "        for l in range(L):",
+              "            XS[i, l] = X[i, l] + a * K[i, l]",
+              "    _eval_dx_lanes(t, XS, P, PU, Y, U, DX)"]),
         "",
         "",
         '@njit(cache=True, error_model="numpy", forceinline=True)',

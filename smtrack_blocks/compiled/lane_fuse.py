@@ -33,6 +33,7 @@ import ast
 import copy
 import itertools
 import numbers
+import re
 
 from .codegen import _lti_row, _signal_terms, leaf_evaluation
 from .kernel_math import kernel_globals
@@ -512,6 +513,21 @@ def _plan_lines(graph, plan, slices, uniform, namespace, count,
     return lines
 
 
+def _stage_states(lines: list[str], lane: str) -> list[str] | None:
+    """``lines`` with every state read ``X[i<lane>]`` made ``(X[i<lane>]
+    + a * K[i<lane>])``; None if a line reads ``X`` another way (the
+    state reads are literal rows, see :func:`_plan_lines` and
+    :func:`.codegen._lti_row`, so that is not expected)."""
+    read = re.compile(r"\bX\[(\d+)" + re.escape(lane) + r"\]")
+    out = []
+    for line in lines:
+        if re.search(r"\bX\b", read.sub("", line)):
+            return None
+        out.append(read.sub(lambda m: f"(X[{m.group(1)}{lane}] + a * "
+                                      f"K[{m.group(1)}{lane}])", line))
+    return out
+
+
 def hoist(lines: list[str], count=None) -> tuple[list[str], list[str]]:
     """Split a lane body into what is the same in every lane and the rest.
 
@@ -554,7 +570,7 @@ def hoist(lines: list[str], count=None) -> tuple[list[str], list[str]]:
 
 def fused_evaluations(graph, dx_plan, full_plan, slices, uniform,
                       signal_rows=None, flat=False, lane_time=True,
-                      recorded_rows=None) -> dict:
+                      recorded_rows=None, stage_states=False) -> dict:
     """The two evaluations of a lane group as single lane loops.
 
     Parameters
@@ -587,6 +603,13 @@ def fused_evaluations(graph, dx_plan, full_plan, slices, uniform,
         recorded step when it keeps no trajectories (its metrics' rows).
         Adds ``"_F_rec"``: ``_F_all`` writing only those rows of ``YO``, so
         that LLVM leaves out whatever computes only the others.
+    stage_states : bool
+        Adds ``"_F_dxs"``: ``(t, X, K, a, P, PU, DX)``, ``_F_dx`` at the
+        states ``X + a K``, each read as ``X[i, _l] + a * K[i, _l]`` in
+        the lane loop (a fixed-step stage: the expression a stage's state
+        array is filled with, so the same bits, without the array's
+        stores and loads).  Not with ``signal_rows``; left out if a block
+        reads ``X`` other than by literal rows.
 
     Returns
     -------
@@ -642,6 +665,14 @@ def fused_evaluations(graph, dx_plan, full_plan, slices, uniform,
                        dx_lines + stores) + "\n"
               + function("_F_all", all_args, all_lines + outputs + stores))
     names = ["_F_dx", "_F_all"]
+    if stage_states and signal_rows is not None:
+        raise ValueError("stage_states is for fixed-step lanes, without "
+                         "signal_rows")
+    shifted = _stage_states(dx_lines, lane) if stage_states else None
+    if shifted is not None:
+        source += "\n" + function("_F_dxs", "t, X, K, a, P, PU, DX",
+                                   shifted + stores)
+        names.append("_F_dxs")
     if recorded_rows is not None:
         # the same statements, in the same order: the rows it writes have
         # the bits _F_all gives them

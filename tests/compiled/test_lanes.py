@@ -229,7 +229,7 @@ def test_an_evaluation_is_one_lane_loop_unless_a_block_refuses(monkeypatch):
     uniform = (False,) * compiled.nparams
     source, functions = lane_batch.lane_module(compiled, uniform)
     assert "FUSED = True" in source
-    assert sorted(functions) == ["_F_all", "_F_dx", "_F_rec"]
+    assert sorted(functions) == ["_F_all", "_F_dx", "_F_dxs", "_F_rec"]
     # the same text (hence the same cache entry) when generated again
     from smtrack_blocks.compiled.cache import kernel_key
 
@@ -271,6 +271,57 @@ def test_per_block_lane_loops_equal_one_run_per_thread(monkeypatch):
     for name in FIGURES:
         np.testing.assert_array_equal(lanes[name], scalar[name],
                                       err_msg=name)
+
+
+@pytest.mark.parametrize("loop", ["fig3", "lti"])
+def test_a_stage_reading_x_plus_a_k_is_the_stage_at_those_states(loop):
+    # _F_dxs(t, X, K, a) reads each state as X + a K in its lane loop; it
+    # must give the bits of _F_dx at the array filled with X + a K (what
+    # the RK4 and Heun stages did before).  "lti": the plant a StateSpace,
+    # whose rows read the states too.
+    from smtrack_blocks.compiled.codegen import evaluation_plans
+    from smtrack_blocks.compiled.lane_fuse import fused_evaluations
+
+    if loop == "fig3":
+        system = sb.scenarios.get("fig3").system()
+    else:
+        import control as ct
+        A = np.block([[np.zeros((2, 2)), np.eye(2)],
+                      [np.zeros((2, 2)), -0.5 * np.eye(2)]])
+        B = np.vstack([np.zeros((2, 2)), np.eye(2)])
+        plant = ct.ss(A, B, np.eye(4), np.zeros((4, 2)), name="lin",
+                      inputs=["u[0]", "u[1]"],
+                      outputs=["xp[0]", "xp[1]", "vp[0]", "vp[1]"],
+                      states=["xp[0]", "xp[1]", "vp[0]", "vp[1]"])
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            system = sb.dynamic_loop(plant=plant)
+    compiled = sb.compile(system)
+    dx_plan, full_plan, _ = evaluation_plans(compiled.graph,
+                                             compiled.switches)
+    uniform = (True,) * compiled.nparams
+    functions = fused_evaluations(compiled.graph, dx_plan, full_plan,
+                                  compiled._slices, uniform,
+                                  stage_states=True)
+    assert "+ a * K[" in functions["_F_dxs"].__lane_source__
+    nx = compiled.nstates
+    rng = np.random.default_rng(5)
+    X, K = rng.normal(size=(nx, LANES)), rng.normal(size=(nx, LANES))
+    p = compiled.pack()
+    P = np.repeat(p[:, None], LANES, axis=1)
+    for t, a in ((0.0, 5e-4), (13.7, 1e-3)):
+        filled, fused = np.zeros((nx, LANES)), np.zeros((nx, LANES))
+        jitted(functions["_F_dx"])(t, X + a * K, P, tuple(p), filled)
+        jitted(functions["_F_dxs"])(t, X, K, a, P, tuple(p), fused)
+        np.testing.assert_array_equal(fused, filled)
+
+
+def test_stage_states_are_left_out_when_a_line_reads_x_otherwise():
+    from smtrack_blocks.compiled.lane_fuse import _stage_states
+
+    assert _stage_states(["_y0 = X[3, _l] * 2.0"], ", _l") == [
+        "_y0 = (X[3, _l] + a * K[3, _l]) * 2.0"]
+    assert _stage_states(["_y0 = X[3, _l]", "_y1 = X.sum()"], ", _l") is None
 
 
 def test_one_time_for_all_lanes_evaluates_as_the_lanes_own_times():
