@@ -38,8 +38,9 @@ without ``fastmath`` (reassociation would fold the rounding constant
 away).  The engine's kernels use ``error_model="numpy"`` and no fastmath.
 
 The coefficients are Taylor coefficients (``exp`` and ``tanh`` share
-those of ``e**r``; ``sin``, ``cos``), each an exact rational rounded once; ``tests/compiled/test_vmath.py`` re-derives
-them with :mod:`fractions` and checks them.
+those of ``e**r``; ``sin``, ``cos``), each an exact rational rounded
+once; ``tests/compiled/test_vmath.py`` re-derives them with
+:mod:`fractions` and checks them.
 """
 
 import math
@@ -249,7 +250,8 @@ def vsin(x):
     Notes
     -----
     For ``|x| <= 2**20 pi/2 = 1.647e6`` the relative error is below 1e-15
-    in all tests (measured 3.1e-16 against ``np.sin`` on 8e6 points),
+    in all tests (measured 2.2e-16 against ``np.sin`` on 8e6 points;
+    3.1e-16 before the fused multiply-adds),
     including next to the zeros ``n pi`` (1.5e-16 against a 110-digit
     reference at the doubles nearest to them): ``r`` carries an absolute
     error of about ``|k| 2**-157`` (< 1e-41) plus a relative 2**-53, and
