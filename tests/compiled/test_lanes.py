@@ -316,6 +316,40 @@ def test_a_stage_reading_x_plus_a_k_is_the_stage_at_those_states(loop):
         np.testing.assert_array_equal(fused, filled)
 
 
+@pytest.mark.parametrize("method", ["heun", "euler"])
+def test_lane_rows_equal_one_run_per_thread_with_the_other_fixed_steps(
+        method):
+    # Heun's second stage goes through _eval_stage_lanes (the states read
+    # as X + h k1), Euler has none: both give the scalar rows bit for bit
+    loop = sb.kinematic_loop(law=7)
+    x0 = sb.initial_state(loop, xt=[1.0, 1.0])
+    rows = [{"alpha": a} for a in np.linspace(0.01, 3.0, LANES)]
+    settings = dict(horizon=5.0, method=method, dt=1e-3, window=2.0,
+                    error_estimate=False)
+    lanes = sb.simulate_batch(loop, rows, x0, lanes=True, **settings)
+    scalar = sb.simulate_batch(loop, rows, x0, lanes=False, **settings)
+    assert scalar["success"].all()
+    for name in FIGURES:
+        np.testing.assert_array_equal(lanes[name], scalar[name],
+                                      err_msg=name)
+
+
+def test_stage_states_are_for_fixed_steps_only():
+    from smtrack_blocks.compiled.codegen import evaluation_plans
+    from smtrack_blocks.compiled.lane_fuse import fused_evaluations
+
+    compiled = sb.compile(sb.scenarios.get("fig3").system())
+    dx_plan, full_plan, _ = evaluation_plans(compiled.graph,
+                                             compiled.switches)
+    with pytest.raises(ValueError, match="stage_states is for fixed-step "
+                                         "lanes, without signal_rows"):
+        fused_evaluations(compiled.graph, dx_plan, full_plan,
+                          compiled._slices, (True,) * compiled.nparams,
+                          signal_rows=[int(r) for r in
+                                       compiled.switches.rows],
+                          stage_states=True)
+
+
 def test_stage_states_are_left_out_when_a_line_reads_x_otherwise():
     from smtrack_blocks.compiled.lane_fuse import _stage_states
 
