@@ -21,7 +21,7 @@ largest relative error over the figures of ``metrics.summary``.
     grid; and the default ``sb.simulate(scenario, engine='compiled')``;
 (c) batch runs per second at the default accuracy, with and without the
     error estimates, and the batch rows' error against the reference;
-(d) compile latency: the adaptive library (once per machine), a new
+(d) compile latency: the adaptive library (C, built at install), a new
     diagram, and a second process (warm cache).
 
 Run: ``python benchmarks/engine_speed.py [--repeats 9] [--python-repeats 2]
@@ -53,7 +53,7 @@ import smtrack_blocks as sb  # noqa: E402
 from smtrack_blocks import metrics  # noqa: E402
 from smtrack_blocks.compiled import compile as compile_system  # noqa: E402
 from smtrack_blocks.compiled import simulate_batch  # noqa: E402
-from smtrack_blocks.simulate import time_grid  # noqa: E402
+from smtrack_blocks.arguments import time_grid  # noqa: E402
 
 HORIZON = 60.0
 
@@ -98,21 +98,14 @@ COLD_SCRIPT = """
 import json, time, warnings
 warnings.filterwarnings("ignore")
 start = time.perf_counter()
-from smtrack_blocks.compiled.cache import load_library
-load_library()
+from smtrack_blocks.compiled import adaptive
+adaptive.library()              # the C integrators, built at install
 library = time.perf_counter() - start
 import smtrack_blocks as sb
 from smtrack_blocks.compiled import compile
 c = compile(sb.scenarios.SCENARIOS["fig3"].build())
-# where numba spent the diagram's compile, per entry point (no metadata
-# when it came from the disk cache)
-timers = {}
-for name in ("eval_dx_entry", "eval_all_entry", "outputs_entry"):
-    entry = getattr(c.module, name)
-    timers[name] = (entry.get_metadata(entry.signatures[0]) or {}).get(
-        "timers", {})
 print(json.dumps({"library": library, "seconds": c.compile_seconds,
-                  "hit": c.cache_hit, "timers": timers}))
+                  "hit": c.cache_hit}))
 """
 
 
@@ -261,15 +254,12 @@ def compile_latency() -> None:
     with tempfile.TemporaryDirectory() as cache:
         cold = compile_in_subprocess(cache)
         warm = compile_in_subprocess(cache)
-    print(f"(d) empty cache, new process: adaptive library "
-          f"{cold['library']:6.2f} s (once per machine), then the Fig. 3 "
-          f"diagram {cold['seconds']:6.2f} s")
+    print(f"(d) empty cache, new process: adaptive library (C) loaded in "
+          f"{cold['library']:6.2f} s, then the Fig. 3 diagram "
+          f"{cold['seconds']:6.2f} s")
     print(f"    warm cache, new process:  adaptive library "
           f"{warm['library']:6.2f} s, Fig. 3 diagram {warm['seconds']:6.2f} s"
           f" (cache hit: {warm['hit']})")
-    for name, timer in cold["timers"].items():
-        print(f"    {name}: {timer['compiler_lock']:.2f} s compiling, of "
-              f"which {timer['llvm_lock']:.2f} s in LLVM")
 
 
 if __name__ == "__main__":

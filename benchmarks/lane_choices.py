@@ -68,7 +68,7 @@ import smtrack_blocks as sb
 from smtrack_blocks import numerics
 from smtrack_blocks.compiled.adaptive import METHODS
 from smtrack_blocks.compiled.batch import _shared_entries
-from smtrack_blocks.compiled.cache import load_kernel, load_library
+from smtrack_blocks.compiled.cache import load_kernel
 from smtrack_blocks.compiled.engine import _nacc, _tolerances, resolve_method
 from smtrack_blocks.compiled.lane_adaptive import (AdaptiveLanes,
                                                    adaptive_lane_module)
@@ -148,7 +148,7 @@ def dividing(functions: dict) -> dict:
                          "this benchmark")
     namespace = dict(functions["_F_dx"].__globals__)
     exec(compile(text, "<lane_choices: dividing>", "exec"), namespace)
-    edited = dict(functions)          # and the adaptive library's
+    edited = dict(functions)
     for name, func in functions.items():
         if getattr(func, "__lane_source__", None) is None:
             continue
@@ -226,8 +226,7 @@ def adaptive_cases(fig: Fig3) -> dict:
     rtol, atol, max_step = _tolerances(rtol, atol, None)
     T = compiled.time_points(60.0, kind, numerics.OUTPUT_DT)
     mi, mf = compiled._metric_spec(T, 20.0, 0.1, 1e-2)
-    source, functions = adaptive_lane_module(compiled, fig.uniform,
-                                             load_library())
+    source, functions = adaptive_lane_module(compiled, fig.uniform)
 
     def runner(module):
         lanes = AdaptiveLanes(module,

@@ -9,7 +9,7 @@ Dormand-Prince with located switching instants at rtol 1e-10).  Printed:
 per setting, the worst relative error of each figure over the points and
 the median wall time.  The python-control engine's default is the
 cheapest setting whose worst error is within 2 % (see
-``smtrack_blocks.simulate``).
+``smtrack_blocks.simulation``).
 
     python benchmarks/python_control_settings.py
     python benchmarks/python_control_settings.py --settings "RK23:3e-5,rk4:1e-3"

@@ -5,7 +5,7 @@ Both engines take the same arguments with the same rules: time points
 rules for a discrete-time system), external inputs with python-control's
 meaning of ``U``, initial states (an FMU block's own by default),
 parameter overrides (every key must belong to a block) and adaptive
-tolerances.  They live here, below :mod:`smtrack_blocks.simulate` and
+tolerances.  They live here, below :mod:`smtrack_blocks.simulation` and
 :mod:`smtrack_blocks.compiled`, which both import them; a bad value gets a
 ``ValueError``/``TypeError`` naming the parameter, the value and the rule.
 """

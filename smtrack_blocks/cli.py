@@ -1,5 +1,5 @@
-"""Command line: ``smtrack reproduce``, ``smtrack fmu ...``, ``smtrack sweep``,
-``smtrack study``.
+"""Command line: ``smtrack reproduce``, ``smtrack warmup``, ``smtrack cache``,
+``smtrack fmu ...``, ``smtrack sweep``, ``smtrack study``.
 
 Exit codes (the same for every command):
 
@@ -24,6 +24,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+import time
 
 __all__ = ["main", "build_parser"]
 
@@ -41,6 +42,35 @@ def _reproduce(args) -> int:
                         convergence=not args.no_convergence)
     print(f"wrote {len([k for k in results if k.startswith('fig')])} "
           f"figures, metrics.json and report.md to {args.out}")
+    return 0
+
+
+def _warmup(args) -> int:
+    from .warmup import warmup
+
+    start = time.perf_counter()
+    rows = warmup(args.scenario, jobs=args.jobs)
+    for row in rows:
+        print(f"{row['scenario']:>8}: kernel {row['kernel']:<6} "
+              f"{row['seconds']:6.1f} s")
+    print(f"{len(rows)} kernels ready in {time.perf_counter() - start:.1f} s "
+          f"(cache: {_cache_dir()})")
+    return 0
+
+
+def _cache_dir():
+    from .compiled.cache import cache_dir
+
+    return cache_dir()
+
+
+def _cache(args) -> int:
+    if args.key:
+        from .compiled.cache import cache_key
+
+        print(cache_key())
+    else:
+        print(_cache_dir())
     return 0
 
 
@@ -66,6 +96,26 @@ def build_parser() -> argparse.ArgumentParser:
                      help="skip the companion runs that estimate each "
                           "figure's error")
     rep.set_defaults(func=_reproduce)
+    warm = sub.add_parser(
+        "warmup", help="compile the paper's diagrams into the kernel cache",
+        description="Compile (or load) the kernel of every distinct diagram "
+                    "of the paper's scenarios into the kernel cache, several "
+                    "at once, and report the time (a CI job's first step).")
+    warm.add_argument("--scenario", action="append", metavar="KEY",
+                      help="scenario key (repeatable; default all)")
+    warm.add_argument("--jobs", type=int, default=None,
+                      help="processes compiling at once (default: the CPUs)")
+    warm.set_defaults(func=_warmup)
+    cache = sub.add_parser(
+        "cache", help="print the kernel cache's folder or its CI key",
+        description="Print the kernel cache's folder ($SMTRACK_CACHE_DIR, "
+                    "else $XDG_CACHE_HOME/smtrack_blocks), or with --key a "
+                    "key for a CI cache of it that changes with this "
+                    "package's, Python's, numba's and numpy's versions and "
+                    "the CPU.")
+    cache.add_argument("--key", action="store_true",
+                       help="print the CI cache key instead of the folder")
+    cache.set_defaults(func=_cache)
     for module, function, extra, commands in _PLUGINS:
         try:
             getattr(importlib.import_module(module), function)(sub)

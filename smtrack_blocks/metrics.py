@@ -14,7 +14,7 @@ adds the relay's mean-square ripple to the squared figures (``s_rms``,
 zero), and the switch rate of an ``s`` that slides is infinite.
 
 Every figure carries its error.  A response of
-:func:`~smtrack_blocks.simulate.simulate` with ``error_estimate=True`` has
+:func:`~smtrack_blocks.simulation.simulate` with ``error_estimate=True`` has
 a companion run at a looser tolerance (half the step for a fixed-step
 method), and :func:`summary` returns :class:`Figures`: the values, as a
 plain dict, plus an error estimate per figure (the gap to the companion's
@@ -374,7 +374,11 @@ def summary(response, window: float = 20.0, delta: float = 0.1,
                         "outside the capture ball")
     if reference is None:
         reference = getattr(response, "companion", None)
-    if reference is None:
+    if reference is None and (getattr(response, "solver", None) or {}).get(
+            "exact"):
+        # an LTI system's exact solution: no step error, only rounding
+        error = {name: 0.0 for name in values}
+    elif reference is None:
         error = {name: np.nan for name in values}
         for name in values:
             note.setdefault(name, "no error estimate (simulate with "

@@ -3,7 +3,7 @@
 :func:`reproduce` simulates the scenarios behind the requested figures
 (always also ``alpha10``, which the paper quotes in words) with the
 engine's converged defaults and, for every figure's error estimate, the
-companion run of :func:`~smtrack_blocks.simulate.simulate`; it writes one
+companion run of :func:`~smtrack_blocks.simulation.simulate`; it writes one
 PNG per figure, ``metrics.json`` (rewritten after every scenario, so a
 failure later keeps what finished) and ``report.md``.
 """
@@ -18,7 +18,7 @@ import numpy as np
 
 from . import metrics, plotting, scenarios
 from .report import write_report
-from .simulate import simulate
+from .simulation import simulate
 
 __all__ = ["reproduce", "resolve_engine", "DELTA"]
 
@@ -126,6 +126,10 @@ def reproduce(figures=None, out="smtrack-figures", engine: str = "auto",
                          f"folder ({exc.strerror})") from None
     keys = sorted({scenarios.FIGURE_SCENARIO[f] for f in figures}) + ["alpha10"]
     started = time.perf_counter()
+    if engine == "compiled":
+        # the distinct diagrams compile side by side, then load here
+        from .warmup import warmup
+        warmup(keys)
     results: dict = {}
     per_scenario: dict = {}
     from tqdm.auto import tqdm

@@ -16,7 +16,8 @@ import control as ct
 import numpy as np
 
 from .checks import number_array
-from .simulate import choose_engine, simulate
+from .engine_choice import ENGINES
+from .simulation import simulate
 
 __all__ = ["step_response"]
 
@@ -104,7 +105,9 @@ def step_response(sys, timepts, initial_state=None, input=None, output=None,
     stepped = range(sys.ninputs) if input is None else \
         [_index(sys, input, "input")]
     out_row = None if output is None else _index(sys, output, "output")
-    engine = choose_engine(sys, engine)
+    if engine not in ENGINES:
+        raise ValueError(f"parameter 'engine' = {engine!r} must be one of "
+                         f"{list(ENGINES)}")
 
     traces = []
     for i in stepped:

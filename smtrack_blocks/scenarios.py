@@ -80,7 +80,7 @@ class Scenario:
     def system(self):
         """The loop, built once per loop kind and options and then shared.
 
-        What :func:`~smtrack_blocks.simulate.simulate`, the batch and the
+        What :func:`~smtrack_blocks.simulation.simulate`, the batch and the
         sweeps run: building a loop costs about a millisecond and a new
         object would be compiled (or looked up) again.  Options that are
         not plain values (a target or plant block) are built every time.

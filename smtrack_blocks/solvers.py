@@ -17,7 +17,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.integrate import DenseOutput, OdeSolver
 
-__all__ = ["FixedStepEuler", "FixedStepHeun", "FixedStepRK4", "METHODS"]
+__all__ = ["FixedStepEuler", "FixedStepHeun", "FixedStepRK4", "METHODS",
+           "DeadlineExceeded", "with_deadline"]
 
 
 class _LinearDense(DenseOutput):
@@ -103,3 +104,35 @@ class FixedStepRK4(_FixedStep):
 
 
 METHODS = {"euler": FixedStepEuler, "heun": FixedStepHeun, "rk4": FixedStepRK4}
+
+
+class DeadlineExceeded(RuntimeError):
+    """A run given a time budget (:func:`with_deadline`) was not done in
+    it."""
+
+
+def with_deadline(method: str | type, deadline: float) -> type:
+    """``method`` (a ``solve_ivp`` method name or class) that stops with
+    :class:`DeadlineExceeded` once ``time.perf_counter()`` passes
+    ``deadline``, checked before each step.
+
+    ``engine='auto'`` gives python-control's run of a smooth diagram the
+    time its kernel's compile would take (:mod:`smtrack_blocks.engine_choice`).
+    """
+    import time
+
+    import scipy.integrate
+
+    # solve_ivp's method names are the names of its public solver classes
+    base = getattr(scipy.integrate, method) if isinstance(method, str) \
+        else method
+
+    class Deadline(base):
+        def _step_impl(self):
+            if time.perf_counter() > deadline:
+                raise DeadlineExceeded(f"{base.__name__} not done by its "
+                                       f"deadline")
+            return super()._step_impl()
+
+    Deadline.__name__ = f"{base.__name__}WithDeadline"
+    return Deadline

@@ -66,3 +66,48 @@ def test_a_command_whose_extra_is_missing_says_what_to_install(
     assert cli.main(["robustness"]) == 2
     err = capsys.readouterr().err
     assert "pip install 'smtrack_blocks[dist]'" in err and "dask" in err
+
+
+def test_help_imports_neither_the_engine_nor_python_control():
+    import subprocess
+    import sys
+
+    script = ("import sys\n"
+              "from smtrack_blocks.cli import build_parser\n"
+              "build_parser().format_help()\n"
+              "print(sorted(m for m in ('numba', 'control', 'dask', 'fmpy',"
+              " 'scipy') if m in sys.modules))\n")
+    done = subprocess.run([sys.executable, "-c", script],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "[]"
+
+
+def test_cache_prints_its_folder_and_a_key_of_every_version(
+        tmp_path, capsys, monkeypatch):
+    pytest.importorskip("numba")
+    import numba
+    import numpy
+
+    import smtrack_blocks
+
+    monkeypatch.setenv("SMTRACK_CACHE_DIR", str(tmp_path / "kernels"))
+    assert cli.main(["cache"]) == 0
+    assert capsys.readouterr().out.strip() == str(tmp_path / "kernels")
+    assert cli.main(["cache", "--key"]) == 0
+    key = capsys.readouterr().out.strip()
+    for part in (smtrack_blocks.__version__, f"numba{numba.__version__}",
+                 f"numpy{numpy.__version__}"):
+        assert part in key
+    assert " " not in key and len(key) < 200
+
+
+def test_warmup_compiles_then_finds_the_papers_kernels(capsys):
+    pytest.importorskip("numba")
+    assert cli.main(["warmup", "--scenario", "fig3", "--scenario", "fig5",
+                     "--jobs", "1"]) == 0
+    out = capsys.readouterr().out
+    # fig3 and fig5 share one diagram's structure: one kernel
+    assert "1 kernels ready" in out and "fig3: kernel" in out
+    assert cli.main(["warmup", "--scenario", "fig3", "--jobs", "1"]) == 0
+    assert "kernel loaded" in capsys.readouterr().out

@@ -6,12 +6,14 @@ python-control LTI systems into a :class:`CompiledSystem`;
 :func:`simulate_batch` runs many parameter sets or initial states in
 parallel over the cores and returns the metrics per run.
 
-Importing this package does not import numba; compiling does.
+The names are imported on first use; importing this package does not
+import numba, compiling does.
 """
 
-from .batch import BatchTrajectories, simulate_batch
-from .engine import CompiledSystem, compile, simulate_compiled
-from .graph import AlgebraicLoopError, UnsupportedBlockError
+import lazy_loader as _lazy
 
-__all__ = ["compile", "CompiledSystem", "simulate_compiled", "simulate_batch",
-           "BatchTrajectories", "AlgebraicLoopError", "UnsupportedBlockError"]
+__getattr__, __dir__, __all__ = _lazy.attach(__name__, submod_attrs={
+    "batch": ["BatchTrajectories", "simulate_batch"],
+    "engine": ["CompiledSystem", "compile", "simulate_compiled"],
+    "graph": ["AlgebraicLoopError", "UnsupportedBlockError"],
+})

@@ -380,7 +380,7 @@ def _shared_entries(PP: np.ndarray) -> np.ndarray:
 
 def _lane_kernel(compiled, kind: str, lanes: bool | None, PP: np.ndarray):
     """The lane batch kernel to use, or None (see ``simulate_batch``)."""
-    from ..simulate import EngineFallbackWarning
+    from ..engine_choice import EngineFallbackWarning
 
     if lanes is None:
         if PP.shape[0] < LANE_MIN_RUNS:
@@ -425,7 +425,7 @@ def _one_by_one_engine(system, engine: str) -> str | None:
     """The single-run engine a batch of ``system`` runs on, one run at a
     time, or None for the parallel kernel (see ``simulate_batch``)."""
     from ..diagram import AlgebraicLoopError
-    from ..simulate import ENGINES, EngineFallbackWarning
+    from ..engine_choice import ENGINES, EngineFallbackWarning
 
     if engine not in ENGINES:
         raise ValueError(f"parameter 'engine' = {engine!r} must be one of "

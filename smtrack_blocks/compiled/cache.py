@@ -40,8 +40,8 @@ from .jitlib import (JIT_OPTIONS, LANE_JIT_OPTIONS, function_fingerprint,
                      jitted)
 from .kernel_math import math_fingerprint
 
-__all__ = ["cache_dir", "kernel_key", "load_kernel", "load_library",
-           "load_batch_library", "quiet_first_class", "check_private",
+__all__ = ["cache_dir", "cache_key", "kernel_key", "load_kernel", "is_cached",
+           "entry_cached", "quiet_first_class", "check_private",
            "UnsafeCacheError"]
 
 _LOADED: dict[str, types.ModuleType] = {}
@@ -100,6 +100,33 @@ def cache_dir() -> Path:
     return path
 
 
+def cache_key() -> str:
+    """A name for the whole kernel cache of this installation and machine,
+    for a CI cache that keeps :func:`cache_dir` between runs.
+
+    It changes with everything the cached machine code depends on: this
+    package's version, Python's, numba's and numpy's, and the CPU numba
+    compiles for (its name and a hash of its features, or
+    ``NUMBA_CPU_NAME``/``NUMBA_CPU_FEATURES`` when set).  Inside the cache
+    each kernel's file name is a hash of its source and of the same
+    versions, and numba checks the CPU again when it loads, so a cache
+    restored under another key is never wrong, only unused.
+    """
+    import llvmlite.binding as llvm
+    import numba
+    import numpy
+
+    from .. import __version__
+
+    cpu = numba.config.CPU_NAME or llvm.get_host_cpu_name()
+    features = numba.config.CPU_FEATURES or \
+        llvm.get_host_cpu_features().flatten()
+    digest = hashlib.sha256(features.encode()).hexdigest()[:8]
+    python = ".".join(platform.python_version_tuple()[:2])
+    return (f"smtrack_blocks-{__version__}-py{python}-numba{numba.__version__}"
+            f"-numpy{numpy.__version__}-{platform.machine()}-{cpu}-{digest}")
+
+
 def kernel_key(source: str, functions: dict) -> str:
     """Hash naming the kernel module (see module doc)."""
     import numba
@@ -113,6 +140,24 @@ def kernel_key(source: str, functions: dict) -> str:
                   f"{platform.python_version()} {JIT_OPTIONS} "
                   f"{LANE_JIT_OPTIONS} {math_fingerprint()}".encode())
     return digest.hexdigest()[:24]
+
+
+def entry_cached(path: Path, name: str | None = None) -> bool:
+    """Whether numba has cached machine code for the kernel module
+    ``path`` (for its function ``name``, or any): its index file exists.
+
+    What a compile notice says ("loading" or "compiling") rests on this;
+    numba still checks the index's stamps when it loads.
+    """
+    pattern = f"{path.stem}.{name or '*'}-*.nbi"
+    return any((path.parent / "__pycache__").glob(pattern))
+
+
+def is_cached(source: str, functions: dict) -> bool:
+    """Whether the kernel module of ``source`` was compiled on this
+    machine before (see :func:`entry_cached`)."""
+    path = cache_dir() / f"k_{kernel_key(source, functions)}.py"
+    return path.exists() and entry_cached(path)
 
 
 def _write_once(path: Path, text: str) -> None:
@@ -168,31 +213,3 @@ def quiet_first_class():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", NumbaExperimentalFeatureWarning)
         yield
-
-
-def load_library() -> types.ModuleType:
-    """The diagram-independent adaptive integrators (:mod:`.adaptive`).
-
-    Written to the cache directory like a diagram's kernel, so numba
-    compiles it once per machine and every diagram reuses it; its file
-    name is a hash of its text, so a change to it is a new file.
-    """
-    from . import adaptive, metrics_kernel
-
-    with quiet_first_class():
-        module, _ = load_kernel(adaptive.source(metrics_kernel.SOURCE), {})
-    return module
-
-
-def load_batch_library() -> types.ModuleType:
-    """``adaptive_batch`` over :func:`load_library`'s integrator, compiled
-    once per machine like it (see :func:`.adaptive.batch_source`)."""
-    from . import adaptive
-
-    library = load_library()
-    key = Path(library.__file__).stem
-    with quiet_first_class():
-        module, _ = load_kernel(adaptive.batch_source(key), {
-            name: getattr(library, name) for name in
-            ("_integrate", "_metric_start", "_metric_finish")})
-    return module

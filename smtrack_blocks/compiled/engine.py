@@ -6,6 +6,7 @@ import hashlib
 import time
 import warnings
 from collections import OrderedDict
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping
 
@@ -14,14 +15,13 @@ import numpy as np
 
 from ..checks import check_window
 from . import adaptive, integrators
-from .cache import (load_batch_library, load_kernel, load_library,
-                    quiet_first_class)
+from .cache import entry_cached, is_cached, load_kernel, quiet_first_class
 from .codegen import generate
 from .graph import Graph, UnsupportedBlockError, analyse
 from .notice import compile_notice
 
 __all__ = ["compile", "CompiledSystem", "simulate_compiled", "resolve_method",
-           "input_table"]
+           "input_table", "kernel_status", "KernelStatus", "structure_key"]
 
 DEFAULT_DT = 1e-3
 # scipy.integrate.solve_ivp's defaults, the python-control path's rule.
@@ -202,32 +202,32 @@ class CompiledSystem:
         return other
 
     @property
-    def model(self) -> tuple:
-        """The diagram as the adaptive integrators take it: its evaluation
-        functions, switch signal rows and mode slots, buffer sizes."""
+    def model(self) -> "adaptive.Model":
+        """The diagram as the adaptive integrators take it (the C library's
+        ``smt_model``: its evaluations' addresses, the switches' signal rows
+        and mode slots, buffer sizes)."""
         if self._model is None:
-            m, sw = self.module, self.switches
-            self._model = (m.eval_dx_entry, m.eval_all_entry, m.outputs_entry,
-                           sw.rows, sw.slot_ptr, sw.slot_idx,
-                           np.array([m.NY, m.NU, m.NO], dtype=np.int64))
+            self._model = adaptive.Model(self.module, self.switches)
         return self._model
 
     def kernel(self, name: str):
-        """Entry point ``name``, compiled.
+        """Entry point ``name``, ready to call.
 
         ``'_fixed_<method>'`` and ``'_batch_<method>'`` live in the
-        diagram's generated module; ``'adaptive_run'`` and
-        ``'adaptive_batch'`` in the library shared by all diagrams
-        (:func:`.cache.load_library`).  The first use compiles (or loads
+        diagram's generated module; their first use compiles (or loads
         from the disk cache) with a tiny problem, so compile time is
-        measured apart from run time.
+        measured apart from run time.  ``'adaptive_run'`` and
+        ``'adaptive_batch'`` are the C library's one run and many runs
+        (:func:`.adaptive.integrate`, :func:`.adaptive.run_rows`), built at
+        install: nothing to compile.
         """
         if name == "adaptive_run":
-            func = load_library().adaptive_run
-        elif name == "adaptive_batch":
-            func = load_batch_library().adaptive_batch
-        else:
-            func = getattr(self.module, name)
+            adaptive.library()
+            return adaptive.integrate
+        if name == "adaptive_batch":
+            adaptive.library()
+            return adaptive.run_rows
+        func = getattr(self.module, name)
         if name not in self.compile_log:
             self._compile(name, name, func,
                           f"{name.lstrip('_')} for {self.name!r}")
@@ -237,7 +237,8 @@ class CompiledSystem:
         """Compile (or load) entry ``name`` with a tiny problem, under the
         compile notice ``what``, and log it in ``compile_log[key]``."""
         start = time.perf_counter()
-        with compile_notice(what):
+        with compile_notice(what, cached=entry_cached(self.source_path,
+                                                      name)):
             self._warm(name, func)
         seconds = time.perf_counter() - start
         self.compile_seconds += seconds
@@ -286,14 +287,12 @@ class CompiledSystem:
                     modules[family, uniform], _ = load_kernel(source,
                                                               functions)
                 else:
-                    with quiet_first_class():
-                        library = load_library()
-                    source, functions = adaptive_lane_module(self, uniform,
-                                                             library)
+                    source, functions = adaptive_lane_module(self, uniform)
                     # its group has an explicit signature (the model's
                     # function types), so it compiles as the module loads
                     start = time.perf_counter()
-                    with compile_notice(what), quiet_first_class():
+                    with compile_notice(what, cached=is_cached(
+                            source, functions)), quiet_first_class():
                         modules[family, uniform], _ = load_kernel(source,
                                                                   functions)
                     loading = time.perf_counter() - start
@@ -347,12 +346,7 @@ class CompiledSystem:
                 func(0.0, DEFAULT_DT, DEFAULT_DT, 1, rec, x0, P, True,
                      np.zeros((2, nx)), np.zeros((2, max(ny, 1))), False, acc,
                      T, mi, mf)
-            elif name == "adaptive_run":
-                store = self._record_arrays(2, True)
-                func(0, self.model, T, x0, P, 1e-3, 1e-6, np.inf, True,
-                     *store, False, acc, mi, mf, np.zeros((4, 3)),
-                     np.zeros(8, dtype=np.int64))
-            elif name in ("adaptive_batch", "_batch_lanes_adaptive"):
+            elif name == "_batch_lanes_adaptive":
                 func(0, self.model, T, x0[None, :], P[None, :], 1e-3, 1e-6,
                      np.inf, False, np.zeros((1, 0, 0)), np.zeros((1, 0, 0)),
                      mi, mf, nacc, np.zeros((1, 10)),
@@ -787,32 +781,99 @@ def compile(system) -> CompiledSystem:  # noqa: A001 - the public name
     if known is not None:
         _STRUCTURES.move_to_end(key)
         return known._rebind(system, graph, time.perf_counter() - start)
+    generated, sizes = _generated(graph, key)
+    if not graph.dt:      # a map needs no integrator
+        adaptive.library()
+    blocks = len(graph.leaves)
+    what = (f"the kernel of {system.name!r} ({blocks} "
+            f"block{'s' if blocks != 1 else ''}, {graph.nstates} states)")
+    loading = time.perf_counter()
+    with compile_notice(what, cached=is_cached(generated.source,
+                                               generated.functions)):
+        try:
+            module, path = load_kernel(generated.source, generated.functions)
+        except numba.core.errors.NumbaError as err:
+            raise numba_refusal(graph, sizes, err) from None
+    compiled = CompiledSystem(system, graph, module, path,
+                              generated.param_slices, generated.nparams,
+                              time.perf_counter() - start,
+                              generated.switches)
+    # the evaluations are cfuncs of fixed signatures: compiled (or loaded)
+    # as the module loads
+    cfuncs = [module.eval_dx_c, module.eval_all_c, module.outputs_c]
+    hits = sum(int(c.cache_hits) for c in cfuncs)
+    compiled.compile_log["evaluations"] = {
+        "seconds": time.perf_counter() - loading, "cache_hits": hits,
+        "cache_misses": len(cfuncs) - hits}
+    _remember(_STRUCTURES, key, compiled._unbound())
+    return compiled
+
+
+# Generated sources by structure key, for kernel_status() and compile():
+# a diagram asked about and then compiled is analysed once.
+_GENERATED: "OrderedDict[str, tuple]" = OrderedDict()
+
+
+def _generated(graph: Graph, key: str) -> tuple:
+    """The generated source of ``graph`` and its blocks' packed sizes."""
+    hit = _GENERATED.get(key)
+    if hit is not None:
+        _GENERATED.move_to_end(key)
+        return hit
     _check_kernels(graph)
     sizes = [None if leaf.kind != "block" else
              leaf.definition.pack(leaf.merged_params({}),
                                   owner=leaf.system.name).shape[0]
              for leaf in graph.leaves]
-    generated = generate(graph, sizes)
-    with compile_notice("the adaptive integrators (once per machine, "
-                        "then cached)"):
-        with quiet_first_class():
-            load_library()
-    blocks = len(graph.leaves)
-    what = (f"the kernel of {system.name!r} ({blocks} "
-            f"block{'s' if blocks != 1 else ''}, {graph.nstates} states)")
-    with compile_notice(what):
-        try:
-            module, path = load_kernel(generated.source, generated.functions)
-        except numba.core.errors.NumbaError as err:
-            raise numba_refusal(graph, sizes, err) from None
-        compiled = CompiledSystem(system, graph, module, path,
-                                  generated.param_slices, generated.nparams,
-                                  time.perf_counter() - start,
-                                  generated.switches)
-        if not graph.dt:     # a discrete diagram never uses it
-            compiled.kernel("adaptive_run")   # the default method, eagerly
-    _remember(_STRUCTURES, key, compiled._unbound())
-    return compiled
+    hit = (generate(graph, sizes), sizes)
+    _remember(_GENERATED, key, hit)
+    return hit
+
+
+@dataclass
+class KernelStatus:
+    """What compiling a diagram would cost, found without compiling.
+
+    Attributes
+    ----------
+    state : {'loaded', 'cached', 'new'}
+        Its kernel is loaded in this process, on disk (a load of a
+        fraction of a second), or would compile now.
+    graph : Graph
+    switches : int
+        Located switches of the diagram (0: a smooth right-hand side as
+        far as the engine knows).
+    """
+
+    state: str
+    graph: Graph
+    switches: int
+
+
+def structure_key(system) -> str:
+    """Hash of what ``system``'s kernel depends on: two diagrams with equal
+    keys share one kernel (see :func:`compile`)."""
+    return _structure_key(analyse(system))
+
+
+def kernel_status(system) -> KernelStatus:
+    """Whether ``system``'s kernel is loaded, cached or new (no compiling).
+
+    Raises
+    ------
+    UnsupportedBlockError, AlgebraicLoopError
+        For what the compiled engine cannot take (as :func:`compile`).
+    """
+    hit = _COMPILED.get(id(system))
+    graph = analyse(system)
+    key = _structure_key(graph)
+    generated, _ = _generated(graph, key)
+    nsw = len(generated.switches)
+    if (hit is not None and hit[0] is system) or key in _STRUCTURES:
+        return KernelStatus("loaded", graph, nsw)
+    state = "cached" if is_cached(generated.source,
+                                  generated.functions) else "new"
+    return KernelStatus(state, graph, nsw)
 
 
 def numba_reason(err: Exception) -> str:

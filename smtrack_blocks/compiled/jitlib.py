@@ -29,18 +29,22 @@ __all__ = ["jitted", "function_fingerprint", "reachable_functions",
 _FOREIGN = ("numpy", "math", "numba", "scipy", "cmath", "builtins")
 
 _CACHE: dict[int, object] = {}
+# dispatchers by what they compile: (fingerprint, globals, lanes)
+_BY_CONTENT: dict[tuple, object] = {}
 
 # Options of every block dispatcher; part of the kernel cache key.
-# inline="always": numba inlines the block kernels into the fused kernel, so
-# the views passed to them cost nothing (measured 2x on the Fig. 3 loop).
+# forceinline: LLVM inlines the block kernels into the fused kernel, so the
+# views passed to them cost nothing, and numba types each kernel once, not
+# once per call site (numba's own inlining, inline="always", retyped every
+# site: the 8-pursuer enclosing loop compiled in 33-41 s against 12 s).
 # error_model="numpy": x / 0.0 gives inf/nan as numpy scalars do on the
 # python-control path, instead of raising ZeroDivisionError.
-JIT_OPTIONS = {"error_model": "numpy", "inline": "always"}
+JIT_OPTIONS = {"error_model": "numpy", "forceinline": True}
 # Lane code (lanes=True): inlined by LLVM instead (forceinline), which
 # vectorises it as well and compiles each helper once, not once per call
 # site: numba's own inlining of the fused lane body's ~20 helper calls cost
 # most of its compile time.
-LANE_JIT_OPTIONS = {"error_model": "numpy", "forceinline": True}
+LANE_JIT_OPTIONS = {"error_model": "numpy", "inline": "always"}
 
 
 def _is_foreign(module_name: str | None) -> bool:
@@ -220,6 +224,14 @@ def jitted(func, lanes: bool = False):
     hit = _CACHE.get(key)
     if hit is not None and hit[0] is func:
         return hit[1]
+    # Blocks built by one factory with equal structure (the N pursuers of
+    # an enclosing loop) are one function to numba: same code, closure
+    # values, callees and globals (the fingerprint is the disk cache's).
+    content = (function_fingerprint(func), id(func.__globals__), lanes)
+    same = _BY_CONTENT.get(content)
+    if same is not None and same[0].__globals__ is func.__globals__:
+        _CACHE[key] = (func, same[1])
+        return same[1]
     from .kernel_math import STAND_INS, kernel_globals
 
     root = (func.__module__ or "").split(".")[0]
@@ -250,6 +262,7 @@ def jitted(func, lanes: bool = False):
     dispatcher = numba.njit(copy, **(LANE_JIT_OPTIONS if lanes
                                      else JIT_OPTIONS))
     _CACHE[key] = (func, dispatcher)
+    _BY_CONTENT[content] = (func, dispatcher)
     return dispatcher
 
 

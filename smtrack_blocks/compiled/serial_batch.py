@@ -38,7 +38,7 @@ def run_one_by_one(system, rows: list[dict], initial_states, *, engine: str,
     from tqdm.auto import tqdm
 
     from ..metrics import ConvergenceWarning
-    from ..simulate import EngineFallbackWarning, simulate
+    from ..simulation import EngineFallbackWarning, simulate
     from .batch import BatchTrajectories, check_trajectory_memory
 
     nruns = len(rows)
@@ -133,7 +133,7 @@ def _output_times(system, grid, engine, method, dt, rtol, atol):
     memory of the trajectories is known before the first run."""
     from .. import numerics
     from ..arguments import discrete_times, evaluation_times, is_discrete
-    from ..simulate import DEFAULT_DT
+    from ..simulation import DEFAULT_DT
 
     if grid is None:
         raise ValueError("give 'timepts' or 'horizon'")

@@ -9,15 +9,18 @@
   signals and parameters of every numeric type.
 * :func:`crosscheck` runs the paper's dynamic loop with the Python plant and
   with the FMU plant and reports the deviations.
+
+The names are imported on first use (the command line registers its
+``fmu`` commands without loading fmpy).
 """
 
-from .block import (FMUCoSimulationSystem, FMUModelExchangeSampledSystem,
-                    FMUModelExchangeSystem, fmu_block)
-from .build import FMUExportError
-from .crosscheck import crosscheck
-from .export import export_plant
-from .loader import FMUError
+import lazy_loader as _lazy
 
-__all__ = ["export_plant", "fmu_block", "crosscheck", "FMUError",
-           "FMUExportError", "FMUModelExchangeSystem",
-           "FMUModelExchangeSampledSystem", "FMUCoSimulationSystem"]
+__getattr__, __dir__, __all__ = _lazy.attach(__name__, submod_attrs={
+    "block": ["FMUCoSimulationSystem", "FMUModelExchangeSampledSystem",
+              "FMUModelExchangeSystem", "fmu_block"],
+    "build": ["FMUExportError"],
+    "crosscheck": ["crosscheck"],
+    "export": ["export_plant"],
+    "loader": ["FMUError"],
+})

@@ -8,7 +8,13 @@ int`` (the exit code).
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import sys
+
+# the extra this group needs: smtrack's cli reports it missing (found, not
+# imported, so that --help stays fast)
+if importlib.util.find_spec("fmpy") is None:
+    raise ImportError("No module named 'fmpy'")
 
 __all__ = ["add_fmu_commands"]
 

@@ -39,7 +39,7 @@ SIGNALS = {"u": "u", "xp": "x", "vp": "v"}
 def _loop_response(sys, timepts, x0):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)   # unused target outputs
-        from ..simulate import simulate
+        from ..simulation import simulate
         # the default engine: the compiled one for the Python plant and the
         # FMU alike (its FMI calls made from the kernel), so that the two
         # differ by the plant alone; a sampled loop runs as its map

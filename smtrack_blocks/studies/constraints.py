@@ -39,7 +39,12 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["constraints", "RATIOS", "FORCE_RATIOS", "capture_gain"]
+__all__ = ["constraints", "RATIOS", "FORCE_RATIOS", "capture_gain",
+           "QUICK"]
+
+# ``smtrack study constraints --quick``: a first look in seconds
+QUICK = {"ratios": (0.5, 1.0, 2.0), "force_ratios": (0.1, 1.0),
+         "targets": 4, "horizon": 30.0, "window": 10.0}
 
 RATIOS = (0.5, 0.75, 1.0, 1.25, 1.5, 2.0, 3.0)
 FORCE_RATIOS = (0.01, 0.03, 0.1, 0.15, 0.2, 0.3, 1.0)

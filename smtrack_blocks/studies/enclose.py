@@ -25,7 +25,10 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["enclose", "GOAL"]
+__all__ = ["enclose", "GOAL", "QUICK"]
+
+# ``smtrack study enclose --quick``: a first look in seconds
+QUICK = {"sweep": (2, 3), "seeds": 1, "horizon": 30.0, "window": 10.0}
 
 GOAL = {"radius_error_max": 0.1, "angle_gap_error_max_deg": 20.0,
         "min_pair_distance": 0.3}

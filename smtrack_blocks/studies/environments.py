@@ -79,7 +79,11 @@ import numpy as np
 from .. import environments as envs
 
 __all__ = ["environments", "target_path", "wilson_interval", "COUNT_BANDS",
-           "ANGLE_BANDS", "SLOTS"]
+           "ANGLE_BANDS", "SLOTS", "QUICK"]
+
+# ``smtrack study environments --quick``: a first look in seconds
+QUICK = {"counts": ((10, 16),), "angles": ((0.0, 30.0),),
+         "per_configuration": 3, "horizon": 30.0, "window": 10.0}
 
 SLOTS = 30
 COUNT_BANDS = ((10, 16), (17, 23), (24, 30))

@@ -46,7 +46,12 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["reaching_laws", "ETAS", "PHIS", "LIPSCHITZ", "STEP_FIGURES"]
+__all__ = ["reaching_laws", "ETAS", "PHIS", "LIPSCHITZ", "STEP_FIGURES",
+           "QUICK"]
+
+# ``smtrack study reaching-laws --quick``: a first look in seconds
+QUICK = {"etas": (10.0,), "phis": (0.1,), "lipschitz": (200.0,),
+         "horizon": 30.0, "window": 10.0}
 
 ETAS = (1.0, 10.0, 100.0)
 PHIS = (1.0, 0.1, 0.01)

@@ -7,27 +7,29 @@ chunks as they finish so an interrupted sweep resumes;
 
 The package itself is callable: ``smtrack_blocks.sweep(...)`` is
 :func:`sweep` (so ``sb.sweep(...)`` works without the function shadowing
-the package and its submodules).
+the package and its submodules).  Its names are imported on first use.
 """
 
 import sys as _sys
 import types as _types
 
-from .core import DEFAULT_CHUNK_SIZE, sweep
-from .execute import SweepError
-from .robustness import RobustnessResult, plot_robustness, robustness
-from .space import Distribution, run_rng
-from .trajectories import read_trajectories
+import lazy_loader as _lazy
 
-__all__ = ["sweep", "robustness", "RobustnessResult", "plot_robustness",
-           "Distribution", "run_rng", "DEFAULT_CHUNK_SIZE", "SweepError",
-           "read_trajectories"]
+__getattr__, __dir__, __all__ = _lazy.attach(__name__, submod_attrs={
+    "core": ["DEFAULT_CHUNK_SIZE", "sweep"],
+    "execute": ["SweepError"],
+    "robustness": ["RobustnessResult", "plot_robustness", "robustness"],
+    "space": ["Distribution", "run_rng"],
+    "trajectories": ["read_trajectories"],
+})
 
 
 class _CallableModule(_types.ModuleType):
-    """This package, callable as :func:`sweep`."""
+    """This package, callable as :func:`sweep` (imported on first call)."""
 
     def __call__(self, *args, **kwargs):
+        from .core import sweep
+
         return sweep(*args, **kwargs)
 
 

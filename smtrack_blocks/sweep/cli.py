@@ -16,9 +16,13 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import importlib.util
 from pathlib import Path
 
-import dask  # noqa: F401  (the 'dist' extra: smtrack's cli reports it missing)
+# the 'dist' extra: smtrack's cli reports it missing (found, not imported,
+# so that --help stays fast)
+if importlib.util.find_spec("dask") is None:
+    raise ImportError("No module named 'dask'")
 
 __all__ = ["add_sweep_commands", "parse_grid", "parse_sample"]
 

@@ -2,7 +2,6 @@
 
 import json
 import os
-import shutil
 import subprocess
 import sys
 import textwrap
@@ -35,24 +34,10 @@ def _run(env):
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def _seed_library(target: Path) -> None:
-    """Copy the compiled adaptive library (machine-wide, compiled by the
-    rest of the suite) into ``target``, keeping the file times numba's
-    cache index checks: this test is about the diagram's own kernel."""
-    from smtrack_blocks.compiled.cache import load_library
-
-    source = Path(load_library().__file__)
-    shutil.copy2(source, target / source.name)
-    (target / "__pycache__").mkdir(exist_ok=True)
-    for path in (source.parent / "__pycache__").glob(source.stem + ".*"):
-        shutil.copy2(path, target / "__pycache__" / path.name)
-
-
 @pytest.mark.slow
 def test_second_process_loads_from_cache(tmp_path):
     env = {**os.environ, "SMTRACK_CACHE_DIR": str(tmp_path)}
     env.pop("NUMBA_CACHE_DIR", None)
-    _seed_library(tmp_path)
     first = _run(env)
     assert first["log"]["_fixed_rk4"]["cache_misses"] == 1
     assert not first["hit"]

@@ -29,12 +29,16 @@ def test_a_discrete_lti_loop_runs_compiled_and_equals_python_control():
     U = np.sin(T)
     with warnings.catch_warnings():
         warnings.simplefilter("error", sb.EngineFallbackWarning)
-        ours = sb.simulate(loop, T, inputs=U)
+        ours = sb.simulate(loop, T, inputs=U, engine="compiled")
+        auto = sb.simulate(loop, T, inputs=U)
     assert ours.solver["engine"] == "compiled"
     assert ours.solver["method"] == "discrete"
     assert ours.companion is None           # a map: no step error
+    # engine='auto' takes python-control's forced_response: no compiling
+    assert auto.solver["method"] == "exact" and auto.companion is None
     theirs = ct.input_output_response(loop, T, U)
     assert np.max(np.abs(ours.outputs - theirs.outputs)) <= EXACT
+    assert np.max(np.abs(auto.outputs - theirs.outputs)) <= EXACT
     # its step response, against python-control's (linear) one
     step = sb.step_response(loop, 3.0)
     ref = ct.step_response(loop, np.arange(0.0, 3.0 + 1e-9, 0.1))

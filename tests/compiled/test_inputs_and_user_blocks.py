@@ -14,7 +14,7 @@ import pytest
 
 import smtrack_blocks as sb
 from smtrack_blocks.compiled import UnsupportedBlockError, compile
-from smtrack_blocks.simulate import EngineFallbackWarning, choose_engine
+from smtrack_blocks.engine_choice import EngineFallbackWarning, choose_engine
 
 pytestmark = pytest.mark.filterwarnings("ignore::UserWarning")
 
@@ -79,12 +79,16 @@ def test_inputs_between_time_points_are_interpolated_as_python_control_does():
     assert _gap(a, b) <= 1e-7
 
 
-def test_compiled_step_of_a_lag_is_analytic_on_the_default_engine():
+def test_step_of_a_lag_is_analytic_on_the_compiled_and_the_default_engine():
     lag = ct.tf([1.0], [0.5, 1.0], name="lag")
-    r = sb.step_response(lag, 3.0)
-    assert r.solver["engine"] == "compiled"
-    exact = 1.0 - np.exp(-r.time / 0.5)
-    np.testing.assert_allclose(r.outputs, exact, atol=1e-7)
+    compiled = sb.step_response(lag, 3.0, engine="compiled")
+    assert compiled.solver["engine"] == "compiled"
+    exact = 1.0 - np.exp(-compiled.time / 0.5)
+    np.testing.assert_allclose(compiled.outputs, exact, atol=1e-7)
+    # engine='auto' solves an LTI system exactly (forced_response)
+    auto = sb.step_response(lag, 3.0)
+    assert auto.solver["method"] == "exact"
+    np.testing.assert_allclose(auto.outputs, exact, atol=1e-12)
 
 
 def test_step_response_of_a_mimo_system_has_one_trace_per_input():

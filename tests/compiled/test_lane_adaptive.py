@@ -252,17 +252,17 @@ def test_lanes_that_stay_keep_the_scalar_steps_and_figures(fig3_batches):
 def test_the_lanes_forms_of_the_metrics_and_the_margin_equal_the_originals(
         fig3_batches):
     # _metric_add_slots and _margins read the group's 2-D arrays by index
-    # (no row views), a pass of slots per call; they must do what
-    # metrics_kernel's _metric_add and sliding's _margin do, bit for bit,
-    # slot by slot in each lane's time order, leaving the other rows alone
-    from smtrack_blocks.compiled.cache import load_library
+    # (no row views), a pass of slots per call; they must do what the C
+    # library's accumulator and margin do, bit for bit, slot by slot in
+    # each lane's time order, leaving the other rows alone
+    from smtrack_blocks.compiled import adaptive
 
     loop = fig3_batches[0]
     compiled = sb.compile(loop)
     module = next(m for (family, _), m in
                   compiled._lane_state["modules"].items()
                   if family == "adaptive")
-    library = load_library()
+    lib = adaptive.library()
     rng = np.random.default_rng(7)
     T = np.linspace(0.0, 1.0, 60)
     mi, mf = compiled._metric_spec(T, 0.5, 0.1, 0.05)
@@ -277,7 +277,7 @@ def test_the_lanes_forms_of_the_metrics_and_the_margin_equal_the_originals(
     next_time = {1: 0, 3: 0}
     A = np.zeros((5, nacc))
     for lane, acc in accs.items():
-        library._metric_start(acc)
+        lib.smt_metric_start(acc.ctypes.data, acc.size)
         A[lane] = acc
     while min(next_time.values()) < len(T):
         SL = np.array([1, 1, 3, 3, 3])
@@ -293,7 +293,9 @@ def test_the_lanes_forms_of_the_metrics_and_the_margin_equal_the_originals(
             if i == 40:
                 yo[mi[1]] = np.nan      # a distance that is not a number
             IK[k], TD[k], YO[:, k] = i, T[i], yo
-            library._metric_add(accs[lane], i, T[i], yo, ro, slide, mi, mf)
+            lib.smt_metric_add(accs[lane].ctypes.data, i, T[i], yo.ctypes.data,
+                               ro.ctypes.data, slide.ctypes.data,
+                               mi.ctypes.data, mf.ctypes.data)
             next_time[lane] += 1
         module._metric_add_slots(A, SL, IK, TD, YO, 5, mi, mf)
         for lane, acc in accs.items():
@@ -311,10 +313,13 @@ def test_the_lanes_forms_of_the_metrics_and_the_margin_equal_the_originals(
         module._margins(G, SL, 4, MODE, BAND, HYST, nind, V)
         for k in range(4):
             lane = SL[k]
-            st = (MODE[lane].copy(), np.zeros(nind),
-                  np.zeros(nind, dtype=np.bool_), BAND[lane].copy(),
-                  np.zeros(nind), np.zeros(nind, dtype=np.int64))
-            assert V[k] == library._margin(G[:, k].copy(), st, HYST[lane])
+            g, mode, band = (G[:, k].copy(), MODE[lane].copy(),
+                             BAND[lane].copy())
+            sig, slid = np.zeros(nind), np.zeros(nind, dtype=np.uint8)
+            assert V[k] == lib.smt_margin(nind, g.ctypes.data,
+                                          mode.ctypes.data, sig.ctypes.data,
+                                          slid.ctypes.data, band.ctypes.data,
+                                          HYST[lane])
         assert np.isnan(V[4])           # only the pass's n slots
 
 

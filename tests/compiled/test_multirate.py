@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import smtrack_blocks as sb
+from smtrack_blocks.compiled import UnsupportedBlockError
 
 pytestmark = pytest.mark.filterwarnings("ignore::UserWarning")
 
@@ -64,13 +65,16 @@ def test_a_slow_controller_on_a_continuous_plant_matches_the_loop_by_hand(
     T = np.arange(0.0, 3.0 + 1e-9, H)
     with warnings.catch_warnings():
         warnings.simplefilter("error", sb.EngineFallbackWarning)
-        ours = sb.step_response(loop, 3.0)
+        ours = sb.step_response(loop, 3.0, engine="compiled")
+        # engine="auto": whichever answers first, the same map
+        auto = sb.step_response(loop, 3.0)
     assert ours.solver["engine"] == "compiled"
     theirs = ct.input_output_response(loop, T, np.ones_like(T))
-    assert np.max(np.abs(np.squeeze(ours.outputs)
-                         - np.squeeze(theirs.outputs))) <= EXACT
     hand = _by_hand(T, every, every * H)
-    assert np.max(np.abs(np.squeeze(ours.outputs) - hand)) <= EXACT
+    for run in (ours, auto):
+        assert np.max(np.abs(np.squeeze(run.outputs)
+                             - np.squeeze(theirs.outputs))) <= EXACT
+        assert np.max(np.abs(np.squeeze(run.outputs) - hand)) <= EXACT
     # integral action: the slow loop still settles on the reference
     assert np.squeeze(sb.step_response(loop, 30.0).outputs)[-1] == \
         pytest.approx(1.0, abs=1e-6)
@@ -178,8 +182,11 @@ def test_user_blocks_numba_refuses_are_resampled_in_python():
         [plant, slow], H, connections=[["cart.f", "ctrl.f"],
                                        ["ctrl.e", "-cart.y"]],
         inplist=["ctrl.e"], inputs="r", outlist=["cart.y"], outputs="y")
-    with pytest.warns(sb.EngineFallbackWarning, match="'cart'|'ctrl'"):
-        assert sb.choose_engine(loop) == "python-control"
+    # numba's refusal shows when the kernel compiles, not before:
+    # choose_engine compiles nothing
+    assert sb.choose_engine(loop) == "compiled"
+    with pytest.raises(UnsupportedBlockError, match="'cart'|'ctrl'"):
+        sb.compile(loop)
     T = np.arange(0.0, 2.0 + 1e-9, H)
     y = np.squeeze(sb.simulate(loop, T, inputs=np.ones_like(T)).outputs)
     # by hand: RK4 (one sub-step) of the cart with f held, the controller

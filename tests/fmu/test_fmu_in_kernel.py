@@ -24,12 +24,15 @@ def test_an_me_step_on_the_default_engine_is_analytic(fmus, version,
     block = fmu_block(fmus[version], "ME", params=CASE)
     T = np.linspace(0.0, 3.0, 301)
     U = np.vstack([np.full_like(T, 1.5), np.zeros_like(T)])
-    r = sb.simulate(block, T, [0.5, 0.0, -0.2, 0.0], inputs=U, rtol=1e-12,
-                    atol=1e-13, error_estimate=False)
-    assert r.solver["engine"] == "compiled"
     x, v = analytic(T, 0.5, -0.2, 1.5, 2.0, 0.3, 0.7, 1.3, 0.4)
-    assert np.abs(np.asarray(r.outputs)[0] - x).max() < 1e-8
-    assert np.abs(np.asarray(r.outputs)[2] - v).max() < 1e-8
+    # engine='auto' (whichever answers first) and the compiled engine
+    for engine in ("auto", "compiled"):
+        r = sb.simulate(block, T, [0.5, 0.0, -0.2, 0.0], inputs=U,
+                        rtol=1e-12, atol=1e-13, error_estimate=False,
+                        engine=engine)
+        assert np.abs(np.asarray(r.outputs)[0] - x).max() < 1e-8
+        assert np.abs(np.asarray(r.outputs)[2] - v).max() < 1e-8
+    assert r.solver["engine"] == "compiled"
 
 
 @pytest.mark.parametrize("version", [2, 3])

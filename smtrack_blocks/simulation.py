@@ -34,12 +34,14 @@ from typing import Mapping
 
 import control as ct
 
-from . import diagram, numerics, solvers
+from . import diagram, exact, numerics, solvers
 from .arguments import (check_discrete_method, check_initial_state,
                         check_inputs, check_params, check_tolerances,
                         discrete_times, evaluation_times, is_discrete,
                         time_grid, warn_shared_defaults)
 from .checks import check_memory
+from .engine_choice import (ENGINES, EngineFallbackWarning, Plan,
+                            choose_engine, fall_back, plan)
 
 # the argument checks are re-exported: they were defined here before
 # smtrack_blocks.arguments
@@ -48,60 +50,6 @@ __all__ = ["simulate", "DEFAULT_DT", "choose_engine", "EngineFallbackWarning",
            "check_initial_state", "check_inputs", "check_tolerances"]
 
 DEFAULT_DT = numerics.OUTPUT_DT
-ENGINES = ("auto", "python-control", "compiled")
-
-
-class EngineFallbackWarning(UserWarning):
-    """``engine='auto'`` ran a diagram on python-control: the message names
-    the block the compiled engine could not fuse, and why."""
-
-
-def choose_engine(system, engine: str = "auto") -> str:
-    """The engine ``engine='auto'`` means for ``system``.
-
-    The compiled engine when every block of the diagram compiles (it is
-    compiled here, once per system object, and reused by the run);
-    otherwise ``'python-control'``, with an :class:`EngineFallbackWarning`
-    of one line naming the block that forced it and why.
-
-    Parameters
-    ----------
-    system : control.InputOutputSystem
-        The diagram.
-    engine : {'auto', 'compiled', 'python-control'}
-        Anything but ``'auto'`` is returned as it is.
-    """
-    if engine not in ENGINES:
-        raise ValueError(f"parameter 'engine' = {engine!r} must be one of "
-                         f"{list(ENGINES)}")
-    if engine != "auto":
-        return engine
-    try:
-        import numba  # noqa: F401
-    except ImportError:
-        _fall_back(system, "numba is not installed (pip install "
-                           "'smtrack_blocks[fast]')")
-        return "python-control"
-    from .compiled.engine import compiled_for
-    from .compiled.graph import UnsupportedBlockError
-
-    try:
-        compiled_for(system)
-    except UnsupportedBlockError as err:
-        where = f"block {err.block!r} " if err.block else ""
-        _fall_back(system, f"{where}{err.reason}")
-        return "python-control"
-    except diagram.AlgebraicLoopError as err:
-        # python-control solves the loop at every evaluation; the kernel,
-        # which evaluates in one pass, cannot
-        _fall_back(system, str(err))
-        return "python-control"
-    return "compiled"
-
-
-def _fall_back(system, why: str) -> None:
-    warnings.warn(f"engine='auto' runs {system.name!r} on python-control "
-                  f"(slow): {why}", EngineFallbackWarning, stacklevel=4)
 
 
 def _one_sweep(system):
@@ -148,14 +96,21 @@ def simulate(system, timepts=None, initial_state=None, params=None, *,
         ``'python-control'``: ``control.input_output_response`` (an
         interconnection is evaluated in feed-through order, see
         :mod:`smtrack_blocks.diagram`: same answers, 2-3x fewer calls).
-        ``'auto'`` (default): compiled when every block compiles,
-        otherwise python-control with an :class:`EngineFallbackWarning`
-        naming the block (see :func:`choose_engine`).
+        ``'auto'`` (default): the path that answers first at the default
+        accuracy (:mod:`smtrack_blocks.engine_choice`): an LTI system
+        exactly (``control.forced_response``), a diagram with switches
+        compiled, a smooth diagram whose kernel is not compiled yet on
+        python-control at the compiled engine's tolerances unless that
+        takes longer than the compile; a diagram the compiled engine
+        cannot take on python-control, with an
+        :class:`EngineFallbackWarning` naming the block.
+        ``response.solver['choice']`` says which.
     method : str, optional
         Default: the engine's (``numerics.DEFAULTS``: ``'RK45'`` at rtol
         1e-7 on the compiled engine, ``'rk4'`` at 1 ms on python-control).
-        ``'rk4'``,
-        ``'heun'``, ``'euler'`` take a fixed step ``dt``; the compiled
+        ``'exact'``: the exact solution of an LTI system by
+        ``control.forced_response`` (equally spaced time points).
+        ``'rk4'``, ``'heun'``, ``'euler'`` take a fixed step ``dt``; the compiled
         engine's adaptive ``'RK45'`` and ``'RK23'`` lock and locate the
         switches; python-control takes any ``solve_ivp`` method.
     dt : float, optional
@@ -184,6 +139,7 @@ def simulate(system, timepts=None, initial_state=None, params=None, *,
         compiled engine's adaptive methods, ``switching`` (a
         :class:`~smtrack_blocks.switchlog.SwitchLog`).
     """
+    from .compiled.graph import UnsupportedBlockError
     from .scenarios import Scenario  # late import: scenarios builds loops
 
     if engine not in ENGINES:
@@ -214,18 +170,75 @@ def simulate(system, timepts=None, initial_state=None, params=None, *,
     if method is not None:
         _check_method(method)
     check_tolerances(rtol, atol, max_step)
-    engine = choose_engine(system, engine)
-    if is_discrete(system):
+    discrete = is_discrete(system)
+    if discrete:
         check_discrete_method(system, method)
         T = discrete_times(timepts, system, dt)
+    else:
+        dt = DEFAULT_DT if dt is None else dt
+        T = evaluation_times(timepts, dt, method or "RK45")
+    inputs = check_inputs(system, inputs, T)
+    how = plan(system, engine, method, T, discrete)
+    if how.method == "exact":
+        return _exact(system, T, x0, params, inputs, how)
+    for attempt in range(2):
+        try:
+            return _simulate(system, T, timepts, x0, params, inputs, dt,
+                             rtol, atol, max_step, error_estimate, how,
+                             discrete)
+        except solvers.DeadlineExceeded:
+            how = Plan("compiled", method,
+                       choice=f"auto: compiled, since python-control had not "
+                              f"answered in the {how.budget:.2g} s its "
+                              f"kernel's compile was predicted to take")
+        except RuntimeError as err:
+            if how.budget is None:
+                raise
+            # solve_ivp gave up (a blow-up): the compiled engine returns
+            # the rows up to it, NaN after, and says where
+            how = Plan("compiled", method,
+                       choice=f"auto: compiled, since python-control failed "
+                              f"({err})")
+        except UnsupportedBlockError as err:
+            if engine != "auto" or how.engine != "compiled":
+                raise
+            # numba refused a block: what analysis could not tell
+            fall_back(system, f"block {err.block!r} {err.reason}"
+                      if err.block else err.reason)
+            how = Plan("python-control", method,
+                       choice=f"auto: python-control, since the compiled "
+                              f"engine cannot take it ({err.reason})")
+    return _simulate(system, T, timepts, x0, params, inputs, dt, rtol, atol,
+                     max_step, error_estimate, how, discrete)
+
+
+def _exact(system, T, x0, params, inputs, how: Plan) -> ct.TimeResponseData:
+    """The exact response of an LTI system (no step, no error to
+    estimate: ``companion`` is None and ``solver['exact']`` True)."""
+    start = time.perf_counter()
+    response = exact.exact_response(system, T, x0, inputs, params)
+    response.solver = {"engine": "python-control", "method": "exact",
+                       "function": "control.forced_response", "exact": True,
+                       "wall_seconds": time.perf_counter() - start,
+                       "choice": how.choice}
+    response.companion = None
+    return response
+
+
+def _simulate(system, T, timepts, x0, params, inputs, dt, rtol, atol,
+              max_step, error_estimate, how: Plan, discrete: bool
+              ) -> ct.TimeResponseData:
+    """The run and its companion, as ``how`` says."""
+    engine, method = how.engine, how.method
+    rtol = how.rtol if rtol is None else rtol
+    atol = how.atol if atol is None else atol
+    if discrete:
         method, rtol, atol, dt = "discrete", None, None, T[1] - T[0]
         error_estimate = False     # a map has no step error to estimate
     else:
         method, rtol, atol = numerics.default_settings(engine, method, rtol,
                                                        atol)
-        dt = DEFAULT_DT if dt is None else dt
         T = evaluation_times(timepts, dt, method)
-    inputs = check_inputs(system, inputs, T)
     signals = 1 + system.nstates + system.noutputs + system.ninputs
     check_memory(8.0 * T.size * signals * (2 if error_estimate else 1),
                  f"the response ({T.size} times x {signals} signals"
@@ -235,8 +248,9 @@ def simulate(system, timepts=None, initial_state=None, params=None, *,
     if engine == "compiled" and method != "discrete":
         from .compiled.engine import resolve_method
         resolve_method(method)      # an unknown method fails before any run
-
-    run = (system, T, x0, params, engine, inputs, max_step)
+    deadline = None if how.budget is None else \
+        time.perf_counter() + how.budget
+    run = (system, T, x0, params, engine, inputs, max_step, deadline)
     response = _run(*run, method, dt, rtol, atol)
     response.companion = None
     if error_estimate:
@@ -244,6 +258,7 @@ def simulate(system, timepts=None, initial_state=None, params=None, *,
         response.companion = _run(*run, twin["method"], twin["dt"],
                                   twin["rtol"], twin["atol"])
         response.solver["companion"] = response.companion.solver
+    response.solver["choice"] = how.choice
     return response
 
 
@@ -293,8 +308,8 @@ def _horizon_of(system, stop: float):
             block.set_horizon(None)
 
 
-def _run(system, T, x0, params, engine, inputs, max_step, method, dt, rtol,
-         atol) -> ct.TimeResponseData:
+def _run(system, T, x0, params, engine, inputs, max_step, deadline, method,
+         dt, rtol, atol) -> ct.TimeResponseData:
     """One run; ``response.solver`` says how it was made."""
     fixed = method == "discrete" or numerics.is_fixed(method)
     settings = {"engine": engine, "method": method}
@@ -319,7 +334,8 @@ def _run(system, T, x0, params, engine, inputs, max_step, method, dt, rtol,
             ivp_method = solvers.METHODS[method.lower()]
             ivp_kwargs = {"first_step": float(dt)}
         else:
-            ivp_method = method
+            ivp_method = method if deadline is None else \
+                solvers.with_deadline(method, deadline)
             ivp_kwargs = {k: v for k, v in (("rtol", rtol), ("atol", atol),
                                             ("max_step", max_step))
                           if v is not None}
