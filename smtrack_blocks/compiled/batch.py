@@ -13,6 +13,7 @@ companion, so every row carries the error of each figure.
 
 from __future__ import annotations
 
+import time
 import warnings
 from dataclasses import dataclass
 from typing import Mapping
@@ -36,10 +37,16 @@ __all__ = ["simulate_batch", "BatchTrajectories", "DEFAULT_MAX_MEMORY"]
 # lanes=None)): one group of lanes, on one core, is still several times
 # one run per thread on all of them (benchmarks/lane_speed.py --runs 64:
 # 4.3-5.6x at RK4).  A sweep's default chunk
-# (sweep.DEFAULT_CHUNK_SIZE) is two groups, one per core here.  Smaller
-# batches (a test's, a notebook cell's) skip the lane module's first
-# compile.
+# (sweep.DEFAULT_CHUNK_SIZE) is two groups, one per core here.
 LANE_MIN_RUNS = 64
+# Lanes a batch has not compiled yet are compiled by default only when the
+# time they save is predicted to repay their compile: their speed-up over
+# one run per thread, and their compile as a multiple of the kernel's
+# predicted compile (engine_choice.predicted_compile_seconds), by method
+# family (benchmarks/lane_speed.py and first_answer.py: Fig. 3, 8-10x
+# and 2.2x; lanes 27-30 s and 18-24 s against a kernel of ~4 s).
+LANE_SPEEDUP = {"fixed": 8.0, "adaptive": 2.0}
+LANE_COMPILE_FACTOR = {"fixed": 5.0, "adaptive": 4.0}
 
 DEFAULT_MAX_MEMORY = 2 * 1024 ** 3
 
@@ -153,7 +160,8 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
                    return_trajectories: bool = False,
                    max_memory: float = DEFAULT_MAX_MEMORY,
                    progress: bool | None = None, engine: str = "auto",
-                   lanes: bool | None = None):
+                   lanes: bool | None = None,
+                   expected_runs: int | None = None):
     """Run one diagram for many parameter sets and/or initial states.
 
     Parameters
@@ -215,12 +223,18 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
         in lanes, or, for a diagram the lanes do not cover, one run per
         thread with an :class:`~smtrack_blocks.EngineFallbackWarning`
         saying why; ``False``: one run per thread.  ``None`` (default): in
-        lanes for a batch of at least ``LANE_MIN_RUNS`` (64) runs when the
-        diagram has them, else one run per thread, silently (a lane
-        module's first compile, per diagram, method family and pattern of
-        shared parameters, then cached on disk, is not worth it for fewer
-        runs; ``lane_note`` of the compiled diagram says why it has no
-        lanes).
+        lanes for a batch of at least ``LANE_MIN_RUNS`` (64) runs whose
+        lanes are compiled already (in this process or the disk cache);
+        lanes not compiled yet only when the batch is long enough to repay
+        their first compile (per diagram, method family and pattern of
+        shared parameters, then cached): the first chunk runs one run per
+        thread, and its time per run predicts the rest
+        (``LANE_SPEEDUP``, ``LANE_COMPILE_FACTOR``).  ``lane_note`` of
+        the compiled diagram says why it has no lanes.
+    expected_runs : int, optional
+        Runs of the whole job this batch is one chunk of (a sweep's
+        total): with ``lanes=None``, the runs whose time decides whether
+        compiling the lanes repays (default: this batch's).
 
     Returns
     -------
@@ -244,6 +258,12 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
     if lanes is not None and not isinstance(lanes, (bool, np.bool_)):
         raise ValueError(f"parameter 'lanes' = {lanes!r} must be True, "
                          f"False or None")
+    if expected_runs is not None and (
+            isinstance(expected_runs, bool)
+            or not isinstance(expected_runs, (int, np.integer))
+            or expected_runs < 1):
+        raise ValueError(f"parameter 'expected_runs' = {expected_runs!r} "
+                         f"must be an integer >= 1")
     default_x0 = None
     scenario_params: dict = {}
     if isinstance(system, Scenario):
@@ -322,6 +342,11 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
         OKc = np.zeros(nruns, dtype=np.bool_)
     nacc = _nacc(mi)
     lane_kernel = _lane_kernel(compiled, kind, lanes, PP)
+    # lanes=None and lanes not compiled yet: decided after the first chunk,
+    # from what it took one run per thread
+    deferred = lanes is None and lane_kernel is None and \
+        nruns >= LANE_MIN_RUNS and compiled.lane_status(
+            kind, _shared_entries(PP)) == "new"
 
     def run(a, b, rtol_, atol_, h, store, XS_, YS_, M_, OK_):
         if adaptive:
@@ -344,8 +369,10 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
         chunk = max(chunk, 2 * LANES * numba.get_num_threads())
     show = progress if progress is not None else nruns > chunk
     from tqdm.auto import tqdm
+    started = time.perf_counter()
     with tqdm(total=nruns, disable=not show, desc="runs", unit="run") as bar:
-        for a in range(0, nruns, chunk):
+        a = 0
+        while a < nruns:
             b = min(a + chunk, nruns)
             run(a, b, rtol, atol, dt, bool(return_trajectories), XS, YS, M,
                 OK)
@@ -354,6 +381,17 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
                     np.zeros((nruns, 0, 0)), np.zeros((nruns, 0, 0)), Mc,
                     OKc)
             bar.update(b - a)
+            a = b
+            if deferred and a < nruns:
+                deferred = False
+                per_run = (time.perf_counter() - started) / a
+                ahead = max(expected_runs or 0, nruns) - a
+                if _lanes_repay(compiled, kind, per_run * ahead):
+                    lane_kernel = compiled.lane_batch(kind,
+                                                      _shared_entries(PP))
+                    if lane_kernel is not None:
+                        chunk = max(chunk,
+                                    2 * LANES * numba.get_num_threads())
 
     table = pd.DataFrame(rows) if any(rows) else pd.DataFrame(index=range(nruns))
     table = table.reset_index(drop=True)
@@ -378,14 +416,26 @@ def _shared_entries(PP: np.ndarray) -> np.ndarray:
     return np.all((PP == first) | (np.isnan(PP) & np.isnan(first)), axis=0)
 
 
+def _lanes_repay(compiled, kind: str, seconds: float) -> bool:
+    """Whether lanes would save more of ``seconds`` of one run per thread
+    than their first compile is predicted to take (``LANE_SPEEDUP``,
+    ``LANE_COMPILE_FACTOR``)."""
+    from ..engine_choice import predicted_compile_seconds
+
+    family = "adaptive" if kind in ADAPTIVE_METHODS else "fixed"
+    saved = seconds * (1.0 - 1.0 / LANE_SPEEDUP[family])
+    return saved > LANE_COMPILE_FACTOR[family] * predicted_compile_seconds(
+        compiled.graph)
+
+
 def _lane_kernel(compiled, kind: str, lanes: bool | None, PP: np.ndarray):
     """The lane batch kernel to use, or None (see ``simulate_batch``)."""
     from ..engine_choice import EngineFallbackWarning
 
     if lanes is None:
-        if PP.shape[0] < LANE_MIN_RUNS:
-            return None
-        # None: no lanes
+        if PP.shape[0] < LANE_MIN_RUNS or compiled.lane_status(
+                kind, _shared_entries(PP)) not in ("loaded", "cached"):
+            return None         # lanes the batch would compile: deferred
         return compiled.lane_batch(kind, _shared_entries(PP))
     if not lanes:
         return None

@@ -233,12 +233,16 @@ class CompiledSystem:
                           f"{name.lstrip('_')} for {self.name!r}")
         return func
 
-    def _compile(self, key: str, name: str, func, what: str) -> None:
+    def _compile(self, key: str, name: str, func, what: str,
+                 cached: bool | None = None) -> None:
         """Compile (or load) entry ``name`` with a tiny problem, under the
-        compile notice ``what``, and log it in ``compile_log[key]``."""
+        compile notice ``what``, and log it in ``compile_log[key]``
+        (``cached``: whether the disk cache has it; default: look in the
+        kernel module's cache)."""
         start = time.perf_counter()
-        with compile_notice(what, cached=entry_cached(self.source_path,
-                                                      name)):
+        if cached is None:
+            cached = entry_cached(self.source_path, name)
+        with compile_notice(what, cached=cached):
             self._warm(name, func)
         seconds = time.perf_counter() - start
         self.compile_seconds += seconds
@@ -247,6 +251,57 @@ class CompiledSystem:
             "cache_hits": int(sum(func.stats.cache_hits.values())),
             "cache_misses": int(sum(func.stats.cache_misses.values())),
         }
+
+    @staticmethod
+    def _lane_family(kind: str):
+        """``(family, entry point)`` of the lanes of method ``kind``, or
+        None for a method without lanes."""
+        from .lane_batch import LANE_METHODS
+
+        if kind in LANE_METHODS:
+            return "fixed", f"_batch_lanes_{kind}"
+        if kind in adaptive.METHODS:
+            return "adaptive", "_batch_lanes_adaptive"
+        return None
+
+    def _lane_source(self, family: str, uniform: tuple) -> tuple:
+        """Source and functions of the lane module (generated once per
+        family and pattern of shared parameters)."""
+        from .lane_adaptive import adaptive_lane_module
+        from .lane_batch import lane_module
+
+        sources = self._lane_state.setdefault("sources", {})
+        if (family, uniform) not in sources:
+            make = lane_module if family == "fixed" else adaptive_lane_module
+            sources[family, uniform] = make(self, uniform)
+        return sources[family, uniform]
+
+    def _uniform(self, uniform) -> tuple:
+        return tuple(bool(flag) for flag in (
+            uniform if uniform is not None else [False] * self.nparams))
+
+    def lane_status(self, kind: str, uniform=None) -> str:
+        """Whether the lanes of ``kind`` are ``'loaded'`` in this process,
+        ``'cached'`` on disk, ``'new'`` (their first use compiles them) or
+        ``'none'`` (the diagram or method has none), without compiling."""
+        from .lanes import LaneUnsupported
+
+        found = self._lane_family(kind)
+        if found is None:
+            return "none"
+        family = found[0]
+        uniform = self._uniform(uniform)
+        state = self._lane_state
+        if family in state.get("reasons", {}):
+            return "none"
+        if (family, uniform) in state.get("modules", {}):
+            return "loaded"
+        try:
+            source, functions = self._lane_source(family, uniform)
+        except LaneUnsupported as err:
+            state.setdefault("reasons", {})[family] = str(err)
+            return "none"
+        return "cached" if is_cached(source, functions) else "new"
 
     def lane_batch(self, kind: str, uniform=None):
         """The lane batch kernel of ``kind`` compiled, or None if the
@@ -262,18 +317,14 @@ class CompiledSystem:
 
         import numba
 
-        from .lane_adaptive import AdaptiveLanes, adaptive_lane_module
-        from .lane_batch import LANE_METHODS, lane_module
+        from .lane_adaptive import AdaptiveLanes
         from .lanes import LaneUnsupported
 
-        if kind in LANE_METHODS:
-            family, name = "fixed", f"_batch_lanes_{kind}"
-        elif kind in adaptive.METHODS:
-            family, name = "adaptive", "_batch_lanes_adaptive"
-        else:
+        found = self._lane_family(kind)
+        if found is None:
             return None
-        uniform = tuple(bool(flag) for flag in (
-            uniform if uniform is not None else [False] * self.nparams))
+        family, name = found
+        uniform = self._uniform(uniform)
         state = self._lane_state
         if family in state.get("reasons", {}):
             return None
@@ -281,21 +332,17 @@ class CompiledSystem:
         what = f"the lanes ({kind}) of {self.name!r}"
         loading = 0.0
         try:
+            source, functions = self._lane_source(family, uniform)
+            cached = is_cached(source, functions)
             if (family, uniform) not in modules:
-                if family == "fixed":
-                    source, functions = lane_module(self, uniform)
+                # an adaptive group has an explicit signature (the model's
+                # function types), so it compiles as the module loads
+                start = time.perf_counter()
+                with compile_notice(what, cached=cached), \
+                        quiet_first_class():
                     modules[family, uniform], _ = load_kernel(source,
-                                                              functions)
-                else:
-                    source, functions = adaptive_lane_module(self, uniform)
-                    # its group has an explicit signature (the model's
-                    # function types), so it compiles as the module loads
-                    start = time.perf_counter()
-                    with compile_notice(what, cached=is_cached(
-                            source, functions)), quiet_first_class():
-                        modules[family, uniform], _ = load_kernel(source,
-                                                                  functions)
-                    loading = time.perf_counter() - start
+                                                                 functions)
+                loading = time.perf_counter() - start
             module = modules[family, uniform]
             func = getattr(module, name) if family == "fixed" else \
                 AdaptiveLanes(module, lambda: self.kernel("adaptive_batch"))
@@ -303,7 +350,7 @@ class CompiledSystem:
             key = f"{name} [{pattern}]"
             if key not in self.compile_log:
                 with quiet_first_class():
-                    self._compile(key, name, func, what)
+                    self._compile(key, name, func, what, cached)
                 self.compile_log[key]["seconds"] += loading
                 self.compile_seconds += loading
         except LaneUnsupported as err:

@@ -44,7 +44,7 @@ JIT_OPTIONS = {"error_model": "numpy", "forceinline": True}
 # vectorises it as well and compiles each helper once, not once per call
 # site: numba's own inlining of the fused lane body's ~20 helper calls cost
 # most of its compile time.
-LANE_JIT_OPTIONS = {"error_model": "numpy", "inline": "always"}
+LANE_JIT_OPTIONS = {"error_model": "numpy", "forceinline": True}
 
 
 def _is_foreign(module_name: str | None) -> bool:
@@ -259,11 +259,40 @@ def jitted(func, lanes: bool = False):
     copy.__qualname__ = func.__qualname__
     copy.__module__ = func.__module__
     copy.__doc__ = func.__doc__
-    dispatcher = numba.njit(copy, **(LANE_JIT_OPTIONS if lanes
-                                     else JIT_OPTIONS))
+    options = LANE_JIT_OPTIONS if lanes else JIT_OPTIONS
+    cacheable = _cacheable(copy)
+    if cacheable:
+        # compiled once per machine, for every diagram that calls it
+        from . import function_cache
+
+        function_cache.register()
+        setattr(copy, function_cache.ATTRIBUTE,
+                function_cache.cache_folder(content[0], options, lanes))
+    dispatcher = numba.njit(copy, cache=cacheable, **options)
     _CACHE[key] = (func, dispatcher)
     _BY_CONTENT[content] = (func, dispatcher)
     return dispatcher
+
+
+def _cacheable(func) -> bool:
+    """Whether numba can cache ``func`` on disk: it comes from a file (a
+    function made by ``exec`` has no source to key it by) and its closure
+    values pickle (numba keys the cache by them; an FMU block's ctypes
+    pointers do not, and an address would be wrong in the next process
+    anyway)."""
+    import os
+
+    from numba.core.serialize import dumps
+
+    name = func.__code__.co_filename
+    if name.startswith("<") or not os.path.exists(name):
+        return False
+    if func.__closure__:
+        try:
+            dumps(tuple(cell.cell_contents for cell in func.__closure__))
+        except Exception:        # noqa: BLE001 - whatever will not pickle
+            return False
+    return True
 
 
 def _proxy(module: types.ModuleType, names: set[str],

@@ -154,7 +154,8 @@ def run_sweep_table(scenario, table: pd.DataFrame, info: ParameterInfo,
                             records[k * chunk_size:k * chunk_size + len(ids)]],
                     scenario=scenario, settings=dict(settings),
                     runner=runner, s0_norm=s0_norm,
-                    trajectory_stride=trajectory_stride)
+                    trajectory_stride=trajectory_stride,
+                    runs_total=len(table))
                 for k, ids in expected.items() if k not in finished]
 
     if store is not None:

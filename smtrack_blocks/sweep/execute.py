@@ -109,6 +109,10 @@ class ChunkTask:
     trajectory_stride : int
         0: metrics only.  k >= 1: also the trajectories, every k-th sample
         (see :mod:`.trajectories`).
+    runs_total : int
+        Runs of the whole sweep: the compiled engine compiles its SIMD
+        lanes when that many runs repay it (``simulate_batch``'s
+        ``expected_runs``).  0: this chunk's.
     """
 
     chunk: int
@@ -120,6 +124,7 @@ class ChunkTask:
     s0_norm: bool = False
     trajectory_stride: int = 0
     extra: dict = field(default_factory=dict)
+    runs_total: int = 0
 
 
 def _s0_norm(system, x0: np.ndarray, params: Mapping) -> float:
@@ -138,6 +143,8 @@ def run_chunk(task: ChunkTask):
     system, compiled, x0 = _prepare(task.scenario, runner)
     n = len(task.run_ids)
     extra = {"return_trajectories": True} if task.trajectory_stride else {}
+    if task.runner is None and task.runs_total:
+        extra["expected_runs"] = task.runs_total
     with warnings.catch_warnings():
         # one warning per chunk would flood a sweep: the column
         # 'within_tolerance' keeps it, and the sweep counts it once

@@ -337,3 +337,30 @@ def test_bogacki_shampine_lanes_agree_too(fig3_batches):
     _equal_and_sensitive(lanes[FIGURES].to_numpy(),
                          scalar[FIGURES].to_numpy(),
                          ulp[FIGURES].to_numpy(), FIGURES)
+
+
+def test_lanes_not_compiled_yet_wait_for_a_batch_that_repays_them(
+        fig3_batches, monkeypatch):
+    # a pattern of shared parameters no batch compiled (mu varies): the
+    # first chunk runs one run per thread, and its time per run decides
+    loop, x0 = fig3_batches[0], fig3_batches[1]
+    compiled = sb.compile(loop)
+    rows = [{"mu": m} for m in np.linspace(0.2, 0.6, batch.LANE_MIN_RUNS + 8)]
+    PP = batch._pack_rows(compiled, rows)
+    assert compiled.lane_status("dopri5", batch._shared_entries(PP)) == "new"
+    asked, decided = [], []
+    monkeypatch.setattr(compiled, "lane_batch",
+                        lambda kind, uniform: asked.append(kind))
+    settings = dict(SETTINGS, horizon=2.0, window=1.0, error_estimate=False)
+    for repays in (False, True):
+        monkeypatch.setattr(batch, "_lanes_repay",
+                            lambda c, kind, seconds, r=repays:
+                            decided.append(seconds) or r)
+        table = sb.simulate_batch(compiled, rows, x0, expected_runs=10_000,
+                                  **settings)
+        assert table["success"].all()
+    # once per batch, after its first chunk, for the runs still ahead of it
+    assert len(decided) == 2 and all(s > 0 for s in decided)
+    assert asked == ["dopri5"]
+    with pytest.raises(ValueError, match="parameter 'expected_runs'"):
+        sb.simulate_batch(compiled, rows, x0, expected_runs=0, **settings)

@@ -63,8 +63,9 @@ def test_robustness_on_the_engine():
 @pytest.mark.filterwarnings(
     "ignore::smtrack_blocks.metrics.ConvergenceWarning")
 def test_robustness_at_a_fixed_step_runs_in_lanes_as_one_run_per_thread():
-    # a chunk of 64 fixed-step runs: simulate_batch's default puts it in
-    # SIMD lanes; the rows are those of one run per thread to rounding
+    # a chunk of 64 fixed-step runs in SIMD lanes (the default compiles
+    # them for a sweep long enough to repay them; asked for here): the rows
+    # are those of one run per thread to rounding
     import functools
 
     import smtrack_blocks as sb
@@ -72,7 +73,8 @@ def test_robustness_at_a_fixed_step_runs_in_lanes_as_one_run_per_thread():
 
     kwargs = dict(runs=64, seed=3, horizon=8.0, window=4.0, method="rk4",
                   progress=False)
-    lanes = robustness("fig3", **kwargs).table
+    lanes = robustness("fig3", runner=functools.partial(
+        simulate_batch, lanes=True), **kwargs).table
     scalar = robustness("fig3", runner=functools.partial(
         simulate_batch, lanes=False), **kwargs).table
     log = sb.compile(sb.scenarios.get("fig3").system()).compile_log
