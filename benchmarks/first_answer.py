@@ -21,8 +21,8 @@ baselines run in the same loop, pair by pair.
 * ``import``: ``import smtrack_blocks`` against ``import control``;
 * ``reproduce`` and ``study NAME`` (``--cli``): the commands, cold.
 
-Run: ``python benchmarks/first_answer.py [--repeats 3] [--cli]
-[--out first_answer.json]``.
+Run: ``python benchmarks/first_answer.py [--repeats 3] [--cli [--quick]
+[--cli-repeats 1]] [--out first_answer.json]``.
 """
 
 from __future__ import annotations
@@ -164,6 +164,8 @@ def main() -> None:
     parser.add_argument("--cli", action="store_true",
                         help="also smtrack reproduce and every smtrack study "
                              "from an empty cache (minutes)")
+    parser.add_argument("--cli-repeats", type=int, default=1,
+                        help="cold runs of each command (default 1)")
     parser.add_argument("--quick", action="store_true",
                         help="with --cli: the studies at their --quick size "
                              "too")
@@ -196,7 +198,7 @@ def main() -> None:
                 commands[f"study {study} --quick"] = ["study", study,
                                                       "--quick"]
         for label, arguments in commands.items():
-            figures[label] = _cli(arguments, args.repeats)
+            figures[label] = _cli(arguments, args.cli_repeats)
             print(f"{label:>24}: cold {figures[label]['cold']:6.1f} s")
     if args.out:
         Path(args.out).write_text(json.dumps(result, indent=2))

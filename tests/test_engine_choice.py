@@ -51,6 +51,7 @@ def test_an_lti_diagram_is_solved_exactly_and_equals_python_control():
     assert run.solver["exact"] and run.companion is None
 
 
+@pytest.mark.slow
 def test_a_fresh_process_with_an_empty_cache_answers_as_python_control(
         tmp_path):
     # the CI example as a user's test runs it: a new process, no kernels

@@ -23,6 +23,7 @@ def _discrete_servo(h=0.1):
     return ct.feedback(plant * gain, 1)
 
 
+@pytest.mark.slow
 def test_a_discrete_lti_loop_runs_compiled_and_equals_python_control():
     loop = _discrete_servo()
     T = np.arange(0.0, 5.0 + 1e-9, 0.1)

@@ -5,6 +5,10 @@ import pytest
 
 from smtrack_blocks.fmu.crosscheck import run_setup
 
+# several seconds each (clusters, FMU runs, compiles): pytest -m "not slow"
+# leaves them out of the quick loop
+pytestmark = pytest.mark.slow
+
 
 def _xp(response):
     labels = list(response.output_labels)

@@ -15,8 +15,10 @@ from smtrack_blocks.fmu import FMUError, fmu_block
 
 fmpy = pytest.importorskip("fmpy")
 
-pytestmark = pytest.mark.filterwarnings(
-    "ignore::smtrack_blocks.EngineFallbackWarning")
+# several seconds each (FMU runs, compiles): pytest -m "not slow" leaves
+# them out of the quick loop
+pytestmark = [pytest.mark.filterwarnings(
+    "ignore::smtrack_blocks.EngineFallbackWarning"), pytest.mark.slow]
 
 VERSIONS = [2, 3]
 

@@ -11,7 +11,10 @@ import smtrack_blocks as sb
 from smtrack_blocks.compiled import UnsupportedBlockError
 from smtrack_blocks.fmu import fmu_block
 
-pytestmark = pytest.mark.filterwarnings("ignore::UserWarning")
+# several seconds each (clusters, FMU runs, compiles): pytest -m "not slow"
+# leaves them out of the quick loop
+pytestmark = [pytest.mark.filterwarnings("ignore::UserWarning"),
+              pytest.mark.slow]
 
 CASE = {"mass": 2.0, "damping": 0.3, "disturbance_amplitude[0]": 0.7,
         "disturbance_frequency[0]": 1.3, "disturbance_phase[0]": 0.4}

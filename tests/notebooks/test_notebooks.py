@@ -14,6 +14,10 @@ pytest.importorskip("ipykernel")
 
 NOTEBOOKS = Path(__file__).resolve().parents[2] / "notebooks"
 
+# several seconds each (clusters, FMU runs, compiles): pytest -m "not slow"
+# leaves them out of the quick loop
+pytestmark = pytest.mark.slow
+
 
 def run_notebook(name: str, workdir: Path) -> list:
     """Execute ``notebooks/name`` in ``workdir``; return all cell outputs."""

@@ -22,6 +22,10 @@ from smtrack_blocks.sweep import robustness, sweep  # noqa: E402
 from smtrack_blocks.sweep.store import SweepStore  # noqa: E402
 from smtrack_blocks.sweep.testing import formula_runner  # noqa: E402
 
+# several seconds each (clusters, FMU runs, compiles): pytest -m "not slow"
+# leaves them out of the quick loop
+pytestmark = pytest.mark.slow
+
 KW = dict(grid={"mu": [0.1, 0.5], "eta": [5.0, 20.0]},
           samples={"mass": (0.5, 1.5), "target_speed": (0.0, 2.0)},
           runs=6, seed=5, chunk_size=2, progress=False)  # 24 runs, 12 chunks

@@ -22,6 +22,10 @@ from smtrack_blocks.sweep import SweepError, sweep
 from smtrack_blocks.sweep.store import SweepStore, read_csv
 from smtrack_blocks.sweep.testing import formula_runner
 
+# several seconds each (clusters, FMU runs, compiles): pytest -m "not slow"
+# leaves them out of the quick loop
+pytestmark = pytest.mark.slow
+
 from faults import (RUNS, SPACE, ProcessCluster, row_faults,
                      runs_logged, start_sweep, wait_for_chunks)
 
