@@ -332,16 +332,15 @@ class CompiledSystem:
         what = f"the lanes ({kind}) of {self.name!r}"
         loading = 0.0
         try:
-            source, functions = self._lane_source(family, uniform)
-            cached = is_cached(source, functions)
             if (family, uniform) not in modules:
+                source, functions = self._lane_source(family, uniform)
                 # an adaptive group has an explicit signature (the model's
                 # function types), so it compiles as the module loads
                 start = time.perf_counter()
-                with compile_notice(what, cached=cached), \
-                        quiet_first_class():
+                with compile_notice(what, cached=is_cached(
+                        source, functions)), quiet_first_class():
                     modules[family, uniform], _ = load_kernel(source,
-                                                                 functions)
+                                                              functions)
                 loading = time.perf_counter() - start
             module = modules[family, uniform]
             func = getattr(module, name) if family == "fixed" else \
@@ -349,6 +348,7 @@ class CompiledSystem:
             pattern = hashlib.sha256(repr(uniform).encode()).hexdigest()[:8]
             key = f"{name} [{pattern}]"
             if key not in self.compile_log:
+                cached = entry_cached(Path(module.__file__), name)
                 with quiet_first_class():
                     self._compile(key, name, func, what, cached)
                 self.compile_log[key]["seconds"] += loading

@@ -19,6 +19,7 @@ paths and the sweep's figures) and ``enclose.md``.
 
 from __future__ import annotations
 
+import functools
 import json
 import time
 from pathlib import Path
@@ -192,6 +193,12 @@ def enclose(out="smtrack-studies", *, pursuers: int = 4,
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
+    # one diagram per pursuer count: compiled side by side first
+    from ..enclosing import enclosing_loop
+    from ..warmup import compile_systems
+
+    compile_systems([functools.partial(enclosing_loop, count, radius=radius)
+                     for count in sorted({pursuers, *sweep})])
     response, figures, errors, solver, main_wall = _main_run(
         pursuers, radius, horizon, window, dt)
     rows = [_sweep_row(count, radius, seeds, horizon, window, dt, progress)

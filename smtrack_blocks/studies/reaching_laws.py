@@ -38,6 +38,7 @@ step halving of the super-twisting rows, the settings and the wall time),
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import time
@@ -369,6 +370,13 @@ def reaching_laws(out="smtrack-studies", *, etas=ETAS, phis=PHIS,
     options = dict(scenario.options)
     grid = np.linspace(0.0, horizon, int(round(horizon / OUTPUT_DT)) + 1)
     start = time.perf_counter()
+    # the four laws' diagrams, compiled side by side first
+    from ..warmup import compile_systems
+
+    compile_systems([functools.partial(sb.dynamic_loop, **{**options, **law})
+                     for law in ({"switch": "sign"}, {"switch": "tanh"},
+                                 {"switch": "saturation"},
+                                 {"law": "super_twisting"})])
     with warnings.catch_warnings():
         # the sliding rows' infinite switch rates and the fixed step's
         # chattering are reported in the table, not as warnings
