@@ -8,40 +8,20 @@ time, step and switch modes instead, and each iteration of a group tries
 one step in every lane that is still running:
 
 * the stages are one lane loop each (:mod:`.lane_fuse`, every lane at its
-  own time; the target's sines are per lane again), and so are the error
-  norm and the dense-output coefficients;
+  own time), and so are the error norm and the dense-output coefficients;
 * each lane accepts or rejects its own step and picks its next one, with
-  the scalar integrator's rules, operation for operation;
+  the C library's rules, operation for operation;
 * the output times inside the accepted steps are sampled in passes of
-  ``LANES`` slots, a slot being one output time of one lane (one lane loop
-  per pass); then each lane checks its switches and feeds its metrics at
-  its times, in order;
-* a lane whose switch has switched locates the instant and decides it
-  with the scalar integrator's own functions (:mod:`.sliding`), on its own
-  copy of the state: events are rare next to steps (Fig. 3: 513 events in
-  11,524 steps), so they need not be vectorised.
+  ``LANES`` slots, a slot being one output time of one lane; then each
+  lane checks its switches and feeds its metrics at its times, in order;
+* a lane whose switch has switched is handed to the C library
+  (``smt_lane_event``), which locates the instant and decides the switches
+  on the lane's own copy of the state.
 
-Why per-lane masks, not one common step per group (lockstep): the common
-step is the smallest any lane asks for, and every lane's switching
-instant cuts it for all.  ``benchmarks/lockstep_lanes.py`` builds that
-group over this module (``group=``) and measures it: on Fig. 3 and Fig. 7
-it tries four (32 lanes) to five (64 lanes) times the steps per run, and
-the masks made 1.5-2.0x its converged runs per second.
-
-What the lanes leave to the scalar integrator: a lane that starts to
-slide (its switch takes an equivalent value, :mod:`.sliding`) or ends
-other than finished (non-finite state, step underflow, Zeno, singular
-sliding) is run again from its start by the scalar ``_integrate``, after
-its group, so its row is exactly the one-run-per-thread row; in the
-group it is masked from then on.
-
-The arithmetic per lane is the scalar integrator's, operation for
-operation, and the evaluations call the scalar kernels' transcendental
-functions (:mod:`.kernel_math`), so the rows equal the one-run-per-thread
-rows bit for bit.  They would not otherwise: an adaptive step is a
-continuous function of the state, so a rounding-size change moves every
-later step; with libm in the scalar kernels the rows differed by what one
-ulp of initial state moves them (Fig. 3: 3.6e-6 relative).
+A lane that starts to slide, or ends other than finished, runs again from
+its start one run per thread (``smt_run_row``) after its group, so its row
+is exactly the single run's; the other rows equal single runs bit for bit
+too (the docs' internals page says why).
 """
 
 from __future__ import annotations
@@ -642,8 +622,7 @@ def adaptive_lane_module(compiled, uniform, group=None
     group : str, optional
         Text of another ``_adaptive_group`` of the same signature, and of
         what it calls beyond the module (default: per-lane steps with
-        masks).  ``benchmarks/lockstep_lanes.py`` passes its lockstep group
-        (one common step per group) to measure it against the masks.
+        masks), for a benchmark of another design.
 
     Returns
     -------

@@ -590,7 +590,7 @@ def fused_evaluations(graph, dx_plan, full_plan, slices, uniform,
         (row ``k``: switch ``k``).
     lane_time : bool
         With ``signal_rows``: False for one time ``t`` shared by all the
-        lanes (lockstep lanes, ``benchmarks/lockstep_lanes.py``), so that what
+        lanes (one common step per group), so that what
         depends on it alone is computed once, as without ``signal_rows``.
     flat : bool
         Index the lane arrays flat, row ``r`` of lane ``_l`` at ``r *

@@ -360,7 +360,7 @@ def test_stage_states_are_left_out_when_a_line_reads_x_otherwise():
 
 def test_one_time_for_all_lanes_evaluates_as_the_lanes_own_times():
     # fused_evaluations(lane_time=False): the evaluation at one time t for
-    # every lane (lockstep lanes, benchmarks/lockstep_lanes.py) computes
+    # every lane (one common step per group) computes
     # what depends on t alone once, before the lane loop, and gives the
     # bits of the lane-time evaluation with every lane at t
     from smtrack_blocks.compiled.codegen import evaluation_plans

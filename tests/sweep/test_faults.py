@@ -98,7 +98,9 @@ def read_only(path):
                          ids=["SIGINT", "SIGKILL"])
 def test_killed_sweep_resumes(tmp_path, reference, sig):
     out, log = tmp_path / "s.csv", tmp_path / "runs.log"
-    proc = start_sweep(out, log, delay=0.15)
+    # 0.3 s a chunk: the 8 chunks left after the 4th outlast a test process
+    # slowed by a loaded machine (at 0.15 s the sweep could end first)
+    proc = start_sweep(out, log, delay=0.3)
     wait_for_chunks(SweepStore(out).parts, 4, proc)
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
