@@ -72,7 +72,9 @@ print(json.dumps(out))
 
 
 def _measure(checkout: Path, cache: str, repeats: int) -> dict:
-    env = {**os.environ, "PYTHONPATH": str(checkout),
+    # a src layout's package is under src/, an older checkout's at its root
+    package_root = checkout / "src" if (checkout / "src").is_dir() else checkout
+    env = {**os.environ, "PYTHONPATH": str(package_root),
            "SMTRACK_CACHE_DIR": cache, "SMTRACK_COMPILE_NOTICE": "0"}
     done = subprocess.run([sys.executable, "-c", PROGRAM, str(repeats)],
                           env=env, capture_output=True, text=True,

@@ -46,8 +46,8 @@ def test_every_subpackage_is_listed_for_setuptools():
     config = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"][
         "setuptools"]
     listed = set(config["packages"])
-    found = {".".join(p.parent.relative_to(ROOT).parts)
-             for p in (ROOT / "smtrack_blocks").rglob("*.py")
+    found = {".".join(p.parent.relative_to(ROOT / "src").parts)
+             for p in (ROOT / "src" / "smtrack_blocks").rglob("*.py")
              if "__pycache__" not in p.parts}
     assert found <= listed, f"add to pyproject packages: {found - listed}"
     assert config["package-dir"]["smtrack_blocks.fmu_sources"] == "fmu"

@@ -37,7 +37,7 @@ def source_dir() -> Path:
         spec = None
     if spec is not None and spec.submodule_search_locations:
         candidates += [Path(p) for p in spec.submodule_search_locations]
-    candidates.append(Path(__file__).resolve().parents[2] / "fmu")
+    candidates.append(Path(__file__).resolve().parents[3] / "fmu")
     for folder in candidates:
         if (folder / "plant.c").is_file() and (folder / CONFIG_TEMPLATE).is_file():
             return folder
