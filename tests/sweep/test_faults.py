@@ -110,7 +110,7 @@ def test_killed_sweep_resumes(tmp_path, reference, sig):
         assert "run the same sweep again to compute only the rest" in err
     resumed_from = _saved_and_computed(out, log)
     recomputed = finish(out, log, reference, f"sweep {sig.name}, resumed",
-                        delay=0.15)
+                        delay=0.3)
     _assert_resume_computed_only_the_rest(log, *resumed_from)
     assert recomputed <= 2      # one chunk computed, not yet saved, at most
 
