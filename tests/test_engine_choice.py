@@ -75,10 +75,11 @@ def test_a_fresh_process_with_an_empty_cache_answers_as_python_control(
 
 
 def _smooth_loop(name, ki=1.0):
-    # a nonlinear plant (quadratic drag) under a PI law: no switch to locate
-    # (ki is part of the diagram's structure: a new kernel per value)
+    # a nonlinear plant (cubic drag) under a PI law: no switch to locate
+    # (abs(x[1]) would be one; ki is part of the diagram's structure: a new
+    # kernel per value)
     plant = ct.nlsys(
-        lambda t, x, u, p: [x[1], u[0] - p["c"] * x[1] * abs(x[1]) - x[0]],
+        lambda t, x, u, p: [x[1], u[0] - p["c"] * x[1] ** 3 - x[0]],
         lambda t, x, u, p: [x[0]], inputs=["f"], outputs=["y"],
         states=2, name="plant", params={"c": 0.3})
     pi = ct.tf([2.0, ki], [1.0, 0.0], inputs="e", outputs="f", name="pi")

@@ -239,6 +239,18 @@ class BlockDefinition:
         same instant, on the value of a switch (a sign that feeds another
         sign through feed-through blocks only): there must be a state
         between them.
+    surfaces : tuple of (callable, int)
+        Switches on expressions other than an input, each
+        ``(kernel, count)``: ``kernel(t, x, u, p, g)`` writes ``count``
+        switching functions into ``g`` (zero on the surface).  Surface
+        ``j`` (counted over all kernels, in order) reads its mode from
+        ``p[mode_offset + len(switches) + j]``.  The translators of users'
+        functions declare them (:mod:`smtrack_blocks.discontinuities`).
+    surface_labels : tuple of str
+        One per surface, as written (``'x[0] > 1'``).
+    undeclared : tuple of str
+        Discontinuities on signals the block's functions have but that are
+        not declared (the engine integrates across them), with why.
     """
 
     kind: str
@@ -253,6 +265,9 @@ class BlockDefinition:
     compilable: bool = True
     check: Callable[[Mapping, str], None] | None = None
     switches: tuple[int, ...] = ()
+    surfaces: tuple = ()
+    surface_labels: tuple[str, ...] = ()
+    undeclared: tuple[str, ...] = ()
 
     def __post_init__(self):
         bad = [i for i in self.switches
@@ -261,6 +276,13 @@ class BlockDefinition:
             raise ValueError(
                 f"{self.kind}: switches = {self.switches!r} must be distinct "
                 f"input indices in 0..{len(self.inputs) - 1}")
+        if sum(count for _, count in self.surfaces) != len(
+                self.surface_labels):
+            raise ValueError(
+                f"{self.kind}: surfaces write "
+                f"{sum(count for _, count in self.surfaces)} switching "
+                f"functions but surface_labels names "
+                f"{len(self.surface_labels)}")
 
     @property
     def mode_offset(self) -> int:
@@ -313,7 +335,8 @@ class BlockDefinition:
             parts.append(value)
         if self.check is not None:
             self.check(resolved, owner)
-        parts.append(np.full(len(self.switches), np.nan))
+        parts.append(np.full(len(self.switches) + len(self.surface_labels),
+                             np.nan))
         return np.concatenate(parts)
 
 

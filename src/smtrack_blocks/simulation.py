@@ -343,6 +343,8 @@ def _run(system, T, x0, params, engine, inputs, max_step, deadline, method,
             _one_sweep(system), T, inputs, x0, params=params, return_states=True,
             solve_ivp_method=ivp_method, solve_ivp_kwargs=ivp_kwargs)
     settings["wall_seconds"] = time.perf_counter() - start
+    if getattr(response, "undeclared", None):
+        settings["undeclared"] = list(response.undeclared)
     response.solver = settings
     _warn_non_finite(response, engine, method)
     return response

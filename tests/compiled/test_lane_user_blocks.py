@@ -93,7 +93,8 @@ FORMS = [
     (lambda t, x, u, params: (x[1], -params["k"] * x[0] + u[0]),
      lambda t, x, u, params: np.asarray([x[0] + u[0]]), True, True),
     (_unpacked, lambda t, x, u, params: x[1:], True, True),
-    (_branchy, lambda t, x, u, params: x[:1], False, True),
+    # an if on a signal is blended into one expression per element
+    (_branchy, lambda t, x, u, params: x[:1], True, True),
     (_built, lambda t, x, u, params: -params["k"] * x[0:1], False, False),
     (_reassigned, lambda t, x, u, params: x[0:5], False, False),
     (lambda t, x, u, params: np.array([x[1:2], -params["k"] * x[0:1]]),
@@ -126,7 +127,8 @@ def test_kernels_compute_what_the_user_functions_return(
         for kernel, user, size in ((definition.update, update, 2),
                                    (definition.output, output, 1)):
             out = np.full(size, np.nan)
-            kernel(t, x.copy(), u.copy(), (3.0,), out)
+            kernel(t, x.copy(), u.copy(),
+                   tuple(definition.pack({"k": 3.0})), out)
             np.testing.assert_array_equal(
                 out, np.asarray(user(t, x.copy(), u, {"k": 3.0}),
                                 dtype=float).reshape(-1)[:size])

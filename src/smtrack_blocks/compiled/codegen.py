@@ -139,12 +139,15 @@ def _sl(start: int, size: int) -> str:
 
 
 def evaluation_plan(graph: Graph, keep: set[int],
-                    derivatives: bool = True) -> list[tuple]:
+                    derivatives: bool = True,
+                    surfaced: frozenset = frozenset()) -> list[tuple]:
     """What one evaluation of ``graph`` does, in order: ``(step, leaf)``
     with step ``'outputs'``, ``'inputs'`` (assign a leaf's inputs),
-    ``'update'`` (its state derivative), ``'external'`` (the diagram's
-    inputs at t) or ``'comment'`` (leaf: the text).  Both the scalar
-    kernel and the lane kernel (:mod:`.lane_batch`) are rendered from it.
+    ``'surfaces'`` (the switching functions of a leaf in ``surfaced``,
+    after its inputs), ``'update'`` (its state derivative),
+    ``'external'`` (the diagram's inputs at t) or ``'comment'`` (leaf: the
+    text).  Both the scalar kernel and the lane kernel (:mod:`.lane_batch`)
+    are rendered from it.
     """
     plan: list[tuple] = []
     if graph.ninputs:
@@ -157,10 +160,16 @@ def evaluation_plan(graph: Graph, keep: set[int],
     plan.append(("comment", "feed-through outputs, in dependency order"))
     for k in graph.order:
         if k in keep:
-            plan += [("inputs", k), ("outputs", k)]
+            plan.append(("inputs", k))
+            if k in surfaced:
+                plan.append(("surfaces", k))
+            plan.append(("outputs", k))
     plan.append(("comment", "inputs of the blocks without feed-through"))
-    plan += [("inputs", k) for k in range(len(graph.leaves))
-             if k not in through and k in keep]
+    for k in range(len(graph.leaves)):
+        if k not in through and k in keep:
+            plan.append(("inputs", k))
+            if k in surfaced:
+                plan.append(("surfaces", k))
     plan.append(("comment", "state derivatives"))
     if derivatives:
         plan += [("update", k) for k, leaf in enumerate(graph.leaves)
@@ -202,6 +211,7 @@ def evaluation_plans(graph: Graph, found) -> tuple[list, list, list]:
     """
     everything = set(range(len(graph.leaves)))
     needed = {k for k, leaf in enumerate(graph.leaves) if leaf.nstates
+              or k in found.surface_rows
               or any(leaf.input_offset <= row < leaf.input_offset
                      + leaf.ninputs for row in found.rows)}
     frontier = list(needed)
@@ -210,7 +220,8 @@ def evaluation_plans(graph: Graph, found) -> tuple[list, list, list]:
             if j not in needed:
                 needed.add(j)
                 frontier.append(j)
-    return (evaluation_plan(graph, needed),
+    surfaced = frozenset(found.surface_rows)
+    return (evaluation_plan(graph, needed, surfaced=surfaced),
             _rest_plan(graph, everything - needed),
             evaluation_plan(graph, everything, derivatives=False))
 
@@ -268,6 +279,21 @@ def generate(graph: Graph, param_sizes: list[int | None]) -> Generated:
     nY = sum(leaf.noutputs for leaf in graph.leaves)
     nU = sum(leaf.ninputs for leaf in graph.leaves)
     nin = graph.ninputs
+    found = switches.find_switches(graph, slices)
+
+    def surfaces(k: int, lines):
+        # the block's switching functions, into the rows of U after the
+        # leaf inputs (where the integrators read every switch's signal)
+        leaf = graph.leaves[k]
+        row = found.surface_rows[k]
+        p0, p1 = slices[k]
+        lines.append(f"    # {leaf.path}: switching functions")
+        for kernel, count in leaf.definition.surfaces:
+            lines.append(
+                f"    {fname(kernel)}(t, x[{_sl(leaf.state_offset, leaf.nstates)}], "
+                f"U[{_sl(leaf.input_offset, leaf.ninputs)}], P[{p0}:{p1}], "
+                f"U[{_sl(row, count)}])")
+            row += count
 
     def render(plan) -> list[str]:
         lines = []
@@ -282,6 +308,8 @@ def generate(graph: Graph, param_sizes: list[int | None]) -> Generated:
                 _assign_inputs(graph, graph.leaves[k], lines, nY)
             elif step == "outputs":
                 outputs(k, lines)
+            elif step == "surfaces":
+                surfaces(k, lines)
             else:
                 leaf = graph.leaves[k]
                 if leaf.kind == "lti":
@@ -295,8 +323,9 @@ def generate(graph: Graph, param_sizes: list[int | None]) -> Generated:
             lines.append("    pass")      # e.g. _eval_dx of a static diagram
         return lines
 
-    found = switches.find_switches(graph, slices)
     dx_plan, full_plan, end_plan = evaluation_plans(graph, found)
+    nsurfaces = sum(len(graph.leaves[k].definition.surface_labels)
+                    for k in found.surface_rows)
     dx_body = render(dx_plan)
     full_body = render(full_plan)
     end_body = render(end_plan) if graph.dt else ["    pass"]
@@ -326,7 +355,7 @@ def generate(graph: Graph, param_sizes: list[int | None]) -> Generated:
         "",
         f"NX = {graph.nstates}",
         f"NY = {max(nY + nin, 1)}",
-        f"NU = {max(nU, 1)}",
+        f"NU = {max(nU + nsurfaces, 1)}",
         f"NO = {max(graph.noutputs, 1)}",
         f"NIND = {len(found)}",
         f"NIN = {nin}",

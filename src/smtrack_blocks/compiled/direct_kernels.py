@@ -30,7 +30,8 @@ import textwrap
 
 import numpy as np
 
-__all__ = ["direct_kernel", "body_kernel", "closure_values"]
+__all__ = ["direct_kernel", "body_kernel", "statements_kernel",
+           "closure_values"]
 
 
 def closure_values(func) -> dict:
@@ -165,6 +166,10 @@ class _Numbers:
                 and all(self(a) for a in node.args):
             f = node.func
             if isinstance(f, ast.Name):
+                value = self.scope.get(f.id)
+                if getattr(value, "__module__", None) == \
+                        "smtrack_blocks.locked":
+                    return True     # the located discontinuities
                 return f.id in ("abs", "min", "max", "float") and \
                     self.scope.get(f.id, getattr(builtins, f.id, None)) is \
                     getattr(builtins, f.id)
@@ -218,7 +223,7 @@ def _direct_body(body, size: int, lengths: dict[str, int], scope: dict,
 
 def direct_kernel(func, argnames, body, size: int, which: str,
                   lengths: dict[str, int], constants: dict,
-                  scalar_return: bool = False):
+                  scalar_return: bool = False, extra_globals=None):
     """A contract kernel ``which(t, x, u, p, out)`` that is the user's body
     itself, writing what it returns into ``out`` element by element; None
     where the form of the return does not say its elements
@@ -249,11 +254,15 @@ def direct_kernel(func, argnames, body, size: int, which: str,
         function's globals or closure: the kernel's closure cells.
     scalar_return : bool
         A single value may be returned as any expression.
+    extra_globals : dict, optional
+        Functions the body calls besides the user's globals (the located
+        discontinuities of :mod:`smtrack_blocks.locked`).
     """
     t, x, u, p = argnames
     body = copy.deepcopy(body)          # unpacking is rewritten in place
     namespace = dict(func.__globals__)
     namespace.setdefault("np", np)
+    namespace.update(extra_globals or {})
     scope = dict(namespace)
     scope.update(closure_values(func))
     out = "_smtrack_out"
@@ -282,7 +291,8 @@ def direct_kernel(func, argnames, body, size: int, which: str,
 
 
 def body_kernel(copying, func, argnames, body, size: int, which: str,
-                lengths: dict[str, int], constants: dict):
+                lengths: dict[str, int], constants: dict,
+                extra_globals=None):
     """The kernel of a user's function that returns its vector: the direct
     kernel where the return's form says its elements, else ``copying()``,
     with the direct form of a single returned expression as its
@@ -301,17 +311,52 @@ def body_kernel(copying, func, argnames, body, size: int, which: str,
     copying : callable
         ``copying()`` builds the kernel that calls the user's function and
         copies the array it returns.
-    func, argnames, body, size, which, lengths, constants
+    func, argnames, body, size, which, lengths, constants, extra_globals
         As :func:`direct_kernel`'s.
     """
     made = direct_kernel(func, argnames, body, size, which, lengths,
-                         constants)
+                         constants, extra_globals=extra_globals)
     if made is not None:
         return made
     kernel = copying()
     if size == 1:
         form = direct_kernel(func, argnames, body, size, which, lengths,
-                             constants, scalar_return=True)
+                             constants, scalar_return=True,
+                             extra_globals=extra_globals)
         if form is not None:
             kernel.lane_form = form
     return kernel
+
+
+def statements_kernel(func, argnames, body, which: str, out: str,
+                      lengths: dict[str, int], constants: dict,
+                      extra_globals=None):
+    """A kernel ``which(t, x, u, p, <out>)`` whose body is ``body`` as
+    given (it writes into ``out`` itself): the surfaces kernel of a user's
+    function (:mod:`smtrack_blocks.discontinuities`).  Arguments as
+    :func:`direct_kernel`'s; ``a, b = x`` is read by element as there."""
+    t, x, u, p = argnames
+    unpack = _UnpackArrays(lengths)
+    flat = []
+    for stmt in copy.deepcopy(body):
+        done = unpack.visit(stmt)
+        flat += done if isinstance(done, list) else [done]
+    namespace = dict(func.__globals__)
+    namespace.setdefault("np", np)
+    namespace.update(extra_globals or {})
+    module = ast.parse(textwrap.dedent(f"""
+        def _make({", ".join(constants)}):
+            def {which}({t}, {x}, {u}, {p}, {out}):
+                pass
+            return {which}
+    """))
+    module.body[0].body[0].body = flat or [ast.Pass()]
+    module = ast.fix_missing_locations(module)
+    exec(compile(module, f"<{which} of {func.__qualname__}>", "exec"),
+         namespace)
+    made = namespace.pop("_make")(**constants)
+    made.kernel_source = ast.unparse(module.body[0].body[0])
+    made.__qualname__ = f"{func.__qualname__}_{which}"
+    made.__module__ = getattr(func, "__module__", None)
+    made.user_function = func       # named in numba's refusals
+    return made

@@ -553,6 +553,9 @@ class CompiledSystem:
                 "compiled engine: the state became non-finite; rows after "
                 "that are NaN")
             response = self._response(T, Xo, Yo, U, params, ok, message)
+        # discontinuities of users' blocks the engine does not locate
+        response.undeclared = list(self.switches.undeclared) \
+            if self.switches is not None else []
         if not ok:
             logs = self._fmu_logs()
             if logs:
@@ -765,10 +768,10 @@ def _structure_key(graph: Graph) -> str:
                       f"{leaf.noutputs} {leaf.feedthrough}".encode())
         if leaf.kind == "block":
             d = leaf.definition
-            for func in (d.update, d.output):
+            for func in (d.update, d.output, *(k for k, _ in d.surfaces)):
                 if func is not None:
                     digest.update(function_fingerprint(func).encode())
-            digest.update(repr((d.config, d.switches, [
+            digest.update(repr((d.config, d.switches, d.surface_labels, [
                 spec.size for spec in d.params])).encode())
         else:
             for M in (leaf.A, leaf.B, leaf.C, leaf.D):

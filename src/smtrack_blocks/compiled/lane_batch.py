@@ -295,6 +295,8 @@ def _lane_lines(graph, plan, slices, fname) -> list[str]:
         if step == "eval_dx":
             lines.append("    _eval_dx_lanes(t, X, P, PU, Y, U, DX)")
             continue
+        if step == "surfaces":       # fixed steps locate no switch
+            continue
         leaf = graph.leaves[k]
         if step == "inputs":
             rows = [leaf.input_offset + i for i in range(leaf.ninputs)]

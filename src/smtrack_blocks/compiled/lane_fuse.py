@@ -466,10 +466,12 @@ def _local_input(row: int) -> str:
 
 
 def _plan_lines(graph, plan, slices, uniform, namespace, count,
-                dx_plan=None, lane=", _l") -> list[str]:
+                dx_plan=None, lane=", _l", surface_rows=None) -> list[str]:
     """The body statements of one evaluation plan (``eval_dx`` expands to
     ``dx_plan``'s); ``lane`` follows a row index (see
-    :func:`fused_evaluations`)."""
+    :func:`fused_evaluations`).  ``surface_rows`` (leaf -> first row, see
+    :func:`.switches.surface_layout`): the blocks' surfaces are computed
+    into those rows' locals; None leaves them out (fixed steps)."""
     lines: list[str] = []
     for step, k in plan:
         if step == "comment":
@@ -477,7 +479,14 @@ def _plan_lines(graph, plan, slices, uniform, namespace, count,
             continue
         if step == "eval_dx":
             lines.extend(_plan_lines(graph, dx_plan, slices, uniform,
-                                     namespace, count, lane=lane))
+                                     namespace, count, lane=lane,
+                                     surface_rows=surface_rows))
+            continue
+        if step == "surfaces":
+            if surface_rows is not None:
+                lines.extend(_surface_lines(graph.leaves[k], k,
+                                            surface_rows[k], slices, uniform,
+                                            namespace, count, lane))
             continue
         if step == "external":
             raise LaneUnsupported("a diagram with external inputs")
@@ -510,6 +519,25 @@ def _plan_lines(graph, plan, slices, uniform, namespace, count,
             y=lambda i, t=target, o=offset: f"{t}{o + i}")
         lines.extend(specialise_kernel(getattr(leaf.definition, which), refs,
                                        namespace, count))
+    return lines
+
+
+def _surface_lines(leaf, k: int, first: int, slices, uniform, namespace,
+                   count, lane: str) -> list[str]:
+    """A block's surfaces kernels in the fused body: the switching
+    functions into the locals of their rows of ``U``."""
+    xo, uo, po = leaf.state_offset, leaf.input_offset, slices[k][0]
+    lines = []
+    for j, (kernel, n) in enumerate(leaf.definition.surfaces):
+        refs = BlockRefs(
+            f"b{k}s{j}",
+            x=lambda i: f"X[{xo + i}{lane}]",
+            u=lambda i: _local_input(uo + i),
+            p=lambda i: (f"PU[{po + i}]" if uniform[po + i]
+                         else f"P[{po + i}{lane}]"),
+            y=lambda i, o=first: _local_input(o + i))
+        lines.extend(specialise_kernel(kernel, refs, namespace, count))
+        first += n
     return lines
 
 
@@ -632,10 +660,16 @@ def fused_evaluations(graph, dx_plan, full_plan, slices, uniform,
     namespace: dict = {"LANES": LANES}
     count = itertools.count()      # fresh names, the same in every process
     lane = " * LANES + _l" if flat else ", _l"
+    surface_rows = None
+    if signal_rows is not None:
+        from .switches import surface_layout
+
+        surface_rows = surface_layout(graph)
     dx_lines = _plan_lines(graph, dx_plan, slices, uniform, namespace, count,
-                           lane=lane)
+                           lane=lane, surface_rows=surface_rows)
     all_lines = _plan_lines(graph, full_plan, slices, uniform, namespace,
-                            count, dx_plan, lane=lane)
+                            count, dx_plan, lane=lane,
+                            surface_rows=surface_rows)
     stores = [f"DX[{i}{lane}] = _dx{i}" for i in range(graph.nstates)]
     lane_time = signal_rows is not None and lane_time
     if lane_time:

@@ -45,7 +45,8 @@ import types
 import control as ct
 import numpy as np
 
-from .direct_kernels import body_kernel, closure_values
+from .. import discontinuities
+from .direct_kernels import body_kernel, closure_values, statements_kernel
 from .graph import UnsupportedBlockError
 
 __all__ = ["definition_from_nlsys", "function_node", "closure_constants",
@@ -270,31 +271,58 @@ def closure_constants(func, body, path: str, what: str) -> dict:
             if name in scope and _is_constant(scope[name])}
 
 
-def _build(func, argnames, body, offsets: dict, size: int, which: str,
+class _Reads(ast.NodeTransformer):
+    """The placeholders of parameter and mode reads -> reads of ``p``."""
+
+    def __init__(self, p: str, offsets: dict, modes: dict):
+        self.p, self.offsets, self.modes = p, offsets, modes
+
+    def visit_Call(self, node):
+        from ..contract import indexed_read
+
+        self.generic_visit(node)
+        if not isinstance(node.func, ast.Name):
+            return node
+        if node.func.id == "_smtrack_param":
+            read = indexed_read(self.p, *self.offsets[node.args[0].value])
+            return ast.parse(read, mode="eval").body
+        if node.func.id in (discontinuities.MODE, discontinuities.INPUT_MODE):
+            index = self.modes[node.func.id, node.args[0].value]
+            return ast.Subscript(ast.Name(self.p, ast.Load()),
+                                 ast.Constant(index), ast.Load())
+        return node
+
+
+def _build(func, argnames, body, reads: _Reads, size: int, which: str,
            path: str, nstates: int, ninputs: int):
     """The contract kernel around the rewritten body: the body itself
     where the return's elements can be read off its form, else a kernel
     that calls the rewritten user function and copies the array it
     returns (:func:`.direct_kernels.body_kernel`)."""
-    from ..contract import indexed_read
-
     t, x, u, p = argnames
-
-    class _Reads(ast.NodeTransformer):
-        def visit_Call(self, node):
-            self.generic_visit(node)
-            if isinstance(node.func, ast.Name) and \
-                    node.func.id == "_smtrack_param":
-                read = indexed_read(p, *offsets[node.args[0].value])
-                return ast.parse(read, mode="eval").body
-            return node
-
-    body = [_Reads().visit(stmt) for stmt in body]
+    reads.p = p
+    body = [reads.visit(stmt) for stmt in copy.deepcopy(body)]
     constants = closure_constants(func, body, path, which)
     return body_kernel(
         lambda: _copying(func, argnames, body, size, which, constants),
         func, argnames, body, size, which, {x: nstates, u: ninputs},
-        constants)
+        constants, discontinuities.HELPERS)
+
+
+def _surfaces_kernel(func, argnames, located, reads: _Reads, which: str,
+                     path: str, nstates: int, ninputs: int):
+    """``surfaces(t, x, u, p, g)`` of one rewritten function: its
+    statements writing the switching functions of its surfaces into
+    ``g``."""
+    t, x, u, p = argnames
+    reads.p = p
+    body = [reads.visit(stmt) for stmt in
+            copy.deepcopy(discontinuities.surfaces_statements(located))]
+    constants = closure_constants(func, body, path, which)
+    return statements_kernel(func, argnames, body, f"{which}_surfaces",
+                             discontinuities.SURFACES,
+                             {x: nstates, u: ninputs}, constants,
+                             discontinuities.HELPERS)
 
 
 def _copying(func, argnames, body, size: int, which: str, constants: dict):
@@ -319,6 +347,7 @@ def _copying(func, argnames, body, size: int, which: str, constants: dict):
     module = ast.fix_missing_locations(module)
     namespace = dict(func.__globals__)
     namespace.setdefault("np", np)
+    namespace.update(discontinuities.HELPERS)
     exec(compile(module, f"<nlsys {which} of {func.__qualname__}>", "exec"),
          namespace)
     # the rewritten function is a global of the kernel (not a closure
@@ -379,13 +408,21 @@ def definition_from_nlsys(sys, path: str):
                                 float(arr)))
         offsets[key] = (start, arr.shape)
         start += max(arr.size, 1)
-    kernels = {}
+    located = _locate(parts, path, sys.nstates, sys.ninputs)
+    switched, surface_labels, undeclared, modes = _switch_layout(
+        parts, located, start)
+    kernels, surfaces = {}, []
     feedthrough = False
     for what, (func, argnames, body, reads_u) in parts.items():
         size = sys.nstates if what == "update" else sys.noutputs
+        reads = _Reads(argnames[3], offsets, modes[what])
         try:
-            kernels[what] = _build(func, argnames, body, offsets, size, what,
-                                   path, sys.nstates, sys.ninputs)
+            kernels[what] = _build(func, argnames, located[what].body, reads,
+                                   size, what, path, sys.nstates, sys.ninputs)
+            if located[what].labels:
+                surfaces.append((_surfaces_kernel(
+                    func, argnames, located[what], reads, what, path,
+                    sys.nstates, sys.ninputs), len(located[what].labels)))
         except SyntaxError as err:
             raise _refuse(path, what, func, f"could not be rewritten "
                           f"({err})") from None
@@ -396,5 +433,41 @@ def definition_from_nlsys(sys, path: str):
         kind=sys.name, update=kernels.get("update"), output=kernels["output"],
         inputs=tuple(sys.input_labels), outputs=tuple(sys.output_labels),
         states=tuple(sys.state_labels), params=tuple(params),
-        feedthrough=feedthrough)
+        feedthrough=feedthrough, switches=switched, surfaces=tuple(surfaces),
+        surface_labels=surface_labels, undeclared=undeclared)
+
+
+def _locate(parts: dict, path: str, nstates: int, ninputs: int) -> dict:
+    """Each rewritten function's discontinuities, located
+    (:func:`smtrack_blocks.discontinuities.locate`)."""
+    located = {}
+    for what, (func, argnames, body, _) in parts.items():
+        scope = dict(func.__globals__)
+        scope.update(closure_values(func))
+        located[what] = discontinuities.locate(
+            body, argnames, {argnames[1]: nstates, argnames[2]: ninputs},
+            scope, f"{path}.{what}")
+    return located
+
+
+def _switch_layout(parts: dict, located: dict, first_mode: int):
+    """The block's switches: the inputs switched on (shared by its
+    functions), the surfaces' labels, what is not located, and per
+    function where each placeholder's mode sits in ``p``."""
+    switched: list[int] = []
+    for what in parts:
+        switched += [i for i in located[what].inputs if i not in switched]
+    labels, undeclared, modes = [], [], {}
+    base = first_mode + len(switched)
+    for what, (func, *_rest) in parts.items():
+        found = located[what]
+        table = {(discontinuities.INPUT_MODE, i): first_mode + switched.index(i)
+                 for i in found.inputs}
+        table.update({(discontinuities.MODE, k): base + len(labels) + k
+                      for k in range(len(found.labels))})
+        modes[what] = table
+        labels += [f"{label} ({what})" for label in found.labels]
+        undeclared += [f"{what} function {func.__qualname__!r}: {why}"
+                       for why in found.undeclared]
+    return tuple(switched), tuple(labels), tuple(undeclared), modes
 
