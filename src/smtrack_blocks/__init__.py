@@ -16,7 +16,8 @@ __version__ = "0.1.0"
 __getattr__, __dir__, __all__ = _lazy.attach(
     __name__,
     submodules=["arguments", "blocks", "checks", "compiled", "contract",
-                "diagram", "enclosing", "engine_choice", "equation", "exact",
+                "diagram", "discontinuities", "enclosing", "engine_choice",
+                "equation", "examples", "exact", "locked",
                 "fmu", "gains", "loops", "metrics", "numerics", "plotting",
                 "potentials", "report", "reproduce", "responses",
                 "scenarios", "simulation", "solvers", "studies", "sweep",

@@ -263,6 +263,9 @@ class _Locator:
                 return False, ("arr", int(value.shape[0]))
             return False, None
         if isinstance(node, ast.Subscript):
+            if self.p and _name(node.value) == self.p and \
+                    _literal_int(node.slice) is not None:
+                return False, _NUM          # a packed parameter
             tainted, kind = self.info(node.value)
             index_tainted = self.info(node.slice)[0] if not isinstance(
                 node.slice, ast.Slice) else any(

@@ -21,12 +21,14 @@ a block without states, its outputs) as a number or an array.
 from __future__ import annotations
 
 import ast
+import copy
 import dis
 import inspect
 from typing import Callable, Mapping
 
 import numpy as np
 
+from . import discontinuities
 from .contract import (BlockDefinition, BlockSystem, ParamSpec, indexed_read,
                        state_output)
 
@@ -89,7 +91,8 @@ def _equation_body(func: Callable, offsets: dict, role: str):
 
 
 def _kernel(func: Callable, names: list[str], offsets: dict, size: int,
-            role: str, nstates: int, ninputs: int) -> Callable:
+            role: str, nstates: int, ninputs: int, located=None,
+            modes: dict | None = None) -> Callable:
     """``role(t, x, u, p, out)`` computing ``func`` with its parameters read
     from ``p`` by index (a vector as an array of its entries).
 
@@ -98,7 +101,9 @@ def _kernel(func: Callable, names: list[str], offsets: dict, size: int,
     function's body itself, writing them into ``out``; else it calls
     ``func`` and copies the array it returns, with that body as its
     ``lane_form`` for a single returned value
-    (:func:`.compiled.direct_kernels.body_kernel`).
+    (:func:`.compiled.direct_kernels.body_kernel`).  With ``located``
+    (:func:`_located`), the body's switches are locked, their modes read
+    from ``p`` where ``modes`` says.
     """
     from .compiled.direct_kernels import body_kernel
     from .compiled.graph import UnsupportedBlockError
@@ -111,13 +116,55 @@ def _kernel(func: Callable, names: list[str], offsets: dict, size: int,
     if found is None:
         return copying()
     argnames, body = found
+    if located is not None:
+        body = _read_modes(located.body, argnames[3], modes)
     try:
         constants = closure_constants(func, body, func.__qualname__, role)
     except UnsupportedBlockError:             # a closure it cannot carry
         return copying()
     return body_kernel(copying, func, argnames, body, size, role,
                        {argnames[1]: nstates, argnames[2]: ninputs},
-                       constants)
+                       constants, discontinuities.HELPERS)
+
+
+def _read_modes(body, p: str, modes: dict) -> list:
+    """The located statements with their mode placeholders read from
+    ``p``."""
+    from .compiled.nlsys_blocks import _Reads
+
+    reads = _Reads(p, {}, modes)
+    return [reads.visit(stmt) for stmt in copy.deepcopy(body)]
+
+
+def _located(func: Callable, offsets: dict, role: str, nstates: int,
+             ninputs: int):
+    """The function's discontinuities, located; None where its source
+    cannot be read (its kernel then calls it, and nothing is located)."""
+    from .compiled.direct_kernels import closure_values
+
+    found = _equation_body(func, offsets, role)
+    if found is None:
+        return None
+    argnames, body = found
+    scope = dict(func.__globals__)
+    scope.update(closure_values(func))
+    return argnames, discontinuities.locate(
+        body, argnames, {argnames[1]: nstates, argnames[2]: ninputs}, scope,
+        f"{func.__qualname__}.{role}")
+
+
+def _surfaces_kernel(func: Callable, argnames, located, modes: dict,
+                     role: str, nstates: int, ninputs: int):
+    from .compiled.direct_kernels import statements_kernel
+    from .compiled.nlsys_blocks import closure_constants
+
+    body = _read_modes(discontinuities.surfaces_statements(located),
+                       argnames[3], modes)
+    constants = closure_constants(func, body, func.__qualname__, role)
+    return statements_kernel(func, argnames, body, f"{role}_surfaces",
+                             discontinuities.SURFACES,
+                             {argnames[1]: nstates, argnames[2]: ninputs},
+                             constants, discontinuities.HELPERS)
 
 
 def _copying(func: Callable, names: list[str], offsets: dict, size: int,
@@ -215,25 +262,40 @@ def equation_block(*, inputs, states=None, outputs=None,
         if unknown:
             raise ValueError(f"equation_block {func.__name__!r}: rules for "
                              f"unknown parameter(s) {sorted(unknown)}")
-        update_kernel = None
+        roles = {}
         if update is not None:
-            update_kernel = _kernel(update, _param_names(update, params,
-                                                         "update"),
-                                    offsets, len(state_labels), "update",
-                                    len(state_labels), len(input_labels))
+            roles["update"] = (update, _param_names(update, params, "update"),
+                               len(state_labels))
+        if out is not None:
+            roles["output"] = (out, _param_names(out, params, "output"),
+                               len(out_labels))
+        nx, nu = len(state_labels), len(input_labels)
+        found = {role: _located(f, offsets, role, nx, nu)
+                 for role, (f, _, _) in roles.items()}
+        switched, labels, undeclared, modes = _layout(found, roles, start)
+        kernels, surfaces = {}, []
+        for role, (f, names, size) in roles.items():
+            located = found[role][1] if found[role] else None
+            kernels[role] = _kernel(f, names, offsets, size, role, nx, nu,
+                                    located, modes.get(role))
+            if located is not None and located.labels:
+                surfaces.append((_surfaces_kernel(
+                    f, found[role][0], located, modes[role], role, nx, nu),
+                    len(located.labels)))
+        update_kernel = kernels.get("update")
         if out is None:
             output_kernel = state_output(len(out_labels))
             through = False
         else:
-            output_kernel = _kernel(out, _param_names(out, params, "output"),
-                                    offsets, len(out_labels), "output",
-                                    len(state_labels), len(input_labels))
+            output_kernel = kernels["output"]
             through = _reads_input(out)
         definition = BlockDefinition(
             kind=func.__name__, update=update_kernel, output=output_kernel,
             inputs=input_labels, outputs=out_labels, states=state_labels,
             params=tuple(specs),
-            feedthrough=through if feedthrough is None else bool(feedthrough))
+            feedthrough=through if feedthrough is None else bool(feedthrough),
+            switches=switched, surfaces=tuple(surfaces),
+            surface_labels=labels, undeclared=undeclared)
 
         def factory(name: str | None = None, **overrides) -> BlockSystem:
             return BlockSystem(definition, name=name or func.__name__,
@@ -248,3 +310,13 @@ def equation_block(*, inputs, states=None, outputs=None,
         return factory
 
     return decorate
+
+
+def _layout(found: dict, roles: dict, first_mode: int):
+    """Switched inputs, surface labels, undeclared discontinuities and the
+    mode placeholders' slots per role (as for a ``ct.nlsys`` block)."""
+    from .compiled.nlsys_blocks import switch_layout
+
+    parts = {role: (roles[role][0],) for role in roles if found[role]}
+    located = {role: found[role][1] for role in parts}
+    return switch_layout(parts, located, first_mode)

@@ -176,40 +176,60 @@ def control_energy(t, u, ripple=None) -> float:
     return float(np.sum(0.5 * (power[1:] + power[:-1]) * np.diff(t)))
 
 
-def _values(response, window: float, delta: float, s_tol: float) -> dict:
-    """The figures of one response (see :func:`summary`)."""
+# Figures that need the surface s or the force u among the outputs.
+_NEEDS = {"reaching_time": "s", "switch_rate": "s", "s_rms": "s",
+          "control_energy": "u"}
+_SIGNAL_NAMES = {"s": "the sliding surface", "u": "the control force"}
+
+
+def _has(response, base: str) -> bool:
+    labels = list(response.output_labels)
+    return base in labels or any(lab.startswith(base + "[")
+                                 for lab in labels)
+
+
+def _values(response, window: float, delta: float, s_tol: float,
+            output: str = "distance") -> dict:
+    """The figures of one response (see :func:`summary`); NaN for those
+    whose signal (``s`` or ``u``) it lacks."""
     t = np.asarray(response.time)
-    d = signal(response, "distance")[0]
-    s = signal(response, "s")
-    u = signal(response, "u")
+    d = signal(response, output)[0]
+    has_s, has_u = _has(response, "s"), _has(response, "u")
     log = getattr(response, "switching", None)
     s_ripple = u_ripple = None
     slides = False
     if log is not None and log.output_ripple is not None:
-        s_ripple = log.output_ripple[_rows(response, "s")]
-        u_ripple = log.output_ripple[_rows(response, "u")]
-        slides = bool(log.output_sliding[_rows(response, "s")][
-            :, _tail(t, window)].any())
+        if has_s:
+            s_ripple = log.output_ripple[_rows(response, "s")]
+            slides = bool(log.output_sliding[_rows(response, "s")][
+                :, _tail(t, window)].any())
+        if has_u:
+            u_ripple = log.output_ripple[_rows(response, "u")]
     ss_max, ss_mean = steady_state(t, d, window)
+    nan = float("nan")
+    s = signal(response, "s") if has_s else None
     return {
         "final_distance": float(d[-1]),
         "steady_state_max_distance": ss_max,
         "steady_state_mean_distance": ss_mean,
         "capture_time": capture_time(t, d, delta),
-        "reaching_time": reaching_time(t, s, s_tol),
-        "switch_rate": (float("inf") if slides
+        "reaching_time": reaching_time(t, s, s_tol) if has_s else nan,
+        "switch_rate": (nan if not has_s else float("inf") if slides
                         else sign_switch_rate(t, s, window)),
-        "s_rms": rms(t, s, window, s_ripple),
-        "control_energy": control_energy(t, u, u_ripple),
+        "s_rms": rms(t, s, window, s_ripple) if has_s else nan,
+        "control_energy": control_energy(t, signal(response, "u"), u_ripple)
+        if has_u else nan,
     }
 
 
-def _resolutions(response, window: float, energy: float) -> dict:
+def _resolutions(response, window: float, energy: float,
+                 output: str = "distance") -> dict:
     """Smallest difference each figure can resolve on this run's grid."""
     t = np.asarray(response.time)
     spacing = float(np.max(np.diff(t))) if t.size > 1 else 0.0
-    d = np.abs(signal(response, "distance")[0])
-    s_norm = np.linalg.norm(signal(response, "s"), axis=0)
+    d = np.abs(signal(response, output)[0])
+    s_norm = np.linalg.norm(signal(response, "s"), axis=0) if _has(
+        response, "s") else np.full(1, np.nan)
     length = 1e-6 * float(np.nanmax(d)) if np.isfinite(d).any() else 0.0
     return {"final_distance": length, "steady_state_max_distance": length,
             "steady_state_mean_distance": length, "capture_time": spacing,
@@ -226,6 +246,8 @@ def _chatters(response, window: float) -> bool:
     samples in the window: switching at the step, with no located
     crossings."""
     t = np.asarray(response.time)
+    if not _has(response, "s"):
+        return False
     s = signal(response, "s")[:, _tail(t, window)]
     if s.shape[1] < 3:
         return False
@@ -277,7 +299,8 @@ class Figures(dict):
         for name, value in self.items():
             err = self.error.get(name, np.nan)
             if name in self.note and self.note[name].startswith(
-                    "no converged value") or not np.isfinite(err):
+                    ("no converged value", "not computed")) or \
+                    not np.isfinite(err):
                 out[name] = None
             else:
                 # a gap of one resolution step is agreement (the slack
@@ -319,15 +342,19 @@ class Figures(dict):
 
 def summary(response, window: float = 20.0, delta: float = 0.1,
             s_tol: float = 1e-2, *, rtol: float = DEFAULT_RTOL,
-            reference=None, warn: bool = True) -> Figures:
+            reference=None, warn: bool = True,
+            output: str = "distance") -> Figures:
     """All figures of one run of a loop, each with its error estimate.
 
     Parameters
     ----------
     response : control.TimeResponseData
-        Response of :func:`~smtrack_blocks.loops.kinematic_loop` or
-        :func:`~smtrack_blocks.loops.dynamic_loop` (outputs ``distance``,
-        ``s[i]``, ``u[i]``).
+        Response of any loop with a distance output: this project's loops
+        (:func:`~smtrack_blocks.loops.kinematic_loop`,
+        :func:`~smtrack_blocks.loops.dynamic_loop`: outputs ``distance``,
+        ``s[i]``, ``u[i]``) or a user's.  Without ``s[i]`` the reaching
+        time, switch rate and ``s_rms`` are NaN, without ``u[i]`` the
+        control energy, each with a note that says so.
     window : float
         Steady-state window at the end of the run, in seconds.
     delta : float
@@ -343,6 +370,8 @@ def summary(response, window: float = 20.0, delta: float = 0.1,
         attached by ``simulate(..., error_estimate=True)``).
     warn : bool
         Whether to warn about figures beyond the tolerance.
+    output : str
+        The distance output's name (default ``'distance'``).
 
     Returns
     -------
@@ -358,9 +387,16 @@ def summary(response, window: float = 20.0, delta: float = 0.1,
     broken = first_non_finite(response)
     if broken is not None:
         return _non_finite_figures(broken, rtol, warn)
-    values = _values(response, window, delta, s_tol)
-    resolution = _resolutions(response, window, values["control_energy"])
+    _rows(response, output)            # the distance output must exist
+    values = _values(response, window, delta, s_tol, output)
+    resolution = _resolutions(response, window, values["control_energy"],
+                              output)
     note = {}
+    for name, base in _NEEDS.items():
+        if not _has(response, base):
+            note[name] = (f"not computed: it needs the outputs {base}[i] "
+                          f"({_SIGNAL_NAMES[base]}), which this response "
+                          f"does not have")
     if values["switch_rate"] == np.inf:
         note["switch_rate"] = _SLIDING
     elif getattr(response, "switching", None) is None and \
@@ -384,10 +420,17 @@ def summary(response, window: float = 20.0, delta: float = 0.1,
             note.setdefault(name, "no error estimate (simulate with "
                                   "error_estimate=True)")
     else:
-        twin = _values(reference, window, delta, s_tol)
+        twin = _values(reference, window, delta, s_tol, output)
         factor = 2.0 if _fixed_step(response) else 1.0
         error = {name: _gap(values[name], twin[name]) * factor
                  for name in values}
+    undeclared = (getattr(response, "solver", None) or {}).get("undeclared")
+    if undeclared:
+        caveat = (f"the loop switches where the engine cannot locate it "
+                  f"({'; '.join(undeclared)}): the error estimate is the "
+                  f"only check of these figures")
+        for name in values:
+            note.setdefault(name, caveat)
     figures = Figures(values, error, resolution, note, rtol)
     beyond = figures.exceeding()
     if warn and beyond:

@@ -50,7 +50,7 @@ from .direct_kernels import body_kernel, closure_values, statements_kernel
 from .graph import UnsupportedBlockError
 
 __all__ = ["definition_from_nlsys", "function_node", "closure_constants",
-           "is_user_nlsys", "params_read"]
+           "is_user_nlsys", "params_read", "switch_layout"]
 
 
 def is_user_nlsys(sys) -> bool:
@@ -408,8 +408,8 @@ def definition_from_nlsys(sys, path: str):
                                 float(arr)))
         offsets[key] = (start, arr.shape)
         start += max(arr.size, 1)
-    located = _locate(parts, path, sys.nstates, sys.ninputs)
-    switched, surface_labels, undeclared, modes = _switch_layout(
+    located = _locate(parts, offsets, path, sys.nstates, sys.ninputs)
+    switched, surface_labels, undeclared, modes = switch_layout(
         parts, located, start)
     kernels, surfaces = {}, []
     feedthrough = False
@@ -437,20 +437,24 @@ def definition_from_nlsys(sys, path: str):
         surface_labels=surface_labels, undeclared=undeclared)
 
 
-def _locate(parts: dict, path: str, nstates: int, ninputs: int) -> dict:
+def _locate(parts: dict, offsets: dict, path: str, nstates: int,
+            ninputs: int) -> dict:
     """Each rewritten function's discontinuities, located
-    (:func:`smtrack_blocks.discontinuities.locate`)."""
+    (:func:`smtrack_blocks.discontinuities.locate`), its parameters read
+    from ``p`` first (so that their kinds are known)."""
     located = {}
     for what, (func, argnames, body, _) in parts.items():
         scope = dict(func.__globals__)
         scope.update(closure_values(func))
+        reads = _Reads(argnames[3], offsets, {})
+        body = [reads.visit(stmt) for stmt in copy.deepcopy(body)]
         located[what] = discontinuities.locate(
             body, argnames, {argnames[1]: nstates, argnames[2]: ninputs},
             scope, f"{path}.{what}")
     return located
 
 
-def _switch_layout(parts: dict, located: dict, first_mode: int):
+def switch_layout(parts: dict, located: dict, first_mode: int):
     """The block's switches: the inputs switched on (shared by its
     functions), the surfaces' labels, what is not located, and per
     function where each placeholder's mode sits in ``p``."""
