@@ -18,6 +18,14 @@ The error estimate of a run at tolerance ``tol`` is its gap to the run at
 every pair of settings of one method a factor 10 apart, printed: how
 often that estimate brackets the true error, and its median overestimate.
 
+The Fig. 3 loop written as plain ``ct.nlsys`` blocks
+(:func:`smtrack_blocks.examples.fig3_nlsys_loop`, its switch a ``np.sign``
+inside the filter's update) is run on the first ``--nlsys`` points of the
+same box: its figures at the compiled engine's default (RK45, rtol 1e-7)
+against the project's loop's reference, whether the default's error
+estimate (the gap to rtol 1e-6) brackets that error, and its cost against
+the project's loop at the same setting (the median of 3 runs each).
+
 Printed per setting: the worst and the 95th-percentile relative error of
 each figure over the points (a figure with no converged value, such as
 the switch rate of a sliding law, is counted apart), and the cost as the
@@ -28,6 +36,8 @@ same point, measured in the same run.
     python benchmarks/convergence_map.py --dynamic 10 --obstacle 2 --laws 2
     python benchmarks/convergence_map.py --settings "RK45:1e-5,RK23:1e-5"
     python benchmarks/convergence_map.py --json map.json
+    python benchmarks/convergence_map.py --dynamic 10 --obstacle 0 --laws 0 \
+        --nlsys 10 --settings RK45:1e-6      # the user-written loop only
 """
 
 from __future__ import annotations
@@ -41,12 +51,15 @@ import numpy as np
 from scipy.stats import qmc
 
 import smtrack_blocks as sb
-from smtrack_blocks import metrics, scenarios
+from smtrack_blocks import examples, metrics, scenarios
 
 FIGURES = ("final_distance", "steady_state_max_distance",
            "steady_state_mean_distance", "capture_time", "reaching_time",
            "switch_rate", "s_rms", "control_energy")
 BASELINE = ("rk4", 1e-3)
+DEFAULT = ("RK45", 1e-7)          # the compiled engine's default
+NLSYS_FIGURES = ("final_distance", "steady_state_max_distance",
+                 "steady_state_mean_distance", "capture_time")
 
 
 def points(n_dynamic: int, n_obstacle: int, n_laws: int, seed: int):
@@ -123,6 +136,9 @@ def main(argv=None):
                         "RK23:1e-6")
     parser.add_argument("--ref-rtol", type=float, default=1e-10)
     parser.add_argument("--check-rtol", type=float, default=1e-9)
+    parser.add_argument("--nlsys", type=int, default=10,
+                        help="points of the Fig. 3 box also run on the "
+                             "loop written as plain ct.nlsys blocks")
     parser.add_argument("--json", help="write the per-point figures here")
     args = parser.parse_args(argv)
     warnings.simplefilter("ignore")
@@ -162,11 +178,15 @@ def main(argv=None):
                 "error": {k: relative(figs[k], ref[k], fl[k])
                           for k in FIGURES},
                 "no_limit": {k: not np.isfinite(ref[k]) for k in FIGURES}}
+        if label == "fig3" and sum(r["label"] == "fig3" for r in rows) < \
+                args.nlsys:
+            row["nlsys"] = nlsys_point(comp, x0, params, ref)
         rows.append(row)
         print(f"[{i + 1}/{len(pts)}] {label} "
               + " ".join(f"{k}={v:.3g}" for k, v in params.items()),
               flush=True)
     report(rows, settings)
+    report_nlsys(rows)
     if args.json:
         with open(args.json, "w") as handle:
             json.dump(rows, handle, indent=1, default=float)
@@ -232,6 +252,72 @@ def report(rows, settings):
                   f"estimate/true {np.median(ratios):.1f}; largest missed "
                   f"true error: "
                   + (f"{max(m[2] for m in missed):.1e}" if missed else "-"))
+
+
+_NLSYS = {}
+
+
+def _timed_median(call, repeats=3):
+    walls, result = [], None
+    for _ in range(repeats):
+        start = time.perf_counter()
+        result = call()
+        walls.append(time.perf_counter() - start)
+    return float(np.median(walls)), result
+
+
+def nlsys_point(project, x0, params, reference) -> dict:
+    """The user-written Fig. 3 loop at one point: its default run's error
+    against the project's reference, its estimate, and its cost against
+    the project's loop at the default."""
+    if not _NLSYS:
+        loop = examples.fig3_nlsys_loop()
+        _NLSYS["compiled"] = sb.compile(loop)
+        _NLSYS["x0"] = examples.fig3_initial_state(loop)
+    user, ux0 = _NLSYS["compiled"], _NLSYS["x0"]
+    scenario = scenarios.get("fig3")
+    horizon = scenario.horizon
+    method, tol = DEFAULT
+    wall_user, figs = _timed_median(
+        lambda: run(scenario, user, ux0, params, method, tol, horizon)[0])
+    wall_project, _ = _timed_median(
+        lambda: run(scenario, project, x0, params, method, tol, horizon)[0])
+    companion, _ = run(scenario, user, ux0, params, method, 10 * tol, horizon)
+    fl = floors(scenario)
+    own_ref, _ = run(scenario, user, ux0, params, "RK45", 1e-10, horizon)
+    return {"error": {k: relative(figs[k], reference[k], fl[k])
+                      for k in NLSYS_FIGURES},
+            "estimate": {k: relative(figs[k], companion[k], fl[k])
+                         for k in NLSYS_FIGURES},
+            "reference_gap": {k: relative(own_ref[k], reference[k], fl[k])
+                              for k in NLSYS_FIGURES},
+            "cost": wall_user / wall_project}
+
+
+def report_nlsys(rows) -> None:
+    done = [r for r in rows if "nlsys" in r and not r["sensitive"]]
+    if not done:
+        return
+    print(f"\nthe Fig. 3 loop as plain ct.nlsys blocks, {len(done)} points "
+          f"of the box, at the default {DEFAULT[0]} rtol {DEFAULT[1]:g}:")
+    print("  references (the user loop's against the project's, RK45 "
+          "1e-10), worst relative gap: " + "  ".join(
+              f"{k}={max(r['nlsys']['reference_gap'][k] for r in done):.1e}"
+              for k in NLSYS_FIGURES))
+    print("  error against the project's reference, worst: " + "  ".join(
+        f"{k}={max(r['nlsys']['error'][k] for r in done):.1e}"
+        for k in NLSYS_FIGURES))
+    pairs = [(r["nlsys"]["error"][k], r["nlsys"]["estimate"][k])
+             for r in done for k in NLSYS_FIGURES
+             if r["nlsys"]["error"][k] > 0]
+    hits = sum(est >= true for true, est in pairs)
+    print(f"  estimate (gap to rtol {10 * DEFAULT[1]:g}) brackets the error "
+          f"{hits}/{len(pairs)}"
+          + (f", median estimate/true "
+             f"{np.median([e / t for t, e in pairs]):.1f}" if pairs else ""))
+    costs = [r["nlsys"]["cost"] for r in done]
+    print(f"  cost against the project's loop at the same setting: median "
+          f"{np.median(costs):.2f}x (worst {max(costs):.2f}x)")
 
 
 def floors_for(label: str) -> dict:

@@ -28,7 +28,9 @@ class SwitchLog:
     ----------
     labels : list of str
         Each switch's signal, named by the first block input it feeds
-        (``'filter.grad[0]'``).
+        (``'filter.grad[0]'``), or for a block's surface by the block and
+        the expression as written (``'sat: np.clip(e, -1, 1) at the high
+        bound (update)'``).
     values : ndarray, shape (nswitches, ntimes)
         Switch value: +1 or -1 while locked, the equivalent value in
         [-1, 1] while sliding.

@@ -428,14 +428,13 @@ class CompiledSystem:
         else:
             d_row = -1
         if required:
-            missing = [name for name, ok in (("distance", d_row >= 0),
-                                             ("s[i]", bool(s_rows)),
-                                             ("u[i]", bool(u_rows))) if not ok]
-            if missing:
+            if d_row < 0:
                 raise ValueError(
-                    f"system {self.name!r} lacks output(s) {missing} that the "
-                    f"batch metrics need (a loop of smtrack_blocks.loops has "
-                    f"them); its outputs are {labels}")
+                    f"system {self.name!r} has no output 'distance', which "
+                    f"the batch metrics need (a loop of smtrack_blocks.loops "
+                    f"has it; without s[i] and u[i] outputs the figures of "
+                    f"s and the control energy are NaN); its outputs are "
+                    f"{labels}")
             check_window(window, float(T[-1] - T[0]),
                          horizon_name="the run's length")
         itail = int(np.flatnonzero(T >= T[-1] - window - 1e-12)[0])

@@ -13,6 +13,9 @@ ripple an ideal relay puts on the outputs (``ro``), and a component of s
 that is a sliding switch's own signal makes the switch rate infinite: it
 has no converged value there.
 
+A loop without ``s`` outputs gets NaN for the figures of s, one without
+``u`` outputs NaN for the control energy.
+
 Layout of the integer description ``mi``:
 ``[itail, index of distance, ns, nu, s indices..., u indices..., switch of
 each s component (-1 for none)...]``; of ``mf``: ``[delta, s_tol]``.  The
@@ -120,4 +123,11 @@ def _metric_finish(acc, T, mi, out, ok):
     out[7] = acc[8]
     out[8] = acc[12]
     out[9] = np.sqrt(acc[13])
+    if mi[2] == 0:          # no s among the outputs
+        out[4] = np.nan
+        out[5] = np.nan
+        out[6] = np.nan
+        out[9] = np.nan
+    if mi[3] == 0:          # no u
+        out[7] = np.nan
 '''

@@ -96,4 +96,8 @@ void smt_metric_finish(const double *acc, const double *T, int64_t nT,
     out[7] = acc[8];
     out[8] = acc[12];
     out[9] = sqrt(acc[13]);
+    if (mi[2] == 0)            /* no s among the outputs */
+        out[4] = out[5] = out[6] = out[9] = NAN;
+    if (mi[3] == 0)            /* no u */
+        out[7] = NAN;
 }
