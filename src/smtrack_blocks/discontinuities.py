@@ -40,7 +40,8 @@ import numpy as np
 from . import locked
 
 __all__ = ["Located", "locate", "HELPERS", "MODE", "INPUT_MODE",
-           "SURFACES", "PARAM", "surfaces_statements"]
+           "SURFACES", "PARAM", "surfaces_statements", "declare_switches",
+           "continuous"]
 
 # Placeholders in the located statements, replaced by reads of the block's
 # packed parameters once the block's layout is known.
@@ -50,6 +51,8 @@ PARAM = "_smtrack_param"               # a parameter read (not a signal)
 SURFACES = "_smtrack_surfaces"         # the surfaces kernel's output array
 
 HELPERS = {f"_smt_{name}": getattr(locked, name) for name in locked.__all__}
+
+from .switching import locked_sign as _LOCKED_SIGN  # noqa: E402
 
 _NUM = ("num",)
 
@@ -174,8 +177,29 @@ def _display(node):
     return None
 
 
-class _Unsupported(Exception):
-    """An ``if`` on a signal of a form that cannot be blended."""
+class _Items(tuple):
+    """The info of a tuple display, with each element's (for unpacking)."""
+
+    def __new__(cls, info, items):
+        made = super().__new__(cls, info)
+        made.items = items
+        return made
+
+
+def continuous(func):
+    """Mark a helper function as continuous in its arguments.
+
+    The translator of users' blocks lists a helper that compares or
+    branches on a signal as a discontinuity it cannot locate; one that
+    only guards a division (``a / b if b > 0 else 0.0``) is continuous
+    where it is used and can say so::
+
+        @continuous
+        def ratio(a, b):
+            return a / b if b > 0.0 else 0.0
+    """
+    func.__smtrack_continuous__ = True
+    return func
 
 
 class _Locator:
@@ -235,6 +259,8 @@ class _Locator:
                 return ("param", None)
             if func.id in HELPERS:
                 return ("locked", func.id)
+            if self.scope.get(func.id) is _LOCKED_SIGN:
+                return ("locked", func.id)  # a contract kernel's own switch
             if func.id in self.env:
                 return None
             value = self.scope.get(func.id, getattr(builtins, func.id, None))
@@ -576,7 +602,7 @@ class _Locator:
     def helper_switches(self, func, node) -> bool:
         """Whether a plain Python function called with signals switches on
         them inside (its source read and located in the same way)."""
-        if self.depth >= 3:
+        if self.depth >= 3 or getattr(func, "__smtrack_continuous__", False):
             return False
         try:
             tree = ast.parse(textwrap.dedent(inspect.getsource(func)))
@@ -618,8 +644,11 @@ class _Locator:
             (self.indicators.add if indicator else
              self.indicators.discard)(target.id)
         elif isinstance(target, (ast.Tuple, ast.List)):
-            for elt in target.elts:
-                self.assign_env(elt, (value_info[0], None), False)
+            items = getattr(value_info, "items", None)
+            for j, elt in enumerate(target.elts):
+                info = items[j] if items is not None and j < len(items) \
+                    else (value_info[0], None)
+                self.assign_env(elt, info, False)
         elif isinstance(target, ast.Subscript):
             base = _name(target.value)
             if base is not None and base in self.env:
@@ -651,8 +680,11 @@ class _Locator:
             value = self.expr(stmt.value)
             self.flush(out)
             stmt.value = value
+            info = self.info(value)
+            if isinstance(value, (ast.Tuple, ast.List)):
+                info = _Items(info, [self.info(e) for e in value.elts])
             for target in stmt.targets:
-                self.assign_env(target, self.info(value), is_indicator)
+                self.assign_env(target, info, is_indicator)
             out.append(stmt)
         elif isinstance(stmt, (ast.AugAssign, ast.AnnAssign)):
             if stmt.value is not None:
@@ -671,6 +703,10 @@ class _Locator:
                 stmt.value = self.expr(stmt.value)
             self.flush(out)
             out.append(stmt)
+        elif isinstance(stmt, ast.If) and self._constant(stmt.test) is not None:
+            # a test on structure (a closure constant): the branch taken
+            taken = stmt.body if self._constant(stmt.test) else stmt.orelse
+            out.extend(self.statements(taken))
         elif isinstance(stmt, ast.If):       # a test on no signal
             stmt.test = self.expr(stmt.test)
             self.flush(out)
@@ -704,6 +740,26 @@ class _Locator:
                                     f"statement")
             out.append(stmt)
         return out
+
+    def _constant(self, test):
+        """The truth of a test that reads only numbers of the scope (a
+        closure's structure constants), or None."""
+        names = {n.id for n in ast.walk(test) if isinstance(n, ast.Name)}
+        if not names or names & set(self.env) or any(
+                isinstance(n, (ast.Call, ast.Attribute, ast.Subscript))
+                for n in ast.walk(test)):
+            return None
+        values = {}
+        for name in names:
+            value = self.scope.get(name)
+            if not isinstance(value, (int, float)):
+                return None
+            values[name] = value
+        try:
+            return bool(eval(compile(ast.Expression(test), "<test>", "eval"),
+                             {"__builtins__": {}}, values))
+        except Exception:        # noqa: BLE001 - not a constant after all
+            return None
 
     def _int(self, node) -> int | None:
         value = _literal_int(node)
@@ -1066,3 +1122,125 @@ def locate(body, argnames, lengths: dict, scope: dict, where: str
     undeclared = list(dict.fromkeys(locator.undeclared))
     return Located(_strip(done), done, locator.labels, locator.inputs,
                    undeclared)
+
+
+def declare_switches(definition):
+    """A block definition with the switches of its own kernels located.
+
+    For blocks written to the contract (``update(t, x, u, p, dx)``,
+    ``output(t, x, u, p, y)``) whose kernels clip, take a min or max, or
+    branch on a signal (the actuator saturation, the speed limit): the
+    same translation as for a user's function.  Switches the kernels
+    already declare (``locked_sign`` on an input in ``switches``) keep
+    their slots; the new ones come after them.
+
+    Parameters
+    ----------
+    definition : BlockDefinition
+
+    Returns
+    -------
+    BlockDefinition
+    """
+    import dataclasses
+
+    from .compiled.direct_kernels import closure_values, statements_kernel
+
+    roles = {role: getattr(definition, role) for role in ("update", "output")
+             if getattr(definition, role) is not None}
+    found, names = {}, {}
+    for role, func in roles.items():
+        node = ast.parse(textwrap.dedent(inspect.getsource(func))).body[0]
+        args = [a.arg for a in node.args.args]
+        scope = dict(func.__globals__)
+        scope.update(closure_values(func))
+        body = node.body[1:] if isinstance(node.body[0], ast.Expr) and \
+            isinstance(node.body[0].value, ast.Constant) else node.body
+        found[role] = locate(body, tuple(args[:4]),
+                             {args[1]: len(definition.states),
+                              args[2]: len(definition.inputs)}, scope,
+                             f"{definition.kind}.{role}")
+        names[role] = args
+    switched = list(definition.switches)
+    for role in roles:
+        switched += [i for i in found[role].inputs if i not in switched]
+    first = definition.mode_offset
+    base = first + len(switched) + len(definition.surface_labels)
+    kernels, surfaces = {}, list(definition.surfaces)
+    labels = list(definition.surface_labels)
+    for role, func in roles.items():
+        located, args = found[role], names[role]
+        modes = {(INPUT_MODE, i): first + switched.index(i)
+                 for i in located.inputs}
+        modes.update({(MODE, k): base + len(labels) - len(
+            definition.surface_labels) + k for k in range(len(
+                located.labels))})
+        reads = _ModeReads(args[3], modes)
+        constants = closure_values(func)
+        lengths = {args[1]: len(definition.states),
+                   args[2]: len(definition.inputs)}
+        body = [reads.visit(s) for s in copy.deepcopy(located.body)]
+        kernels[role] = statements_kernel(
+            func, tuple(args[:4]), body, role, args[4], lengths, constants,
+            HELPERS)
+        if located.labels:
+            statements = _without_stores(surfaces_statements(located),
+                                         args[4])
+            kernel = statements_kernel(
+                func, tuple(args[:4]), [reads.visit(s) for s in copy.deepcopy(
+                    statements)], f"{role}_surfaces", SURFACES, lengths,
+                constants, HELPERS)
+            surfaces.append((kernel, len(located.labels)))
+            labels += [f"{label} ({role})" for label in located.labels]
+    undeclared = list(definition.undeclared) + [
+        f"{role}: {why}" for role in roles for why in found[role].undeclared]
+    return dataclasses.replace(
+        definition, **kernels, switches=tuple(switched),
+        surfaces=tuple(surfaces), surface_labels=tuple(labels),
+        undeclared=tuple(undeclared))
+
+
+def _without_stores(statements, out: str) -> list:
+    """A contract kernel's statements without its writes into ``out`` (the
+    surfaces kernel has no output array; a kernel that reads ``out`` back
+    gets a scratch one)."""
+    bases = {id(tg.value) for s in statements for n in ast.walk(s)
+             if isinstance(n, (ast.Assign, ast.AugAssign))
+             for tg in (n.targets if isinstance(n, ast.Assign) else
+                        [n.target]) if isinstance(tg, ast.Subscript)}
+    reads = any(isinstance(n, ast.Name) and n.id == out and
+                id(n) not in bases for s in statements for n in ast.walk(s))
+    if reads:
+        return [ast.parse(f"{out} = np.empty(64)").body[0]] + list(statements)
+
+    def keep(stmts):
+        kept = []
+        for stmt in stmts:
+            if isinstance(stmt, (ast.Assign, ast.AugAssign)):
+                targets = stmt.targets if isinstance(stmt, ast.Assign) else \
+                    [stmt.target]
+                if all(isinstance(tg, ast.Subscript) and _name(tg.value) == out
+                       for tg in targets):
+                    continue
+            if isinstance(stmt, (ast.If, ast.For, ast.While)):
+                stmt = copy.copy(stmt)
+                stmt.body = keep(stmt.body) or [ast.Pass()]
+                stmt.orelse = keep(stmt.orelse)
+            kept.append(stmt)
+        return kept
+    return keep(statements)
+
+
+class _ModeReads(ast.NodeTransformer):
+    """Mode placeholders -> reads of the packed parameters."""
+
+    def __init__(self, p: str, modes: dict):
+        self.p, self.modes = p, modes
+
+    def visit_Call(self, node):
+        self.generic_visit(node)
+        if isinstance(node.func, ast.Name) and node.func.id in (MODE,
+                                                                INPUT_MODE):
+            return ast.Subscript(ast.Name(self.p, ast.Load()), ast.Constant(
+                self.modes[node.func.id, node.args[0].value]), ast.Load())
+        return node

@@ -106,12 +106,20 @@ def truth(c):
 
 def blend(h, a, b):
     """``a`` where the indicator ``h`` is 1, ``b`` where it is 0, and
-    ``h a + (1 - h) b`` in between (while a switch slides)."""
+    ``h a + (1 - h) b`` in between (while a switch slides, or rests on
+    its surface).  In between, a side that is not finite (a division the
+    branch guards against) gives way to the other."""
     if h == 1.0:
         return a
     if h == 0.0:
         return b
-    return h * a + (1.0 - h) * b
+    mixed = h * a + (1.0 - h) * b
+    if mixed - mixed != 0.0:            # NaN or infinite
+        if a - a == 0.0:
+            return a
+        if b - b == 0.0:
+            return b
+    return mixed
 
 
 def copysign(a, v, m):

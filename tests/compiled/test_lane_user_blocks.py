@@ -252,8 +252,10 @@ def test_scalar_kernels_get_the_lane_math_on_numbers_only():
 def test_the_lane_kernel_of_a_user_block_equals_its_kernel_lane_by_lane():
     # the per-block lane loop (lanes.lane_kernel), in plain Python
     definition = definition_from_nlsys(_user_plant(), "plant")
-    p = (0.8, 1.0, 0.2, 1.5)
-    kernel = lane_kernel(definition.update, (False, True, True, True))
+    # its parameters, then the mode slots of its clips (NaN: not locked)
+    p = tuple(definition.pack({"mass": 0.8, "amplitude": 1.0,
+                               "frequency": 0.2, "limit": 1.5}))
+    kernel = lane_kernel(definition.update, (False,) + (True,) * (len(p) - 1))
     rng = np.random.default_rng(2)
     lanes = 5
     X, U = rng.normal(size=(4, lanes)), rng.normal(size=(2, lanes))

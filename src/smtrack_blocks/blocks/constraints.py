@@ -12,8 +12,13 @@ pursuer").  Two blocks of the contract bound what reaches the plant:
   force along ``v_hat`` is at most ``-fbar``, so
   ``M d||v||/dt = v_hat . (u_lim - c v - f) <= -fbar - c ||v|| + fbar <= 0``:
   the speed cannot pass ``v_max`` (a bound the tests check on simulated
-  loops).  The blend is continuous, so neither block adds a switch for the
-  integrators to locate.
+  loops).
+
+Both are continuous with corners: where a component reaches ``u_max``,
+where the speed enters and leaves the band, where the braking force
+reaches zero.  Their clips and maxima are declared as switches
+(:func:`smtrack_blocks.discontinuities.declare_switches`), so that the
+adaptive methods step onto each corner instead of across it.
 
 The capture guarantees of the paper assume neither: with ``v_max`` below
 the target's speed, or ``u_max`` below the law's gain, capture is lost.
@@ -25,6 +30,7 @@ import math
 
 from ..checks import check_dimension
 from ..contract import BlockDefinition, BlockSystem, ParamSpec, vector_labels
+from ..discontinuities import continuous, declare_switches
 
 __all__ = ["actuator_saturation", "speed_limit"]
 
@@ -63,7 +69,14 @@ def actuator_saturation(n: int = 2, u_max: float = 5.0,
         params=(ParamSpec("u_max", (), u_max, rule="positive",
                           doc="force limit per axis"),),
         config=(float(n),), feedthrough=True)
-    return BlockSystem(definition, name=name)
+    return BlockSystem(declare_switches(definition), name=name)
+
+
+@continuous
+def _ratio(a, speed):
+    """``a / speed``, 0 at rest (where the speed limit has nothing to do:
+    not a switch)."""
+    return a / speed if speed > 0.0 else 0.0
 
 
 def _speed_limit_kernel(n):
@@ -76,16 +89,14 @@ def _speed_limit_kernel(n):
         speed = math.sqrt(v2)
         start = (1.0 - band) * v_max
         # how far into the band: 0 below it, 1 at and above v_max
-        ramp = min(max((speed - start) / (v_max - start), 0.0), 1.0) \
-            if speed > start else 0.0
+        ramp = min(max((speed - start) / (v_max - start), 0.0), 1.0)
         push = 0.0
-        if speed > 0.0:
-            for i in range(n):
-                push += u[i] * u[n + i] / speed
+        for i in range(n):
+            push += _ratio(u[i] * u[n + i], speed)
         # the force along v_hat is lowered by `cut`: down to -fbar at v_max
         cut = ramp * max(push + fbar, 0.0)
         for i in range(n):
-            y[i] = u[i] - (cut * u[n + i] / speed if speed > 0.0 else 0.0)
+            y[i] = u[i] - _ratio(cut * u[n + i], speed)
     return speed_limit_output
 
 
@@ -133,4 +144,4 @@ def speed_limit(n: int = 2, v_max: float = 3.0, fbar: float = 1.0,
                 ParamSpec("band", (), band, rule="positive",
                           doc="relative width of the blend below v_max")),
         config=(float(n),), feedthrough=True, check=check)
-    return BlockSystem(definition, name=name)
+    return BlockSystem(declare_switches(definition), name=name)

@@ -9,7 +9,8 @@ from __future__ import annotations
 
 from ..contract import (BlockDefinition, BlockSystem, ParamSpec, mode_offset,
                         vector_labels)
-from ..switching import SIGN, kind_code, locked_sign, switch_value
+from ..discontinuities import declare_switches
+from ..switching import SATURATION, SIGN, kind_code, locked_sign, switch_value
 from ..checks import check_dimension
 
 LINEAR = -1
@@ -25,6 +26,8 @@ def filter_kernels(n, kind, modes):
                 drive = u[i]
             elif kind == SIGN:
                 drive = p[2] * locked_sign(u[i], p[modes + i])
+            elif kind == SATURATION:
+                drive = p[2] * min(max(u[i] / p[4], -1.0), 1.0)
             else:
                 drive = p[2] * switch_value(u[i], kind, p[3], p[4])
             # times 1/mu rather than over it: a shared mu's reciprocal is
@@ -81,4 +84,6 @@ def lowpass_filter(n: int = 2, mu: float = 0.5, beta: float = 2.0,
         outputs=vector_labels("z", n), states=vector_labels("z", n),
         params=params, config=config, feedthrough=False,
         switches=tuple(range(n)) if kind == SIGN else ())
+    if kind == SATURATION:          # its corners at grad = +-phi
+        definition = declare_switches(definition)
     return BlockSystem(definition, name=name)

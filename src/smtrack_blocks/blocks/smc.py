@@ -19,7 +19,8 @@ from ..gains import (jbar_distance, jbar_s, jbar_velocity,
                      switching_gain_formula)
 from ..contract import (BlockDefinition, BlockSystem, ParamSpec, mode_offset,
                         vector_labels)
-from ..switching import SIGN, kind_code, locked_sign, switch_value
+from ..discontinuities import declare_switches
+from ..switching import SATURATION, SIGN, kind_code, locked_sign, switch_value
 from ..checks import check_dimension
 
 FIXED, JBAR_12, JBAR_13 = 0, 1, 2
@@ -62,6 +63,8 @@ def smc_kernel(n, kind, mode, rule, modes):
         for i in range(n):
             if kind == SIGN:
                 w = locked_sign(u[i], p[modes + i])
+            elif kind == SATURATION:
+                w = min(max(u[i] / p[6], -1.0), 1.0)
             else:
                 w = switch_value(u[i], kind, p[5], p[6])
             y[i] = -u0 * w + p[15 + i] * u[n + i]
@@ -150,4 +153,6 @@ def smc_law(n: int = 2, u0="13", switch="tanh", eta: float = 10.0,
         outputs=vector_labels("u", n) + ("u0",),
         params=params, config=config, feedthrough=True, check=_check_bounds,
         switches=tuple(range(n)) if kind == SIGN else ())
+    if kind == SATURATION:          # its corners at s = +-phi
+        definition = declare_switches(definition)
     return BlockSystem(definition, name=name)

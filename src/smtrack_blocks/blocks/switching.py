@@ -8,7 +8,8 @@ from __future__ import annotations
 
 from ..contract import (BlockDefinition, BlockSystem, ParamSpec, mode_offset,
                         vector_labels)
-from ..switching import SIGN, kind_code, locked_sign, switch_value
+from ..discontinuities import declare_switches
+from ..switching import SATURATION, SIGN, kind_code, locked_sign, switch_value
 from ..checks import check_dimension
 
 
@@ -23,6 +24,8 @@ def switching_kernel(n, kind, modes):
         for i in range(n):
             if kind == SIGN:
                 y[i] = p[1] * locked_sign(u[i], p[modes + i])
+            elif kind == SATURATION:
+                y[i] = p[1] * min(max(u[i] / p[3], -1.0), 1.0)
             else:
                 y[i] = p[1] * switch_value(u[i], kind, p[2], p[3])
     return switching_output
@@ -71,4 +74,6 @@ def switching_block(n: int = 2, kind="sign", gain: float = 1.0,
         inputs=vector_labels(input, n), outputs=vector_labels(output, n),
         params=params, config=config, feedthrough=True,
         switches=tuple(range(n)) if code == SIGN else ())
+    if code == SATURATION:          # its corners at v = +-phi
+        definition = declare_switches(definition)
     return BlockSystem(definition, name=name)
