@@ -313,3 +313,57 @@ def test_batch_rows_of_the_users_loop_equal_single_runs(fig3_pair, lanes):
             assert batch[name].iloc[i] == pytest.approx(
                 figures[name], rel=1e-9, abs=1e-12), (name, row)
         assert np.isnan(batch["s_rms"].iloc[i])
+
+
+# -- sampled_interconnect's continuous parts ---------------------------------------
+
+def test_a_sampled_continuous_block_steps_onto_its_switches_inside_a_period():
+    # the dead zone above, its plant sampled at 0.1 s beside a discrete
+    # block: the corners fall inside periods, and each RK4 sub-step stops at
+    # them (the input is held, so only the state's switches can cross)
+    from smtrack_blocks.blocks.sampled import _rk4_update
+
+    plant = ct.nlsys(_dead_zone_drift_driven, None, inputs=["r"], states=1,
+                     outputs=["y"], name="dz", params={"width": 0.5})
+    hold = ct.ss([[0.0]], [[0.0]], [[0.0]], [[0.0]], dt=0.1, inputs="y",
+                 outputs="r", name="hold")
+    loop = sb.sampled_interconnect([plant, hold], 0.1, inputs=[],
+                                   outputs="y")
+    t1 = math.log(8.5)
+    t2 = t1 + 5.0
+    for engine in ("compiled", "python-control"):
+        r = sb.simulate(loop, 10.0, [2.0, 0.0], engine=engine,
+                        error_estimate=False)
+        t = np.asarray(r.time)
+        exact = np.where(t <= t1, 0.3 + 1.7 * np.exp(-t),
+                         np.where(t <= t2, 0.5 - 0.2 * (t - t1),
+                                  -0.7 + 0.2 * np.exp(-(t - t2))))
+        error = np.max(np.abs(np.asarray(r.outputs).reshape(-1) - exact))
+        assert error < 1e-6, engine         # RK4's own error at h = 0.1
+    # the same sub-steps across the corners, not stopping at them
+    definition = definition_from_nlsys(plant, "dz")
+    crossing = _rk4_update(definition.update, 1, 0.1, 1)
+    x, packed = np.array([2.0]), tuple(definition.pack({"width": 0.5}))
+    worst = 0.0
+    for i in range(100):
+        out = np.empty(1)
+        crossing(0.1 * i, x, np.zeros(1), packed, out)
+        x = out
+        ti = 0.1 * (i + 1)
+        exact = (0.3 + 1.7 * math.exp(-ti) if ti <= t1 else
+                 0.5 - 0.2 * (ti - t1) if ti <= t2 else
+                 -0.7 + 0.2 * math.exp(-(ti - t2)))
+        worst = max(worst, abs(x[0] - exact))
+    assert worst > 20 * error            # 2.7e-5 against 5.7e-7
+
+
+def _dead_zone_drift_driven(t, x, u, params):
+    # _dead_zone_drift with an input (what the discrete block sends back)
+    width = params["width"]
+    if x[0] > width:
+        zone = x[0] - width
+    elif x[0] < -width:
+        zone = x[0] + width
+    else:
+        zone = 0.0
+    return [-zone - 0.2 + 0.0 * u[0]]

@@ -63,6 +63,114 @@ def _rk4_update(f, nx: int, h: float, substeps: int):
     return update
 
 
+# Switching instants a sampled block steps onto per sub-step; past that
+# (a switch that slides inside the period) the sub-step ends unlocked.
+_MAX_EVENTS = 16
+
+
+def _rk4_step(f, nx: int):
+    """``step(s, y, u, p, h, out)``: one RK4 step of ``f`` (the input held),
+    into ``out``."""
+    def step(s, y, u, p, h, out):
+        k1 = np.empty(nx)
+        k2 = np.empty(nx)
+        k3 = np.empty(nx)
+        k4 = np.empty(nx)
+        ys = np.empty(nx)
+        f(s, y, u, p, k1)
+        for j in range(nx):
+            ys[j] = y[j] + h / 2 * k1[j]
+        f(s + h / 2, ys, u, p, k2)
+        for j in range(nx):
+            ys[j] = y[j] + h / 2 * k2[j]
+        f(s + h / 2, ys, u, p, k3)
+        for j in range(nx):
+            ys[j] = y[j] + h * k3[j]
+        f(s + h, ys, u, p, k4)
+        for j in range(nx):
+            out[j] = y[j] + h / 6 * (k1[j] + 2 * k2[j] + 2 * k3[j] + k4[j])
+    return step
+
+
+def _located_rk4_update(f, surfaces, nx: int, ns: int, first: int,
+                        h: float, substeps: int):
+    """Held-input RK4 sub-steps that step onto the switching instants of
+    the block's surfaces (:mod:`smtrack_blocks.discontinuities`): each
+    switch is locked at the side its surface is on; where a sub-step
+    crosses one, the crossing is found by bisection (to 1e-13 of the time)
+    and the sub-step goes on from there with the switch on its new side.
+    ``surfaces`` is the block's ``(kernel, count)`` list, ``first`` the
+    index of the first surface's mode slot in ``p``."""
+    k = h / substeps
+    step = _rk4_step(f, nx)
+    parts = tuple(kernel for kernel, _ in surfaces)
+    counts = tuple(count for _, count in surfaces)
+    kernel_0 = parts[0]
+    count_0 = counts[0]
+
+    def all_surfaces(s, y, u, pm, g):
+        # one block function has surfaces in the common case; a second
+        # (its output's) is read after the first
+        kernel_0(s, y, u, pm, g[0:count_0])
+        if ns > count_0:
+            parts_rest(s, y, u, pm, g[count_0:ns])
+
+    parts_rest = parts[1] if len(parts) > 1 else kernel_0
+
+    def crossed(g, pm) -> bool:
+        for j in range(ns):
+            m = pm[first + j]
+            if m == m and g[j] * m < 0.0:
+                return True
+        return False
+
+    def update(t, x, u, p, x_next):
+        pm = np.empty(len(p))
+        for j in range(len(p)):
+            pm[j] = p[j]
+        y = np.empty(nx)
+        yn = np.empty(nx)
+        g = np.empty(ns)
+        for j in range(nx):
+            y[j] = x[j]
+        for i in range(substeps):
+            s = t + i * k
+            left = k
+            events = 0
+            while left > 0.0:
+                for j in range(ns):
+                    pm[first + j] = np.nan
+                if events < _MAX_EVENTS:
+                    all_surfaces(s, y, u, pm, g)
+                    for j in range(ns):
+                        pm[first + j] = 1.0 if g[j] > 0.0 else (
+                            -1.0 if g[j] < 0.0 else np.nan)
+                step(s, y, u, pm, left, yn)
+                all_surfaces(s + left, yn, u, pm, g)
+                if events >= _MAX_EVENTS or not crossed(g, pm):
+                    for j in range(nx):
+                        y[j] = yn[j]
+                    break
+                lo, hi = 0.0, 1.0
+                while (hi - lo) * left > 1e-13 * max(1.0, abs(s)):
+                    mid = 0.5 * (lo + hi)
+                    step(s, y, u, pm, mid * left, yn)
+                    all_surfaces(s + mid * left, yn, u, pm, g)
+                    if crossed(g, pm):
+                        hi = mid
+                    else:
+                        lo = mid
+                step(s, y, u, pm, hi * left, yn)     # just past the instant
+                for j in range(nx):
+                    y[j] = yn[j]
+                s += hi * left
+                left -= hi * left
+                events += 1
+        for j in range(nx):
+            x_next[j] = y[j]
+    return update
+
+
 def sampled_block(sys: BlockSystem, dt: float, *, substeps: int = 1,
                   step: Callable | None = None) -> BlockSystem:
     """Discrete-time version of ``sys`` with sampling period ``dt``.
@@ -101,6 +209,14 @@ def sampled_block(sys: BlockSystem, dt: float, *, substeps: int = 1,
         def update(t, x, u, p, x_next):
             x_next[:] = step(t, x, u, p, dt)
         compilable = False        # a Python step function (scipy's expm)
+    elif definition.surfaces:
+        # switches on the block's own state can switch inside the period
+        # (one on its input cannot: the input is held)
+        update = _located_rk4_update(
+            f, definition.surfaces, len(definition.states),
+            len(definition.surface_labels),
+            definition.mode_offset + len(definition.switches), float(dt),
+            substeps)
     else:
         update = _rk4_update(f, len(definition.states), float(dt), substeps)
     sampled = dataclasses.replace(definition, update=update,
