@@ -10,7 +10,8 @@ compile time is printed):
 2. The Fig. 3 loop written the way a python-control user writes it: five
    plain ``ct.nlsys`` blocks (target, potential gradient, filter, sliding
    law with the on-line gain (13), plant) whose functions return arrays and
-   read ``params[...]``, wired by ``ct.interconnect``.  Both engines at
+   read ``params[...]``, wired by ``ct.interconnect``
+   (``smtrack_blocks.examples.fig3_nlsys_loop``).  Both engines at
    RK4, 1 ms (the python-control engine's default), so they do the same
    arithmetic; the steady-state distance of both is printed.
 
@@ -32,7 +33,6 @@ Prints medians and the ratios.
 from __future__ import annotations
 
 import argparse
-import math
 import statistics
 import time
 
@@ -40,74 +40,7 @@ import control as ct
 import numpy as np
 
 import smtrack_blocks as sb
-from smtrack_blocks.gains import jbar_distance, jbar_s, switching_gain_formula
-
-
-# -- the Fig. 3 loop as a python-control user writes it ----------------------
-
-def target_update(t, x, u, params):
-    return np.array([0.05 + 0.1 * math.sin(2.0 * t), 1.9 * math.sin(0.5 * t)])
-
-
-def gradient_output(t, x, u, params):
-    # J = |xp - xt|^2 / 2  ->  grad J = xp - xt; inputs [xp, xt]
-    return np.array([u[0] - u[2], u[1] - u[3]])
-
-
-def filter_update(t, x, u, params):
-    # mu z' = -z + beta sign(grad J)
-    mu, beta = params["mu"], params["beta"]
-    return np.array([(-x[0] + beta * np.sign(u[0])) / mu,
-                     (-x[1] + beta * np.sign(u[1])) / mu])
-
-
-def law_output(t, x, u, params):
-    # inputs [vp, grad, z]; s = vp + alpha grad + z; u = -u0 tanh(eta s)
-    alpha, beta = params["alpha"], params["beta"]
-    eta, gamma_t, mu = params["eta"], params["gamma_t"], params["mu"]
-    s0 = u[0] + alpha * u[2] + u[4]
-    s1 = u[1] + alpha * u[3] + u[5]
-    s_norm = math.sqrt(s0 * s0 + s1 * s1)
-    g_norm = math.sqrt(u[2] * u[2] + u[3] * u[3])
-    jbar = jbar_distance(alpha, beta, gamma_t, g_norm, s_norm)       # (13)
-    u0 = switching_gain_formula(params["mass_min"], params["mass_max"],
-                                params["fbar"], jbar, jbar_s(beta, mu),
-                                params["eps"], 0)
-    return np.array([-u0 * math.tanh(eta * s0), -u0 * math.tanh(eta * s1)])
-
-
-def plant_update(t, x, u, params):
-    # M v' = u - a sin(w t); states [xp (2), vp (2)]
-    m, a, w = params["mass"], params["amplitude"], params["frequency"]
-    d = a * math.sin(w * t)
-    return np.array([x[2], x[3], (u[0] - d) / m, (u[1] - d) / m])
-
-
-def user_fig3_loop() -> ct.InterconnectedSystem:
-    gains = dict(alpha=0.01, beta=2.0, eta=10.0, mu=0.5,
-                 gamma_t=math.hypot(0.15, 1.9), mass_min=0.5, mass_max=1.5,
-                 fbar=1.0, eps=1.0)
-    blocks = [
-        ct.nlsys(target_update, None, inputs=0, states=["xt[0]", "xt[1]"],
-                 name="target"),
-        ct.nlsys(None, gradient_output, inputs=["xp[0]", "xp[1]", "xt[0]",
-                                                "xt[1]"],
-                 outputs=["grad[0]", "grad[1]"], name="potential"),
-        ct.nlsys(filter_update, None, inputs=["grad[0]", "grad[1]"],
-                 states=["z[0]", "z[1]"], name="filter",
-                 params={k: gains[k] for k in ("mu", "beta")}),
-        ct.nlsys(None, law_output, inputs=["vp[0]", "vp[1]", "grad[0]",
-                                           "grad[1]", "z[0]", "z[1]"],
-                 outputs=["u[0]", "u[1]"], name="law", params=gains),
-        ct.nlsys(plant_update, lambda t, x, u, params: x,
-                 inputs=["u[0]", "u[1]"],
-                 states=["xp[0]", "xp[1]", "vp[0]", "vp[1]"],
-                 outputs=["xp[0]", "xp[1]", "vp[0]", "vp[1]"], name="plant",
-                 params={"mass": 1.0, "amplitude": 1.0, "frequency": 0.2}),
-    ]
-    return ct.interconnect(blocks, inputs=[],
-                           outputs=["xp[0]", "xp[1]", "xt[0]", "xt[1]"],
-                           name="user_fig3")
+from smtrack_blocks import examples
 
 
 def _cart(t, x, u, params):                   # m v' = f - c v - k x
@@ -198,10 +131,8 @@ def user_figures(args) -> None:
     """2. The Fig. 3 loop as plain ct.nlsys blocks, and README's loop of
     a ct.nlsys and an equation block."""
     key = "steady_state_max_distance"
-    user = user_fig3_loop()
-    labels = list(user.state_labels)
-    x0 = np.zeros(user.nstates)
-    x0[labels.index("target_xt[0]")] = x0[labels.index("target_xt[1]")] = 1.0
+    user = examples.fig3_nlsys_loop()
+    x0 = examples.fig3_initial_state(user)
     run = dict(method="rk4", error_estimate=False)
     start = time.perf_counter()
     sb.simulate(user, 60.0, x0, **run)
