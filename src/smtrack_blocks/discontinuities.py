@@ -106,18 +106,23 @@ def _is_marked(stmt) -> bool:
     return getattr(stmt, _MARK, False)
 
 
-def _strip(statements) -> list:
-    """The statements without the surface stores (the block's kernel)."""
+def _dropping(statements, drop) -> list:
+    """The statements without those ``drop`` is true of, at every depth."""
     out = []
     for stmt in statements:
-        if _is_marked(stmt):
+        if drop(stmt):
             continue
         if isinstance(stmt, (ast.If, ast.For, ast.While)):
             stmt = copy.copy(stmt)
-            stmt.body = _strip(stmt.body) or [ast.Pass()]
-            stmt.orelse = _strip(stmt.orelse)
+            stmt.body = _dropping(stmt.body, drop) or [ast.Pass()]
+            stmt.orelse = _dropping(stmt.orelse, drop)
         out.append(stmt)
     return out
+
+
+def _strip(statements) -> list:
+    """The statements without the surface stores (the block's kernel)."""
+    return _dropping(statements, _is_marked)
 
 
 def surfaces_statements(located: Located) -> list:
@@ -125,16 +130,7 @@ def surfaces_statements(located: Located) -> list:
     branch not taken leaves a constant that never crosses zero), the
     function's statements with the stores, and no ``return``."""
     def drop_returns(statements):
-        out = []
-        for stmt in statements:
-            if isinstance(stmt, ast.Return):
-                continue
-            if isinstance(stmt, (ast.If, ast.For, ast.While)):
-                stmt = copy.copy(stmt)
-                stmt.body = drop_returns(stmt.body) or [ast.Pass()]
-                stmt.orelse = drop_returns(stmt.orelse)
-            out.append(stmt)
-        return out
+        return _dropping(statements, lambda s: isinstance(s, ast.Return))
 
     first = [ast.parse(f"{SURFACES}[{k}] = 1.0").body[0]
              for k in range(len(located.labels))]
@@ -1213,22 +1209,14 @@ def _without_stores(statements, out: str) -> list:
     if reads:
         return [ast.parse(f"{out} = np.empty(64)").body[0]] + list(statements)
 
-    def keep(stmts):
-        kept = []
-        for stmt in stmts:
-            if isinstance(stmt, (ast.Assign, ast.AugAssign)):
-                targets = stmt.targets if isinstance(stmt, ast.Assign) else \
-                    [stmt.target]
-                if all(isinstance(tg, ast.Subscript) and _name(tg.value) == out
-                       for tg in targets):
-                    continue
-            if isinstance(stmt, (ast.If, ast.For, ast.While)):
-                stmt = copy.copy(stmt)
-                stmt.body = keep(stmt.body) or [ast.Pass()]
-                stmt.orelse = keep(stmt.orelse)
-            kept.append(stmt)
-        return kept
-    return keep(statements)
+    def writes_out(stmt) -> bool:
+        if not isinstance(stmt, (ast.Assign, ast.AugAssign)):
+            return False
+        targets = stmt.targets if isinstance(stmt, ast.Assign) else \
+            [stmt.target]
+        return all(isinstance(tg, ast.Subscript) and _name(tg.value) == out
+                   for tg in targets)
+    return _dropping(statements, writes_out)
 
 
 class _ModeReads(ast.NodeTransformer):

@@ -20,6 +20,8 @@ from __future__ import annotations
 
 import math
 
+from .switching import locked_sign
+
 __all__ = ["sign", "absolute", "minimum", "maximum", "clip", "greater",
            "greater_equal", "less", "less_equal", "truth", "blend",
            "copysign", "heaviside"]
@@ -27,13 +29,7 @@ __all__ = ["sign", "absolute", "minimum", "maximum", "clip", "greater",
 
 def sign(v, m):
     """``sign(v)`` (0 at 0); switching function ``v``."""
-    if m == m:
-        return m
-    if v > 0.0:
-        return 1.0
-    if v < 0.0:
-        return -1.0
-    return v * 0.0      # 0 for 0, NaN for NaN
+    return locked_sign(v, m)
 
 
 def absolute(v, m):

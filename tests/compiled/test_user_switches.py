@@ -102,6 +102,7 @@ def test_a_saturation_corner_is_located(make):
 # -- a dead zone ------------------------------------------------------------------
 
 def _dead_zone_drift(t, x, u, params):
+    # its input does not act (the sampled test feeds one back)
     width = params["width"]
     if x[0] > width:
         zone = x[0] - width
@@ -109,18 +110,18 @@ def _dead_zone_drift(t, x, u, params):
         zone = x[0] + width
     else:
         zone = 0.0
-    return [-zone - 0.2]
+    return [-zone - 0.2 + 0.0 * u[0]]
 
 
 def test_a_dead_zone_written_with_if_is_located():
     # x' = -dz(x) - 0.2, dz the dead zone of half-width 0.5, x(0) = 2:
     # x = 0.3 + 1.7 e^-t down to 0.5 at t1 = ln 8.5; x' = -0.2 to -0.5 at
     # t2 = t1 + 5; then x = -0.7 + 0.2 e^-(t - t2)
-    blk = ct.nlsys(_dead_zone_drift, None, inputs=0, states=1, outputs=1,
+    blk = ct.nlsys(_dead_zone_drift, None, inputs=1, states=1, outputs=1,
                    name="dz", params={"width": 0.5})
     definition = definition_from_nlsys(blk, "dz")
     assert len(definition.surface_labels) == 2 and not definition.undeclared
-    r = sb.simulate(blk, 10.0, [2.0], **TIGHT)
+    r = sb.simulate(blk, 10.0, [2.0], inputs=0.0, **TIGHT)
     t1 = math.log(8.5)
     t2 = t1 + 5.0
     np.testing.assert_allclose([t for t, _ in _events(r)], [t1, t2],
@@ -323,7 +324,7 @@ def test_a_sampled_continuous_block_steps_onto_its_switches_inside_a_period():
     # them (the input is held, so only the state's switches can cross)
     from smtrack_blocks.blocks.sampled import _rk4_update
 
-    plant = ct.nlsys(_dead_zone_drift_driven, None, inputs=["r"], states=1,
+    plant = ct.nlsys(_dead_zone_drift, None, inputs=["r"], states=1,
                      outputs=["y"], name="dz", params={"width": 0.5})
     hold = ct.ss([[0.0]], [[0.0]], [[0.0]], [[0.0]], dt=0.1, inputs="y",
                  outputs="r", name="hold")
@@ -355,15 +356,3 @@ def test_a_sampled_continuous_block_steps_onto_its_switches_inside_a_period():
                  -0.7 + 0.2 * math.exp(-(ti - t2)))
         worst = max(worst, abs(x[0] - exact))
     assert worst > 20 * error            # 2.7e-5 against 5.7e-7
-
-
-def _dead_zone_drift_driven(t, x, u, params):
-    # _dead_zone_drift with an input (what the discrete block sends back)
-    width = params["width"]
-    if x[0] > width:
-        zone = x[0] - width
-    elif x[0] < -width:
-        zone = x[0] + width
-    else:
-        zone = 0.0
-    return [-zone - 0.2 + 0.0 * u[0]]

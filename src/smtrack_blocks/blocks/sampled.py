@@ -27,56 +27,11 @@ __all__ = ["sampled_block", "sampled_loop", "point_mass_exact_step",
            "end_stop_step", "rebuild_interconnect"]
 
 
-def _rk4_update(f, nx: int, h: float, substeps: int):
-    """``update(t, x, u, p, x_next)``: RK4 sub-steps of the block's
-    ``f(t, x, u, p, dx)`` over one period, the input held.  Written
-    element by element in the numpy subset numba compiles, so that the
-    sampled block runs in the fused kernel too (both faces, one
-    definition)."""
-    k = h / substeps
-
-    def update(t, x, u, p, x_next):
-        y = np.empty(nx)
-        ys = np.empty(nx)
-        k1 = np.empty(nx)
-        k2 = np.empty(nx)
-        k3 = np.empty(nx)
-        k4 = np.empty(nx)
-        for j in range(nx):
-            y[j] = x[j]
-        for i in range(substeps):
-            s = t + i * k
-            f(s, y, u, p, k1)
-            for j in range(nx):
-                ys[j] = y[j] + k / 2 * k1[j]
-            f(s + k / 2, ys, u, p, k2)
-            for j in range(nx):
-                ys[j] = y[j] + k / 2 * k2[j]
-            f(s + k / 2, ys, u, p, k3)
-            for j in range(nx):
-                ys[j] = y[j] + k * k3[j]
-            f(s + k, ys, u, p, k4)
-            for j in range(nx):
-                y[j] = y[j] + k / 6 * (k1[j] + 2 * k2[j] + 2 * k3[j] + k4[j])
-        for j in range(nx):
-            x_next[j] = y[j]
-    return update
-
-
-# Switching instants a sampled block steps onto per sub-step; past that
-# (a switch that slides inside the period) the sub-step ends unlocked.
-_MAX_EVENTS = 16
-
-
 def _rk4_step(f, nx: int):
-    """``step(s, y, u, p, h, out)``: one RK4 step of ``f`` (the input held),
-    into ``out``."""
-    def step(s, y, u, p, h, out):
-        k1 = np.empty(nx)
-        k2 = np.empty(nx)
-        k3 = np.empty(nx)
-        k4 = np.empty(nx)
-        ys = np.empty(nx)
+    """``step(s, y, u, p, h, out, work)``: one RK4 step of ``f`` (the input
+    held) into ``out`` (which may be ``y``), ``work`` a (5, nx) scratch."""
+    def step(s, y, u, p, h, out, work):
+        k1, k2, k3, k4, ys = work[0], work[1], work[2], work[3], work[4]
         f(s, y, u, p, k1)
         for j in range(nx):
             ys[j] = y[j] + h / 2 * k1[j]
@@ -90,6 +45,32 @@ def _rk4_step(f, nx: int):
         for j in range(nx):
             out[j] = y[j] + h / 6 * (k1[j] + 2 * k2[j] + 2 * k3[j] + k4[j])
     return step
+
+
+def _rk4_update(f, nx: int, h: float, substeps: int):
+    """``update(t, x, u, p, x_next)``: RK4 sub-steps of the block's
+    ``f(t, x, u, p, dx)`` over one period, the input held.  Written
+    element by element in the numpy subset numba compiles, so that the
+    sampled block runs in the fused kernel too (both faces, one
+    definition)."""
+    k = h / substeps
+    step = _rk4_step(f, nx)
+
+    def update(t, x, u, p, x_next):
+        y = np.empty(nx)
+        work = np.empty((5, nx))
+        for j in range(nx):
+            y[j] = x[j]
+        for i in range(substeps):
+            step(t + i * k, y, u, p, k, y, work)
+        for j in range(nx):
+            x_next[j] = y[j]
+    return update
+
+
+# Switching instants a sampled block steps onto per sub-step; past that
+# (a switch that slides inside the period) the sub-step ends unlocked.
+_MAX_EVENTS = 16
 
 
 def _located_rk4_update(f, surfaces, nx: int, ns: int, first: int,
@@ -130,6 +111,7 @@ def _located_rk4_update(f, surfaces, nx: int, ns: int, first: int,
             pm[j] = p[j]
         y = np.empty(nx)
         yn = np.empty(nx)
+        work = np.empty((5, nx))
         g = np.empty(ns)
         for j in range(nx):
             y[j] = x[j]
@@ -145,7 +127,7 @@ def _located_rk4_update(f, surfaces, nx: int, ns: int, first: int,
                     for j in range(ns):
                         pm[first + j] = 1.0 if g[j] > 0.0 else (
                             -1.0 if g[j] < 0.0 else np.nan)
-                step(s, y, u, pm, left, yn)
+                step(s, y, u, pm, left, yn, work)
                 all_surfaces(s + left, yn, u, pm, g)
                 if events >= _MAX_EVENTS or not crossed(g, pm):
                     for j in range(nx):
@@ -154,13 +136,13 @@ def _located_rk4_update(f, surfaces, nx: int, ns: int, first: int,
                 lo, hi = 0.0, 1.0
                 while (hi - lo) * left > 1e-13 * max(1.0, abs(s)):
                     mid = 0.5 * (lo + hi)
-                    step(s, y, u, pm, mid * left, yn)
+                    step(s, y, u, pm, mid * left, yn, work)
                     all_surfaces(s + mid * left, yn, u, pm, g)
                     if crossed(g, pm):
                         hi = mid
                     else:
                         lo = mid
-                step(s, y, u, pm, hi * left, yn)     # just past the instant
+                step(s, y, u, pm, hi * left, yn, work)   # just past the instant
                 for j in range(nx):
                     y[j] = yn[j]
                 s += hi * left

@@ -210,16 +210,8 @@ def evaluation_plans(graph: Graph, found) -> tuple[list, list, list]:
     Co-Simulation FMU's doStep) past the horizon.
     """
     everything = set(range(len(graph.leaves)))
-    needed = {k for k, leaf in enumerate(graph.leaves) if leaf.nstates
-              or k in found.surface_rows
-              or any(leaf.input_offset <= row < leaf.input_offset
-                     + leaf.ninputs for row in found.rows)}
-    frontier = list(needed)
-    while frontier:
-        for j in graph.sources(graph.leaves[frontier.pop()]):
-            if j not in needed:
-                needed.add(j)
-                frontier.append(j)
+    # the blocks with surfaces are among them (switches.surface_layout)
+    needed = switches.feeds_derivatives(graph, found.rows)
     surfaced = frozenset(found.surface_rows)
     return (evaluation_plan(graph, needed, surfaced=surfaced),
             _rest_plan(graph, everything - needed),

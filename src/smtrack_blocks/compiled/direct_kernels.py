@@ -270,6 +270,15 @@ def direct_kernel(func, argnames, body, size: int, which: str,
                           t, p)
     if direct is None:
         return None
+    return _made_kernel(func, argnames, direct, which, out, constants,
+                        namespace)
+
+
+def _made_kernel(func, argnames, body, which: str, out: str,
+                 constants: dict, namespace: dict):
+    """``which(t, x, u, p, <out>)`` with ``body``, made in ``namespace``
+    (the user's globals), ``constants`` its closure cells."""
+    t, x, u, p = argnames
     # A template, parsed (not AST nodes built by hand: their fields differ
     # between Python versions); the user's body is put into it.
     module = ast.parse(textwrap.dedent(f"""
@@ -278,7 +287,7 @@ def direct_kernel(func, argnames, body, size: int, which: str,
                 pass
             return {which}
     """))
-    module.body[0].body[0].body = direct
+    module.body[0].body[0].body = body or [ast.Pass()]
     module = ast.fix_missing_locations(module)
     exec(compile(module, f"<{which} of {func.__qualname__}>", "exec"),
          namespace)
@@ -335,7 +344,6 @@ def statements_kernel(func, argnames, body, which: str, out: str,
     given (it writes into ``out`` itself): the surfaces kernel of a user's
     function (:mod:`smtrack_blocks.discontinuities`).  Arguments as
     :func:`direct_kernel`'s; ``a, b = x`` is read by element as there."""
-    t, x, u, p = argnames
     unpack = _UnpackArrays(lengths)
     flat = []
     for stmt in copy.deepcopy(body):
@@ -344,19 +352,5 @@ def statements_kernel(func, argnames, body, which: str, out: str,
     namespace = dict(func.__globals__)
     namespace.setdefault("np", np)
     namespace.update(extra_globals or {})
-    module = ast.parse(textwrap.dedent(f"""
-        def _make({", ".join(constants)}):
-            def {which}({t}, {x}, {u}, {p}, {out}):
-                pass
-            return {which}
-    """))
-    module.body[0].body[0].body = flat or [ast.Pass()]
-    module = ast.fix_missing_locations(module)
-    exec(compile(module, f"<{which} of {func.__qualname__}>", "exec"),
-         namespace)
-    made = namespace.pop("_make")(**constants)
-    made.kernel_source = ast.unparse(module.body[0].body[0])
-    made.__qualname__ = f"{func.__qualname__}_{which}"
-    made.__module__ = getattr(func, "__module__", None)
-    made.user_function = func       # named in numba's refusals
-    return made
+    return _made_kernel(func, argnames, flat, which, out, constants,
+                        namespace)

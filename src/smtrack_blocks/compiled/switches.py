@@ -22,7 +22,8 @@ import numpy as np
 
 from .graph import Graph
 
-__all__ = ["Switches", "find_switches", "surface_layout"]
+__all__ = ["Switches", "find_switches", "surface_layout",
+           "feeds_derivatives"]
 
 
 @dataclass
@@ -63,7 +64,7 @@ class Switches:
         return int(self.rows.shape[0])
 
 
-def _feeds_derivatives(graph: Graph, rows) -> set[int]:
+def feeds_derivatives(graph: Graph, rows) -> set[int]:
     """Leaves a state derivative or a switch's signal (rows of ``U``)
     depends on, transitively."""
     needed = {k for k, leaf in enumerate(graph.leaves) if leaf.nstates
@@ -85,7 +86,7 @@ def surface_layout(graph: Graph) -> dict[int, int]:
     not a switch, and its output is computed as written)."""
     rows = [leaf.input_offset + i for leaf in graph.leaves
             if leaf.kind == "block" for i in leaf.definition.switches]
-    needed = _feeds_derivatives(graph, rows)
+    needed = feeds_derivatives(graph, rows)
     row = sum(leaf.ninputs for leaf in graph.leaves)
     layout = {}
     for k, leaf in enumerate(graph.leaves):
