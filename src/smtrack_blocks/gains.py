@@ -60,7 +60,7 @@ def switching_gain(mass_min, mass_max, fbar, jbar, jbar_s_value, eps,
     Parameters
     ----------
     mass_min, mass_max : float
-        Known bounds M_ <= M <= M^ on the mass.
+        Known bounds ``M_ <= M <= M^`` on the mass.
     fbar : float
         Bound on the unknown force ``||f_p^u||``.
     jbar, jbar_s_value : float
@@ -70,7 +70,7 @@ def switching_gain(mass_min, mass_max, fbar, jbar, jbar_s_value, eps,
     rule : {CONSERVATIVE, PAPER}
         ``CONSERVATIVE`` (default): ``u0 = M^ (fbar / M_ + J + J_s + eps)``.
         The disturbance enters s' as ``M^{-1} f``, largest for the smallest
-        mass, so dividing by M_ is what guarantees ``s's' < -eps ||s||`` for
+        mass, so dividing by ``M_`` is what guarantees ``s's' < -eps ||s||`` for
         every mass in the bounds.  ``PAPER``: the paper's
         ``u0 = M^ (fbar / M^ + J + J_s + eps)``.
 

@@ -2,7 +2,7 @@
 
 Why these defaults (``benchmarks/convergence_map.py``: 54 points of the
 parameter box users sweep, against a reference converged to 1e-10; the
-figures are in the README):
+figures are on the numerics page of the documentation):
 
 * A fixed step puts every switch of ``sign`` on the step grid, a
   first-order error at each crossing: RK4 at 1 ms, the old default, was

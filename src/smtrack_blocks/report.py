@@ -139,7 +139,8 @@ def _integrator_note(per_scenario: dict) -> str:
                f"(Filippov) where the law slides")
         est = (f"each figure's error is estimated by a companion run at "
                f"rtol {companion['rtol']:g} (conservative: on the convergence "
-               f"map of the README it was about ten times the true error)"
+               f"map of the documentation it was about ten times the true "
+               f"error)"
                ) if companion else ""
     text = f"* **Integrator.** Every run uses {how}."
     if not est:

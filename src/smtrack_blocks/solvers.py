@@ -5,7 +5,7 @@ python-control's ``input_output_response`` hands its ``solve_ivp_method`` to
 classes give it the fixed-step methods that sliding-mode simulation needs: an
 adaptive step rides the chattering of a discontinuous right-hand side and
 settles on a band far wider than the step it could afford (see the numerics
-note in the README).
+page of the documentation, docs/guide/numerics.md).
 
 The step is ``first_step`` (required).  Dense output between two steps is
 linear, so evaluation times should lie on the step grid; :func:`simulate`

@@ -58,7 +58,7 @@ def test_robustness_on_the_engine():
                                      <= 400.0).sum())
 
 
-# RK4 at 1 ms is not converged on these figures (README, numerics): the
+# RK4 at 1 ms is not converged on these figures (docs, numerics): the
 # comparison is of the two kernels, not of the figures
 @pytest.mark.filterwarnings(
     "ignore::smtrack_blocks.metrics.ConvergenceWarning")

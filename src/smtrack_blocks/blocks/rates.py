@@ -324,7 +324,8 @@ def sampled_interconnect(syslist, dt: float, *, substeps: int = 1,
     >>> ctrl = ct.ss([[1.0]], [[0.03]], [[2.0]], [[1.0]], dt=0.03,
     ...              inputs="e", outputs="u", name="ctrl")   # PI at 30 ms
     >>> loop = sb.sampled_interconnect(
-    ...     [plant, ctrl], 0.01, connections=[["ctrl.e", "-plant.y"]],
+    ...     [plant, ctrl], 0.01,
+    ...     connections=[["plant.u", "ctrl.u"], ["ctrl.e", "-plant.y"]],
     ...     inplist=["ctrl.e"], inputs="r", outlist=["plant.y"], outputs="y")
     """
     owner = "sampled_interconnect"

@@ -104,8 +104,8 @@ def smc_law(n: int = 2, u0="13", switch="tanh", eta: float = 10.0,
     switch : {'sign', 'tanh', 'saturation'}
         Switching function of s (param ``eta`` / ``phi`` for its shape).
     gain_rule : {'conservative', 'paper'}
-        Whether the disturbance bound is divided by M_ (conservative,
-        default) or by M^ (the paper's expression).
+        Whether the disturbance bound is divided by ``M_`` (conservative,
+        default) or by ``M^`` (the paper's expression).
     mass_min, mass_max, fbar, eps, alpha, beta, gamma_t, mu : float
         Bounds and controller constants (params of the same names).
     damping_known : float or array_like
