@@ -209,7 +209,7 @@ def fmu_figures(args) -> None:
               f"{first:.1f} s), python-control {slow:.1f} s: "
               f"{slow / fast:.0f}x; largest difference {gap:.1e}")
 
-        from smtrack_blocks.blocks.sampled import sampled_loop
+        from smtrack_blocks.blocks.rates import sampled_loop
 
         python_loop = sb.dynamic_loop(mu=0.1, gamma_t=2.0)
         cs_loop = sampled_loop(python_loop, 1e-3, replace={

@@ -29,7 +29,8 @@ from conftest import bounce_times  # noqa: E402
 from testmodels import build_fmu  # noqa: E402
 
 import smtrack_blocks as sb  # noqa: E402
-from smtrack_blocks.blocks.sampled import end_stop_step, sampled_loop  # noqa: E402
+from smtrack_blocks.blocks.rates import sampled_loop  # noqa: E402
+from smtrack_blocks.blocks.sampled import end_stop_step  # noqa: E402
 from smtrack_blocks.fmu import export_plant, fmu_block  # noqa: E402
 
 

@@ -86,6 +86,7 @@ import control as ct
 import numpy as np
 
 from .checks import number_array
+from .errors import ParameterError
 
 __all__ = [
     "ParamSpec",
@@ -98,10 +99,6 @@ __all__ = [
     "indexed_read",
     "rename_params",
 ]
-
-
-class ParameterError(ValueError):
-    """A block parameter broke its rule (the message names it)."""
 
 
 def vector_labels(base: str, n: int) -> tuple[str, ...]:

@@ -20,12 +20,10 @@ import copy
 import control as ct
 import numpy as np
 
+from .errors import AlgebraicLoopError
+
 __all__ = ["feeds_through", "evaluation_order", "dependency_order", "ordered",
            "OrderedInterconnect", "AlgebraicLoopError"]
-
-
-class AlgebraicLoopError(ValueError):
-    """Feed-through blocks form a cycle (the message names them)."""
 
 
 def feeds_through(sys) -> bool:

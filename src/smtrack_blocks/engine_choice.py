@@ -31,6 +31,7 @@ import control as ct
 import numpy as np
 
 from . import diagram, exact, numerics
+from .errors import EngineFallbackWarning
 
 __all__ = ["ENGINES", "Plan", "plan", "choose_engine",
            "predicted_compile_seconds", "EngineFallbackWarning"]
@@ -44,11 +45,6 @@ ENGINES = ("auto", "python-control", "compiled")
 _COMPILE_BASE = 1.5
 _COMPILE_PER_BLOCK = 0.6
 _COMPILE_PER_LTI = 0.3
-
-
-class EngineFallbackWarning(UserWarning):
-    """``engine='auto'`` ran a diagram on python-control: the message names
-    the block the compiled engine could not fuse, and why."""
 
 
 @dataclass
@@ -96,7 +92,7 @@ def _compiled_status(system):
                      "'smtrack_blocks[fast]')"
     from .compiled import adaptive
     from .compiled.engine import kernel_status
-    from .compiled.graph import UnsupportedBlockError
+    from .errors import UnsupportedBlockError
 
     try:
         status = kernel_status(system)

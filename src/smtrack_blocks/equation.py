@@ -72,7 +72,7 @@ def _equation_body(func: Callable, offsets: dict, role: str):
     """``(t, x, u, p)`` names and the statements of ``func`` as a contract
     kernel's body: each parameter argument assigned its read from ``p``
     first.  None where its source cannot be read."""
-    from .compiled.graph import UnsupportedBlockError
+    from .errors import UnsupportedBlockError
     from .compiled.nlsys_blocks import function_node
 
     try:
@@ -106,7 +106,7 @@ def _kernel(func: Callable, names: list[str], offsets: dict, size: int,
     from ``p`` where ``modes`` says.
     """
     from .compiled.direct_kernels import body_kernel
-    from .compiled.graph import UnsupportedBlockError
+    from .errors import UnsupportedBlockError
     from .compiled.nlsys_blocks import closure_constants
 
     def copying():

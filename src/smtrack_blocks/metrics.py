@@ -33,6 +33,7 @@ import warnings
 import numpy as np
 
 from .checks import check_window
+from .errors import ConvergenceWarning
 
 __all__ = ["distance", "steady_state", "capture_time", "reaching_time",
            "sign_switch_rate", "rms", "control_energy", "signal", "summary",
@@ -50,10 +51,6 @@ DEFAULT_RTOL = 0.02
 # python-control's solvers).  Law (7) at RK4 1 ms: 14 %; the fastest real
 # zero crossings of s_new in the paper's set-ups: 4.6 % (46/s on 1 ms).
 CHATTER_FRACTION = 0.10
-
-
-class ConvergenceWarning(UserWarning):
-    """A figure's error estimate exceeds the tolerance asked for."""
 
 
 def _tail(t: np.ndarray, window: float) -> np.ndarray:

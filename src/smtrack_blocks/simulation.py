@@ -139,7 +139,7 @@ def simulate(system, timepts=None, initial_state=None, params=None, *,
         compiled engine's adaptive methods, ``switching`` (a
         :class:`~smtrack_blocks.switchlog.SwitchLog`).
     """
-    from .compiled.graph import UnsupportedBlockError
+    from .errors import UnsupportedBlockError
     from .scenarios import Scenario  # late import: scenarios builds loops
 
     if engine not in ENGINES:

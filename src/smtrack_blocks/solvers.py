@@ -17,6 +17,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.integrate import DenseOutput, OdeSolver
 
+from .errors import DeadlineExceeded
+
 __all__ = ["FixedStepEuler", "FixedStepHeun", "FixedStepRK4", "METHODS",
            "DeadlineExceeded", "with_deadline"]
 
@@ -104,11 +106,6 @@ class FixedStepRK4(_FixedStep):
 
 
 METHODS = {"euler": FixedStepEuler, "heun": FixedStepHeun, "rk4": FixedStepRK4}
-
-
-class DeadlineExceeded(RuntimeError):
-    """A run given a time budget (:func:`with_deadline`) was not done in
-    it."""
 
 
 def with_deadline(method: str | type, deadline: float) -> type:

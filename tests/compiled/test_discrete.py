@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import smtrack_blocks as sb
-from smtrack_blocks.blocks.sampled import sampled_loop
+from smtrack_blocks.blocks.rates import sampled_loop
 
 pytestmark = pytest.mark.filterwarnings("ignore::UserWarning")
 

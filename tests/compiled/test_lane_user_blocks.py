@@ -217,10 +217,11 @@ def _first_difference(vfunc, reference) -> float:
 def test_scalar_kernels_get_the_lane_math_on_numbers_only():
     # a scalar kernel may call np.sin on an array: vmath's on a number
     # (the bits of the lanes), numpy's own on an array or a complex number
-    from smtrack_blocks.compiled.jitlib import jitted
+    from smtrack_blocks.compiled.jitlib import jitted, numpy_functions
 
     scalar = kernel_globals({"__name__": "__main__", "np": np,
-                             "math": math}, lanes=False)
+                             "math": math}, lanes=False,
+                            numpy_functions=numpy_functions)
     assert scalar["math"].tanh is vmath.vtanh
     assert scalar["np"].sin is not vmath.vsin and scalar["np"].clip is np.clip
 

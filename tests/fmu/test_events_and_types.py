@@ -302,7 +302,8 @@ def test_the_pursuer_meets_an_end_stop_in_the_closed_loop(tmp_path, version):
     """The exported plant with a wall in the way of the Fig. 5 pursuer, as
     a sampled ME block, against its Python twin (solve_ivp with terminal
     events: ``end_stop_step``) in the same sampled loop."""
-    from smtrack_blocks.blocks.sampled import end_stop_step, sampled_loop
+    from smtrack_blocks.blocks.rates import sampled_loop
+    from smtrack_blocks.blocks.sampled import end_stop_step
     from smtrack_blocks.fmu import export_plant
 
     path = export_plant(tmp_path / f"wall{version}.fmu", fmi_version=version,

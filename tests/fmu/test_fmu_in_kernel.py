@@ -100,7 +100,7 @@ def test_a_batch_of_an_fmu_loop_runs_one_at_a_time_on_the_kernel(fmus):
 @pytest.mark.parametrize("version", [2, 3])
 def test_a_sampled_loop_with_a_cs_fmu_runs_compiled_and_agrees(fmus,
                                                                version):
-    from smtrack_blocks.blocks.sampled import sampled_loop
+    from smtrack_blocks.blocks.rates import sampled_loop
 
     dt = 1e-3
     python_loop = sb.dynamic_loop(mu=0.1, gamma_t=2.0)

@@ -5,8 +5,8 @@ from .filter import lowpass_filter
 from .plant import point_mass_plant
 from .potential import distance, potential_gradient
 from .pursuers import kinematic_law, kinematic_pursuer
-from .rates import multirate_block, sampled_interconnect
-from .sampled import sampled_block, sampled_loop
+from .rates import multirate_block, sampled_interconnect, sampled_loop
+from .sampled import sampled_block
 from .smc import smc_law
 from .super_twisting import super_twisting
 from .surface import sliding_surface

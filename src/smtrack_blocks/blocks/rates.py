@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import Callable, Mapping
 
 import control as ct
 import numpy as np
@@ -32,7 +33,8 @@ import numpy as np
 from ..contract import BlockDefinition, BlockSystem
 from .sampled import rebuild_interconnect, sampled_block
 
-__all__ = ["multirate_block", "sampled_interconnect", "resample"]
+__all__ = ["multirate_block", "sampled_interconnect", "sampled_loop",
+           "resample"]
 
 
 def _affine(M, N, x, u, out):
@@ -74,7 +76,7 @@ def _as_block(sys, owner: str) -> BlockSystem | None:
     BlockSystem with the same name, signals, period and parameters; None
     for a user ``ct.nlsys`` whose functions cannot be made contract
     kernels (they use ``params`` otherwise than by key)."""
-    from ..compiled.graph import UnsupportedBlockError
+    from ..errors import UnsupportedBlockError
     from ..compiled.nlsys_blocks import definition_from_nlsys, is_user_nlsys
 
     if isinstance(sys, BlockSystem):
@@ -336,3 +338,61 @@ def sampled_interconnect(syslist, dt: float, *, substeps: int = 1,
                          f"integer >= 1")
     systems = [resample(sys, dt, substeps, owner) for sys in syslist]
     return ct.interconnect(systems, dt=dt, **kwargs)
+
+
+def sampled_loop(loop: ct.InterconnectedSystem, dt: float, *,
+                 replace: Mapping[str, ct.InputOutputSystem] | None = None,
+                 steps: Mapping[str, Callable] | None = None,
+                 substeps: int = 1, name: str | None = None
+                 ) -> ct.InterconnectedSystem:
+    """The same interconnection with every subsystem sampled at ``dt``.
+
+    Parameters
+    ----------
+    loop : control.InterconnectedSystem
+        A loop of BlockSystems (e.g. :func:`~smtrack_blocks.dynamic_loop`).
+    dt : float
+        Sampling period.
+    replace : dict, optional
+        Subsystem name -> a discrete system (period ``dt``) with the same
+        signal counts to use instead (for example a Co-Simulation FMU block);
+        the connections are mapped by position.
+    steps : dict, optional
+        Subsystem name -> exact ``step`` function for :func:`sampled_block`.
+    substeps : int
+        RK4 sub-steps for the other blocks.
+    name : str, optional
+        Name of the new loop (default: the loop's name + ``'_sampled'``).
+
+    Returns
+    -------
+    control.InterconnectedSystem
+        Discrete time, same inputs and outputs (names and order) and
+        connections (gains included) as ``loop``.
+    """
+    replace, steps = dict(replace or {}), dict(steps or {})
+    names = [s.name for s in loop.syslist]
+    unknown = (set(replace) | set(steps)) - set(names)
+    if unknown:
+        raise ValueError(f"sampled_loop: no subsystem named {sorted(unknown)}; "
+                         f"the loop has {names}")
+    new = []
+    for sub in loop.syslist:
+        if sub.name in replace:
+            other = replace[sub.name]
+            if (other.ninputs, other.noutputs) != (sub.ninputs, sub.noutputs):
+                raise ValueError(
+                    f"sampled_loop: replacement for {sub.name!r} has "
+                    f"{other.ninputs} inputs / {other.noutputs} outputs; it "
+                    f"needs {sub.ninputs} / {sub.noutputs}")
+            if not (other.dt and math.isclose(other.dt, dt)):
+                raise ValueError(f"sampled_loop: replacement for {sub.name!r} "
+                                 f"has dt = {other.dt}; it needs dt = {dt}")
+            new.append(other)
+        elif sub.name in steps:
+            new.append(sampled_block(sub, dt, substeps=substeps,
+                                     step=steps[sub.name]))
+        else:
+            new.append(resample(sub, dt, substeps, owner="sampled_loop"))
+    return rebuild_interconnect(loop, new, dt,
+                                name=name or f"{loop.name}_sampled")

@@ -6,8 +6,9 @@ needs every other block discrete with the same dt.  :func:`sampled_block`
 turns a :class:`~smtrack_blocks.contract.BlockSystem` into one: the input is
 held over the step (zero-order hold) and the state is advanced by fixed RK4
 sub-steps, or by an exact step function where one is known
-(:func:`point_mass_exact_step` for the plant).  :func:`sampled_loop`
-rebuilds an interconnection with every subsystem sampled.
+(:func:`point_mass_exact_step` for the plant).
+:func:`~smtrack_blocks.blocks.rates.sampled_loop` rebuilds an
+interconnection with every subsystem sampled.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import warnings
-from typing import Callable, Mapping
+from typing import Callable
 
 import control as ct
 import numpy as np
@@ -23,8 +24,8 @@ from scipy.linalg import expm
 
 from ..contract import BlockSystem
 
-__all__ = ["sampled_block", "sampled_loop", "point_mass_exact_step",
-           "end_stop_step", "rebuild_interconnect"]
+__all__ = ["sampled_block", "point_mass_exact_step", "end_stop_step",
+           "rebuild_interconnect"]
 
 
 def _rk4_step(f, nx: int):
@@ -312,66 +313,6 @@ def end_stop_step(wall: float, restitution: float = 0.5,
                 y[n], pinned = 0.0, True
         return y
     return step
-
-
-def sampled_loop(loop: ct.InterconnectedSystem, dt: float, *,
-                 replace: Mapping[str, ct.InputOutputSystem] | None = None,
-                 steps: Mapping[str, Callable] | None = None,
-                 substeps: int = 1, name: str | None = None
-                 ) -> ct.InterconnectedSystem:
-    """The same interconnection with every subsystem sampled at ``dt``.
-
-    Parameters
-    ----------
-    loop : control.InterconnectedSystem
-        A loop of BlockSystems (e.g. :func:`~smtrack_blocks.dynamic_loop`).
-    dt : float
-        Sampling period.
-    replace : dict, optional
-        Subsystem name -> a discrete system (period ``dt``) with the same
-        signal counts to use instead (for example a Co-Simulation FMU block);
-        the connections are mapped by position.
-    steps : dict, optional
-        Subsystem name -> exact ``step`` function for :func:`sampled_block`.
-    substeps : int
-        RK4 sub-steps for the other blocks.
-    name : str, optional
-        Name of the new loop (default: the loop's name + ``'_sampled'``).
-
-    Returns
-    -------
-    control.InterconnectedSystem
-        Discrete time, same inputs and outputs (names and order) and
-        connections (gains included) as ``loop``.
-    """
-    from .rates import resample
-
-    replace, steps = dict(replace or {}), dict(steps or {})
-    names = [s.name for s in loop.syslist]
-    unknown = (set(replace) | set(steps)) - set(names)
-    if unknown:
-        raise ValueError(f"sampled_loop: no subsystem named {sorted(unknown)}; "
-                         f"the loop has {names}")
-    new = []
-    for sub in loop.syslist:
-        if sub.name in replace:
-            other = replace[sub.name]
-            if (other.ninputs, other.noutputs) != (sub.ninputs, sub.noutputs):
-                raise ValueError(
-                    f"sampled_loop: replacement for {sub.name!r} has "
-                    f"{other.ninputs} inputs / {other.noutputs} outputs; it "
-                    f"needs {sub.ninputs} / {sub.noutputs}")
-            if not (other.dt and math.isclose(other.dt, dt)):
-                raise ValueError(f"sampled_loop: replacement for {sub.name!r} "
-                                 f"has dt = {other.dt}; it needs dt = {dt}")
-            new.append(other)
-        elif sub.name in steps:
-            new.append(sampled_block(sub, dt, substeps=substeps,
-                                     step=steps[sub.name]))
-        else:
-            new.append(resample(sub, dt, substeps, owner="sampled_loop"))
-    return rebuild_interconnect(loop, new, dt,
-                                name=name or f"{loop.name}_sampled")
 
 
 def rebuild_interconnect(sys: ct.InterconnectedSystem, syslist: list, dt,

@@ -26,6 +26,8 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
+from ..errors import IntegratorsMissing
+
 __all__ = ["METHODS", "STATUS", "EVENT_KINDS", "Model", "integrate",
            "run_rows", "lane_functions", "library", "IntegratorsMissing",
            "NFIGURES"]
@@ -54,10 +56,6 @@ _ABI_VERSION = 1
 _P = ctypes.c_void_p
 _I = ctypes.c_int64
 _F = ctypes.c_double
-
-
-class IntegratorsMissing(ImportError):
-    """The C library was not built (no C compiler at install time)."""
 
 
 class _Model(ctypes.Structure):

@@ -15,15 +15,14 @@ from __future__ import annotations
 
 import time
 import warnings
-from dataclasses import dataclass
 from typing import Mapping
 
-import control as ct
 import numpy as np
 
 from .. import numerics
-from ..checks import check_memory, check_number
+from ..checks import check_number
 from .adaptive import METHODS as ADAPTIVE_METHODS
+from .batch_results import BatchTrajectories, check_trajectory_memory
 from .cache import quiet_first_class
 from .engine import (CompiledSystem, _nacc, _tolerances, compiled_for,
                      resolve_method)
@@ -49,42 +48,6 @@ LANE_SPEEDUP = {"fixed": 8.0, "adaptive": 2.0}
 LANE_COMPILE_FACTOR = {"fixed": 5.0, "adaptive": 4.0}
 
 DEFAULT_MAX_MEMORY = 2 * 1024 ** 3
-
-
-@dataclass
-class BatchTrajectories:
-    """Trajectories of a batch (``return_trajectories=True``).
-
-    Attributes
-    ----------
-    time : ndarray, shape (nT,)
-    states : ndarray, shape (R, nstates, nT)
-    outputs : ndarray, shape (R, noutputs, nT)
-    compiled : CompiledSystem or None
-        None for a batch run one at a time (see ``runs``).
-    params : list of dict
-    runs : list of TimeResponseData, optional
-        The runs' own responses, for a batch run one at a time (None for a
-        run that raised).
-    """
-
-    time: np.ndarray
-    states: np.ndarray
-    outputs: np.ndarray
-    compiled: CompiledSystem | None
-    params: list
-    runs: list | None = None
-
-    def response(self, run: int) -> ct.TimeResponseData:
-        """Run ``run`` as a :class:`control.TimeResponseData`."""
-        if self.runs is not None:
-            return self.runs[run]
-        c = self.compiled
-        return c._response(self.time, self.states[run].T,
-                           self.outputs[run].T,
-                           np.zeros((c.ninputs, self.time.shape[0])),
-                           self.params[run],
-                           bool(np.all(np.isfinite(self.states[run]))), None)
 
 
 def _rows(params, nruns: int | None) -> list[dict]:
@@ -445,23 +408,6 @@ def _lane_kernel(compiled, kind: str, lanes: bool | None, PP: np.ndarray):
                       f"thread, not in lanes: {compiled.lane_note}",
                       EngineFallbackWarning, stacklevel=3)
     return kernel
-
-
-def check_trajectory_memory(nruns: int, ntimes: int, nsignals: int,
-                            max_memory: float) -> None:
-    """Refuse trajectories larger than ``max_memory`` bytes, or than the
-    machine can hold, before a run starts (both batch paths)."""
-    need = 8 * nruns * ntimes * nsignals
-    what = (f"return_trajectories ({nruns} runs x {ntimes} times x "
-            f"{nsignals} signals)")
-    if need > max_memory:
-        raise ValueError(
-            f"{what} needs ~{need / 1e6:.1f} MB; parameter 'max_memory' "
-            f"= {max_memory!r} bytes is smaller. Raise it, or use fewer "
-            f"runs or a coarser 'timepts'")
-    # max_memory=inf must not mean "until the machine swaps"
-    check_memory(need, what, "use fewer runs per call, a coarser "
-                 "'timepts', or no trajectories")
 
 
 def _given_runs(initial_states) -> int | None:

@@ -71,7 +71,7 @@ def cache_folder(fingerprint: str, options: dict, lanes: bool) -> str:
     import numba
     import numpy
 
-    from .cache import cache_dir
+    from .cache_location import cache_dir
     from .kernel_math import math_fingerprint
 
     digest = hashlib.sha256(

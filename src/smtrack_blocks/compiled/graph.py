@@ -22,27 +22,10 @@ import control as ct
 import numpy as np
 
 from ..diagram import AlgebraicLoopError, dependency_order
+from ..errors import UnsupportedBlockError
 
 __all__ = ["Leaf", "Graph", "analyse", "UnsupportedBlockError",
            "AlgebraicLoopError"]
-
-
-class UnsupportedBlockError(TypeError):
-    """A subsystem the compiled engine cannot fuse (the message names it).
-
-    Attributes
-    ----------
-    block : str or None
-        Dotted path of the subsystem in the diagram.
-    reason : str
-        Why, in a few words (``"is discrete-time (dt = 0.1)"``).
-    """
-
-    def __init__(self, message: str, block: str | None = None,
-                 reason: str | None = None):
-        super().__init__(message)
-        self.block = block
-        self.reason = message if reason is None else reason
 
 
 @dataclass

@@ -22,8 +22,11 @@ import types
 
 import numpy as np
 
+from .jit_options import JIT_OPTIONS, LANE_JIT_OPTIONS
+
 __all__ = ["jitted", "function_fingerprint", "reachable_functions",
-           "scalar_overloads"]
+           "scalar_overloads", "numpy_functions", "JIT_OPTIONS",
+           "LANE_JIT_OPTIONS"]
 
 # Libraries numba implements itself: never jit their Python functions.
 _FOREIGN = ("numpy", "math", "numba", "scipy", "cmath", "builtins")
@@ -31,20 +34,6 @@ _FOREIGN = ("numpy", "math", "numba", "scipy", "cmath", "builtins")
 _CACHE: dict[int, object] = {}
 # dispatchers by what they compile: (fingerprint, globals, lanes)
 _BY_CONTENT: dict[tuple, object] = {}
-
-# Options of every block dispatcher; part of the kernel cache key.
-# forceinline: LLVM inlines the block kernels into the fused kernel, so the
-# views passed to them cost nothing, and numba types each kernel once, not
-# once per call site (numba's own inlining, inline="always", retyped every
-# site: the 8-pursuer enclosing loop compiled in 33-41 s against 12 s).
-# error_model="numpy": x / 0.0 gives inf/nan as numpy scalars do on the
-# python-control path, instead of raising ZeroDivisionError.
-JIT_OPTIONS = {"error_model": "numpy", "forceinline": True}
-# Lane code (lanes=True): inlined by LLVM instead (forceinline), which
-# vectorises it as well and compiles each helper once, not once per call
-# site: numba's own inlining of the fused lane body's ~20 helper calls cost
-# most of its compile time.
-LANE_JIT_OPTIONS = {"error_model": "numpy", "forceinline": True}
 
 
 def _is_foreign(module_name: str | None) -> bool:
@@ -197,6 +186,40 @@ def scalar_overloads() -> None:
         return clip
 
 
+@functools.lru_cache(maxsize=None)
+def numpy_functions() -> dict:
+    """numpy's four functions for scalar kernels: vmath's on a real number
+    (an int or bool as numpy would, converted to float), numpy's own on
+    an array, a complex number or with an out array (``np.exp(x, out)``).
+    numba dispatchers, each calling a stub whose overload picks by the
+    arguments' types when the caller compiles."""
+    import numba
+    from numba.core import types as nbtypes
+    from numba.extending import overload
+
+    from . import vmath
+    from .kernel_math import MATH
+
+    real = (nbtypes.Float, nbtypes.Integer, nbtypes.Boolean)
+
+    def dispatcher(on_number, on_other):
+        def stub(x, out=None):
+            raise NotImplementedError("compiled by numba only")
+
+        @overload(stub, jit_options=JIT_OPTIONS)
+        def typed(x, out=None):
+            if out is None or isinstance(out, nbtypes.NoneType):
+                if isinstance(x, real):
+                    return lambda x, out=None: on_number(float(x))
+                return lambda x, out=None: on_other(x)
+            return lambda x, out=None: on_other(x, out)
+
+        return numba.njit(lambda x, out=None: stub(x, out), **JIT_OPTIONS)
+
+    return {name: dispatcher(jitted(getattr(vmath, vname)), getattr(np, name))
+            for name, vname in MATH.items()}
+
+
 def jitted(func, lanes: bool = False):
     """A numba dispatcher for ``func`` with its plain helpers jitted too.
 
@@ -236,7 +259,7 @@ def jitted(func, lanes: bool = False):
 
     root = (func.__module__ or "").split(".")[0]
     used, attrs = _uses(func.__code__)
-    namespace = kernel_globals(func.__globals__, lanes)
+    namespace = kernel_globals(func.__globals__, lanes, numpy_functions)
     for name in used:
         value = namespace.get(name)
         if _is_plain(value) and value is not func:

@@ -22,7 +22,7 @@ by :func:`.jitlib.jitted` for every function it compiles):
   value is a number, so the stand-in holds vmath's functions themselves;
   a scalar kernel may call ``np.sin`` on an array, so its stand-in holds
   functions that are vmath's on a real number and numpy's on anything
-  else (:func:`_numpy_functions`).
+  else (:func:`.jitlib.numpy_functions`).
 
 The python-control engine is not touched: it calls the block functions in
 Python, with libm.
@@ -75,11 +75,17 @@ def math_fingerprint() -> str:
 
 
 @functools.lru_cache(maxsize=None)
-def _stand_in(module: types.ModuleType, lanes: bool) -> types.ModuleType:
+def _stand_in(module: types.ModuleType, lanes: bool,
+              numpy_functions=None) -> types.ModuleType:
     """``module`` with tanh, exp, sin and cos swapped (one stand-in per
-    module and flavour, per process)."""
+    module and flavour, per process); ``numpy_functions()`` gives numpy's
+    for scalar kernels."""
     if module is np and not lanes:
-        flavour, functions = "engine", _numpy_functions()
+        if numpy_functions is None:
+            raise ValueError("kernel_globals: a scalar kernel outside the "
+                             "package needs numpy_functions "
+                             "(jitlib.numpy_functions)")
+        flavour, functions = "engine", numpy_functions()
     else:
         flavour = "lane" if module is np else "engine"
         functions = {name: getattr(vmath, vname)
@@ -92,40 +98,8 @@ def _stand_in(module: types.ModuleType, lanes: bool) -> types.ModuleType:
     return proxy
 
 
-@functools.lru_cache(maxsize=None)
-def _numpy_functions() -> dict:
-    """numpy's four functions for scalar kernels: vmath's on a real number
-    (an int or bool as numpy would, converted to float), numpy's own on
-    an array, a complex number or with an out array (``np.exp(x, out)``).
-    numba dispatchers, each calling a stub whose overload picks by the
-    arguments' types when the caller compiles."""
-    import numba
-    from numba.core import types as nbtypes
-    from numba.extending import overload
-
-    from .jitlib import JIT_OPTIONS, jitted
-
-    real = (nbtypes.Float, nbtypes.Integer, nbtypes.Boolean)
-
-    def dispatcher(on_number, on_other):
-        def stub(x, out=None):
-            raise NotImplementedError("compiled by numba only")
-
-        @overload(stub, jit_options=JIT_OPTIONS)
-        def typed(x, out=None):
-            if out is None or isinstance(out, nbtypes.NoneType):
-                if isinstance(x, real):
-                    return lambda x, out=None: on_number(float(x))
-                return lambda x, out=None: on_other(x)
-            return lambda x, out=None: on_other(x, out)
-
-        return numba.njit(lambda x, out=None: stub(x, out), **JIT_OPTIONS)
-
-    return {name: dispatcher(jitted(getattr(vmath, vname)), getattr(np, name))
-            for name, vname in MATH.items()}
-
-
-def kernel_globals(namespace: dict, lanes: bool) -> dict:
+def kernel_globals(namespace: dict, lanes: bool,
+                   numpy_functions=None) -> dict:
     """A copy of a function's globals with the engine's math swapped in.
 
     Parameters
@@ -134,6 +108,10 @@ def kernel_globals(namespace: dict, lanes: bool) -> dict:
         The function's ``__globals__``.
     lanes : bool
         For a lane kernel or a helper it calls (every value a number).
+    numpy_functions : callable, optional
+        For a scalar kernel outside this package (``lanes`` False):
+        ``numpy_functions()`` gives the dispatchers that stand in for
+        numpy's four functions (:func:`.jitlib.numpy_functions`).
 
     Returns
     -------
@@ -145,7 +123,8 @@ def kernel_globals(namespace: dict, lanes: bool) -> dict:
     own = namespace.get("__name__", "").split(".")[0] == \
         __name__.split(".")[0]
     modules = (math,) if own else (math, np)
-    stand_ins = {id(module): _stand_in(module, lanes and module is np)
+    stand_ins = {id(module): _stand_in(module, lanes and module is np,
+                                       numpy_functions)
                  for module in modules}
     swaps = {id(getattr(module, name)): getattr(stand_ins[id(module)], name)
              for module in modules for name in MATH}

@@ -35,17 +35,10 @@ from . import metrics_kernel
 from .codegen import (_lti_row, _signal_terms, evaluation_plans,
                       leaf_evaluation)
 from .lane_fuse import fused_evaluations
-from .lanes import LaneUnsupported, lane_kernel
+from .lanes import LANES, LaneUnsupported, lane_kernel
 
 __all__ = ["LANES", "lane_module", "LANE_METHODS"]
 
-# Runs per group: 8 AVX-512 (16 AVX2) vectors of doubles per row, enough
-# to spread the work of a step that the lanes share (the sines of t, the
-# step's bookkeeping) over many runs.  benchmarks/lane_width.py: 64 lanes
-# made 1.2-2.2x the runs/s of 32 at RK4 and 1.0-1.2x adaptive; 128 at
-# most 1.1x more at RK4, less adaptive, and a 128-run sweep chunk would
-# then be one group, on one core.
-LANES = 64
 
 LANE_METHODS = ("rk4", "heun", "euler")
 

@@ -37,7 +37,7 @@ import re
 
 from .codegen import _lti_row, _signal_terms, leaf_evaluation
 from .kernel_math import kernel_globals
-from .lanes import LaneUnsupported, _function_def
+from .lanes import LANES, LaneUnsupported, _function_def
 
 __all__ = ["specialise_kernel", "BlockRefs", "if_convert", "hoist",
            "fused_evaluations"]
@@ -655,8 +655,6 @@ def fused_evaluations(graph, dx_plan, full_plan, slices, uniform,
     LaneUnsupported
         When a block's kernel cannot be specialised (the reason names it).
     """
-    from .lane_batch import LANES
-
     namespace: dict = {"LANES": LANES}
     count = itertools.count()      # fresh names, the same in every process
     lane = " * LANES + _l" if flat else ", _l"

@@ -41,12 +41,17 @@ import inspect
 import textwrap
 
 from .kernel_math import kernel_globals
+from ..errors import LaneUnsupported
 
-__all__ = ["LaneUnsupported", "lane_kernel"]
+__all__ = ["LANES", "LaneUnsupported", "lane_kernel"]
 
-
-class LaneUnsupported(ValueError):
-    """A kernel the lane rewrite cannot take (the reason is the message)."""
+# Runs per group: 8 AVX-512 (16 AVX2) vectors of doubles per row, enough
+# to spread the work of a step that the lanes share (the sines of t, the
+# step's bookkeeping) over many runs.  benchmarks/lane_width.py: 64 lanes
+# made 1.2-2.2x the runs/s of 32 at RK4 and 1.0-1.2x adaptive; 128 at
+# most 1.1x more at RK4, less adaptive, and a 128-run sweep chunk would
+# then be one group, on one core.
+LANES = 64
 
 
 class _LaneIndexing(ast.NodeTransformer):

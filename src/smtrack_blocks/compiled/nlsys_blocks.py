@@ -46,8 +46,8 @@ import control as ct
 import numpy as np
 
 from .. import discontinuities
+from ..errors import UnsupportedBlockError
 from .direct_kernels import body_kernel, closure_values, statements_kernel
-from .graph import UnsupportedBlockError
 
 __all__ = ["definition_from_nlsys", "function_node", "closure_constants",
            "is_user_nlsys", "params_read", "switch_layout"]

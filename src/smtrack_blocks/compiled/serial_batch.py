@@ -22,6 +22,7 @@ import warnings
 import numpy as np
 
 from ..arguments import check_initial_state, check_params
+from .batch_results import BatchTrajectories, check_trajectory_memory
 from .metrics_kernel import METRIC_NAMES
 
 __all__ = ["run_one_by_one"]
@@ -39,7 +40,6 @@ def run_one_by_one(system, rows: list[dict], initial_states, *, engine: str,
 
     from ..metrics import ConvergenceWarning
     from ..simulation import EngineFallbackWarning, simulate
-    from .batch import BatchTrajectories, check_trajectory_memory
 
     nruns = len(rows)
     X0 = _initial_states(system, initial_states, nruns, default_x0)

@@ -801,7 +801,7 @@ class FMUModelExchangeSampledSystem(FMUCoSimulationSystem):
     def kernel_definition(self):
         """Refused: the stepper is Python (scipy's solvers); the diagram
         runs on python-control (``engine='auto'`` says so)."""
-        from ..compiled.graph import UnsupportedBlockError
+        from ..errors import UnsupportedBlockError
 
         raise UnsupportedBlockError(
             f"FMU block {self.name!r} integrates its Model Exchange FMU "

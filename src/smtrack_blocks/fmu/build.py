@@ -10,12 +10,10 @@ import zipfile
 from pathlib import Path
 from typing import Mapping, Sequence
 
+from ..errors import FMUExportError
+
 __all__ = ["FMUExportError", "find_compiler", "compile_shared_library",
            "check_output_path", "write_fmu"]
-
-
-class FMUExportError(RuntimeError):
-    """An FMU could not be exported (the message says what to fix)."""
 
 
 def find_compiler(compiler: str | None = None) -> str:

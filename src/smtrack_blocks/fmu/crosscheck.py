@@ -59,7 +59,8 @@ def run_setup(fmu_path, setup: str, horizon: float, dt: float,
               interfaces=("ME", "CS")) -> dict:
     """The responses of one set-up: keys 'python', 'sampled', 'ME', 'CS'."""
     from .. import loops
-    from ..blocks.sampled import point_mass_exact_step, sampled_loop
+    from ..blocks.rates import sampled_loop
+    from ..blocks.sampled import point_mass_exact_step
     from ..arguments import time_grid
     from .block import fmu_block
 

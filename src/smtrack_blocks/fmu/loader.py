@@ -18,25 +18,11 @@ import weakref
 import zipfile
 from pathlib import Path
 
+from ..errors import FMUError
+
 __all__ = ["FMUError", "FMUInstance", "open_fmu"]
 
 _STATUS = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
-
-
-class FMUError(RuntimeError):
-    """An FMU could not be loaded or reported an error.
-
-    Attributes
-    ----------
-    messages : list of str
-        The FMU's own log messages (most recent last).
-    """
-
-    def __init__(self, message: str, messages=()):
-        self.messages = list(messages)
-        if self.messages:
-            message += "\nFMU log:\n  " + "\n  ".join(self.messages)
-        super().__init__(message)
 
 
 def _require_fmpy():

@@ -21,6 +21,7 @@ import pandas as pd
 
 from ..metrics import ConvergenceWarning
 from .space import RUN_ID
+from ..errors import SweepError
 
 __all__ = ["RESULT_COLUMNS", "ERROR_COLUMNS", "ChunkTask", "run_chunk",
            "iter_local", "iter_distributed", "default_runner", "runner_name",
@@ -200,11 +201,6 @@ def iter_local(tasks: Sequence[ChunkTask]) -> Iterator[tuple[int, pd.DataFrame]]
         result = dask.delayed(run_chunk, pure=False)(task).compute(
             scheduler="synchronous")
         yield task.chunk, result
-
-
-class SweepError(RuntimeError):
-    """A sweep could not go on (no workers, a lost scheduler); what was
-    saved stays saved."""
 
 
 # Seconds to reach a scheduler, and to go on without any worker.

@@ -48,6 +48,7 @@ from typing import Mapping
 import numpy as np
 import pandas as pd
 
+from . import trajectories
 from .space import RUN_ID
 
 __all__ = ["SweepStore", "to_jsonable", "read_csv", "fingerprint"]
@@ -107,7 +108,7 @@ class SweepStore:
 
     def __init__(self, out):
         self.csv = Path(out)
-        self.parts = self.csv.with_name(self.csv.name + ".parts")
+        self.parts = trajectories.parts_folder(self.csv)
         self.spec_path = self.parts / "spec.json"
         self.lock_path = self.parts / ".lock"
         self.fingerprint: str | None = None
@@ -259,8 +260,6 @@ class SweepStore:
         ones (and, if ``trajectory_rows`` (rows per run) is given, whose
         trajectories are saved whole).  Any other chunk file is left to be
         recomputed, with a warning naming it."""
-        from . import trajectories
-
         out, unusable = {}, []
         if not self.parts.exists():
             return out
@@ -322,8 +321,6 @@ class SweepStore:
     def save_trajectories(self, chunk: int, frame: pd.DataFrame) -> None:
         """Write a chunk's trajectories (before its CSV: the CSV marks the
         chunk done)."""
-        from . import trajectories
-
         trajectories.write(frame, self.trajectory_path(chunk),
                            self.fingerprint)
 

@@ -31,11 +31,16 @@ import pandas as pd
 from ..checks import check_memory
 from .space import RUN_ID
 
-__all__ = ["TIME", "signal_columns", "kept_samples", "chunk_frame", "estimate",
+__all__ = ["TIME", "parts_folder", "signal_columns", "kept_samples", "chunk_frame", "estimate",
            "check_estimate", "write", "problem", "read_trajectories"]
 
 TIME = "time"
 _STAMP_KEY = b"smtrack-sweep"
+
+
+def parts_folder(csv: Path) -> Path:
+    """The sidecar folder of a sweep's result CSV: ``out + '.parts'``."""
+    return csv.with_name(csv.name + ".parts")
 
 
 def signal_columns(state_labels, output_labels) -> list[str]:
@@ -160,15 +165,12 @@ def read_trajectories(out, runs=None, columns=None) -> pd.DataFrame:
     """
     import pyarrow.dataset as ds
 
-    from .store import SweepStore
-
-    store = SweepStore(out)
-    files = sorted(store.parts.glob("traj-*.parquet")) if \
-        store.parts.exists() else []
+    parts = parts_folder(Path(out))
+    files = sorted(parts.glob("traj-*.parquet")) if parts.exists() else []
     if not files:
         raise FileNotFoundError(
             f"no trajectories beside out = {str(out)!r} (no "
-            f"{str(store.parts / 'traj-*.parquet')!r}); run the sweep with "
+            f"{str(parts / 'traj-*.parquet')!r}); run the sweep with "
             f"trajectories=True")
     dataset = ds.dataset([str(f) for f in files], format="parquet")
     wanted = None if columns is None else [RUN_ID, TIME, *[
