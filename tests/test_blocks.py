@@ -212,7 +212,7 @@ def test_sign_switching_hand_computed_and_sign_zero_is_zero():
     sw = sb.switching_block(3, kind="sign", gain=2.5)
     np.testing.assert_array_equal(out(sw, [-0.3, 0.0, 4.0]), [-2.5, 0.0, 2.5])
     np.testing.assert_array_equal(out(sw, [0.0, -0.0, 0.0]), [0.0, 0.0, 0.0])
-    np.testing.assert_array_equal(sb.switching.sign(np.array([-1e-300, 0.0,
+    np.testing.assert_array_equal(sb.switch_functions.sign(np.array([-1e-300, 0.0,
                                                               1e-300])),
                                   [-1.0, 0.0, 1.0])
 
@@ -226,7 +226,7 @@ def test_tanh_and_saturation_switching():
     # 'sat' is an alias; codes work too.
     sw2 = sb.switching_block(3, kind="sat", phi=0.1)
     np.testing.assert_array_equal(out(sw2, v), out(sw, v))
-    assert sb.switching.kind_code(sb.switching.TANH) == sb.switching.TANH
+    assert sb.switch_functions.kind_code(sb.switch_functions.TANH) == sb.switch_functions.TANH
 
 
 def test_switching_params_override_and_rename():

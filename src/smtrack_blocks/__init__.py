@@ -17,11 +17,12 @@ __getattr__, __dir__, __all__ = _lazy.attach(
     __name__,
     submodules=["arguments", "blocks", "checks", "compiled", "contract",
                 "diagram", "discontinuities", "enclosing", "engine_choice",
-                "equation", "examples", "exact", "locked",
+                "equation", "errors", "examples", "exact", "locked",
                 "fmu", "gains", "loops", "metrics", "numerics", "plotting",
-                "potentials", "report", "reproduce", "responses",
+                "obstacle_fields", "potential_functions", "report",
+                "reproduce", "responses",
                 "scenarios", "simulation", "solvers", "studies", "sweep",
-                "switching"],
+                "switch_functions"],
     submod_attrs={
         "blocks": [
             "lowpass_filter", "point_mass_plant", "distance",
@@ -44,3 +45,20 @@ __getattr__, __dir__, __all__ = _lazy.attach(
         "fmu": ["fmu_block"],
         "sweep": ["robustness"],
     })
+
+# Modules renamed so that no two share a name (blocks.switching is the
+# block, switch_functions the functions): the old names still answer.
+_RENAMED = {"switching": "switch_functions",
+            "potentials": "potential_functions",
+            "environments": "obstacle_fields"}
+_lazy_getattr = __getattr__
+
+
+def __getattr__(name):
+    if name in _RENAMED:
+        import warnings
+
+        warnings.warn(f"smtrack_blocks.{name} is now smtrack_blocks."
+                      f"{_RENAMED[name]}", DeprecationWarning, stacklevel=2)
+        return _lazy_getattr(_RENAMED[name])
+    return _lazy_getattr(name)

@@ -17,6 +17,20 @@ __all__ = ["check_dimension", "check_number", "check_positive",
            "available_memory"]
 
 
+def check_integer(name: str, value, minimum: int = 1,
+                  owner: str | None = None) -> int:
+    """Return ``value`` as an int >= ``minimum`` or raise
+    :class:`ValueError` naming the parameter, the value and the rule
+    (booleans are not integers).  ``owner`` prefixes the message with the
+    caller's name instead of ``parameter``."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(
+            value, numbers.Integral) or value < minimum:
+        where = f"{owner}: {name}" if owner else f"parameter {name!r}"
+        raise ValueError(f"{where} = {value!r} must be an integer >= "
+                         f"{minimum}")
+    return int(value)
+
+
 def check_dimension(n) -> int:
     """Return ``n`` as an int >= 1 or raise naming the rule."""
     if isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < 1:

@@ -26,7 +26,7 @@ them into one numba kernel (measured on the Fig. 3 loop):
   every write (with the stage evaluations inlined into the step, the Fig. 3
   loop runs 1.4x faster than with an array);
 * a block that takes ``sign`` of an input declares it in ``switches`` and
-  calls :func:`smtrack_blocks.switching.locked_sign` with the input and its
+  calls :func:`smtrack_blocks.switch_functions.locked_sign` with the input and its
   *mode slot* ``p[mode_offset + j]``.  The slot is NaN (the sign is computed)
   unless the compiled engine locks it: its adaptive methods hold every
   switch at +1 or -1 between located zero crossings of its input, and at
@@ -230,7 +230,7 @@ class BlockDefinition:
         Inputs whose ``sign`` the kernels take (their zero crossings are
         the block's discontinuities).  Switch ``j`` of input
         ``switches[j]`` reads its mode from ``p[mode_offset + j]`` through
-        :func:`~smtrack_blocks.switching.locked_sign`; :meth:`pack` leaves
+        :func:`~smtrack_blocks.switch_functions.locked_sign`; :meth:`pack` leaves
         the slots NaN, which computes the sign.  The compiled engine's
         adaptive methods assume a switch's input does not depend, at the
         same instant, on the value of a switch (a sign that feeds another

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 
-from .switching import locked_sign
+from .switch_functions import locked_sign
 
 __all__ = ["sign", "absolute", "minimum", "maximum", "clip", "greater",
            "greater_equal", "less", "less_equal", "truth", "blend",

@@ -16,6 +16,8 @@ import os
 import time
 from concurrent.futures import ProcessPoolExecutor
 
+from .checks import check_integer
+
 __all__ = ["warmup", "compile_systems"]
 
 
@@ -62,9 +64,7 @@ def compile_systems(builders, *, jobs: int | None = None) -> list[dict]:
 
     if jobs is None:
         jobs = _cpus()
-    if not isinstance(jobs, int) or isinstance(jobs, bool) or jobs < 1:
-        raise ValueError(f"parameter 'jobs' = {jobs!r} must be an integer "
-                         f">= 1")
+    jobs = check_integer("jobs", jobs, 1)
     distinct: dict[str, object] = {}
     fresh = []
     for builder in builders:

@@ -1,6 +1,6 @@
 """The paper's blocks as python-control systems (see :mod:`smtrack_blocks.contract`)."""
 
-from .constraints import actuator_saturation, speed_limit
+from .limits import actuator_saturation, speed_limit
 from .filter import lowpass_filter
 from .plant import point_mass_plant
 from .potential import distance, potential_gradient

@@ -10,7 +10,7 @@ from __future__ import annotations
 from ..contract import (BlockDefinition, BlockSystem, ParamSpec, mode_offset,
                         vector_labels)
 from ..discontinuities import declare_switches
-from ..switching import SATURATION, SIGN, kind_code, locked_sign, switch_value
+from ..switch_functions import SATURATION, SIGN, kind_code, locked_sign, switch_value
 from ..checks import check_dimension
 
 LINEAR = -1

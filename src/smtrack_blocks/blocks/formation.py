@@ -57,9 +57,7 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
-from ..checks import check_dimension
+from ..checks import check_dimension, check_integer
 from ..contract import BlockDefinition, BlockSystem, ParamSpec, vector_labels
 
 __all__ = ["enclosing_potential", "attraction_radius", "collision_bound",
@@ -160,11 +158,7 @@ def enclosing_kernel(n: int, pursuers: int):
 
 
 def _check_pursuers(pursuers) -> int:
-    if isinstance(pursuers, bool) or not isinstance(
-            pursuers, (int, np.integer)) or pursuers < 2:
-        raise ValueError(f"parameter 'pursuers' = {pursuers!r} must be an "
-                         f"integer >= 2")
-    return int(pursuers)
+    return check_integer("pursuers", pursuers, 2)
 
 
 def _ring_check(pursuers: int):

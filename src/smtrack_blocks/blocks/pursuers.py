@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from ..contract import (BlockDefinition, BlockSystem, ParamSpec, mode_offset,
                         vector_labels)
-from ..switching import locked_sign
+from ..switch_functions import locked_sign
 from ..checks import check_dimension
 
 LAWS = (7, 8)

@@ -30,6 +30,7 @@ from typing import Callable, Mapping
 import control as ct
 import numpy as np
 
+from ..checks import check_integer
 from ..contract import BlockDefinition, BlockSystem
 from .sampled import rebuild_interconnect, sampled_block
 
@@ -332,10 +333,7 @@ def sampled_interconnect(syslist, dt: float, *, substeps: int = 1,
     """
     owner = "sampled_interconnect"
     dt = _check_dt(dt, owner)
-    if isinstance(substeps, bool) or not isinstance(substeps, int) \
-            or substeps < 1:
-        raise ValueError(f"{owner}: substeps = {substeps!r} must be an "
-                         f"integer >= 1")
+    substeps = check_integer("substeps", substeps, 1, owner=owner)
     systems = [resample(sys, dt, substeps, owner) for sys in syslist]
     return ct.interconnect(systems, dt=dt, **kwargs)
 

@@ -22,6 +22,7 @@ import control as ct
 import numpy as np
 from scipy.linalg import expm
 
+from ..checks import check_integer
 from ..contract import BlockSystem
 
 __all__ = ["sampled_block", "point_mass_exact_step", "end_stop_step",
@@ -180,9 +181,7 @@ def sampled_block(sys: BlockSystem, dt: float, *, substeps: int = 1,
                         f"(wrap other systems yourself, e.g. ct.sample_system)")
     if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
         raise ValueError(f"sampled_block: dt = {dt!r} must be finite and > 0")
-    if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
-        raise ValueError(f"sampled_block: substeps = {substeps!r} must be an "
-                         f"integer >= 1")
+    substeps = check_integer("substeps", substeps, 1, owner="sampled_block")
     definition = sys.definition
     f = definition.update
     compilable = definition.compilable

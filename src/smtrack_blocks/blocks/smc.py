@@ -20,7 +20,7 @@ from ..gains import (jbar_distance, jbar_s, jbar_velocity,
 from ..contract import (BlockDefinition, BlockSystem, ParamSpec, mode_offset,
                         vector_labels)
 from ..discontinuities import declare_switches
-from ..switching import SATURATION, SIGN, kind_code, locked_sign, switch_value
+from ..switch_functions import SATURATION, SIGN, kind_code, locked_sign, switch_value
 from ..checks import check_dimension
 
 FIXED, JBAR_12, JBAR_13 = 0, 1, 2

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from ..contract import (BlockDefinition, BlockSystem, ParamSpec, mode_offset,
                         vector_labels)
-from ..switching import locked_sign
+from ..switch_functions import locked_sign
 from ..checks import check_dimension
 
 FILTERED, IDEAL = 0, 1

@@ -1,7 +1,7 @@
 """Switching block: ``w = gain * switch(v)`` elementwise.
 
 ``switch`` is sign (sign(0) = 0), tanh(eta v) or the saturation
-clip(v / phi, -1, 1); see :mod:`smtrack_blocks.switching`.
+clip(v / phi, -1, 1); see :mod:`smtrack_blocks.switch_functions`.
 """
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ from __future__ import annotations
 from ..contract import (BlockDefinition, BlockSystem, ParamSpec, mode_offset,
                         vector_labels)
 from ..discontinuities import declare_switches
-from ..switching import SATURATION, SIGN, kind_code, locked_sign, switch_value
+from ..switch_functions import SATURATION, SIGN, kind_code, locked_sign, switch_value
 from ..checks import check_dimension
 
 

@@ -3,7 +3,7 @@
 The block contract keeps every kernel function plain Python (so that
 ``import smtrack_blocks`` needs no numba).  numba resolves a function's
 globals when it compiles it, and a plain helper such as
-:func:`smtrack_blocks.switching.switch` is not callable from nopython code.
+:func:`smtrack_blocks.switch_functions.switch` is not callable from nopython code.
 :func:`jitted` therefore compiles a *copy* of the function whose globals see
 numba dispatchers instead of the plain helpers (recursively; modules of the
 same package are replaced by proxies with the same substitution), and

@@ -25,13 +25,14 @@ component of s.
 
 from __future__ import annotations
 
+from ..metrics import FIGURE_NAMES
+
 __all__ = ["SOURCE", "ACC_FIXED", "METRIC_NAMES", "SCALE_NAMES"]
 
 ACC_FIXED = 14
 
-METRIC_NAMES = ("final_distance", "steady_state_max_distance",
-                "steady_state_mean_distance", "capture_time",
-                "reaching_time", "switch_rate", "s_rms", "control_energy")
+# the figures, in the order the kernels write them: metrics.summary's
+METRIC_NAMES = FIGURE_NAMES
 # written after the figures: the run's largest distance and ||s||, the
 # scales of the figures' resolutions (see metrics._resolutions)
 SCALE_NAMES = ("max_distance", "max_s")

@@ -25,7 +25,7 @@ SURFACES = "_smtrack_surfaces"         # the surfaces kernel's output array
 
 HELPERS = {f"_smt_{name}": getattr(locked, name) for name in locked.__all__}
 
-from ..switching import locked_sign as LOCKED_SIGN  # noqa: E402
+from ..switch_functions import locked_sign as LOCKED_SIGN  # noqa: E402
 
 NUM = ("num",)
 

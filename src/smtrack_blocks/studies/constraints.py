@@ -39,6 +39,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..checks import check_integer
+
 __all__ = ["constraints", "RATIOS", "FORCE_RATIOS", "capture_gain",
            "QUICK"]
 
@@ -177,10 +179,7 @@ def constraints(out="smtrack-studies", *, ratios=RATIOS,
     if not ratios and not force_ratios:
         raise ValueError("parameters 'ratios' and 'force_ratios' are both "
                          "empty: give at least one ratio")
-    if isinstance(targets, bool) or not isinstance(targets, int) \
-            or targets < 1:
-        raise ValueError(f"parameter 'targets' = {targets!r} must be an "
-                         f"integer >= 1")
+    targets = check_integer("targets", targets, 1)
     if not window < horizon:
         raise ValueError(f"parameter 'window' = {window!r} must be shorter "
                          f"than 'horizon' = {horizon!r}")

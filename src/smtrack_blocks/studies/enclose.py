@@ -26,6 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..checks import check_integer
+
 __all__ = ["enclose", "GOAL", "QUICK"]
 
 # ``smtrack study enclose --quick``: a first look in seconds
@@ -46,17 +48,12 @@ def _meets(figures: dict) -> bool:
 
 
 def _check_study_args(pursuers, sweep, seeds, horizon, window, radius):
-    if isinstance(pursuers, bool) or not isinstance(pursuers, int) \
-            or pursuers < 2:
-        raise ValueError(f"parameter 'pursuers' = {pursuers!r} must be an "
-                         f"integer >= 2")
+    pursuers = check_integer("pursuers", pursuers, 2)
     sweep = [int(k) for k in sweep]
     if not sweep or min(sweep) < 2:
         raise ValueError(f"parameter 'sweep' = {sweep!r} must be pursuer "
                          f"counts >= 2")
-    if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
-        raise ValueError(f"parameter 'seeds' = {seeds!r} must be an integer "
-                         f">= 1")
+    seeds = check_integer("seeds", seeds, 1)
     if not 0 < window < horizon:
         raise ValueError(f"parameters 'window' = {window!r} and 'horizon' = "
                          f"{horizon!r} must satisfy 0 < window < horizon")

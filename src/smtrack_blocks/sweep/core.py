@@ -6,7 +6,6 @@ import dataclasses
 import functools
 import hashlib
 import logging
-import numbers
 import warnings
 from typing import Callable, Mapping
 
@@ -14,7 +13,7 @@ import numpy as np
 import pandas as pd
 
 from .. import scenarios as _scenarios
-from ..checks import check_positive, check_window
+from ..checks import check_integer, check_positive, check_window
 from . import execute
 from .params import ParameterInfo
 from .space import RUN_ID, check_space, run_table
@@ -58,11 +57,7 @@ def _settings(scenario, horizon, method, dt, window, delta, s_tol) -> dict:
 def _check_chunk_size(chunk_size) -> int | None:
     if chunk_size is None:
         return None                 # the default, or a resumed sweep's own
-    if isinstance(chunk_size, bool) or not isinstance(
-            chunk_size, numbers.Integral) or chunk_size < 1:
-        raise ValueError(f"parameter 'chunk_size' = {chunk_size!r} must be "
-                         f"an integer >= 1")
-    return int(chunk_size)
+    return check_integer("chunk_size", chunk_size, 1)
 
 
 def _check_scheduler(scheduler) -> None:
@@ -90,10 +85,7 @@ def check_trajectory_options(trajectories, stride, runner) -> int:
     if not isinstance(trajectories, (bool, np.bool_)):
         raise TypeError(f"parameter 'trajectories' = {trajectories!r} must "
                         f"be True or False")
-    if isinstance(stride, bool) or not isinstance(
-            stride, numbers.Integral) or stride < 1:
-        raise ValueError(f"parameter 'trajectory_stride' = {stride!r} must "
-                         f"be an integer >= 1")
+    stride = check_integer("trajectory_stride", stride, 1)
     if isinstance(runner, functools.partial) and \
             runner.keywords.get("return_trajectories"):
         raise ValueError("parameter 'runner' has return_trajectories=True; "

@@ -17,11 +17,11 @@ from typing import Mapping, Sequence
 import numpy as np
 import pandas as pd
 
+from ..metrics import FIGURE_NAMES
+
 __all__ = ["formula_runner", "METRICS"]
 
-METRICS = ("final_distance", "steady_state_max_distance",
-           "steady_state_mean_distance", "capture_time", "reaching_time",
-           "switch_rate", "s_rms", "control_energy")
+METRICS = FIGURE_NAMES       # the columns a runner returns
 
 
 def _fingerprint(params: Mapping, x0: np.ndarray) -> float:

@@ -34,7 +34,7 @@ import numbers
 import numpy as np
 
 from .blocks.potential import split_obstacle
-from .checks import check_number, check_positive, number_array
+from .checks import check_integer, check_number, check_positive, number_array
 
 __all__ = ["random_environment", "corridor", "pad_obstacles",
            "obstacle_params", "local_minimum_episodes", "trapped"]
@@ -137,10 +137,7 @@ def random_environment(rng_or_seed, box, *, count=(10, 30),
     if not (math.isfinite(clearance) and clearance >= 0):
         raise ValueError(f"parameter 'clearance' = {clearance!r} must be "
                          f"finite and >= 0 (spreads)")
-    if isinstance(max_tries, bool) or not isinstance(
-            max_tries, numbers.Integral) or max_tries < 1:
-        raise ValueError(f"parameter 'max_tries' = {max_tries!r} must be an "
-                         f"integer >= 1")
+    max_tries = check_integer("max_tries", max_tries, 1)
     points = np.zeros((0, n)) if clear_of is None else np.atleast_2d(
         number_array("parameter 'clear_of'", clear_of))
     if points.ndim != 2 or points.shape[1] != n \
