@@ -5,75 +5,41 @@ A block is defined once by a :class:`BlockDefinition`: plain functions
 subset that numba compiles, the block's signal names, its parameters and
 whether its output feeds the input straight through.  ``p`` is a flat
 float64 array: the block's structural constants (``config``) first, then
-every parameter flattened in declaration order.
+every parameter flattened in declaration order, then the mode slots of its
+switches.
 
-How the kernels are written matters for the compiled engine, which fuses
-them into one numba kernel (measured on the Fig. 3 loop):
+The rules a kernel follows (the internals page of the documentation says
+what each is worth):
 
-* they write their result into the last argument instead of returning a new
-  array, so the fused kernel allocates nothing per step (allocating the
-  small arrays cost ~25x the arithmetic); the python-control face allocates
-  once per call;
-* the block factories build them as closures over the block's structure
-  (dimension, switching kind, law, obstacle count), which numba folds into
-  constants; ``config`` still records that structure in ``p``;
-* helpers they call take scalars, not arrays (an array argument costs more
-  than the arithmetic);
-* they read ``p`` by integer index only (``p[j]``: no slices, no array
-  operations): the compiled engine hands it to them as a tuple, whose
-  entries the optimiser knows no store can change, so an expression of
-  them is computed once per evaluation, not reloaded and recomputed after
-  every write (with the stage evaluations inlined into the step, the Fig. 3
-  loop runs 1.4x faster than with an array);
-* a block that takes ``sign`` of an input declares it in ``switches`` and
-  calls :func:`smtrack_blocks.switch_functions.locked_sign` with the input and its
-  *mode slot* ``p[mode_offset + j]``.  The slot is NaN (the sign is computed)
-  unless the compiled engine locks it: its adaptive methods hold every
-  switch at +1 or -1 between located zero crossings of its input, and at
-  the equivalent value while the input slides on zero (Filippov).  A fixed
-  step puts each switch on the step grid instead, a first-order error at
-  every crossing whatever the method's order; locating the crossings is
-  what makes the defaults converge (measured in ``benchmarks/convergence_map.py``).
-
-For the SIMD lanes of batches (:mod:`smtrack_blocks.compiled.lane_fuse`,
-:mod:`smtrack_blocks.compiled.lanes`; fixed steps in
-:mod:`smtrack_blocks.compiled.lane_batch`, adaptive ones in
-:mod:`smtrack_blocks.compiled.lane_adaptive`), where each kernel is
-rewritten from its source into the body of one loop over 64 runs:
-
-* loop with ``for ... in range(...)`` whose bounds are literals once the
-  closure is known (the dimension, the obstacle count), index the four
-  arrays by what is then a literal, and branch with ``if``/``else`` blocks
-  that only assign: each is unrolled or turned into selects;
-* no ``while``, ``break``, early ``return``, nested function or array
-  passed on or sliced: such a kernel gets a loop of its own per block at
-  fixed steps (none at adaptive ones), or, for the last two, no lanes;
-* call arithmetic, ``abs``/``min``/``max``, ``np.clip`` on numbers,
-  ``math.sqrt``/``copysign`` and ``math.tanh``/``exp``/``sin``/``cos``
-  (in a user's module numpy's too), which become the call-free versions
-  of :mod:`smtrack_blocks.compiled.vmath` (within 1e-13 of libm's) in
-  every compiled kernel, scalar or lanes, so that both give the same bits
-  (:mod:`smtrack_blocks.compiled.kernel_math`); any other libm call
-  (``math.atan2``) is correct but keeps the lane loop scalar; helpers
-  obey the same rules;
-* divide by a parameter as a product with its reciprocal,
-  ``x * (1.0 / p[k])``, as the point mass and the filter do: the
-  reciprocal of a parameter every run shares is computed once, and one
-  per lane does not wait for the state, while ``x / p[k]`` divides at the
-  end of the stage's longest chain (``benchmarks/lane_choices.py``).
+* write the result into the last argument, do not return a new array;
+* build kernels as closures over the block's structure (dimension,
+  switching kind, law, obstacle count); ``config`` records it in ``p``;
+* call helpers with scalars, not arrays;
+* read ``p`` by integer index only (``p[j]``: no slices, no array
+  operations); the compiled engine hands it over as a tuple;
+* take ``sign`` of an input through
+  :func:`smtrack_blocks.switch_functions.locked_sign` with the input and its
+  mode slot ``p[mode_offset + j]``, and declare the input in ``switches``
+  (other discontinuities are declared as surfaces, see
+  :func:`smtrack_blocks.discontinuities.declare_switches`);
+* for the SIMD lanes of batches: loop with ``for ... in range(...)`` whose
+  bounds are literals once the closure is known, index the four arrays by
+  what is then a literal, branch with ``if``/``else`` blocks that only
+  assign; no ``while``, ``break``, early ``return``, nested function or
+  array passed on or sliced; call arithmetic, ``abs``/``min``/``max``,
+  ``np.clip`` on numbers, ``math.sqrt``/``copysign`` and
+  ``tanh``/``exp``/``sin``/``cos`` (of ``math``, or of numpy in a user's
+  module); divide by a parameter as a product with its reciprocal,
+  ``x * (1.0 / p[k])``.
 
 A user's function that *returns* its vector (a ``ct.nlsys``, an
-:func:`~smtrack_blocks.equation_block`) reaches the lanes as a kernel that
-is its own body, where the return's form says its elements
-(:mod:`smtrack_blocks.compiled.direct_kernels`).
+:func:`~smtrack_blocks.equation_block`) becomes a kernel that is its own
+body (:mod:`smtrack_blocks.compiled.direct_kernels`).
 
-From that definition come
-
-* :class:`BlockSystem`, the python-control face: a
-  :class:`control.NonlinearIOSystem` whose ``params`` dictionary holds the
-  defaults and is overridden by ``input_output_response(..., params=...)``;
-* the compiled face (see :mod:`smtrack_blocks.compiled`), which fuses the same
-  functions into one kernel.
+From that definition come :class:`BlockSystem`, the python-control face (a
+:class:`control.NonlinearIOSystem` whose ``params`` dictionary holds the
+defaults), and the compiled face (:mod:`smtrack_blocks.compiled`), which
+fuses the same functions into one kernel.
 """
 
 from __future__ import annotations

@@ -133,12 +133,9 @@ def _at(a, offset):
 # Without sliding (a lane that slides leaves the lanes) the relay's ripple
 # is zero and the margin is that of locked switches.  Row views of the
 # group's arrays, as the library's functions take them, cost an atomic
-# reference count each (at ~10 views per output time that was 45 % of a
-# group's time, Fig. 3), and so does every array passed to a function
-# numba inlines (inline="always"), once per call.  So the lanes make one
-# call per pass, not per slot, which LLVM inlines (forceinline): about
-# 1.16x the per-slot calls on Fig. 3, where numba's inlining of the same
-# calls gave about 1.11x (A/B runs in one process, /tmp diagnostics).
+# reference count each, and so does every array passed to a function numba
+# inlines, once per call: so the lanes make one call per pass, not per
+# slot, which LLVM inlines (the measurements are on the internals page).
 # tests/compiled/test_lane_adaptive.py checks both against the originals.
 _SLOT = '''
 @njit(cache=True, error_model="numpy", forceinline=True)

@@ -1,7 +1,7 @@
 """Variables of the exported plant FMU: names, value references, starts.
 
 This table is the Python twin of the value-reference enum in
-``fmu/model.h``; both lay out, for dimension n,
+``fmu/plant_variables.h``; both lay out, for dimension n,
 ``time, mass, damping, disturbance_amplitude[i], disturbance_frequency[i],
 disturbance_phase[i], u[i], x[i], v[i], der(x[i]), der(v[i])``.
 """
