@@ -95,3 +95,31 @@ def test_every_exception_and_warning_is_defined_in_errors():
     elsewhere = [(m, c) for m, c in defined if m != "smtrack_blocks.errors"]
     assert elsewhere == []
     assert len(defined) == len(smtrack_blocks.errors.__all__)
+
+
+# the framework and the paper's blocks, below everything that runs them
+LOWER = ("smtrack_blocks.errors", "smtrack_blocks.checks",
+         "smtrack_blocks.contract", "smtrack_blocks.diagram",
+         "smtrack_blocks.arguments", "smtrack_blocks.numerics",
+         "smtrack_blocks.switch_functions", "smtrack_blocks.locked",
+         "smtrack_blocks.potential_functions", "smtrack_blocks.equation",
+         "smtrack_blocks.discontinuities", "smtrack_blocks.translate",
+         "smtrack_blocks.blocks")
+UPPER = ("smtrack_blocks.compiled", "smtrack_blocks.fmu",
+         "smtrack_blocks.sweep", "smtrack_blocks.studies",
+         "smtrack_blocks.simulation", "smtrack_blocks.engine_choice",
+         "smtrack_blocks.loops", "smtrack_blocks.scenarios",
+         "smtrack_blocks.reproduce", "smtrack_blocks.report",
+         "smtrack_blocks.cli")
+
+
+def _within(name: str, prefixes) -> bool:
+    return any(name == p or name.startswith(p + ".") for p in prefixes)
+
+
+def test_the_framework_and_the_blocks_import_nothing_above_them():
+    upward = sorted((name, target) for name, path in MODULES.items()
+                    if _within(name, LOWER)
+                    for target in _imports(name, path)
+                    if _within(target, UPPER))
+    assert upward == []

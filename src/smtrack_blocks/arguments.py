@@ -156,7 +156,7 @@ def discrete_times(timepts, sys, dt=None) -> np.ndarray:
 
 def _known_params(sys) -> set[str]:
     names = set(getattr(sys, "params", {}) or {})
-    from .compiled.nlsys_blocks import is_user_nlsys, params_read
+    from .translate.nlsys import is_user_nlsys, params_read
 
     if is_user_nlsys(sys):
         names |= params_read(sys)        # params.get('k', d) has no default

@@ -34,7 +34,7 @@ what each is worth):
 
 A user's function that *returns* its vector (a ``ct.nlsys``, an
 :func:`~smtrack_blocks.equation_block`) becomes a kernel that is its own
-body (:mod:`smtrack_blocks.compiled.direct_kernels`).
+body (:mod:`smtrack_blocks.translate.direct_kernels`).
 
 From that definition come :class:`BlockSystem`, the python-control face (a
 :class:`control.NonlinearIOSystem` whose ``params`` dictionary holds the

@@ -73,7 +73,7 @@ def _equation_body(func: Callable, offsets: dict, role: str):
     kernel's body: each parameter argument assigned its read from ``p``
     first.  None where its source cannot be read."""
     from .errors import UnsupportedBlockError
-    from .compiled.nlsys_blocks import function_node
+    from .translate.nlsys import function_node
 
     try:
         node = function_node(func, func.__qualname__, role)
@@ -101,13 +101,13 @@ def _kernel(func: Callable, names: list[str], offsets: dict, size: int,
     function's body itself, writing them into ``out``; else it calls
     ``func`` and copies the array it returns, with that body as its
     ``lane_form`` for a single returned value
-    (:func:`.compiled.direct_kernels.body_kernel`).  With ``located``
+    (:func:`.translate.direct_kernels.body_kernel`).  With ``located``
     (:func:`_located`), the body's switches are locked, their modes read
     from ``p`` where ``modes`` says.
     """
-    from .compiled.direct_kernels import body_kernel
+    from .translate.direct_kernels import body_kernel
     from .errors import UnsupportedBlockError
-    from .compiled.nlsys_blocks import closure_constants
+    from .translate.nlsys import closure_constants
 
     def copying():
         return _copying(func, names, offsets, size, role)
@@ -130,7 +130,7 @@ def _kernel(func: Callable, names: list[str], offsets: dict, size: int,
 def _read_modes(body, p: str, modes: dict) -> list:
     """The located statements with their mode placeholders read from
     ``p``."""
-    from .compiled.nlsys_blocks import _Reads
+    from .translate.nlsys import _Reads
 
     reads = _Reads(p, {}, modes)
     return [reads.visit(stmt) for stmt in copy.deepcopy(body)]
@@ -140,7 +140,7 @@ def _located(func: Callable, offsets: dict, role: str, nstates: int,
              ninputs: int):
     """The function's discontinuities, located; None where its source
     cannot be read (its kernel then calls it, and nothing is located)."""
-    from .compiled.direct_kernels import closure_values
+    from .translate.direct_kernels import closure_values
 
     found = _equation_body(func, offsets, role)
     if found is None:
@@ -155,8 +155,8 @@ def _located(func: Callable, offsets: dict, role: str, nstates: int,
 
 def _surfaces_kernel(func: Callable, argnames, located, modes: dict,
                      role: str, nstates: int, ninputs: int):
-    from .compiled.direct_kernels import statements_kernel
-    from .compiled.nlsys_blocks import closure_constants
+    from .translate.direct_kernels import statements_kernel
+    from .translate.nlsys import closure_constants
 
     body = _read_modes(discontinuities.surfaces_statements(located),
                        argnames[3], modes)
@@ -315,7 +315,7 @@ def equation_block(*, inputs, states=None, outputs=None,
 def _layout(found: dict, roles: dict, first_mode: int):
     """Switched inputs, surface labels, undeclared discontinuities and the
     mode placeholders' slots per role (as for a ``ct.nlsys`` block)."""
-    from .compiled.nlsys_blocks import switch_layout
+    from .translate.nlsys import switch_layout
 
     parts = {role: (roles[role][0],) for role in roles if found[role]}
     located = {role: found[role][1] for role in parts}

@@ -1,5 +1,5 @@
 """A user's ``ct.nlsys`` in lanes (issue 13): the direct kernels of
-:mod:`smtrack_blocks.compiled.direct_kernels`, numpy's transcendental
+:mod:`smtrack_blocks.translate.direct_kernels`, numpy's transcendental
 functions in lane code, and a batch of the Fig. 3 loop with a user's plant.
 
 One lane module is compiled here (the Fig. 3 loop with a user's plant, RK4:
@@ -17,7 +17,7 @@ import smtrack_blocks as sb
 from smtrack_blocks.compiled import vmath
 from smtrack_blocks.compiled.kernel_math import kernel_globals
 from smtrack_blocks.compiled.lanes import lane_kernel
-from smtrack_blocks.compiled.nlsys_blocks import definition_from_nlsys
+from smtrack_blocks.translate.nlsys import definition_from_nlsys
 
 FIGURES = list(sb.metrics.FIGURE_NAMES)
 

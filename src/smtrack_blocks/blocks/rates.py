@@ -78,7 +78,7 @@ def _as_block(sys, owner: str) -> BlockSystem | None:
     for a user ``ct.nlsys`` whose functions cannot be made contract
     kernels (they use ``params`` otherwise than by key)."""
     from ..errors import UnsupportedBlockError
-    from ..compiled.nlsys_blocks import definition_from_nlsys, is_user_nlsys
+    from ..translate.nlsys import definition_from_nlsys, is_user_nlsys
 
     if isinstance(sys, BlockSystem):
         return sys

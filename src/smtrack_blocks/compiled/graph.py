@@ -41,7 +41,7 @@ class Leaf:
     kind : {'block', 'lti'}
         A block of the contract (a
         :class:`~smtrack_blocks.contract.BlockSystem`, or a user's
-        ``ct.nlsys`` rewritten by :mod:`.nlsys_blocks`) or a state-space
+        ``ct.nlsys`` rewritten by :mod:`smtrack_blocks.translate.nlsys`) or a state-space
         system.
     ancestors : list
         Enclosing interconnects, innermost first (their ``params`` are
@@ -142,7 +142,7 @@ def _leaf(sys, path: str, ancestors: list) -> Leaf:
         return Leaf(path, sys, "block", sys.nstates, sys.ninputs,
                     sys.noutputs, bool(definition.feedthrough),
                     list(ancestors))
-    from .nlsys_blocks import definition_from_nlsys, is_user_nlsys
+    from ..translate.nlsys import definition_from_nlsys, is_user_nlsys
 
     if callable(getattr(sys, "kernel_definition", None)):
         # a block that brings its own kernel functions (an FMU block)

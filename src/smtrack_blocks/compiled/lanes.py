@@ -115,7 +115,7 @@ class _LaneIndexing(ast.NodeTransformer):
 
 def _function_def(func) -> ast.FunctionDef:
     """The ``def`` of a kernel: from its file, or, for a kernel generated
-    at run time (a user's function body, :mod:`.direct_kernels`), from the
+    at run time (a user's function body, :mod:`smtrack_blocks.translate.direct_kernels`), from the
     source it keeps as ``kernel_source``."""
     source = getattr(func, "kernel_source", None)
     if source is None:
@@ -139,7 +139,7 @@ def lane_kernel(func, uniform: tuple = ()):
     func : function
         A block's ``output`` or ``update`` (plain Python, the contract's
         signature); its ``lane_form`` where it has one (a user's kernel,
-        :func:`.direct_kernels.body_kernel`).
+        :func:`smtrack_blocks.translate.direct_kernels.body_kernel`).
     uniform : tuple of bool
         Per entry of the batch's packed parameters: whether every run has
         the same value (then it is read from the tuple ``PU``, not from

@@ -35,7 +35,7 @@ def declare_switches(definition):
     """
     import dataclasses
 
-    from ..compiled.direct_kernels import closure_values, statements_kernel
+    from ..translate.direct_kernels import closure_values, statements_kernel
 
     roles = {role: getattr(definition, role) for role in ("update", "output")
              if getattr(definition, role) is not None}

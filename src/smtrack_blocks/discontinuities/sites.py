@@ -258,7 +258,7 @@ class Sites(Kinds):
                     self.info(k.value)[0]}
         if not tainted:
             return False
-        from ..compiled.direct_kernels import closure_values
+        from ..translate.direct_kernels import closure_values
 
         scope = dict(func.__globals__)
         scope.update(closure_values(func))

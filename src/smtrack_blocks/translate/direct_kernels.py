@@ -1,9 +1,9 @@
 """Kernels that are a user's function body itself.
 
 A user's block function *returns* its vector (``ct.nlsys``,
-:mod:`.nlsys_blocks`; :func:`smtrack_blocks.equation_block`), while the
+:mod:`.nlsys`; :func:`smtrack_blocks.equation_block`), while the
 contract's kernels write into a buffer.  Copying the returned array costs an
-allocation per call and leaves the lane rewrite (:mod:`.lanes`) nothing it
+allocation per call and leaves the lane rewrite (:mod:`smtrack_blocks.compiled.lanes`) nothing it
 can take.  Where the form of what the function returns says its elements,
 :func:`direct_kernel` makes the kernel the function's body with the return
 written out element by element (``out[0] = ...``):
@@ -230,7 +230,7 @@ def direct_kernel(func, argnames, body, size: int, which: str,
     (:func:`_direct_body`).
 
     It allocates nothing per call, and it is what the lane rewrite
-    (:mod:`.lanes`) can take: scalars in, scalars out.  Its source is kept
+    (:mod:`smtrack_blocks.compiled.lanes`) can take: scalars in, scalars out.  Its source is kept
     as ``kernel_source`` (it has no file).
 
     Parameters
@@ -311,7 +311,7 @@ def body_kernel(copying, func, argnames, body, size: int, which: str,
     certain (``return kp * np.sum(u)``; :class:`_Numbers`) may be a
     one-element array, which the direct kernel cannot tell before numba
     types it, so the scalar kernel keeps copying.  The lane rewrite
-    (:mod:`.lanes`) takes the direct form; if the value is an array after
+    (:mod:`smtrack_blocks.compiled.lanes`) takes the direct form; if the value is an array after
     all, numba refuses the lane module and the batch runs one run per
     thread.
 
