@@ -140,6 +140,10 @@ def main(argv=None):
                         help="points of the Fig. 3 box also run on the "
                              "loop written as plain ct.nlsys blocks")
     parser.add_argument("--json", help="write the per-point figures here")
+    parser.add_argument("--record", action="store_true",
+                        help="write the summary to benchmarks/results/"
+                             "convergence_map.json (the docs' benchmarks "
+                             "page)")
     args = parser.parse_args(argv)
     warnings.simplefilter("ignore")
     settings = [BASELINE] + [(m, float(t)) for m, t in
@@ -185,8 +189,18 @@ def main(argv=None):
         print(f"[{i + 1}/{len(pts)}] {label} "
               + " ".join(f"{k}={v:.3g}" for k, v in params.items()),
               flush=True)
-    report(rows, settings)
-    report_nlsys(rows)
+    summary = {"points": len(rows), "settings": report(rows, settings)}
+    nlsys = report_nlsys(rows)
+    if nlsys:
+        summary["fig3 as plain ct.nlsys blocks"] = nlsys
+    if args.record:
+        import sys
+
+        from results import record
+
+        print("wrote", record("convergence_map", "python benchmarks/"
+                              "convergence_map.py " + " ".join(sys.argv[1:]),
+                              summary))
     if args.json:
         with open(args.json, "w") as handle:
             json.dump(rows, handle, indent=1, default=float)
@@ -209,10 +223,12 @@ def report(rows, settings):
     print(f"\n{'setting':<12} {'cost':>6}  " + "  ".join(
         f"{k[:14]:>14}" for k in FIGURES) + "   (worst / 95th pct of "
         "relative error; n/c = no converged value)")
+    out = {}
     for method, tol in settings:
         key = f"{method}:{tol:g}"
         ratios = [r["settings"][key]["wall"] / r["settings"][base]["wall"]
                   for r in rows]
+        out[key] = {"median cost against rk4 1 ms": float(np.median(ratios))}
         cells = []
         for k in FIGURES:
             errs = [r["settings"][key]["error"][k] for r in calm
@@ -223,6 +239,8 @@ def report(rows, settings):
             else:
                 cell = "-"
             cells.append(cell + (f" n/c{nc}" if nc else ""))
+            out[key][f"worst relative error, {k}"] = \
+                float(max(errs)) if errs else None
         print(f"{key:<12} {np.median(ratios):6.2f}  "
               + "  ".join(f"{c:>14}" for c in cells))
     print("\nerror estimate |F(tol) - F(10 tol)| against the true error of "
@@ -252,6 +270,8 @@ def report(rows, settings):
                   f"estimate/true {np.median(ratios):.1f}; largest missed "
                   f"true error: "
                   + (f"{max(m[2] for m in missed):.1e}" if missed else "-"))
+            out[key]["estimate brackets the error"] = f"{hits}/{len(ratios)}"
+    return out
 
 
 _NLSYS = {}
@@ -297,7 +317,7 @@ def nlsys_point(project, x0, params, reference) -> dict:
 def report_nlsys(rows) -> None:
     done = [r for r in rows if "nlsys" in r and not r["sensitive"]]
     if not done:
-        return
+        return None
     print(f"\nthe Fig. 3 loop as plain ct.nlsys blocks, {len(done)} points "
           f"of the box, at the default {DEFAULT[0]} rtol {DEFAULT[1]:g}:")
     print("  references (the user loop's against the project's, RK45 "
@@ -318,6 +338,13 @@ def report_nlsys(rows) -> None:
     costs = [r["nlsys"]["cost"] for r in done]
     print(f"  cost against the project's loop at the same setting: median "
           f"{np.median(costs):.2f}x (worst {max(costs):.2f}x)")
+    return {"points": len(done),
+            **{f"worst relative error, {k}": max(r["nlsys"]["error"][k]
+                                                 for r in done)
+               for k in NLSYS_FIGURES},
+            "estimate brackets the error": f"{hits}/{len(pairs)}",
+            "median cost against the project's loop": float(np.median(costs)),
+            "worst cost against the project's loop": float(max(costs))}
 
 
 def floors_for(label: str) -> dict:

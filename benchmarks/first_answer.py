@@ -170,6 +170,9 @@ def main() -> None:
                         help="with --cli: the studies at their --quick size "
                              "too")
     parser.add_argument("--out", help="write the figures to this JSON file")
+    parser.add_argument("--record", action="store_true",
+                        help="write the figures to benchmarks/results/"
+                             "first_answer.json (the docs' benchmarks page)")
     args = parser.parse_args()
     result = {"commit": _commit(), "date": time.strftime("%Y-%m-%d %H:%M"),
               "machine": f"{platform.machine()}, {os.cpu_count()} CPUs, "
@@ -202,6 +205,13 @@ def main() -> None:
             print(f"{label:>24}: cold {figures[label]['cold']:6.1f} s")
     if args.out:
         Path(args.out).write_text(json.dumps(result, indent=2))
+    if args.record:
+        sys.path.insert(0, str(Path(__file__).resolve().parent))
+        from results import record
+
+        print("wrote", record("first_answer", "python benchmarks/"
+                              "first_answer.py " + " ".join(sys.argv[1:]),
+                              {"repeats": args.repeats, **figures}))
 
 
 if __name__ == "__main__":
