@@ -196,7 +196,7 @@ def main(argv=None):
     if args.record:
         import sys
 
-        from results import record
+        from _results import record
 
         print("wrote", record("convergence_map", "python benchmarks/"
                               "convergence_map.py " + " ".join(sys.argv[1:]),

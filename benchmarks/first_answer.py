@@ -207,7 +207,7 @@ def main() -> None:
         Path(args.out).write_text(json.dumps(result, indent=2))
     if args.record:
         sys.path.insert(0, str(Path(__file__).resolve().parent))
-        from results import record
+        from _results import record
 
         print("wrote", record("first_answer", "python benchmarks/"
                               "first_answer.py " + " ".join(sys.argv[1:]),
