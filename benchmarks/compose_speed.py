@@ -15,9 +15,9 @@ compile time is printed):
    RK4, 1 ms (the python-control engine's default), so they do the same
    arithmetic; the steady-state distance of both is printed.
 
-   Also README's "Your own blocks" loop: a ``ct.nlsys`` cart and the
-   ``sb.equation_block`` proportional law, its 20 s step response, both
-   engines at RK4 1 ms.
+   Also the composing guide's "Your own blocks" loop: a ``ct.nlsys`` cart
+   and the ``sb.equation_block`` proportional law, its 20 s step response,
+   both engines at RK4 1 ms.
 
 3. The Fig. 5 loop with the exported plant as a Model Exchange FMU (FMI 2
    and 3): the same FMU block on both engines (RK4, 1 ms); the sampled
@@ -49,7 +49,7 @@ def _cart(t, x, u, params):                   # m v' = f - c v - k x
 
 
 def readme_user_loop() -> ct.InterconnectedSystem:
-    """README's "Your own blocks, fast" loop, as written there."""
+    """The "Your own blocks, fast" loop of the composing guide, as written."""
     plant = ct.nlsys(_cart, lambda t, x, u, params: x[0:1], inputs=["f"],
                      outputs=["y"], states=2, name="plant",
                      params={"m": 2.0})
@@ -128,7 +128,7 @@ def snippet_figures(args) -> None:
 
 
 def user_figures(args) -> None:
-    """2. The Fig. 3 loop as plain ct.nlsys blocks, and README's loop of
+    """2. The Fig. 3 loop as plain ct.nlsys blocks, and the guide's loop of
     a ct.nlsys and an equation block."""
     key = "steady_state_max_distance"
     user = examples.fig3_nlsys_loop()
@@ -163,7 +163,7 @@ def user_figures(args) -> None:
                                  **run), args.python_repeats)
     gap = float(np.max(np.abs(np.asarray(r_fast.outputs)
                               - np.asarray(r_slow.outputs))))
-    print(f"README's own-blocks loop (ct.nlsys cart + equation_block law, "
+    print(f"the guide's own-blocks loop (ct.nlsys cart + equation_block law, "
           f"20 s step, RK4 1 ms): default engine "
           f"({r_fast.solver['engine']}) {fast * 1e3:.2f} ms, python-control "
           f"engine {slow:.2f} s: {slow / fast:.0f}x; largest output "

@@ -16,8 +16,9 @@ baselines run in the same loop, pair by pair.
   ``input_output_response`` of the same loop at RK23, rtol 3e-5 (+1.0 %
   at a mass of 1; the loop in feed-through order, python-control's
   cheapest evaluation of it);
-* ``sampled``: README's ``sampled_interconnect`` example, the first call
-  (``sb.step_response`` of the digital loop), timed inside the process;
+* ``sampled``: the composing guide's ``sampled_interconnect`` example, the
+  first call (``sb.step_response`` of the digital loop), timed inside the
+  process;
 * ``import``: ``import smtrack_blocks`` against ``import control``;
 * ``reproduce`` and ``study NAME`` (``--cli``): the commands, cold.
 
