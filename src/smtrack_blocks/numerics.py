@@ -31,10 +31,19 @@ for an adaptive method, half the step for a fixed one.
 
 from __future__ import annotations
 
-__all__ = ["DEFAULTS", "COMPANION_FACTOR", "FIXED_METHODS", "OUTPUT_DT",
-           "is_fixed", "default_settings", "companion"]
+__all__ = ["DEFAULTS", "COMPANION_FACTOR", "FIXED_METHODS",
+           "ADAPTIVE_METHODS", "ADAPTIVE_SCHEMES", "OUTPUT_DT", "is_fixed",
+           "default_settings", "companion"]
 
+# The one registry of the integration methods every engine takes.
+# Fixed steps, by name:
 FIXED_METHODS = ("rk4", "heun", "euler")
+# the compiled engine's adaptive schemes, in the order of the C library's
+# method codes (SMT_DOPRI5 = 0, SMT_BS3 = 1)
+ADAPTIVE_SCHEMES = ("dopri5", "bs3")
+# a user's name of an adaptive method (scipy's where there is one) -> scheme
+ADAPTIVE_METHODS = {"rk45": "dopri5", "dopri5": "dopri5", "rk23": "bs3",
+                    "bs3": "bs3"}
 
 # Spacing of the output grid of a horizon (and the step of a fixed method)
 OUTPUT_DT = 1e-3

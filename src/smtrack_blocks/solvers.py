@@ -18,6 +18,7 @@ import numpy as np
 from scipy.integrate import DenseOutput, OdeSolver
 
 from .errors import DeadlineExceeded
+from .numerics import FIXED_METHODS
 
 __all__ = ["FixedStepEuler", "FixedStepHeun", "FixedStepRK4", "METHODS",
            "DeadlineExceeded", "with_deadline"]
@@ -105,7 +106,9 @@ class FixedStepRK4(_FixedStep):
         return y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
 
+# numerics.FIXED_METHODS, as scipy OdeSolver classes
 METHODS = {"euler": FixedStepEuler, "heun": FixedStepHeun, "rk4": FixedStepRK4}
+assert set(METHODS) == set(FIXED_METHODS)
 
 
 def with_deadline(method: str | type, deadline: float) -> type:

@@ -27,13 +27,14 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 
 from ..errors import IntegratorsMissing
+from ..numerics import ADAPTIVE_SCHEMES
 
 __all__ = ["METHODS", "STATUS", "EVENT_KINDS", "Model", "integrate",
            "run_rows", "lane_functions", "library", "IntegratorsMissing",
            "NFIGURES"]
 
-# user-facing kernel name -> method code of the library
-METHODS = {"dopri5": 0, "bs3": 1}
+# scheme -> method code of the library
+METHODS = {scheme: code for code, scheme in enumerate(ADAPTIVE_SCHEMES)}
 
 STATUS = {
     0: "finished",

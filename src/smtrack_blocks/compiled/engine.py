@@ -14,6 +14,7 @@ import control as ct
 import numpy as np
 
 from ..checks import check_window
+from ..numerics import OUTPUT_DT
 from . import adaptive, integrators
 from .cache import entry_cached, is_cached, load_kernel, quiet_first_class
 from .codegen import generate
@@ -23,7 +24,7 @@ from .notice import compile_notice
 __all__ = ["compile", "CompiledSystem", "simulate_compiled", "resolve_method",
            "input_table", "kernel_status", "KernelStatus", "structure_key"]
 
-DEFAULT_DT = 1e-3
+DEFAULT_DT = OUTPUT_DT            # one setting, numerics'
 # scipy.integrate.solve_ivp's defaults, the python-control path's rule.
 DEFAULT_RTOL, DEFAULT_ATOL = 1e-3, 1e-6
 # Events kept per run in the switching record (all are counted).

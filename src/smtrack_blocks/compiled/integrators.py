@@ -21,13 +21,14 @@ NaN).
 
 from __future__ import annotations
 
+from ..numerics import ADAPTIVE_METHODS, FIXED_METHODS
+
 __all__ = ["SOURCE", "FIXED", "ADAPTIVE", "DISCRETE"]
 
-FIXED = ("rk4", "heun", "euler")
+FIXED = FIXED_METHODS
 # the map of a discrete-time diagram (not a method a user picks)
 DISCRETE = "discrete"
-# user names (scipy's where there is one) -> kernel names of .adaptive
-ADAPTIVE = {"rk45": "dopri5", "dopri5": "dopri5", "rk23": "bs3", "bs3": "bs3"}
+ADAPTIVE = ADAPTIVE_METHODS
 
 _STAGES = {
     "rk4": '''

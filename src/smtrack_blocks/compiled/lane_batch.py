@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..numerics import FIXED_METHODS
 from . import metrics_kernel
 from .codegen import (_lti_row, _signal_terms, evaluation_plans,
                       leaf_evaluation)
@@ -40,7 +41,7 @@ from .lanes import LANES, LaneUnsupported, lane_kernel
 __all__ = ["LANES", "lane_module", "LANE_METHODS"]
 
 
-LANE_METHODS = ("rk4", "heun", "euler")
+LANE_METHODS = FIXED_METHODS        # every fixed step runs in lanes
 
 # what follows a row index in the lane kernel: row r of lane l is [r, l]
 LANE = ", l"
