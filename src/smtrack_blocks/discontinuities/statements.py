@@ -18,10 +18,12 @@ class Locator(Sites):
     """One pass over a function body (see :func:`locate`)."""
 
     def flush(self, out: list) -> None:
+        """Append the statements hoisted for the current one."""
         out.extend(self.pending)
         self.pending = []
 
     def assign_env(self, target, value_info, indicator: bool) -> None:
+        """Record what an assignment's target now is."""
         if isinstance(target, ast.Name):
             self.version[target.id] = self.version.get(target.id, 0) + 1
             self.env[target.id] = value_info
@@ -41,6 +43,8 @@ class Locator(Sites):
                 self.env[base] = (tainted or value_info[0], kind)
 
     def statements(self, statements) -> list:
+        """A block of statements, located (an ``if`` on a signal blended,
+        possibly with the rest of the block as its else branch)."""
         out: list = []
         statements = list(statements)
         while statements:
@@ -56,6 +60,7 @@ class Locator(Sites):
         return out
 
     def statement(self, stmt) -> list:
+        """One statement, located, after the ones hoisted for it."""
         out: list = []
         if isinstance(stmt, ast.Assign):
             is_indicator = isinstance(stmt.value, (ast.Compare, ast.BoolOp)) \
