@@ -75,6 +75,24 @@ def _rk4_update(f, nx: int, h: float, substeps: int):
 _MAX_EVENTS = 16
 
 
+def _surfaces_chain(surfaces, first: int):
+    """``write(s, y, u, p, g)``: every ``(kernel, count)`` of ``surfaces``
+    into its rows of ``g`` from ``first`` on, one kernel after the other
+    (closures calling closures, which numba compiles as they come)."""
+    (kernel, count), rest = surfaces[0], surfaces[1:]
+    stop = first + count
+    if not rest:
+        def write(s, y, u, p, g):
+            kernel(s, y, u, p, g[first:stop])
+        return write
+    after = _surfaces_chain(rest, stop)
+
+    def write(s, y, u, p, g):
+        kernel(s, y, u, p, g[first:stop])
+        after(s, y, u, p, g)
+    return write
+
+
 def _located_rk4_update(f, surfaces, nx: int, ns: int, first: int,
                         h: float, substeps: int):
     """Held-input RK4 sub-steps that step onto the switching instants of
@@ -86,19 +104,7 @@ def _located_rk4_update(f, surfaces, nx: int, ns: int, first: int,
     index of the first surface's mode slot in ``p``."""
     k = h / substeps
     step = _rk4_step(f, nx)
-    parts = tuple(kernel for kernel, _ in surfaces)
-    counts = tuple(count for _, count in surfaces)
-    kernel_0 = parts[0]
-    count_0 = counts[0]
-
-    def all_surfaces(s, y, u, pm, g):
-        # one block function has surfaces in the common case; a second
-        # (its output's) is read after the first
-        kernel_0(s, y, u, pm, g[0:count_0])
-        if ns > count_0:
-            parts_rest(s, y, u, pm, g[count_0:ns])
-
-    parts_rest = parts[1] if len(parts) > 1 else kernel_0
+    all_surfaces = _surfaces_chain(surfaces, 0)
 
     def crossed(g, pm) -> bool:
         for j in range(ns):
