@@ -91,7 +91,7 @@ def _equation_body(func: Callable, offsets: dict, role: str):
 
 
 def _kernel(func: Callable, names: list[str], offsets: dict, size: int,
-            role: str, nstates: int, ninputs: int, located=None,
+            role: str, nstates: int, ninputs: int, found=None,
             modes: dict | None = None) -> Callable:
     """``role(t, x, u, p, out)`` computing ``func`` with its parameters read
     from ``p`` by index (a vector as an array of its entries).
@@ -101,9 +101,9 @@ def _kernel(func: Callable, names: list[str], offsets: dict, size: int,
     function's body itself, writing them into ``out``; else it calls
     ``func`` and copies the array it returns, with that body as its
     ``lane_form`` for a single returned value
-    (:func:`.translate.direct_kernels.body_kernel`).  With ``located``
-    (:func:`_located`), the body's switches are locked, their modes read
-    from ``p`` where ``modes`` says.
+    (:func:`.translate.direct_kernels.body_kernel`).  With ``found``, the
+    ``(argnames, located)`` of :func:`_located`, the body's switches are
+    locked, their modes read from ``p`` where ``modes`` says.
     """
     from .translate.direct_kernels import body_kernel
     from .errors import UnsupportedBlockError
@@ -112,12 +112,14 @@ def _kernel(func: Callable, names: list[str], offsets: dict, size: int,
     def copying():
         return _copying(func, names, offsets, size, role)
 
-    found = _equation_body(func, offsets, role)
-    if found is None:
-        return copying()
-    argnames, body = found
-    if located is not None:
+    if found is not None:                  # read and located already
+        argnames, located = found
         body = _read_modes(located.body, argnames[3], modes)
+    else:
+        found = _equation_body(func, offsets, role)
+        if found is None:
+            return copying()
+        argnames, body = found
     try:
         constants = closure_constants(func, body, func.__qualname__, role)
     except UnsupportedBlockError:             # a closure it cannot carry
@@ -130,9 +132,7 @@ def _kernel(func: Callable, names: list[str], offsets: dict, size: int,
 def _read_modes(body, p: str, modes: dict) -> list:
     """The located statements with their mode placeholders read from
     ``p``."""
-    from .translate.nlsys import _Reads
-
-    reads = _Reads(p, {}, modes)
+    reads = discontinuities.ModeReads(p, modes)
     return [reads.visit(stmt) for stmt in copy.deepcopy(body)]
 
 
@@ -277,7 +277,7 @@ def equation_block(*, inputs, states=None, outputs=None,
         for role, (f, names, size) in roles.items():
             located = found[role][1] if found[role] else None
             kernels[role] = _kernel(f, names, offsets, size, role, nx, nu,
-                                    located, modes.get(role))
+                                    found[role], modes.get(role))
             if located is not None and located.labels:
                 surfaces.append((_surfaces_kernel(
                     f, found[role][0], located, modes[role], role, nx, nu),

@@ -356,3 +356,13 @@ def test_a_sampled_continuous_block_steps_onto_its_switches_inside_a_period():
                  -0.7 + 0.2 * math.exp(-(ti - t2)))
         worst = max(worst, abs(x[0] - exact))
     assert worst > 20 * error            # 2.7e-5 against 5.7e-7
+
+
+def test_declare_switches_refuses_a_block_that_already_has_surfaces():
+    # new input switches would move the slots its surfaces' kernels read
+    saturation = sb.actuator_saturation(2, 1.0).definition
+    assert saturation.surfaces
+    with pytest.raises(ValueError, match="block 'actuator_saturation' "
+                                         "already has surfaces; declare all "
+                                         "its switches in one call"):
+        discontinuities.declare_switches(saturation)

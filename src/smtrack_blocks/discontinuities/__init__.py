@@ -25,10 +25,11 @@ then integrates across it as a plain adaptive solver does, and says so.
 """
 
 from .kernels import declare_switches
+from .layout import ModeReads, switch_layout
 from .statements import locate
 from .syntax import (HELPERS, INPUT_MODE, MODE, PARAM, SURFACES, Located,
                      continuous, surfaces_statements)
 
 __all__ = ["Located", "locate", "HELPERS", "MODE", "INPUT_MODE",
            "SURFACES", "PARAM", "surfaces_statements", "declare_switches",
-           "continuous"]
+           "continuous", "switch_layout", "ModeReads"]

@@ -8,9 +8,9 @@ import copy
 import inspect
 import textwrap
 
+from .layout import ModeReads, switch_layout
 from .statements import locate
-from .syntax import (HELPERS, INPUT_MODE, MODE, SURFACES, dropping, name_of,
-                     surfaces_statements)
+from .syntax import HELPERS, SURFACES, dropping, name_of, surfaces_statements
 
 __all__ = ["declare_switches"]
 
@@ -33,6 +33,12 @@ def declare_switches(definition):
     -------
     BlockDefinition
     """
+    if definition.surfaces:
+        # their kernels read the slots after the input switches, which
+        # new input switches would move
+        raise ValueError(f"declare_switches: block {definition.kind!r} "
+                         f"already has surfaces; declare all its switches "
+                         f"in one call")
     import dataclasses
 
     from ..translate.direct_kernels import closure_values, statements_kernel
@@ -52,21 +58,12 @@ def declare_switches(definition):
                               args[2]: len(definition.inputs)}, scope,
                              f"{definition.kind}.{role}")
         names[role] = args
-    switched = list(definition.switches)
-    for role in roles:
-        switched += [i for i in found[role].inputs if i not in switched]
-    first = definition.mode_offset
-    base = first + len(switched) + len(definition.surface_labels)
-    kernels, surfaces = {}, list(definition.surfaces)
-    labels = list(definition.surface_labels)
+    switched, labels, modes = switch_layout(
+        found, definition.mode_offset, definition.switches)
+    kernels, surfaces = {}, []
     for role, func in roles.items():
         located, args = found[role], names[role]
-        modes = {(INPUT_MODE, i): first + switched.index(i)
-                 for i in located.inputs}
-        modes.update({(MODE, k): base + len(labels) - len(
-            definition.surface_labels) + k for k in range(len(
-                located.labels))})
-        reads = _ModeReads(args[3], modes)
+        reads = ModeReads(args[3], modes[role])
         constants = closure_values(func)
         lengths = {args[1]: len(definition.states),
                    args[2]: len(definition.inputs)}
@@ -82,12 +79,11 @@ def declare_switches(definition):
                     statements)], f"{role}_surfaces", SURFACES, lengths,
                 constants, HELPERS)
             surfaces.append((kernel, len(located.labels)))
-            labels += [f"{label} ({role})" for label in located.labels]
     undeclared = list(definition.undeclared) + [
         f"{role}: {why}" for role in roles for why in found[role].undeclared]
     return dataclasses.replace(
         definition, **kernels, switches=tuple(switched),
-        surfaces=tuple(surfaces), surface_labels=tuple(labels),
+        surfaces=tuple(surfaces), surface_labels=labels,
         undeclared=tuple(undeclared))
 
 
@@ -112,18 +108,3 @@ def _without_stores(statements, out: str) -> list:
         return all(isinstance(tg, ast.Subscript) and name_of(tg.value) == out
                    for tg in targets)
     return dropping(statements, writes_out)
-
-
-class _ModeReads(ast.NodeTransformer):
-    """Mode placeholders -> reads of the packed parameters."""
-
-    def __init__(self, p: str, modes: dict):
-        self.p, self.modes = p, modes
-
-    def visit_Call(self, node):
-        self.generic_visit(node)
-        if isinstance(node.func, ast.Name) and node.func.id in (MODE,
-                                                                INPUT_MODE):
-            return ast.Subscript(ast.Name(self.p, ast.Load()), ast.Constant(
-                self.modes[node.func.id, node.args[0].value]), ast.Load())
-        return node

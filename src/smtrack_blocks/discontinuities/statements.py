@@ -178,13 +178,19 @@ class Locator(Sites):
                            and not isinstance(n.ctx, ast.Load))
                        for s in stmt.body for n in ast.walk(s))
 
+    def probe(self) -> "Locator":
+        """A pass over the same names as this one, what it finds kept
+        apart (to look inside a statement before deciding about it)."""
+        probe = Locator((self.t, self.x, self.u, self.p), {}, self.scope,
+                        self.where, depth=self.depth + 1)
+        probe.env, probe.stored = dict(self.env), self.stored
+        probe.indicators = set(self.indicators)
+        return probe
+
     def _switches_inside(self, stmt) -> bool:
         """Whether a loop's body switches on a signal (it is unrolled only
         then: other loops stay as written)."""
-        probe = Locator((self.t, self.x, self.u, self.p), {}, self.scope,
-                         self.where, depth=self.depth + 1)
-        probe.env, probe.stored = dict(self.env), self.stored
-        probe.indicators = set(self.indicators)
+        probe = self.probe()
         probe.env[stmt.target.id] = (False, NUM)
         probe.statements(copy.deepcopy(stmt.body))
         return bool(probe.labels or probe.inputs or probe.undeclared)
@@ -203,11 +209,7 @@ class Locator(Sites):
     def opaque_block(self, stmt, where: str) -> None:
         """List what a statement the locator leaves alone switches on; its
         assignments then depend on signals if anything in it does."""
-        probe = Locator((self.t, self.x, self.u, self.p), {}, self.scope,
-                         self.where, depth=self.depth + 1)
-        probe.env = dict(self.env)
-        probe.indicators = set(self.indicators)
-        probe.stored = self.stored
+        probe = self.probe()
         body = copy.deepcopy(getattr(stmt, "body", []) + getattr(
             stmt, "orelse", []))
         if isinstance(stmt, ast.For) and (probe.info(stmt.iter)[0]):

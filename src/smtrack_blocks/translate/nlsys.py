@@ -271,26 +271,21 @@ def closure_constants(func, body, path: str, what: str) -> dict:
             if name in scope and _is_constant(scope[name])}
 
 
-class _Reads(ast.NodeTransformer):
+class _Reads(discontinuities.ModeReads):
     """The placeholders of parameter and mode reads -> reads of ``p``."""
 
     def __init__(self, p: str, offsets: dict, modes: dict):
-        self.p, self.offsets, self.modes = p, offsets, modes
+        super().__init__(p, modes)
+        self.offsets = offsets
 
     def visit_Call(self, node):
         from ..contract import indexed_read
 
-        self.generic_visit(node)
-        if not isinstance(node.func, ast.Name):
-            return node
-        if node.func.id == "_smtrack_param":
+        if isinstance(node.func, ast.Name) and \
+                node.func.id == "_smtrack_param":
             read = indexed_read(self.p, *self.offsets[node.args[0].value])
             return ast.parse(read, mode="eval").body
-        if node.func.id in (discontinuities.MODE, discontinuities.INPUT_MODE):
-            index = self.modes[node.func.id, node.args[0].value]
-            return ast.Subscript(ast.Name(self.p, ast.Load()),
-                                 ast.Constant(index), ast.Load())
-        return node
+        return super().visit_Call(node)
 
 
 def _build(func, argnames, body, reads: _Reads, size: int, which: str,
@@ -455,23 +450,12 @@ def _locate(parts: dict, offsets: dict, path: str, nstates: int,
 
 
 def switch_layout(parts: dict, located: dict, first_mode: int):
-    """The block's switches: the inputs switched on (shared by its
-    functions), the surfaces' labels, what is not located, and per
-    function where each placeholder's mode sits in ``p``."""
-    switched: list[int] = []
-    for what in parts:
-        switched += [i for i in located[what].inputs if i not in switched]
-    labels, undeclared, modes = [], [], {}
-    base = first_mode + len(switched)
-    for what, (func, *_rest) in parts.items():
-        found = located[what]
-        table = {(discontinuities.INPUT_MODE, i): first_mode + switched.index(i)
-                 for i in found.inputs}
-        table.update({(discontinuities.MODE, k): base + len(labels) + k
-                      for k in range(len(found.labels))})
-        modes[what] = table
-        labels += [f"{label} ({what})" for label in found.labels]
-        undeclared += [f"{what} function {func.__qualname__!r}: {why}"
-                       for why in found.undeclared]
-    return tuple(switched), tuple(labels), tuple(undeclared), modes
-
+    """The block's switches (:func:`smtrack_blocks.discontinuities.
+    switch_layout`), and what its functions switch on without it being
+    located, by function."""
+    switched, labels, modes = discontinuities.switch_layout(located,
+                                                            first_mode)
+    undeclared = tuple(f"{what} function {func.__qualname__!r}: {why}"
+                       for what, (func, *_rest) in parts.items()
+                       for why in located[what].undeclared)
+    return switched, labels, undeclared, modes
