@@ -31,7 +31,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import statistics
 import subprocess
 import sys
@@ -150,15 +149,6 @@ def _cli(arguments: list[str], repeats: int) -> dict:
     return {"cold": statistics.median(runs), "cold_all": runs}
 
 
-def _commit() -> str:
-    try:
-        return subprocess.run(["git", "rev-parse", "--short", "HEAD"],
-                              capture_output=True, text=True,
-                              cwd=Path(__file__).parent).stdout.strip()
-    except OSError:
-        return "unknown"
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
@@ -175,10 +165,10 @@ def main() -> None:
                         help="write the figures to benchmarks/results/"
                              "first_answer.json (the docs' benchmarks page)")
     args = parser.parse_args()
-    result = {"commit": _commit(), "date": time.strftime("%Y-%m-%d %H:%M"),
-              "machine": f"{platform.machine()}, {os.cpu_count()} CPUs, "
-                         f"Python {platform.python_version()}",
-              "repeats": args.repeats, "figures": {}}
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from _results import record, stamp
+
+    result = {**stamp(), "repeats": args.repeats, "figures": {}}
     figures = result["figures"]
     for name in ("ci", "fig3", "import"):
         ours = _cold_and_warm(name, args.repeats)
@@ -207,9 +197,6 @@ def main() -> None:
     if args.out:
         Path(args.out).write_text(json.dumps(result, indent=2))
     if args.record:
-        sys.path.insert(0, str(Path(__file__).resolve().parent))
-        from _results import record
-
         print("wrote", record("first_answer", "python benchmarks/"
                               "first_answer.py " + " ".join(sys.argv[1:]),
                               {"repeats": args.repeats, **figures}))

@@ -25,26 +25,11 @@ def _summary(path: Path) -> str:
 
 class BenchmarkList(SphinxDirective):
     def run(self):
-        table = nodes.table()
-        group = nodes.tgroup(cols=2)
-        table += group
-        for width in (30, 70):
-            group += nodes.colspec(colwidth=width)
-        body = nodes.tbody()
-        group += body
-        for path in sorted(BENCHMARKS.glob("*.py")):
-            if path.name.startswith("_"):
-                continue
-            row = nodes.row()
-            for text, literal in ((f"python benchmarks/{path.name}", True),
-                                  (_summary(path), False)):
-                entry = nodes.entry()
-                entry += nodes.paragraph(
-                    "", "", nodes.literal(text, text) if literal
-                    else nodes.Text(text))
-                row += entry
-            body += row
-        return [table]
+        rows = [(nodes.literal(command, command), nodes.Text(_summary(path)))
+                for path in sorted(BENCHMARKS.glob("*.py"))
+                if not path.name.startswith("_")
+                for command in [f"python benchmarks/{path.name}"]]
+        return [_table(rows, (30, 70))]
 
 
 def _flat(figures: dict, prefix: str = "") -> list[tuple[str, str]]:
@@ -60,19 +45,21 @@ def _flat(figures: dict, prefix: str = "") -> list[tuple[str, str]]:
     return rows
 
 
-def _table(rows) -> nodes.table:
+def _table(rows, widths) -> nodes.table:
+    """A two-column table of ``rows``, each cell a string or a node."""
     table = nodes.table()
     group = nodes.tgroup(cols=2)
     table += group
-    for width in (70, 30):
+    for width in widths:
         group += nodes.colspec(colwidth=width)
     body = nodes.tbody()
     group += body
-    for name, value in rows:
+    for cells in rows:
         row = nodes.row()
-        for text in (name, value):
+        for cell in cells:
             entry = nodes.entry()
-            entry += nodes.paragraph("", text)
+            entry += nodes.paragraph("", "", nodes.Text(cell)
+                                     if isinstance(cell, str) else cell)
             row += entry
         body += row
     return table
@@ -91,7 +78,7 @@ class BenchmarkResults(SphinxDirective):
                 "", f"Commit {stamp['commit']}, {stamp['date']}, "
                     f"{stamp['machine']}: ")
             section += nodes.literal_block(data["command"], data["command"])
-            section += _table(_flat(data["figures"]))
+            section += _table(_flat(data["figures"]), (70, 30))
             out.append(section)
         if not out:
             out.append(nodes.paragraph("", "No recorded results yet: run a "
