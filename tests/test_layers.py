@@ -123,3 +123,17 @@ def test_the_framework_and_the_blocks_import_nothing_above_them():
                     for target in _imports(name, path)
                     if _within(target, UPPER))
     assert upward == []
+
+
+def test_the_renamed_modules_still_answer_with_a_deprecation():
+    import pytest
+
+    import smtrack_blocks as sb
+
+    for old, new in (("switching", "switch_functions"),
+                     ("potentials", "potential_functions"),
+                     ("environments", "obstacle_fields")):
+        with pytest.warns(DeprecationWarning,
+                          match=f"smtrack_blocks.{old} is now "
+                                f"smtrack_blocks.{new}"):
+            assert getattr(sb, old) is getattr(sb, new)

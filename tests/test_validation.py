@@ -1,6 +1,7 @@
 """Bad input: errors naming the parameter, its value and the rule, raised
 before any simulation step; theory conditions broken on purpose: warnings."""
 
+import re
 import warnings
 
 import control as ct
@@ -468,3 +469,17 @@ def test_crosscheck_names_the_horizon_not_the_window():
     with pytest.raises(ValueError, match=r"'window' = 10 must be shorter "
                        r"than horizon = 10"):
         crosscheck(horizon=10.0, window=10.0)
+
+
+@pytest.mark.parametrize("value", [True, 0, 2.0, "3"])
+def test_check_integer_names_the_parameter_the_value_and_the_rule(value):
+    from smtrack_blocks.checks import check_integer
+
+    with pytest.raises(ValueError, match=rf"^parameter 'jobs' = "
+                                         rf"{re.escape(repr(value))} must be "
+                                         rf"an integer >= 1$"):
+        check_integer("jobs", value)
+    with pytest.raises(ValueError, match=r"^sampled_block: substeps = 0 "
+                                         r"must be an integer >= 1$"):
+        check_integer("substeps", 0, owner="sampled_block")
+    assert check_integer("jobs", np.int64(3)) == 3

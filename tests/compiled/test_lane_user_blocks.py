@@ -334,3 +334,9 @@ def test_a_user_plant_does_the_arithmetic_of_the_project_plant(
     _, _, scalar, own = user_plant_batches
     assert _gap(scalar, own) == 0.0
     assert scalar["steady_state_mean_distance"].std() > 0.0
+
+
+def test_a_scalar_kernel_outside_the_package_needs_the_numpy_stand_ins():
+    with pytest.raises(ValueError, match="a scalar kernel outside the "
+                                         "package needs numpy_functions"):
+        kernel_globals({"__name__": "__main__", "np": np}, lanes=False)

@@ -366,3 +366,13 @@ def test_declare_switches_refuses_a_block_that_already_has_surfaces():
                                          "already has surfaces; declare all "
                                          "its switches in one call"):
         discontinuities.declare_switches(saturation)
+
+
+def test_a_batch_needs_a_distance_output_and_says_so():
+    lag = ct.nlsys(lambda t, x, u, params: [-x[0]], None, inputs=0,
+                   states=1, outputs=["y"], name="lag")
+    with pytest.raises(ValueError, match="system 'lag' has no output "
+                                         "'distance', which the batch "
+                                         "metrics need"):
+        sb.simulate_batch(lag, [{}], [1.0], horizon=2.0, window=1.0,
+                          error_estimate=False, progress=False)
