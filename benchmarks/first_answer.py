@@ -16,6 +16,9 @@ baselines run in the same loop, pair by pair.
   ``input_output_response`` of the same loop at RK23, rtol 3e-5 (+1.0 %
   at a mass of 1; the loop in feed-through order, python-control's
   cheapest evaluation of it);
+* ``nlsys``: the same loop written as plain ``ct.nlsys`` blocks
+  (``sb.examples.fig3_nlsys_loop``, mass 0.75), against python-control's
+  RK23 at rtol 3e-5 on that loop;
 * ``sampled``: the composing guide's ``sampled_interconnect`` example, the
   first call (``sb.step_response`` of the digital loop), timed inside the
   process;
@@ -77,6 +80,27 @@ x0 = scenario.initial_state(loop)
 T = np.linspace(0.0, scenario.horizon, int(round(scenario.horizon / 1e-3)) + 1)
 r = ct.input_output_response(sb.ordered(loop), T, 0.0, x0,
                              params=scenario.params, solve_ivp_method="RK23",
+                             solve_ivp_kwargs={"rtol": 3e-5})
+tail = T >= T[-1] - 20.0 - 1e-12
+print(np.max(r.outputs[list(loop.output_labels).index("distance")][tail]))
+""",
+    "nlsys": """
+import smtrack_blocks as sb
+loop = sb.examples.fig3_nlsys_loop()
+x0 = sb.examples.fig3_initial_state(loop)
+response = sb.simulate(loop, 60.0, x0, params={"mass": 0.75})
+figures = sb.metrics.summary(response, window=20.0, warn=False)
+print(figures["steady_state_max_distance"],
+      figures.error["steady_state_max_distance"])
+""",
+    "nlsys baseline": """
+import numpy as np, control as ct
+import smtrack_blocks as sb
+loop = sb.examples.fig3_nlsys_loop()
+x0 = sb.examples.fig3_initial_state(loop)
+T = np.linspace(0.0, 60.0, 60001)
+r = ct.input_output_response(loop, T, 0.0, x0, params={"mass": 0.75},
+                             solve_ivp_method="RK23",
                              solve_ivp_kwargs={"rtol": 3e-5})
 tail = T >= T[-1] - 20.0 - 1e-12
 print(np.max(r.outputs[list(loop.output_labels).index("distance")][tail]))
@@ -170,7 +194,7 @@ def main() -> None:
 
     result = {**stamp(), "repeats": args.repeats, "figures": {}}
     figures = result["figures"]
-    for name in ("ci", "fig3", "import"):
+    for name in ("ci", "fig3", "nlsys", "import"):
         ours = _cold_and_warm(name, args.repeats)
         base = _cold_and_warm(f"{name} baseline", args.repeats)
         figures[name] = {"ours": ours, "baseline": base,
