@@ -30,10 +30,11 @@ import warnings
 import numpy as np
 
 import smtrack_blocks as sb
-from smtrack_blocks.compiled import batch, engine
-from smtrack_blocks.compiled.adaptive import METHODS as ADAPTIVE_METHODS
-from smtrack_blocks.compiled.cache import quiet_first_class
-from smtrack_blocks.compiled.lane_batch import LANES
+from smtrack_blocks.simulation import batches as batch
+from smtrack_blocks.compiled import engine
+from smtrack_blocks.compiled.integrators.c_library import METHODS as ADAPTIVE_METHODS
+from smtrack_blocks.compiled.runtime.kernel_cache import quiet_first_class
+from smtrack_blocks.compiled.lanes.batch_kernel import LANES
 
 
 def main(argv=None) -> None:

@@ -11,7 +11,7 @@ compile time is printed):
    plain ``ct.nlsys`` blocks (target, potential gradient, filter, sliding
    law with the on-line gain (13), plant) whose functions return arrays and
    read ``params[...]``, wired by ``ct.interconnect``
-   (``smtrack_blocks.examples.fig3_nlsys_loop``).  Both engines at
+   (``smtrack_blocks.paper.examples.fig3_nlsys_loop``).  Both engines at
    RK4, 1 ms (the python-control engine's default), so they do the same
    arithmetic; the steady-state distance of both is printed.
 
@@ -40,7 +40,7 @@ import control as ct
 import numpy as np
 
 import smtrack_blocks as sb
-from smtrack_blocks import examples
+from smtrack_blocks.paper import examples
 
 
 def _cart(t, x, u, params):                   # m v' = f - c v - k x
@@ -179,7 +179,7 @@ def fmu_figures(args) -> None:
 
     import numba
 
-    from smtrack_blocks.compiled.jitlib import jitted
+    from smtrack_blocks.compiled.runtime.jitting import jitted
     from smtrack_blocks.fmu import export_plant, fmu_block
 
     folder = tempfile.mkdtemp(prefix="smtrack_bench_")

@@ -19,7 +19,7 @@ every pair of settings of one method a factor 10 apart, printed: how
 often that estimate brackets the true error, and its median overestimate.
 
 The Fig. 3 loop written as plain ``ct.nlsys`` blocks
-(:func:`smtrack_blocks.examples.fig3_nlsys_loop`, its switch a ``np.sign``
+(:func:`smtrack_blocks.paper.examples.fig3_nlsys_loop`, its switch a ``np.sign``
 inside the filter's update) is run on the first ``--nlsys`` points of the
 same box: its figures at the compiled engine's default (RK45, rtol 1e-7)
 against the project's loop's reference, whether the default's error
@@ -51,7 +51,8 @@ import numpy as np
 from scipy.stats import qmc
 
 import smtrack_blocks as sb
-from smtrack_blocks import examples, metrics, scenarios
+from smtrack_blocks.paper import examples, scenarios
+from smtrack_blocks import metrics
 
 FIGURES = ("final_distance", "steady_state_max_distance",
            "steady_state_mean_distance", "capture_time", "reaching_time",

@@ -19,7 +19,7 @@ import time
 import warnings
 
 import smtrack_blocks as sb
-from smtrack_blocks.enclosing import (enclosing_figures,
+from smtrack_blocks.paper.enclosing import (enclosing_figures,
                                       enclosing_initial_state,
                                       enclosing_loop, random_placements)
 

@@ -52,8 +52,8 @@ import control as ct  # noqa: E402
 import smtrack_blocks as sb  # noqa: E402
 from smtrack_blocks import metrics  # noqa: E402
 from smtrack_blocks.compiled import compile as compile_system  # noqa: E402
-from smtrack_blocks.compiled import simulate_batch  # noqa: E402
-from smtrack_blocks.arguments import time_grid  # noqa: E402
+from smtrack_blocks.simulation.batches import simulate_batch  # noqa: E402
+from smtrack_blocks.framework.arguments import time_grid  # noqa: E402
 
 HORIZON = 60.0
 

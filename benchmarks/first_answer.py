@@ -168,7 +168,7 @@ def _cli(arguments: list[str], repeats: int) -> dict:
     for _ in range(repeats):
         with tempfile.TemporaryDirectory() as cache, \
                 tempfile.TemporaryDirectory() as out:
-            runs.append(_run([sys.executable, "-m", "smtrack_blocks.cli",
+            runs.append(_run([sys.executable, "-m", "smtrack_blocks.cli.main",
                               *arguments, "--out", out], cache)[0])
     return {"cold": statistics.median(runs), "cold_all": runs}
 

@@ -5,7 +5,7 @@ lanes of the innermost loop (states ``(8, LANES)``, 64 runs per group
 as the package's lane kernels and the issue's), the way issue 13
 describes its throwaway kernel: the sines of the target and of the
 disturbance once per stage for all lanes, one loop over the lanes per
-stage with ``tanh`` from :mod:`smtrack_blocks.compiled.vmath`, RK4 with
+stage with ``tanh`` from :mod:`smtrack_blocks.compiled.mathlib.vmath`, RK4 with
 the lane loops innermost.  It records nothing but the final states, so it
 bounds what a generated lane kernel recording its outputs and metrics at
 every step can reach.  Each lane has its own mass.
@@ -24,7 +24,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from smtrack_blocks.compiled import vmath
+from smtrack_blocks.compiled.mathlib import vmath
 
 LANES = 64
 

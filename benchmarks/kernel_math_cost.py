@@ -1,7 +1,7 @@
 """What the engine's math costs the scalar kernels: vmath against libm.
 
 Every kernel the engine compiles calls vmath's ``tanh``/``exp``/``sin``/
-``cos`` (:mod:`smtrack_blocks.compiled.kernel_math`), so that lane rows
+``cos`` (:mod:`smtrack_blocks.compiled.mathlib.kernel_math`), so that lane rows
 and single runs agree bit for bit.  This compiles the Fig. 3 loop twice
 in one process, once as the engine does and once with libm's functions
 left in the scalar kernels (the engine before ``kernel_math``: its
@@ -31,7 +31,10 @@ import warnings
 import numpy as np
 
 import smtrack_blocks as sb
-from smtrack_blocks.compiled import cache, engine, jitlib, kernel_math
+from smtrack_blocks.compiled.runtime import (kernel_cache as cache,
+                                             jitting as jitlib)
+from smtrack_blocks.compiled import engine
+from smtrack_blocks.compiled.mathlib import kernel_math
 
 
 @contextlib.contextmanager

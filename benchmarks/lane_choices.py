@@ -2,7 +2,7 @@
 
 The Fig. 3 loop, ``--runs`` runs over the mass in [0.5, 1.5], 60 s at RK4
 1 ms, figures at every step as ``simulate_batch`` takes them.  The lane
-module :func:`smtrack_blocks.compiled.lane_batch.lane_module` generates is
+module :func:`smtrack_blocks.compiled.lanes.batch_kernel.lane_module` generates is
 run as it is and with one choice of its group undone at a time, by an
 edit of its source (timing only; each variant is a module of its own in
 the kernel cache):
@@ -36,7 +36,7 @@ largest figure gap of each variant to the module as generated is printed
 (0: the choices change no bit).
 
 At the default accuracy (adaptive RK45, located switches; the adaptive
-lanes of :mod:`smtrack_blocks.compiled.lane_adaptive`, called as
+lanes of :mod:`smtrack_blocks.compiled.lanes.adaptive_groups`, called as
 ``simulate_batch`` calls them) the one choice of the two that applies:
 the output passes evaluate only the metrics' rows, or ``every output
 recorded``; and ``dividing by mass and mu``.
@@ -65,14 +65,14 @@ from pathlib import Path
 import numpy as np
 
 import smtrack_blocks as sb
-from smtrack_blocks import numerics
-from smtrack_blocks.compiled.adaptive import METHODS
-from smtrack_blocks.compiled.batch import _shared_entries
-from smtrack_blocks.compiled.cache import load_kernel
+from smtrack_blocks.framework import numerics
+from smtrack_blocks.compiled.integrators.c_library import METHODS
+from smtrack_blocks.simulation.batches import _shared_entries
+from smtrack_blocks.compiled.runtime.kernel_cache import load_kernel
 from smtrack_blocks.compiled.engine import _nacc, _tolerances, resolve_method
-from smtrack_blocks.compiled.lane_adaptive import (AdaptiveLanes,
+from smtrack_blocks.compiled.lanes.adaptive_groups import (AdaptiveLanes,
                                                    adaptive_lane_module)
-from smtrack_blocks.compiled.lane_batch import lane_module
+from smtrack_blocks.compiled.lanes.batch_kernel import lane_module
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 

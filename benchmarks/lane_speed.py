@@ -14,12 +14,12 @@ In one run, on this machine, medians of interleaved repeats:
   against one run per thread;
 * the same four loops at the default accuracy (adaptive RK45 with
   located switches, rtol 1e-7, 60 s): the adaptive lanes (per-lane steps
-  with masks, :mod:`smtrack_blocks.compiled.lane_adaptive`) against one
+  with masks, :mod:`smtrack_blocks.compiled.lanes.adaptive_groups`) against one
   run per thread.
 
 Also printed: the largest relative difference of any figure between the
 lane rows and the one-run-per-thread rows (0: every kernel calls the same
-math, :mod:`smtrack_blocks.compiled.kernel_math`), and each lane module's
+math, :mod:`smtrack_blocks.compiled.mathlib.kernel_math`), and each lane module's
 compile time (first use in this cache).  For the adaptive loops, beside
 it, what that equality is worth: the largest difference one run per
 thread shows when every initial state moves by one ulp (adaptive steps

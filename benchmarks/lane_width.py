@@ -23,7 +23,8 @@ import warnings
 from pathlib import Path
 
 import smtrack_blocks as sb
-from smtrack_blocks.compiled import batch, lane_batch
+from smtrack_blocks.simulation import batches as batch
+from smtrack_blocks.compiled.lanes import batch_kernel as lane_batch
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 

@@ -9,7 +9,7 @@ Dormand-Prince with located switching instants at rtol 1e-10).  Printed:
 per setting, the worst relative error of each figure over the points and
 the median wall time.  The python-control engine's default is the
 cheapest setting whose worst error is within 2 % (see
-``smtrack_blocks.simulation``).
+``smtrack_blocks.simulation.runs``).
 
     python benchmarks/python_control_settings.py
     python benchmarks/python_control_settings.py --settings "RK23:3e-5,rk4:1e-3"
@@ -25,7 +25,9 @@ import control as ct
 import numpy as np
 
 import smtrack_blocks as sb
-from smtrack_blocks import metrics, scenarios, solvers
+from smtrack_blocks import metrics
+from smtrack_blocks.paper import scenarios
+from smtrack_blocks.framework import fixed_step_solvers as solvers
 
 FIGURES = ("final_distance", "steady_state_max_distance",
            "steady_state_mean_distance", "capture_time", "reaching_time",

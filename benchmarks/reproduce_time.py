@@ -21,7 +21,7 @@ import time
 def reproduce_seconds(engine: str, convergence: bool) -> float:
     """Wall time of one ``smtrack reproduce`` in a new process."""
     with tempfile.TemporaryDirectory() as out:
-        command = [sys.executable, "-m", "smtrack_blocks.cli", "reproduce",
+        command = [sys.executable, "-m", "smtrack_blocks.cli.main", "reproduce",
                    "--engine", engine, "--out", out]
         if not convergence:
             command.append("--no-convergence")

@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from smtrack_blocks import scenarios
+from smtrack_blocks.paper import scenarios
 from smtrack_blocks.sweep import DEFAULT_CHUNK_SIZE, sweep
 from smtrack_blocks.sweep.execute import default_runner
 from smtrack_blocks.sweep.params import ParameterInfo

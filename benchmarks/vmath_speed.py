@@ -25,9 +25,9 @@ import time
 import numba
 import numpy as np
 
-from smtrack_blocks.compiled import vmath
-from smtrack_blocks.compiled.jitlib import JIT_OPTIONS
-from smtrack_blocks.compiled.vmath import (_E2, _E3, _E4, _E5, _E6, _E7,
+from smtrack_blocks.compiled.mathlib import vmath
+from smtrack_blocks.compiled.runtime.jitting import JIT_OPTIONS
+from smtrack_blocks.compiled.mathlib.vmath import (_E2, _E3, _E4, _E5, _E6, _E7,
                                            _E8, _E9, _E10, _E11, _E12, _E13,
                                            _LN2_HI, _LN2_LO, _LOG2E, _ROUND,
                                            _TANH_CLAMP)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import smtrack_blocks as sb
-from smtrack_blocks.contract import BlockSystem
+from smtrack_blocks.framework.contract import BlockSystem
 
 
 def labels(base, n):

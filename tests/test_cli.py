@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from smtrack_blocks import cli
+from smtrack_blocks.cli import main as cli
 
 
 def test_reproduce_writes_figures_metrics_and_report(tmp_path, capsys):
@@ -58,7 +58,7 @@ def test_a_command_whose_extra_is_missing_says_what_to_install(
     real = importlib.import_module
 
     def no_dask(name, *args, **kwargs):
-        if name == "smtrack_blocks.sweep.cli":
+        if name == "smtrack_blocks.cli.sweep_commands":
             raise ImportError("No module named 'dask'")
         return real(name, *args, **kwargs)
 
@@ -73,7 +73,7 @@ def test_help_imports_neither_the_engine_nor_python_control():
     import sys
 
     script = ("import sys\n"
-              "from smtrack_blocks.cli import build_parser\n"
+              "from smtrack_blocks.cli.main import build_parser\n"
               "build_parser().format_help()\n"
               "print(sorted(m for m in ('numba', 'control', 'dask', 'fmpy',"
               " 'scipy') if m in sys.modules))\n")

@@ -166,7 +166,8 @@ def test_at_u_max_u0_the_saturation_never_acts():
 def test_smtrack_study_runs_the_named_study(tmp_path, monkeypatch, capsys):
     import functools
 
-    from smtrack_blocks import cli, studies
+    from smtrack_blocks.cli import main as cli
+    from smtrack_blocks import studies
 
     small = functools.partial(studies.constraints, ratios=(2.0,),
                               force_ratios=(), targets=1, horizon=10.0,

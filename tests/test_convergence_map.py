@@ -17,7 +17,8 @@ import numpy as np
 import pytest
 
 import smtrack_blocks as sb
-from smtrack_blocks import metrics, scenarios
+from smtrack_blocks import metrics
+from smtrack_blocks.paper import scenarios
 
 pytest.importorskip("numba")
 

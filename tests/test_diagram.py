@@ -1,11 +1,11 @@
-"""Feed-through ordering of interconnections (smtrack_blocks.diagram)."""
+"""Feed-through ordering of interconnections (smtrack_blocks.framework.diagram)."""
 
 import control as ct
 import numpy as np
 import pytest
 
 import smtrack_blocks as sb
-from smtrack_blocks import diagram
+from smtrack_blocks.framework import diagram
 
 
 def test_order_puts_every_block_after_the_blocks_it_reads():

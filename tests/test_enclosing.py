@@ -21,8 +21,8 @@ from smtrack_blocks.blocks.formation import (attraction_radius,
                                              collision_bound, default_spread,
                                              enclosing_potential,
                                              formation_error)
-from smtrack_blocks.contract import rename_params
-from smtrack_blocks.enclosing import (enclosing_figures,
+from smtrack_blocks.framework.contract import rename_params
+from smtrack_blocks.paper.enclosing import (enclosing_figures,
                                       enclosing_initial_state,
                                       enclosing_loop, random_placements,
                                       ring_positions)

@@ -1,5 +1,5 @@
 """engine='auto' takes the path that answers first, as documented in
-smtrack_blocks.engine_choice, and choose_engine compiles nothing."""
+smtrack_blocks.simulation.engine_choice, and choose_engine compiles nothing."""
 
 import os
 import subprocess
@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import smtrack_blocks as sb
-from smtrack_blocks import engine_choice
+from smtrack_blocks.simulation import engine_choice
 
 pytest.importorskip("numba")
 

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 import smtrack_blocks as sb
-from smtrack_blocks import obstacle_fields as env
-from smtrack_blocks import potential_functions as potentials
+from smtrack_blocks.blocks import obstacle_fields as env
+from smtrack_blocks.blocks import potential_functions as potentials
 
 BOX = [[-2.0, -2.0], [14.0, 14.0]]
 

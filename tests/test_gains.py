@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 import smtrack_blocks as sb
-from smtrack_blocks import gains
+from smtrack_blocks.blocks import gains
 
 pos = st.floats(1e-3, 1e3, allow_nan=False, allow_infinity=False)
 nonneg = st.floats(0.0, 1e3, allow_nan=False, allow_infinity=False)

@@ -97,32 +97,59 @@ def test_every_exception_and_warning_is_defined_in_errors():
     assert len(defined) == len(smtrack_blocks.errors.__all__)
 
 
-# the framework and the paper's blocks, below everything that runs them
-LOWER = ("smtrack_blocks.errors", "smtrack_blocks.checks",
-         "smtrack_blocks.contract", "smtrack_blocks.diagram",
-         "smtrack_blocks.arguments", "smtrack_blocks.numerics",
-         "smtrack_blocks.switch_functions", "smtrack_blocks.locked",
-         "smtrack_blocks.potential_functions", "smtrack_blocks.equation",
-         "smtrack_blocks.discontinuities", "smtrack_blocks.translate",
-         "smtrack_blocks.blocks")
-UPPER = ("smtrack_blocks.compiled", "smtrack_blocks.fmu",
-         "smtrack_blocks.sweep", "smtrack_blocks.studies",
-         "smtrack_blocks.simulation", "smtrack_blocks.engine_choice",
-         "smtrack_blocks.loops", "smtrack_blocks.scenarios",
-         "smtrack_blocks.reproduce", "smtrack_blocks.report",
-         "smtrack_blocks.cli")
+# The layers, bottom up: a module imports only from its own layer or below.
+LAYERS = [("errors",), ("framework",), ("blocks",), ("metrics",),
+          ("compiled",), ("simulation",), ("paper",),
+          ("fmu", "sweep", "studies"), ("cli",)]
+RANK = {part: rank for rank, parts in enumerate(LAYERS) for part in parts}
 
 
-def _within(name: str, prefixes) -> bool:
-    return any(name == p or name.startswith(p + ".") for p in prefixes)
+def _layer(name: str) -> int | None:
+    """The rank of module ``name``'s layer (None for the package itself)."""
+    parts = name.split(".")
+    return RANK[parts[1]] if len(parts) > 1 else None
 
 
-def test_the_framework_and_the_blocks_import_nothing_above_them():
-    upward = sorted((name, target) for name, path in MODULES.items()
-                    if _within(name, LOWER)
-                    for target in _imports(name, path)
-                    if _within(target, UPPER))
-    assert upward == []
+def _upward(graph: dict) -> list[tuple[str, str]]:
+    return sorted((name, target) for name, targets in graph.items()
+                  for target in targets
+                  if _layer(name) is not None and _layer(target) is not None
+                  and _layer(target) > _layer(name))
+
+
+def test_every_top_level_part_has_a_layer():
+    tops = {name.split(".")[1] for name in MODULES if "." in name}
+    assert tops == set(RANK)
+
+
+def test_no_module_imports_from_a_layer_above_it():
+    graph = {name: _imports(name, path) for name, path in MODULES.items()}
+    assert _upward(graph) == []
+
+
+def test_an_upward_import_would_be_found():
+    graph = {"smtrack_blocks.blocks.smc": {"smtrack_blocks.paper.gains"},
+             "smtrack_blocks.paper.loops": {"smtrack_blocks.blocks.smc"}}
+    assert _upward(graph) == [("smtrack_blocks.blocks.smc",
+                               "smtrack_blocks.paper.gains")]
+
+
+def test_no_two_modules_share_a_name():
+    # a package counts by its folder's name; __init__ files do not count
+    names: dict[str, list[str]] = {}
+    for name in MODULES:
+        names.setdefault(name.rpartition(".")[2], []).append(name)
+    twins = {short: full for short, full in names.items() if len(full) > 1}
+    assert twins == {}
+
+
+def test_the_short_module_names_answer():
+    import smtrack_blocks as sb
+
+    for short, where in sb._MODULES.items():
+        module = getattr(sb, short)
+        assert module.__name__ == f"smtrack_blocks.{where}"
+        assert short in dir(sb)
 
 
 def test_the_renamed_modules_still_answer_with_a_deprecation():

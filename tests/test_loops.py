@@ -9,7 +9,7 @@ import pytest
 
 import smtrack_blocks as sb
 from smtrack_blocks import metrics
-from smtrack_blocks.solvers import FixedStepRK4
+from smtrack_blocks.framework.fixed_step_solvers import FixedStepRK4
 
 
 def labels(base, n):

@@ -18,7 +18,9 @@ import numpy as np
 import pytest
 
 import smtrack_blocks as sb
-from smtrack_blocks import gains, metrics, scenarios
+from smtrack_blocks.blocks import gains
+from smtrack_blocks import metrics
+from smtrack_blocks.paper import scenarios
 
 pytest.importorskip("numba")
 

@@ -7,7 +7,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import smtrack_blocks as sb
-from smtrack_blocks import solvers
+from smtrack_blocks.framework import fixed_step_solvers as solvers
 
 T_END = 2.0
 # method, step, order

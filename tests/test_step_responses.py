@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 import smtrack_blocks as sb
-from smtrack_blocks.solvers import FixedStepRK4
+from smtrack_blocks.framework.fixed_step_solvers import FixedStepRK4
 
 ROUND = 1e-12
 

@@ -30,7 +30,8 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings, strategies as st
 
 import smtrack_blocks as sb
-from smtrack_blocks import gains, metrics
+from smtrack_blocks.blocks import gains
+from smtrack_blocks import metrics
 
 coord = st.floats(-50.0, 50.0, allow_nan=False, allow_infinity=False)
 unit = st.floats(-1.0, 1.0, allow_nan=False, allow_infinity=False)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import smtrack_blocks as sb
-from smtrack_blocks.contract import BlockSystem, ParameterError
+from smtrack_blocks.framework.contract import BlockSystem, ParameterError
 
 
 @pytest.fixture(scope="module")
@@ -384,7 +384,7 @@ def test_a_response_larger_than_the_memory_is_refused_before_allocating(kin):
 
 
 def test_the_memory_check_reads_the_available_memory(kin, monkeypatch):
-    from smtrack_blocks import checks
+    from smtrack_blocks.framework import checks
 
     monkeypatch.setattr(checks, "available_memory", lambda: 2**20)  # 1 MiB
     with pytest.raises(MemoryError, match=r"the response \(10001 times x "
@@ -473,7 +473,7 @@ def test_crosscheck_names_the_horizon_not_the_window():
 
 @pytest.mark.parametrize("value", [True, 0, 2.0, "3"])
 def test_check_integer_names_the_parameter_the_value_and_the_rule(value):
-    from smtrack_blocks.checks import check_integer
+    from smtrack_blocks.framework.checks import check_integer
 
     with pytest.raises(ValueError, match=rf"^parameter 'jobs' = "
                                          rf"{re.escape(repr(value))} must be "

@@ -55,7 +55,7 @@ class UnsafeCacheError(PermissionError):
 
 
 class DeadlineExceeded(RuntimeError):
-    """A run given a time budget (:func:`smtrack_blocks.solvers.with_deadline`)
+    """A run given a time budget (:func:`smtrack_blocks.framework.fixed_step_solvers.with_deadline`)
     was not done in it."""
 
 

@@ -6,7 +6,7 @@ arrays; :func:`summary` reads them from a :class:`control.TimeResponseData`
 of a loop (outputs ``distance``, ``s[i]``, ``u[i]``).
 
 A response of the compiled engine's adaptive methods carries a
-:class:`~smtrack_blocks.switchlog.SwitchLog` (``response.switching``).
+:class:`~smtrack_blocks.framework.switchlog.SwitchLog` (``response.switching``).
 While a switch slides, an ideal relay chatters infinitely fast: the
 recorded outputs are the equivalent (Filippov) ones, so :func:`summary`
 adds the relay's mean-square ripple to the squared figures (``s_rms``,
@@ -14,7 +14,7 @@ adds the relay's mean-square ripple to the squared figures (``s_rms``,
 zero), and the switch rate of an ``s`` that slides is infinite.
 
 Every figure carries its error.  A response of
-:func:`~smtrack_blocks.simulation.simulate` with ``error_estimate=True`` has
+:func:`~smtrack_blocks.simulation.runs.simulate` with ``error_estimate=True`` has
 a companion run at a looser tolerance (half the step for a fixed-step
 method), and :func:`summary` returns :class:`Figures`: the values, as a
 plain dict, plus an error estimate per figure (the gap to the companion's
@@ -32,7 +32,7 @@ import warnings
 
 import numpy as np
 
-from .checks import check_window
+from .framework.checks import check_window
 from .errors import ConvergenceWarning
 
 __all__ = ["distance", "steady_state", "capture_time", "reaching_time",
@@ -150,7 +150,7 @@ def rms(t, s, window: float, ripple=None) -> float:
     """RMS of ``||s||`` over the last ``window`` seconds.
 
     ``ripple`` (shape of ``s``) is a mean-square ripple to add, e.g. a
-    sliding relay's (see :class:`~smtrack_blocks.switchlog.SwitchLog`).
+    sliding relay's (see :class:`~smtrack_blocks.framework.switchlog.SwitchLog`).
     """
     mask = _tail(np.asarray(t), window)
     square = np.atleast_2d(s) ** 2
@@ -163,7 +163,7 @@ def control_energy(t, u, ripple=None) -> float:
     """``integral of ||u||^2 dt`` by the trapezoid rule.
 
     ``ripple`` (shape of ``u``) is a mean-square ripple to add, e.g. a
-    sliding relay's (see :class:`~smtrack_blocks.switchlog.SwitchLog`).
+    sliding relay's (see :class:`~smtrack_blocks.framework.switchlog.SwitchLog`).
     """
     t = np.asarray(t)
     square = np.atleast_2d(u) ** 2
@@ -347,8 +347,8 @@ def summary(response, window: float = 20.0, delta: float = 0.1,
     ----------
     response : control.TimeResponseData
         Response of any loop with a distance output: this project's loops
-        (:func:`~smtrack_blocks.loops.kinematic_loop`,
-        :func:`~smtrack_blocks.loops.dynamic_loop`: outputs ``distance``,
+        (:func:`~smtrack_blocks.paper.loops.kinematic_loop`,
+        :func:`~smtrack_blocks.paper.loops.dynamic_loop`: outputs ``distance``,
         ``s[i]``, ``u[i]``) or a user's.  Without ``s[i]`` the reaching
         time, switch rate and ``s_rms`` are NaN, without ``u[i]`` the
         control energy, each with a note that says so.
@@ -466,7 +466,7 @@ def _gap(a: float, b: float) -> float:
 
 
 def _fixed_step(response) -> bool:
-    from .numerics import is_fixed
+    from .framework.numerics import is_fixed
 
     solver = getattr(response, "solver", None) or {}
     return is_fixed(str(solver.get("method", "")))

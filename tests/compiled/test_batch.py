@@ -5,7 +5,7 @@ import pandas as pd
 import pytest
 
 import smtrack_blocks as sb
-from smtrack_blocks.compiled import simulate_batch
+from smtrack_blocks.simulation.batches import simulate_batch
 from smtrack_blocks.metrics import summary
 
 HORIZON, WINDOW = 2.0, 0.5
@@ -93,7 +93,7 @@ def test_bad_batch_inputs_rejected_before_work(sign_compiled, kwargs, match,
 
 def test_unbounded_max_memory_is_still_bounded_by_the_machine(
         sign_compiled, monkeypatch):
-    from smtrack_blocks import checks
+    from smtrack_blocks.framework import checks
 
     def no_work(name):
         raise AssertionError(f"kernel {name} reached")
@@ -130,7 +130,7 @@ def test_a_batch_of_a_loop_numba_refuses_runs_one_at_a_time_on_python_control():
     rows = [{"mu": 0.5}, {"mu": 0.2}]
     x0 = sb.initial_state(loop, xt=[1.0, 1.0])
     settings = dict(method="RK45", rtol=1e-6, atol=1e-8, error_estimate=False)
-    with pytest.raises(sb.compiled.UnsupportedBlockError, match="dict_plant"):
+    with pytest.raises(sb.errors.UnsupportedBlockError, match="dict_plant"):
         simulate_batch(loop, rows, x0, horizon=1.0, window=0.5,
                        engine="compiled", **settings)
     with pytest.warns(sb.EngineFallbackWarning, match=r"one at a time on "
@@ -156,7 +156,7 @@ def test_rows_packed_once_per_block_values_equal_rows_packed_alone():
     # simulate_batch packs a block once per distinct set of its values: the
     # rows must be what packing each row alone gives, and a bad row still
     # names itself and the rule
-    from smtrack_blocks.compiled.batch import _pack_rows
+    from smtrack_blocks.simulation.batches import _pack_rows
 
     compiled = sb.compile(sb.scenarios.get("fig3").system())
     rows = [{"mass": 0.7}, {"mass": 1.3, "alpha": 0.2}, {"alpha": 0.2},

@@ -84,7 +84,7 @@ def _private_cache(tmp_path, monkeypatch, name="cache"):
 
 @pytest.mark.parametrize("where", [".", "__pycache__"])
 def test_a_cache_others_can_write_is_refused(tmp_path, monkeypatch, where):
-    from smtrack_blocks.compiled.cache import UnsafeCacheError, cache_dir
+    from smtrack_blocks.compiled.runtime.kernel_cache import UnsafeCacheError, cache_dir
 
     folder = _private_cache(tmp_path, monkeypatch)
     target = folder / where
@@ -102,7 +102,7 @@ def test_a_cache_others_can_write_is_refused(tmp_path, monkeypatch, where):
 @pytest.mark.skipif(os.name != "posix" or os.geteuid() != 0,
                     reason="giving a folder to another user needs root")
 def test_a_cache_of_another_user_is_refused(tmp_path, monkeypatch):
-    from smtrack_blocks.compiled.cache import UnsafeCacheError, cache_dir
+    from smtrack_blocks.compiled.runtime.kernel_cache import UnsafeCacheError, cache_dir
 
     folder = _private_cache(tmp_path, monkeypatch)
     os.chown(folder, 65534, 65534)               # nobody
@@ -112,7 +112,7 @@ def test_a_cache_of_another_user_is_refused(tmp_path, monkeypatch):
 
 
 def test_a_new_cache_is_created_private(tmp_path, monkeypatch):
-    from smtrack_blocks.compiled.cache import cache_dir
+    from smtrack_blocks.compiled.runtime.kernel_cache import cache_dir
 
     monkeypatch.setenv("SMTRACK_CACHE_DIR", str(tmp_path / "a" / "new"))
     assert cache_dir().stat().st_mode & 0o077 == 0
@@ -120,7 +120,7 @@ def test_a_new_cache_is_created_private(tmp_path, monkeypatch):
 
 def test_the_kernel_run_is_the_source_in_memory_not_the_file(tmp_path,
                                                              monkeypatch):
-    from smtrack_blocks.compiled import cache
+    from smtrack_blocks.compiled.runtime import kernel_cache as cache
 
     folder = _private_cache(tmp_path, monkeypatch)
     source = f"VALUE = 1  # {tmp_path}\n"
@@ -134,7 +134,7 @@ def test_the_kernel_run_is_the_source_in_memory_not_the_file(tmp_path,
 
 
 def test_a_kernel_file_others_can_write_is_refused(tmp_path, monkeypatch):
-    from smtrack_blocks.compiled import cache
+    from smtrack_blocks.compiled.runtime import kernel_cache as cache
 
     folder = _private_cache(tmp_path, monkeypatch)
     source = f"VALUE = 2  # {tmp_path}\n"
@@ -158,7 +158,7 @@ def test_the_cache_key_sees_every_digit_of_an_array_a_kernel_closes_over():
     # numba freezes a closure's array into the code; numpy's repr rounds
     # it to 8 digits, so the key must hash its bytes (a stale kernel with
     # the old gain was loaded from the disk cache before)
-    from smtrack_blocks.compiled.jitlib import function_fingerprint
+    from smtrack_blocks.compiled.runtime.jitting import function_fingerprint
 
     same = function_fingerprint(_closing_over([2.0, 0.0]))
     assert function_fingerprint(_closing_over([2.0, 0.0])) == same

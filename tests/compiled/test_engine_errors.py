@@ -59,7 +59,7 @@ def test_python_callable_target_refused():
 
 
 def _gain_block(output, name):
-    from smtrack_blocks.contract import BlockDefinition, BlockSystem, ParamSpec
+    from smtrack_blocks.framework.contract import BlockDefinition, BlockSystem, ParamSpec
 
     definition = BlockDefinition(
         kind="scaled", update=None, output=output, inputs=("u[0]", "u[1]"),

@@ -14,7 +14,7 @@ import pytest
 
 import smtrack_blocks as sb
 from smtrack_blocks.compiled import UnsupportedBlockError, compile
-from smtrack_blocks.engine_choice import EngineFallbackWarning, choose_engine
+from smtrack_blocks.simulation.engine_choice import EngineFallbackWarning, choose_engine
 
 pytestmark = pytest.mark.filterwarnings("ignore::UserWarning")
 

@@ -1,10 +1,10 @@
 """Adaptive batches in lanes (issue 13): per-lane steps with masks
-(:mod:`smtrack_blocks.compiled.lane_adaptive`) against one run per thread
+(:mod:`smtrack_blocks.compiled.lanes.adaptive_groups`) against one run per thread
 and single runs.
 
 The lanes do the scalar integrator's arithmetic, operation for operation,
 and every kernel the engine compiles calls the same transcendental
-functions (:mod:`smtrack_blocks.compiled.kernel_math`), so the rows are
+functions (:mod:`smtrack_blocks.compiled.mathlib.kernel_math`), so the rows are
 equal bit for bit.  That equality is not the figures' insensitivity: an
 adaptive step is a continuous function of the state, so a rounding-size
 change anywhere moves every later step, and the figures with it; the
@@ -21,10 +21,11 @@ import numpy as np
 import pytest
 
 import smtrack_blocks as sb
-from smtrack_blocks.compiled import batch, engine
-from smtrack_blocks.compiled.adaptive import METHODS
-from smtrack_blocks.compiled.cache import quiet_first_class
-from smtrack_blocks.compiled.lane_batch import LANES
+from smtrack_blocks.simulation import batches as batch
+from smtrack_blocks.compiled import engine
+from smtrack_blocks.compiled.integrators.c_library import METHODS
+from smtrack_blocks.compiled.runtime.kernel_cache import quiet_first_class
+from smtrack_blocks.compiled.lanes.batch_kernel import LANES
 
 numba = pytest.importorskip("numba")
 
@@ -105,7 +106,7 @@ def test_adaptive_lane_rows_equal_single_runs(fig3_batches):
 
 def test_large_adaptive_batches_run_in_lanes_by_default(fig3_batches):
     # the fixture compiled this pattern (the mass per run)
-    from smtrack_blocks.compiled.lane_adaptive import AdaptiveLanes
+    from smtrack_blocks.compiled.lanes.adaptive_groups import AdaptiveLanes
 
     loop = fig3_batches[0]
     compiled = sb.compile(loop)
@@ -255,7 +256,7 @@ def test_the_lanes_forms_of_the_metrics_and_the_margin_equal_the_originals(
     # (no row views), a pass of slots per call; they must do what the C
     # library's accumulator and margin do, bit for bit, slot by slot in
     # each lane's time order, leaving the other rows alone
-    from smtrack_blocks.compiled import adaptive
+    from smtrack_blocks.compiled.integrators import c_library as adaptive
 
     loop = fig3_batches[0]
     compiled = sb.compile(loop)

@@ -12,8 +12,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import smtrack_blocks as sb
-from smtrack_blocks.compiled.lane_fuse import BlockRefs, specialise_kernel
-from smtrack_blocks.compiled.lanes import LaneUnsupported
+from smtrack_blocks.compiled.lanes.fuse import BlockRefs, specialise_kernel
+from smtrack_blocks.compiled.lanes.block_lanes import LaneUnsupported
 
 
 def _specialised(func, nx, nu, ny, p):

@@ -1,5 +1,5 @@
 """A user's ``ct.nlsys`` in lanes (issue 13): the direct kernels of
-:mod:`smtrack_blocks.translate.direct_kernels`, numpy's transcendental
+:mod:`smtrack_blocks.framework.translate.direct_kernels`, numpy's transcendental
 functions in lane code, and a batch of the Fig. 3 loop with a user's plant.
 
 One lane module is compiled here (the Fig. 3 loop with a user's plant, RK4:
@@ -14,10 +14,10 @@ import numpy as np
 import pytest
 
 import smtrack_blocks as sb
-from smtrack_blocks.compiled import vmath
-from smtrack_blocks.compiled.kernel_math import kernel_globals
-from smtrack_blocks.compiled.lanes import lane_kernel
-from smtrack_blocks.translate.nlsys import definition_from_nlsys
+from smtrack_blocks.compiled.mathlib import vmath
+from smtrack_blocks.compiled.mathlib.kernel_math import kernel_globals
+from smtrack_blocks.compiled.lanes.block_lanes import lane_kernel
+from smtrack_blocks.framework.translate.nlsys import definition_from_nlsys
 
 FIGURES = list(sb.metrics.FIGURE_NAMES)
 
@@ -217,7 +217,7 @@ def _first_difference(vfunc, reference) -> float:
 def test_scalar_kernels_get_the_lane_math_on_numbers_only():
     # a scalar kernel may call np.sin on an array: vmath's on a number
     # (the bits of the lanes), numpy's own on an array or a complex number
-    from smtrack_blocks.compiled.jitlib import jitted, numpy_functions
+    from smtrack_blocks.compiled.runtime.jitting import jitted, numpy_functions
 
     scalar = kernel_globals({"__name__": "__main__", "np": np,
                              "math": math}, lanes=False,
@@ -274,7 +274,7 @@ def test_the_lane_kernel_of_a_user_block_equals_its_kernel_lane_by_lane():
 def test_np_clip_on_numbers_is_numpys():
     # numba implements np.clip for arrays only; users saturate scalars
     numba = pytest.importorskip("numba")
-    from smtrack_blocks.compiled.jitlib import scalar_overloads
+    from smtrack_blocks.compiled.runtime.jitting import scalar_overloads
 
     scalar_overloads()
     clip = numba.njit(lambda a, lo, hi: np.clip(a, lo, hi))
@@ -296,7 +296,7 @@ def test_np_clip_on_numbers_is_numpys():
 @pytest.fixture(scope="module")
 def user_plant_batches():
     pytest.importorskip("numba")
-    from smtrack_blocks.compiled.batch import LANE_MIN_RUNS
+    from smtrack_blocks.simulation.batches import LANE_MIN_RUNS
 
     loop = sb.dynamic_loop(plant=_user_plant())
     rows = [{"mass": m} for m in np.linspace(0.6, 1.4, LANE_MIN_RUNS)]

@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 
 import smtrack_blocks as sb
-from smtrack_blocks.compiled.jitlib import jitted
-from smtrack_blocks.compiled.lane_batch import LANES
-from smtrack_blocks.compiled.lanes import LaneUnsupported, lane_kernel
+from smtrack_blocks.compiled.runtime.jitting import jitted
+from smtrack_blocks.compiled.lanes.batch_kernel import LANES
+from smtrack_blocks.compiled.lanes.block_lanes import LaneUnsupported, lane_kernel
 
 numba = pytest.importorskip("numba")
 
@@ -164,8 +164,8 @@ def test_a_diagram_without_lanes_says_why():
     assert compiled.lane_batch("rk4") is None
     assert "external inputs" in compiled.lane_note
     # the fused body refuses them itself too, not only lane_module
-    from smtrack_blocks.compiled.codegen import evaluation_plans
-    from smtrack_blocks.compiled.lane_fuse import fused_evaluations
+    from smtrack_blocks.compiled.graph.fused_source import evaluation_plans
+    from smtrack_blocks.compiled.lanes.fuse import fused_evaluations
 
     dx_plan, full_plan, _ = evaluation_plans(compiled.graph,
                                              compiled.switches)
@@ -183,7 +183,7 @@ def test_a_diagram_without_lanes_says_why():
 
 
 def test_a_lane_pattern_must_cover_every_parameter():
-    from smtrack_blocks.compiled.lane_batch import lane_module
+    from smtrack_blocks.compiled.lanes.batch_kernel import lane_module
 
     compiled = sb.compile(sb.kinematic_loop(law=7))
     with pytest.raises(ValueError, match="uniform has 2 entries; the "
@@ -200,7 +200,7 @@ def test_lanes_asked_of_a_diagram_without_them_warn_with_the_reason():
                 outputs="y", name="lag")
     with pytest.warns(sb.EngineFallbackWarning, match="'lag' runs one run "
                       "per thread, not in lanes: a diagram with external"):
-        kernel = sb.compiled.batch._lane_kernel(sb.compile(lag), "rk4",
+        kernel = sb.simulation.batches._lane_kernel(sb.compile(lag), "rk4",
                                                 True, np.zeros((2, 1)))
     assert kernel is None
 
@@ -208,7 +208,7 @@ def test_lanes_asked_of_a_diagram_without_them_warn_with_the_reason():
 def test_large_fixed_step_batches_run_in_lanes_by_default(kinematic_batches):
     # simulate_batch(lanes=None): lanes from LANE_MIN_RUNS fixed-step runs
     # (the fixture compiled this pattern: alpha per run), else per thread
-    from smtrack_blocks.compiled.batch import (LANE_MIN_RUNS, _lane_kernel,
+    from smtrack_blocks.simulation.batches import (LANE_MIN_RUNS, _lane_kernel,
                                                _pack_rows)
 
     loop = kinematic_batches[0]
@@ -223,7 +223,7 @@ def test_large_fixed_step_batches_run_in_lanes_by_default(kinematic_batches):
 
 
 def test_an_evaluation_is_one_lane_loop_unless_a_block_refuses(monkeypatch):
-    from smtrack_blocks.compiled import lane_batch
+    from smtrack_blocks.compiled.lanes import batch_kernel as lane_batch
 
     compiled = sb.compile(sb.kinematic_loop(law=7))
     uniform = (False,) * compiled.nparams
@@ -231,7 +231,7 @@ def test_an_evaluation_is_one_lane_loop_unless_a_block_refuses(monkeypatch):
     assert "FUSED = True" in source
     assert sorted(functions) == ["_F_all", "_F_dx", "_F_dxs", "_F_rec"]
     # the same text (hence the same cache entry) when generated again
-    from smtrack_blocks.compiled.cache import kernel_key
+    from smtrack_blocks.compiled.runtime.kernel_cache import kernel_key
 
     again, twins = lane_batch.lane_module(compiled, uniform)
     assert twins["_F_dx"].__lane_source__ == functions["_F_dx"].__lane_source__
@@ -251,7 +251,7 @@ def test_per_block_lane_loops_equal_one_run_per_thread(monkeypatch):
     # the fallback of a diagram with a block the specialisation refuses,
     # run: a pattern no other test uses (beta per run), so that its module
     # is generated here with the refusal in place
-    from smtrack_blocks.compiled import lane_batch
+    from smtrack_blocks.compiled.lanes import batch_kernel as lane_batch
 
     def refuse(*args, **kwargs):
         raise LaneUnsupported("a block with a while loop")
@@ -279,8 +279,8 @@ def test_a_stage_reading_x_plus_a_k_is_the_stage_at_those_states(loop):
     # must give the bits of _F_dx at the array filled with X + a K (what
     # the RK4 and Heun stages did before).  "lti": the plant a StateSpace,
     # whose rows read the states too.
-    from smtrack_blocks.compiled.codegen import evaluation_plans
-    from smtrack_blocks.compiled.lane_fuse import fused_evaluations
+    from smtrack_blocks.compiled.graph.fused_source import evaluation_plans
+    from smtrack_blocks.compiled.lanes.fuse import fused_evaluations
 
     if loop == "fig3":
         system = sb.scenarios.get("fig3").system()
@@ -335,8 +335,8 @@ def test_lane_rows_equal_one_run_per_thread_with_the_other_fixed_steps(
 
 
 def test_stage_states_are_for_fixed_steps_only():
-    from smtrack_blocks.compiled.codegen import evaluation_plans
-    from smtrack_blocks.compiled.lane_fuse import fused_evaluations
+    from smtrack_blocks.compiled.graph.fused_source import evaluation_plans
+    from smtrack_blocks.compiled.lanes.fuse import fused_evaluations
 
     compiled = sb.compile(sb.scenarios.get("fig3").system())
     dx_plan, full_plan, _ = evaluation_plans(compiled.graph,
@@ -351,7 +351,7 @@ def test_stage_states_are_for_fixed_steps_only():
 
 
 def test_stage_states_are_left_out_when_a_line_reads_x_otherwise():
-    from smtrack_blocks.compiled.lane_fuse import _stage_states
+    from smtrack_blocks.compiled.lanes.fuse import _stage_states
 
     assert _stage_states(["_y0 = X[3, _l] * 2.0"], ", _l") == [
         "_y0 = (X[3, _l] + a * K[3, _l]) * 2.0"]
@@ -363,8 +363,8 @@ def test_one_time_for_all_lanes_evaluates_as_the_lanes_own_times():
     # every lane (one common step per group) computes
     # what depends on t alone once, before the lane loop, and gives the
     # bits of the lane-time evaluation with every lane at t
-    from smtrack_blocks.compiled.codegen import evaluation_plans
-    from smtrack_blocks.compiled.lane_fuse import fused_evaluations
+    from smtrack_blocks.compiled.graph.fused_source import evaluation_plans
+    from smtrack_blocks.compiled.lanes.fuse import fused_evaluations
 
     compiled = sb.compile(sb.scenarios.get("fig3").system())
     switches = compiled.switches
@@ -411,9 +411,9 @@ def test_the_recorded_evaluation_writes_the_metrics_rows_as_the_full_one():
     # a batch that keeps no trajectories evaluates only the outputs its
     # metrics read at a recorded step (_F_rec): the same bits in those
     # rows and in the derivatives as _F_all, and no other row written
-    from smtrack_blocks.compiled.codegen import evaluation_plans
-    from smtrack_blocks.compiled.lane_batch import _metric_rows
-    from smtrack_blocks.compiled.lane_fuse import fused_evaluations
+    from smtrack_blocks.compiled.graph.fused_source import evaluation_plans
+    from smtrack_blocks.compiled.lanes.batch_kernel import _metric_rows
+    from smtrack_blocks.compiled.lanes.fuse import fused_evaluations
 
     compiled = sb.compile(sb.scenarios.get("fig3").system())
     mi, _ = compiled._metric_spec(np.array([0.0, 1.0]), 0.5, 0.1, 1e-2)

@@ -7,7 +7,7 @@ import time
 
 import pytest
 
-from smtrack_blocks.compiled import notice
+from smtrack_blocks.compiled.runtime import compile_notice as notice
 
 
 @pytest.fixture

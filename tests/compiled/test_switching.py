@@ -4,7 +4,7 @@ The compiled engine's adaptive methods lock every sign between located
 zero crossings of its signal, slide (order 1) where the field pushes the
 signal back from both sides, and slide at order 2 where a relay on a
 relative-degree-two signal accumulates its crossings at a Zeno point (see
-``src/smtrack_blocks/compiled/adaptive.py``).  Each behaviour is checked where
+``src/smtrack_blocks/compiled/integrators/c_library.py``).  Each behaviour is checked where
 the exact solution is known in closed form.
 """
 

@@ -18,8 +18,10 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 import smtrack_blocks as sb
-from smtrack_blocks import discontinuities, examples, metrics
-from smtrack_blocks.translate.nlsys import definition_from_nlsys
+from smtrack_blocks.framework import discontinuities
+from smtrack_blocks.paper import examples
+from smtrack_blocks import metrics
+from smtrack_blocks.framework.translate.nlsys import definition_from_nlsys
 
 TIGHT = dict(rtol=1e-12, atol=1e-14, error_estimate=False)
 

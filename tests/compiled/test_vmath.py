@@ -17,8 +17,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from smtrack_blocks.compiled import fma, vmath
-from smtrack_blocks.compiled.jitlib import JIT_OPTIONS, jitted
+from smtrack_blocks.compiled.mathlib import fma, vmath
+from smtrack_blocks.compiled.runtime.jitting import JIT_OPTIONS, jitted
 
 BOUND = 1e-13                      # the documented relative bound
 NAMES = ["vtanh", "vexp", "vsin", "vcos"]

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from fmpy.validation import validate_fmu
 
-from smtrack_blocks.fmu.cli import add_fmu_commands
+from smtrack_blocks.cli.fmu_commands import add_fmu_commands
 
 ROOT = Path(__file__).resolve().parents[2]
 

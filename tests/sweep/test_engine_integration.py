@@ -6,14 +6,14 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from smtrack_blocks import scenarios
+from smtrack_blocks.paper import scenarios
 from smtrack_blocks.sweep import robustness, sweep
 from smtrack_blocks.sweep.params import ParameterInfo
 
 
 def _engine():
     try:
-        from smtrack_blocks.compiled import simulate_batch
+        from smtrack_blocks.simulation.batches import simulate_batch
     except ImportError:
         return None
     return simulate_batch if callable(simulate_batch) else None
@@ -21,7 +21,7 @@ def _engine():
 
 pytestmark = pytest.mark.skipif(
     _engine() is None,
-    reason="smtrack_blocks.compiled.simulate_batch has not landed yet")
+    reason="smtrack_blocks.simulation.batches.simulate_batch has not landed yet")
 
 METRICS = ["final_distance", "steady_state_max_distance",
            "steady_state_mean_distance", "capture_time", "reaching_time",
@@ -69,7 +69,7 @@ def test_robustness_at_a_fixed_step_runs_in_lanes_as_one_run_per_thread():
     import functools
 
     import smtrack_blocks as sb
-    from smtrack_blocks.compiled import simulate_batch
+    from smtrack_blocks.simulation.batches import simulate_batch
 
     kwargs = dict(runs=64, seed=3, horizon=8.0, window=4.0, method="rk4",
                   progress=False)

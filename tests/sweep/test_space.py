@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from smtrack_blocks import scenarios
+from smtrack_blocks.paper import scenarios
 from smtrack_blocks.blocks.targets import speed_bound
 from smtrack_blocks.sweep import sweep
 from smtrack_blocks.sweep.params import ParameterInfo
@@ -108,7 +108,7 @@ def test_overrides_index_and_target_speed():
 
 def test_package_is_callable_as_sweep():
     import smtrack_blocks.sweep as package
-    import smtrack_blocks.sweep.cli  # noqa: F401  (submodules still import)
+    import smtrack_blocks.cli.sweep_commands  # noqa: F401  (submodules still import)
 
     a = package("fig3", grid={"mu": [0.1, 0.2]}, runner=formula_runner,
                 progress=False)

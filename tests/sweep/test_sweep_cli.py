@@ -8,7 +8,7 @@ import pandas as pd
 import pytest
 
 from smtrack_blocks.sweep import sweep
-from smtrack_blocks.sweep.cli import add_sweep_commands, parse_grid, parse_sample
+from smtrack_blocks.cli.sweep_commands import add_sweep_commands, parse_grid, parse_sample
 from smtrack_blocks.sweep.store import SweepStore
 from smtrack_blocks.sweep.testing import formula_runner
 
@@ -64,7 +64,7 @@ def test_bad_sweep_arguments_raise_value_error(tmp_path):
 
 # -- one line, one exit code per kind of failure ------------------------------
 def main(argv, capsys):
-    from smtrack_blocks import cli
+    from smtrack_blocks.cli import main as cli
 
     code = cli.main(argv)
     err = capsys.readouterr().err.strip()
@@ -109,7 +109,7 @@ def test_robustness_takes_the_scenario_positionally(tmp_path, capsys):
 def test_ctrl_c_ends_in_one_line_that_says_how_to_resume(tmp_path, capsys,
                                                          monkeypatch,
                                                          counting):
-    from smtrack_blocks.sweep import cli as sweep_cli
+    from smtrack_blocks.cli import sweep_commands as sweep_cli
 
     out = tmp_path / "x.csv"
     monkeypatch.setattr(sweep_cli, "_runner",
@@ -148,7 +148,7 @@ def test_a_lost_scheduler_ends_in_one_line(tmp_path, capsys, monkeypatch):
 
 def test_an_unwritable_output_fails_before_any_run(tmp_path, capsys,
                                                    monkeypatch, counting):
-    from smtrack_blocks.sweep import cli as sweep_cli
+    from smtrack_blocks.cli import sweep_commands as sweep_cli
 
     blocker = tmp_path / "file"
     blocker.write_text("")

@@ -103,7 +103,7 @@ def test_trajectory_options_are_checked_first(kwargs, error, match):
 
 def test_trajectories_beyond_the_memory_are_refused_before_any_run(
         tmp_path, counting, monkeypatch):
-    from smtrack_blocks import checks
+    from smtrack_blocks.framework import checks
 
     monkeypatch.setattr(checks, "available_memory", lambda: 2**20)
     runner = counting()
@@ -115,7 +115,7 @@ def test_trajectories_beyond_the_memory_are_refused_before_any_run(
 
 
 def test_the_cli_keeps_trajectories_and_says_how_big(tmp_path, capsys):
-    from smtrack_blocks import cli
+    from smtrack_blocks.cli import main as cli
 
     out = tmp_path / "t.csv"
     assert cli.main(["sweep", "fig3", "--grid", "mu=0.1,0.5", "--horizon",

@@ -1,4 +1,4 @@
-"""The paper's blocks as python-control systems (see :mod:`smtrack_blocks.contract`)."""
+"""The paper's blocks as python-control systems (see :mod:`smtrack_blocks.framework.contract`)."""
 
 from .limits import actuator_saturation, speed_limit
 from .filter import lowpass_filter

@@ -7,11 +7,12 @@ With ``switch=None`` the block is the plain first-order lag
 
 from __future__ import annotations
 
-from ..contract import (BlockDefinition, BlockSystem, ParamSpec, mode_offset,
-                        vector_labels)
-from ..discontinuities import declare_switches
-from ..switch_functions import SATURATION, SIGN, kind_code, locked_sign, switch_value
-from ..checks import check_dimension
+from ..framework.contract import (BlockDefinition, BlockSystem, ParamSpec,
+                                  mode_offset, vector_labels)
+from ..framework.discontinuities import declare_switches
+from ..framework.switch_functions import (SATURATION, SIGN, kind_code,
+                                          locked_sign, switch_value)
+from ..framework.checks import check_dimension
 
 LINEAR = -1
 

@@ -57,8 +57,9 @@ from __future__ import annotations
 
 import math
 
-from ..checks import check_dimension, check_integer
-from ..contract import BlockDefinition, BlockSystem, ParamSpec, vector_labels
+from ..framework.checks import check_dimension, check_integer
+from ..framework.contract import (BlockDefinition, BlockSystem, ParamSpec,
+                                  vector_labels)
 
 __all__ = ["enclosing_potential", "attraction_radius", "collision_bound",
            "default_spread", "formation_error", "pursuer_labels"]

@@ -17,7 +17,7 @@ pursuer").  Two blocks of the contract bound what reaches the plant:
 Both are continuous with corners: where a component reaches ``u_max``,
 where the speed enters and leaves the band, where the braking force
 reaches zero.  Their clips and maxima are declared as switches
-(:func:`smtrack_blocks.discontinuities.declare_switches`), so that the
+(:func:`smtrack_blocks.framework.discontinuities.declare_switches`), so that the
 adaptive methods step onto each corner instead of across it.
 
 The capture guarantees of the paper assume neither: with ``v_max`` below
@@ -28,9 +28,10 @@ from __future__ import annotations
 
 import math
 
-from ..checks import check_dimension
-from ..contract import BlockDefinition, BlockSystem, ParamSpec, vector_labels
-from ..discontinuities import continuous, declare_switches
+from ..framework.checks import check_dimension
+from ..framework.contract import (BlockDefinition, BlockSystem, ParamSpec,
+                                  vector_labels)
+from ..framework.discontinuities import continuous, declare_switches
 
 __all__ = ["actuator_saturation", "speed_limit"]
 

@@ -13,8 +13,9 @@ from __future__ import annotations
 
 import math
 
-from ..contract import BlockDefinition, BlockSystem, ParamSpec, vector_labels
-from ..checks import check_dimension
+from ..framework.contract import (BlockDefinition, BlockSystem, ParamSpec,
+                                  vector_labels)
+from ..framework.checks import check_dimension
 
 
 def disturbance(t, amplitude, frequency, phase):

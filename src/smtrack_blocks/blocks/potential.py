@@ -1,7 +1,7 @@
 """Potential-gradient and distance blocks.
 
 ``potential_gradient`` evaluates
-:func:`smtrack_blocks.potential_functions.potential_kernel`: the quadratic potential
+:func:`smtrack_blocks.blocks.potential_functions.potential_kernel`: the quadratic potential
 (4) plus Gaussian obstacles ``A exp(-||x_p - c||^2 / (2 sigma^2))``.  Inputs ``xp[i]``,
 ``xt[i]``; outputs ``grad[i]`` (the gradient with respect to x_p) and ``J``.
 """
@@ -12,9 +12,10 @@ import math
 
 import numpy as np
 
-from .. import potential_functions as potentials
-from ..contract import BlockDefinition, BlockSystem, ParamSpec, vector_labels
-from ..checks import check_dimension
+from . import potential_functions as potentials
+from ..framework.contract import (BlockDefinition, BlockSystem, ParamSpec,
+                                  vector_labels)
+from ..framework.checks import check_dimension
 
 
 def distance_kernel(n):

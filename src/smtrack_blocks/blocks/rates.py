@@ -30,8 +30,8 @@ from typing import Callable, Mapping
 import control as ct
 import numpy as np
 
-from ..checks import check_integer
-from ..contract import BlockDefinition, BlockSystem
+from ..framework.checks import check_integer
+from ..framework.contract import BlockDefinition, BlockSystem
 from .sampled import rebuild_interconnect, sampled_block
 
 __all__ = ["multirate_block", "sampled_interconnect", "sampled_loop",
@@ -78,7 +78,8 @@ def _as_block(sys, owner: str) -> BlockSystem | None:
     for a user ``ct.nlsys`` whose functions cannot be made contract
     kernels (they use ``params`` otherwise than by key)."""
     from ..errors import UnsupportedBlockError
-    from ..translate.nlsys import definition_from_nlsys, is_user_nlsys
+    from ..framework.translate.nlsys import (definition_from_nlsys,
+                                             is_user_nlsys)
 
     if isinstance(sys, BlockSystem):
         return sys

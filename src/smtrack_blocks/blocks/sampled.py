@@ -3,7 +3,7 @@
 python-control cannot interconnect continuous and discrete systems, so a
 loop that contains a Co-Simulation FMU (discrete, dt = communication step)
 needs every other block discrete with the same dt.  :func:`sampled_block`
-turns a :class:`~smtrack_blocks.contract.BlockSystem` into one: the input is
+turns a :class:`~smtrack_blocks.framework.contract.BlockSystem` into one: the input is
 held over the step (zero-order hold) and the state is advanced by fixed RK4
 sub-steps, or by an exact step function where one is known
 (:func:`point_mass_exact_step` for the plant).
@@ -22,8 +22,8 @@ import control as ct
 import numpy as np
 from scipy.linalg import expm
 
-from ..checks import check_integer
-from ..contract import BlockSystem
+from ..framework.checks import check_integer
+from ..framework.contract import BlockSystem
 
 __all__ = ["sampled_block", "point_mass_exact_step", "end_stop_step",
            "rebuild_interconnect"]
@@ -96,7 +96,7 @@ def _surfaces_chain(surfaces, first: int):
 def _located_rk4_update(f, surfaces, nx: int, ns: int, first: int,
                         h: float, substeps: int):
     """Held-input RK4 sub-steps that step onto the switching instants of
-    the block's surfaces (:mod:`smtrack_blocks.discontinuities`): each
+    the block's surfaces (:mod:`smtrack_blocks.framework.discontinuities`): each
     switch is locked at the side its surface is on; where a sub-step
     crosses one, the crossing is found by bisection (to 1e-13 of the time)
     and the sub-step goes on from there with the switch on its new side.

@@ -2,7 +2,7 @@
 
 The gain u0 is either fixed (param ``u0``) or computed on line from the
 bounds: J-bar by (12) or (13), J-bar_s = 2 beta / mu by (15), the mass bounds,
-the disturbance bound and epsilon (see :func:`smtrack_blocks.gains.switching_gain`).
+the disturbance bound and epsilon (see :func:`smtrack_blocks.blocks.gains.switching_gain`).
 The known part ``f_p^k`` is linear damping ``damping_known * v`` (zero by
 default, as in the paper's examples).
 
@@ -14,14 +14,14 @@ from __future__ import annotations
 import math
 import warnings
 
-from .. import gains
-from ..gains import (jbar_distance, jbar_s, jbar_velocity,
-                     switching_gain_formula)
-from ..contract import (BlockDefinition, BlockSystem, ParamSpec, mode_offset,
-                        vector_labels)
-from ..discontinuities import declare_switches
-from ..switch_functions import SATURATION, SIGN, kind_code, locked_sign, switch_value
-from ..checks import check_dimension
+from . import gains
+from .gains import jbar_distance, jbar_s, jbar_velocity, switching_gain_formula
+from ..framework.contract import (BlockDefinition, BlockSystem, ParamSpec,
+                                  mode_offset, vector_labels)
+from ..framework.discontinuities import declare_switches
+from ..framework.switch_functions import (SATURATION, SIGN, kind_code,
+                                          locked_sign, switch_value)
+from ..framework.checks import check_dimension
 
 FIXED, JBAR_12, JBAR_13 = 0, 1, 2
 _U0_MODES = {"fixed": FIXED, "12": JBAR_12, "13": JBAR_13}

@@ -70,10 +70,10 @@ import math
 
 import numpy as np
 
-from ..checks import check_dimension, check_positive
-from ..contract import (BlockDefinition, BlockSystem, ParamSpec, mode_offset,
-                        vector_labels)
-from ..switch_functions import locked_sign
+from ..framework.checks import check_dimension, check_positive
+from ..framework.contract import (BlockDefinition, BlockSystem, ParamSpec,
+                                  mode_offset, vector_labels)
+from ..framework.switch_functions import locked_sign
 
 __all__ = ["super_twisting", "super_twisting_gains", "sta_condition",
            "sta_reaching_time_bound", "sta_lyapunov"]

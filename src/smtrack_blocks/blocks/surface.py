@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-from ..contract import (BlockDefinition, BlockSystem, ParamSpec, mode_offset,
-                        vector_labels)
-from ..switch_functions import locked_sign
-from ..checks import check_dimension
+from ..framework.contract import (BlockDefinition, BlockSystem, ParamSpec,
+                                  mode_offset, vector_labels)
+from ..framework.switch_functions import locked_sign
+from ..framework.checks import check_dimension
 
 FILTERED, IDEAL = 0, 1
 

@@ -1,16 +1,17 @@
 """Switching block: ``w = gain * switch(v)`` elementwise.
 
 ``switch`` is sign (sign(0) = 0), tanh(eta v) or the saturation
-clip(v / phi, -1, 1); see :mod:`smtrack_blocks.switch_functions`.
+clip(v / phi, -1, 1); see :mod:`smtrack_blocks.framework.switch_functions`.
 """
 
 from __future__ import annotations
 
-from ..contract import (BlockDefinition, BlockSystem, ParamSpec, mode_offset,
-                        vector_labels)
-from ..discontinuities import declare_switches
-from ..switch_functions import SATURATION, SIGN, kind_code, locked_sign, switch_value
-from ..checks import check_dimension
+from ..framework.contract import (BlockDefinition, BlockSystem, ParamSpec,
+                                  mode_offset, vector_labels)
+from ..framework.discontinuities import declare_switches
+from ..framework.switch_functions import (SATURATION, SIGN, kind_code,
+                                          locked_sign, switch_value)
+from ..framework.checks import check_dimension
 
 
 def switching_kernel(n, kind, modes):
@@ -18,7 +19,7 @@ def switching_kernel(n, kind, modes):
     for sign, one mode slot per element from ``p[modes]``.
 
     The structure (n, kind, modes) is fixed in the closure, so numba folds
-    it into constants (see :mod:`smtrack_blocks.contract`).
+    it into constants (see :mod:`smtrack_blocks.framework.contract`).
     """
     def switching_output(t, x, u, p, y):
         for i in range(n):

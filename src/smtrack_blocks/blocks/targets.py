@@ -22,8 +22,9 @@ from typing import Callable
 
 import numpy as np
 
-from ..contract import BlockDefinition, BlockSystem, ParamSpec, vector_labels
-from ..checks import check_dimension, check_positive, check_vector
+from ..framework.contract import (BlockDefinition, BlockSystem, ParamSpec,
+                                  vector_labels)
+from ..framework.checks import check_dimension, check_positive, check_vector
 
 __all__ = ["sinusoidal_target", "paper_target", "constant_velocity_target",
            "random_target", "function_target", "speed_bound"]

@@ -2,9 +2,12 @@
 
 :func:`compile` turns a ``ct.interconnect`` of this project's blocks and
 python-control LTI systems into a :class:`CompiledSystem`;
-:func:`simulate_compiled` is ``simulate(..., engine='compiled')``;
-:func:`simulate_batch` runs many parameter sets or initial states in
-parallel over the cores and returns the metrics per run.
+:func:`simulate_compiled` is ``simulate(..., engine='compiled')``.  The
+stages, each a sub-package: ``graph`` (the diagram's leaves, switches and
+the fused kernel's source), ``integrators`` (the C library of the
+adaptive methods and the fixed-step templates), ``lanes`` (runs as SIMD
+lanes), ``mathlib`` (the kernels' transcendental functions) and
+``runtime`` (jitting, the kernel caches and the compile notice).
 
 The names are imported on first use; importing this package does not
 import numba, compiling does.
@@ -13,7 +16,5 @@ import numba, compiling does.
 import lazy_loader as _lazy
 
 __getattr__, __dir__, __all__ = _lazy.attach(__name__, submod_attrs={
-    "batch": ["BatchTrajectories", "simulate_batch"],
     "engine": ["CompiledSystem", "compile", "simulate_compiled"],
-    "graph": ["AlgebraicLoopError", "UnsupportedBlockError"],
 })

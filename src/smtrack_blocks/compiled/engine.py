@@ -13,13 +13,14 @@ from typing import Mapping
 import control as ct
 import numpy as np
 
-from ..checks import check_window
-from ..numerics import OUTPUT_DT
-from . import adaptive, integrators
-from .cache import entry_cached, is_cached, load_kernel, quiet_first_class
-from .codegen import generate
-from .graph import Graph, UnsupportedBlockError, analyse
-from .notice import compile_notice
+from ..framework.checks import check_window
+from ..framework.numerics import OUTPUT_DT
+from .integrators import c_library as adaptive, fixed_step as integrators
+from .runtime.kernel_cache import (entry_cached, is_cached, load_kernel,
+                                   quiet_first_class)
+from .graph.fused_source import generate
+from .graph.analysis import Graph, UnsupportedBlockError, analyse
+from .runtime.compile_notice import compile_notice
 
 __all__ = ["compile", "CompiledSystem", "simulate_compiled", "resolve_method",
            "input_table", "kernel_status", "KernelStatus", "structure_key"]
@@ -119,7 +120,7 @@ class CompiledSystem:
         """Flat parameter array of the whole diagram.
 
         Every block packs its share with its own
-        :meth:`~smtrack_blocks.contract.BlockDefinition.pack` from the
+        :meth:`~smtrack_blocks.framework.contract.BlockDefinition.pack` from the
         dictionary python-control would hand it, so the validation (and
         its messages) are the python-control engine's.  A diagram with
         external inputs gets their table after the parameters.
@@ -143,7 +144,7 @@ class CompiledSystem:
         ValueError
             For a name no block has, or a value breaking a block's rule.
         """
-        from ..arguments import _known_params, check_params
+        from ..framework.arguments import _known_params, check_params
 
         known = coerced = None
         if memo is not None:
@@ -257,7 +258,7 @@ class CompiledSystem:
     def _lane_family(kind: str):
         """``(family, entry point)`` of the lanes of method ``kind``, or
         None for a method without lanes."""
-        from .lane_batch import LANE_METHODS
+        from .lanes.batch_kernel import LANE_METHODS
 
         if kind in LANE_METHODS:
             return "fixed", f"_batch_lanes_{kind}"
@@ -268,8 +269,8 @@ class CompiledSystem:
     def _lane_source(self, family: str, uniform: tuple) -> tuple:
         """Source and functions of the lane module (generated once per
         family and pattern of shared parameters)."""
-        from .lane_adaptive import adaptive_lane_module
-        from .lane_batch import lane_module
+        from .lanes.adaptive_groups import adaptive_lane_module
+        from .lanes.batch_kernel import lane_module
 
         sources = self._lane_state.setdefault("sources", {})
         if (family, uniform) not in sources:
@@ -285,7 +286,7 @@ class CompiledSystem:
         """Whether the lanes of ``kind`` are ``'loaded'`` in this process,
         ``'cached'`` on disk, ``'new'`` (their first use compiles them) or
         ``'none'`` (the diagram or method has none), without compiling."""
-        from .lanes import LaneUnsupported
+        from .lanes.block_lanes import LaneUnsupported
 
         found = self._lane_family(kind)
         if found is None:
@@ -318,8 +319,8 @@ class CompiledSystem:
 
         import numba
 
-        from .lane_adaptive import AdaptiveLanes
-        from .lanes import LaneUnsupported
+        from .lanes.adaptive_groups import AdaptiveLanes
+        from .lanes.block_lanes import LaneUnsupported
 
         found = self._lane_family(kind)
         if found is None:
@@ -432,7 +433,7 @@ class CompiledSystem:
             if d_row < 0:
                 raise ValueError(
                     f"system {self.name!r} has no output 'distance', which "
-                    f"the batch metrics need (a loop of smtrack_blocks.loops "
+                    f"the batch metrics need (a loop of smtrack_blocks.paper.loops "
                     f"has it; without s[i] and u[i] outputs the figures of "
                     f"s and the control energy are NaN); its outputs are "
                     f"{labels}")
@@ -487,11 +488,12 @@ class CompiledSystem:
             Same labels, shapes and ``params`` as
             ``ct.input_output_response(..., return_states=True)``.  Adaptive
             runs carry ``switching``, a
-            :class:`~smtrack_blocks.switchlog.SwitchLog`.
+            :class:`~smtrack_blocks.framework.switchlog.SwitchLog`.
         """
-        from .. import numerics
-        from ..arguments import check_discrete_method, \
-            check_initial_state, check_inputs, discrete_times
+        from ..framework import numerics
+        from ..framework.arguments import (check_discrete_method,
+                                           check_initial_state, check_inputs,
+                                           discrete_times)
 
         if self.graph.dt:
             check_discrete_method(self.system, method)
@@ -609,7 +611,7 @@ class CompiledSystem:
                 np.zeros((rows if nsw else 0, ny)))
 
     def _switch_log(self, T, So, Lo, Ro, EV, info):
-        from ..switchlog import SwitchLog
+        from ..framework.switchlog import SwitchLog
 
         sw = self.switches
         nsw = len(sw)
@@ -633,8 +635,8 @@ class CompiledSystem:
 
     def time_points(self, timepts, kind: str, dt: float | None) -> np.ndarray:
         """Evaluation times from a horizon or an array (validated as by
-        :func:`smtrack_blocks.arguments.evaluation_times`)."""
-        from ..arguments import evaluation_times
+        :func:`smtrack_blocks.framework.arguments.evaluation_times`)."""
+        from ..framework.arguments import evaluation_times
 
         return evaluation_times(timepts, DEFAULT_DT if dt is None else dt,
                                 kind)
@@ -672,13 +674,13 @@ def input_table(T: np.ndarray, U: np.ndarray) -> np.ndarray:
 
 
 def _nacc(mi: np.ndarray) -> int:
-    from .metrics_kernel import ACC_FIXED
+    from .integrators.metric_accumulators import ACC_FIXED
 
     return ACC_FIXED + int(mi[2])
 
 
 def _tolerances(rtol, atol, max_step):
-    from ..arguments import check_tolerances
+    from ..framework.arguments import check_tolerances
 
     rtol, atol, max_step = check_tolerances(rtol, atol, max_step)
     return (DEFAULT_RTOL if rtol is None else float(rtol),
@@ -688,7 +690,7 @@ def _tolerances(rtol, atol, max_step):
 
 class _IndexOnlyParams:
     """``p`` as the fused kernel hands it to a block: a tuple, read by
-    integer index only (see :mod:`smtrack_blocks.contract`)."""
+    integer index only (see :mod:`smtrack_blocks.framework.contract`)."""
 
     def __init__(self, values: np.ndarray, where: str, block: str):
         self._values, self._where, self._block = values, where, block
@@ -760,7 +762,7 @@ def _structure_key(graph: Graph) -> str:
     kernel functions (code and closure), structural constants, parameter
     sizes and switches, LTI matrices, and the connection maps.  Names and
     parameter defaults are not part of it."""
-    from .jitlib import function_fingerprint
+    from .runtime.jitting import function_fingerprint
 
     digest = hashlib.sha256()
     for leaf in graph.leaves:
@@ -951,7 +953,7 @@ def numba_refusal(graph: Graph, sizes: list, err: Exception
     import numba
     from numba import types
 
-    from .jitlib import jitted
+    from .runtime.jitting import jitted
 
     array = types.float64[::1]
     for leaf, size in zip(graph.leaves, sizes):

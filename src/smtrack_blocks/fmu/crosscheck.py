@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..checks import check_positive, check_window
+from ..framework.checks import check_positive, check_window
 
 __all__ = ["crosscheck", "SETUPS", "run_setup"]
 
@@ -39,7 +39,7 @@ SIGNALS = {"u": "u", "xp": "x", "vp": "v"}
 def _loop_response(sys, timepts, x0):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)   # unused target outputs
-        from ..simulation import simulate
+        from ..simulation.runs import simulate
         # the default engine: the compiled one for the Python plant and the
         # FMU alike (its FMI calls made from the kernel), so that the two
         # differ by the plant alone; a sampled loop runs as its map
@@ -58,10 +58,10 @@ def _xp_and_distance(response):
 def run_setup(fmu_path, setup: str, horizon: float, dt: float,
               interfaces=("ME", "CS")) -> dict:
     """The responses of one set-up: keys 'python', 'sampled', 'ME', 'CS'."""
-    from .. import loops
+    from ..paper import loops
     from ..blocks.rates import sampled_loop
     from ..blocks.sampled import point_mass_exact_step
-    from ..arguments import time_grid
+    from ..framework.arguments import time_grid
     from .block import fmu_block
 
     if setup not in SETUPS:

@@ -104,7 +104,7 @@ def export_plant(path, fmi_version: int = 2, n: int = 2, mass=1.0,
     FMUExportError
         No C compiler, a failing compile, or an unwritable output path.
     """
-    from ..checks import check_dimension
+    from ..framework.checks import check_dimension
     from .. import __version__
 
     if fmi_version not in (2, 3) or isinstance(fmi_version, bool):

@@ -5,7 +5,7 @@ from Python: four ctypes calls and two array copies per evaluation, ~10 us,
 so a 60 s loop at the compiled engine's step counts spends seconds in
 them.  Here the same calls are made from the compiled kernel through the
 FMU's C function pointers: :func:`me_definition` gives the block a
-:class:`~smtrack_blocks.contract.BlockDefinition` whose ``update`` and
+:class:`~smtrack_blocks.framework.contract.BlockDefinition` whose ``update`` and
 ``output`` call ``fmi*SetTime``, ``SetContinuousStates``, ``Set*`` of the
 inputs and ``GetDerivatives`` / ``Get*`` of the outputs on the block's own
 instance, with the component pointer, value references and function
@@ -146,7 +146,7 @@ def feeds_through(description, inputs) -> bool:
 
 def me_definition(block):
     """The contract definition of ``block`` (an FMUModelExchangeSystem)."""
-    from ..contract import BlockDefinition
+    from ..framework.contract import BlockDefinition
 
     inst = block._inst
     v3 = inst.version == 3
@@ -238,7 +238,7 @@ def me_definition(block):
 
 def cs_definition(block):
     """The contract definition of ``block`` (an FMUCoSimulationSystem)."""
-    from ..contract import BlockDefinition, state_output
+    from ..framework.contract import BlockDefinition, state_output
 
     inst = block._inst
     v3 = inst.version == 3

@@ -39,7 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..checks import check_integer
+from ..framework.checks import check_integer
 
 __all__ = ["constraints", "RATIOS", "FORCE_RATIOS", "capture_gain",
            "QUICK"]
@@ -62,7 +62,7 @@ def capture_gain(gamma_t: float, mu: float = 0.1, alpha: float = 0.01,
     ``alpha`` terms (0.01 here): it is this value to 4 digits once the
     pursuer has caught up.
     """
-    from ..gains import jbar_distance, jbar_s, switching_gain
+    from ..blocks.gains import jbar_distance, jbar_s, switching_gain
 
     return switching_gain(mass_min, mass_max, fbar,
                           jbar_distance(alpha, beta, gamma_t, 0.0, 0.0),

@@ -5,10 +5,10 @@ to the target within R +- 0.1, neighbour angle gaps within 90 +- 20
 degrees, no two pursuers closer than 0.3 at any time.  Then N from 2 to 8,
 several seeded random starts each.
 
-Every run is :func:`~smtrack_blocks.enclosing.enclosing_loop` (the
+Every run is :func:`~smtrack_blocks.paper.enclosing.enclosing_loop` (the
 paper's dynamic pursuer per agent, its masses spread over the law's bounds
 and its disturbance phases over the circle) against the paper's target,
-started from :func:`~smtrack_blocks.enclosing.random_placements` (annulus
+started from :func:`~smtrack_blocks.paper.enclosing.random_placements` (annulus
 2..4 around the target, pursuers at least 0.5 apart), on the default
 engine.  The main run's figures carry their error estimate: the same
 figure from the companion run at a ten times looser tolerance.
@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..checks import check_integer
+from ..framework.checks import check_integer
 
 __all__ = ["enclose", "GOAL", "QUICK"]
 
@@ -65,8 +65,8 @@ def _check_study_args(pursuers, sweep, seeds, horizon, window, radius):
 def _sweep_row(count, radius, seeds, horizon, window, dt, progress):
     """One batch of ``seeds`` random starts with ``count`` pursuers."""
     import smtrack_blocks as sb
-    from ..enclosing import (enclosing_figures, enclosing_initial_state,
-                             enclosing_loop, random_placements)
+    from ..paper.enclosing import (enclosing_figures, enclosing_initial_state,
+                                   enclosing_loop, random_placements)
 
     loop = enclosing_loop(count, radius=radius)
     x0 = np.array([enclosing_initial_state(
@@ -92,8 +92,8 @@ def _sweep_row(count, radius, seeds, horizon, window, dt, progress):
 def _main_run(pursuers, radius, horizon, window, dt):
     """The goal's run, with the companion's figures as error estimates."""
     import smtrack_blocks as sb
-    from ..enclosing import (enclosing_figures, enclosing_initial_state,
-                             enclosing_loop, random_placements)
+    from ..paper.enclosing import (enclosing_figures, enclosing_initial_state,
+                                   enclosing_loop, random_placements)
 
     loop = enclosing_loop(pursuers, radius=radius)
     x0 = enclosing_initial_state(
@@ -113,7 +113,7 @@ def _main_run(pursuers, radius, horizon, window, dt):
 
 
 def _plot(path, response, rows, radius):
-    from ..enclosing import pursuer_count
+    from ..paper.enclosing import pursuer_count
 
     import matplotlib
     matplotlib.use("Agg")
@@ -191,8 +191,8 @@ def enclose(out="smtrack-studies", *, pursuers: int = 4,
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
     # one diagram per pursuer count: compiled side by side first
-    from ..enclosing import enclosing_loop
-    from ..warmup import compile_systems
+    from ..paper.enclosing import enclosing_loop
+    from ..paper.warmup import compile_systems
 
     compile_systems([functools.partial(enclosing_loop, count, radius=radius)
                      for count in sorted({pursuers, *sweep})])

@@ -8,7 +8,7 @@ Fig. 7 set-up (dynamic loop, mu = 0.1, the paper's target starting at
 pursuer that the moving target releases from a trap by 35 s can still
 count as captured over the 15 s window):
 
-* **random** fields (:func:`~smtrack_blocks.obstacle_fields.random_environment`)
+* **random** fields (:func:`~smtrack_blocks.blocks.obstacle_fields.random_environment`)
   of 10-30 Gaussian obstacles, magnitudes uniform in [10, 50] (the paper's
   is 50) and spreads in [0.5, 1.5], centres uniform in the bounding box of
   the pursuer's start and the target's path, 2 wider on each side, and at
@@ -18,7 +18,7 @@ count as captured over the 15 s window):
   offsets the minimum of J from it.  Rows are bands of the count (10-16,
   17-23, 24-30, the count uniform within each), so the bands together
   draw the count uniformly from 10-30.
-* **corridor** (:func:`~smtrack_blocks.obstacle_fields.corridor`): the pursuer
+* **corridor** (:func:`~smtrack_blocks.blocks.obstacle_fields.corridor`): the pursuer
   starts in the middle of a corridor of random length (10-16) and width
   (2-3), walls of 15 Gaussians each (magnitude 20, spread 0.8, so the
   walls are smooth and stop a pursuer pulled at them from 20 away), its
@@ -31,7 +31,7 @@ count as captured over the 15 s window):
   obstacle.
 
 One loop with 30 obstacle slots serves every run (unused slots have
-magnitude 0; :func:`~smtrack_blocks.obstacle_fields.pad_obstacles`), so all of
+magnitude 0; :func:`~smtrack_blocks.blocks.obstacle_fields.pad_obstacles`), so all of
 them go in one :func:`~smtrack_blocks.simulate_batch` on the default
 engine, with trajectories on a 0.05 s grid for the detector, and without
 the companion runs that give every figure its error estimate
@@ -46,7 +46,7 @@ a 95 % Wilson interval over the row's runs.  A run
 the distance stays within ``delta``).  A run is *trapped* over every
 episode of at least ``min_duration`` seconds with ``||grad J|| <
 grad_tol`` and the distance above ``delta``
-(:func:`~smtrack_blocks.obstacle_fields.local_minimum_episodes`): "ever
+(:func:`~smtrack_blocks.blocks.obstacle_fields.local_minimum_episodes`): "ever
 trapped" if it has one, "trapped at the end" if the last one lasts to the
 end of the run.  ``grad_tol`` = 0.5 sits above the ripple of the sampled
 ``||grad J||`` of a pursuer held in a minimum (the law chatters about
@@ -76,8 +76,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..checks import check_integer
-from .. import obstacle_fields as envs
+from ..framework.checks import check_integer
+from ..blocks import obstacle_fields as envs
 
 __all__ = ["environments", "target_path", "wilson_interval", "COUNT_BANDS",
            "ANGLE_BANDS", "SLOTS", "QUICK"]
@@ -161,7 +161,7 @@ def _draw(config: dict, rng, box, clear) -> tuple[list, dict]:
 def _check(counts, angles, per_configuration, horizon, window, dt,
            grad_tol, delta, min_duration):
     """Raise naming the first bad argument of :func:`environments`."""
-    from ..checks import check_number, check_positive, check_window
+    from ..framework.checks import check_number, check_positive, check_window
 
     for lo_hi in counts:
         if len(lo_hi) != 2 or not all(isinstance(c, numbers.Integral) and
@@ -232,7 +232,7 @@ def environments(out="smtrack-studies", *, counts=COUNT_BANDS,
     """
     import smtrack_blocks as sb
     from ..blocks import paper_target
-    from ..scenarios import get
+    from ..paper.scenarios import get
 
     counts = [tuple(c) for c in counts]
     angles = [tuple(a) for a in angles]

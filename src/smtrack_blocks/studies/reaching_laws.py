@@ -360,7 +360,7 @@ def reaching_laws(out="smtrack-studies", *, etas=ETAS, phis=PHIS,
     """
     import smtrack_blocks as sb
 
-    from ..scenarios import get
+    from ..paper.scenarios import get
 
     etas, phis, lipschitz = _check(etas, phis, lipschitz, horizon, window,
                                    dt_start, dt_min, step_rtol)
@@ -371,7 +371,7 @@ def reaching_laws(out="smtrack-studies", *, etas=ETAS, phis=PHIS,
     grid = np.linspace(0.0, horizon, int(round(horizon / OUTPUT_DT)) + 1)
     start = time.perf_counter()
     # the four laws' diagrams, compiled side by side first
-    from ..warmup import compile_systems
+    from ..paper.warmup import compile_systems
 
     compile_systems([functools.partial(sb.dynamic_loop, **{**options, **law})
                      for law in ({"switch": "sign"}, {"switch": "tanh"},

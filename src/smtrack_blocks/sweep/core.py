@@ -12,8 +12,8 @@ from typing import Callable, Mapping
 import numpy as np
 import pandas as pd
 
-from .. import scenarios as _scenarios
-from ..checks import check_integer, check_positive, check_window
+from ..paper import scenarios as _scenarios
+from ..framework.checks import check_integer, check_positive, check_window
 from . import execute
 from .params import ParameterInfo
 from .space import RUN_ID, check_space, run_table
@@ -274,7 +274,7 @@ def sweep(scenario, grid: Mapping | None = None,
     Parameters
     ----------
     scenario : Scenario or str
-        A :class:`~smtrack_blocks.scenarios.Scenario` or its key
+        A :class:`~smtrack_blocks.paper.scenarios.Scenario` or its key
         (``'fig3'`` ...); its ``params`` are the base of every run.
     grid : dict of str to list of float, optional
         Full factorial grid, ``{'mu': [0.1, 0.5], 'eta': [5, 10, 20]}``.
@@ -308,12 +308,12 @@ def sweep(scenario, grid: Mapping | None = None,
         and steady-state window (default: the scenario's).
     method : str, optional
         Integrator of the batch engine (default: the engine's, adaptive with
-        located switching instants; see ``smtrack_blocks.numerics``).
+        located switching instants; see ``smtrack_blocks.framework.numerics``).
     delta, s_tol : float
         Capture radius and ``||s||`` tolerance of the metrics.
     runner : callable, optional
         Batch runner with the signature of
-        ``smtrack_blocks.compiled.simulate_batch`` (the default); it must be
+        ``smtrack_blocks.simulation.batches.simulate_batch`` (the default); it must be
         importable on the workers when a cluster runs the sweep.
     trajectories : bool
         Also keep every run's states and outputs, as Parquet chunks beside

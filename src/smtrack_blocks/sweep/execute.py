@@ -41,9 +41,9 @@ _PREPARED: dict[str, tuple] = {}
 
 
 def default_runner() -> Callable:
-    """The compiled batch engine, ``smtrack_blocks.compiled.simulate_batch``."""
+    """The compiled batch engine, ``smtrack_blocks.simulation.batches.simulate_batch``."""
     try:
-        from ..compiled import simulate_batch
+        from ..simulation.batches import simulate_batch
     except ImportError as exc:
         simulate_batch, why = None, exc
     else:
@@ -68,7 +68,7 @@ def runner_name(runner: Callable) -> str:
 
 
 def _prepare(scenario, runner: Callable):
-    from ..scenarios import Scenario
+    from ..paper.scenarios import Scenario
     key = json.dumps([runner_name(runner), repr(scenario)])
     if key not in _PREPARED:
         system = scenario.system()

@@ -26,7 +26,7 @@ from typing import Iterable, Mapping
 import numpy as np
 
 from ..blocks.targets import speed_bound
-from ..contract import _RULES, ParamSpec
+from ..framework.contract import _RULES, ParamSpec
 
 __all__ = ["ParameterInfo", "TARGET_SPEED", "parse_column"]
 

@@ -27,7 +27,7 @@ from typing import Callable
 import numpy as np
 import pandas as pd
 
-from .. import gains
+from ..blocks import gains
 from .core import (_check_chunk_size, _check_scheduler,
                    _scenario, _settings, check_trajectory_options,
                    run_sweep_table)

@@ -1,7 +1,7 @@
 """A cheap deterministic stand-in for the batch engine, for testing sweeps.
 
 :func:`formula_runner` has the signature of
-``smtrack_blocks.compiled.simulate_batch`` but computes each "metric" as a
+``smtrack_blocks.simulation.batches.simulate_batch`` but computes each "metric" as a
 closed-form function of the run's parameter values, initial state and
 settings, so sweep machinery (chunking, seeding, Dask, resume) can be tested
 in milliseconds and on any worker that can import this package.  Its numbers

@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..checks import check_memory
+from ..framework.checks import check_memory
 from .space import RUN_ID
 
 __all__ = ["TIME", "parts_folder", "signal_columns", "kept_samples", "chunk_frame", "estimate",

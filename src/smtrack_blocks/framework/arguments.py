@@ -1,0 +1,300 @@
+"""Arguments of a simulation, validated before any run.
+
+Both engines take the same arguments with the same rules: time points
+(a horizon or an array; on the step grid for a fixed step; python-control's
+rules for a discrete-time system), external inputs with python-control's
+meaning of ``U``, initial states (an FMU block's own by default),
+parameter overrides (every key must belong to a block) and adaptive
+tolerances.  They live here, below :mod:`smtrack_blocks.simulation.runs` and
+:mod:`smtrack_blocks.compiled`, which both import them; a bad value gets a
+``ValueError``/``TypeError`` naming the parameter, the value and the rule.
+"""
+
+from __future__ import annotations
+
+import numbers
+import warnings
+from typing import Mapping
+
+import control as ct
+import numpy as np
+
+from . import fixed_step_solvers as solvers
+from .checks import check_memory, check_positive, number_array
+
+__all__ = ["time_grid", "evaluation_times", "is_discrete", "discrete_times",
+           "check_discrete_method",
+           "check_inputs", "check_params", "check_initial_state",
+           "default_initial_state", "check_tolerances",
+           "warn_shared_defaults"]
+
+
+def time_grid(horizon: float, dt: float, t0: float = 0.0) -> np.ndarray:
+    """Step grid ``t0, t0 + dt, ..., t0 + horizon`` (horizon a multiple of dt)."""
+    if not (np.isfinite(horizon) and horizon > 0):
+        raise ValueError(f"parameter 'horizon' = {horizon!r} must be finite "
+                         f"and > 0")
+    if not (np.isfinite(dt) and dt > 0):
+        raise ValueError(f"parameter 'dt' = {dt!r} must be finite and > 0")
+    steps = int(round(horizon / dt))
+    if steps < 1 or abs(steps * dt - horizon) > 1e-9 * max(1.0, horizon):
+        raise ValueError(f"parameter 'horizon' = {horizon} must be a whole "
+                         f"number of steps dt = {dt}")
+    return t0 + dt * np.arange(steps + 1)
+
+
+def evaluation_times(timepts, dt: float, method: str) -> np.ndarray:
+    """Validated evaluation times from a horizon or an array.
+
+    Parameters
+    ----------
+    timepts : float or array_like
+        A horizon in seconds (then the grid of step ``dt``) or increasing,
+        finite times (on the step grid for a fixed-step method).
+    dt : float
+        Step of a fixed-step method; spacing of the horizon's grid otherwise.
+    method : str
+        Integration method (fixed-step names are in ``solvers.METHODS``).
+    """
+    fixed = method.lower() in solvers.METHODS
+    if not (isinstance(dt, numbers.Real) and np.isfinite(dt) and dt > 0):
+        raise ValueError(f"parameter 'dt' = {dt!r} must be finite and > 0")
+    _require_timepts(timepts)
+    if np.ndim(timepts) == 0:
+        horizon = check_positive("timepts", timepts)
+        check_memory(8.0 * (horizon / dt + 1),
+                     f"the time grid of timepts = {timepts!r} s at dt = {dt!r}",
+                     "give a shorter horizon or a larger dt")
+        return time_grid(horizon, dt) if fixed else np.linspace(
+            0.0, horizon, int(round(horizon / dt)) + 1)
+    T = _time_array(timepts)
+    if fixed:
+        k = (T - T[0]) / dt
+        off = np.abs(k - np.round(k)) > 1e-6
+        if np.any(off):
+            raise ValueError(
+                f"parameter 'timepts' has {float(T[off][0])!r} off the step "
+                f"grid; timepts must lie on the step grid of "
+                f"dt = {dt} for fixed-step method {method!r}")
+    return T
+
+
+def _require_timepts(timepts) -> None:
+    if timepts is None:
+        raise ValueError("parameter 'timepts' is required for a system "
+                         "(a horizon in seconds or an array of times)")
+
+
+def _time_array(timepts) -> np.ndarray:
+    """``timepts`` given as times: increasing, finite, two or more."""
+    T = np.ascontiguousarray(number_array("parameter 'timepts'", timepts))
+    if T.ndim != 1 or T.size < 2 or not np.all(np.isfinite(T)) \
+            or not np.all(np.diff(T) > 0):
+        raise ValueError("parameter 'timepts' must be increasing and finite "
+                         "with at least two points")
+    return T
+
+
+def check_discrete_method(sys, method) -> None:
+    """A discrete-time system takes no integration method."""
+    if method not in (None, "discrete"):
+        raise ValueError(
+            f"parameter 'method' = {method!r} does not apply: {sys.name!r} "
+            f"is discrete-time (dt = {sys.dt}) and is iterated at its "
+            f"sampling instants")
+
+
+def is_discrete(sys) -> bool:
+    """Whether ``sys`` is a discrete-time system (python-control's ``dt``
+    is a period or True)."""
+    return bool(ct.isdtime(sys, strict=True))
+
+
+def discrete_times(timepts, sys, dt=None) -> np.ndarray:
+    """Time points of a discrete-time system, python-control's rules: equally
+    spaced, by the sampling period (any spacing for ``dt = True``).
+
+    Parameters
+    ----------
+    timepts : float or array_like
+        A horizon (then ``0, dt, ..., horizon``) or the sampling instants.
+    sys : control.InputOutputSystem
+        The discrete-time system.
+    dt : float, optional
+        Must be the system's period if given.
+    """
+    period = 1.0 if sys.dt is True else float(sys.dt)
+    if dt is not None and not (sys.dt is True or np.isclose(dt, period)):
+        raise ValueError(
+            f"parameter 'dt' = {dt!r} differs from the sampling period "
+            f"dt = {sys.dt} of discrete-time system {sys.name!r}; leave dt "
+            f"out (the system is iterated at its sampling instants)")
+    _require_timepts(timepts)
+    if np.ndim(timepts) == 0:
+        horizon = check_positive("timepts", timepts)
+        steps = int(round(horizon / period))
+        if steps < 1 or abs(steps * period - horizon) > 1e-9 * max(1.0,
+                                                                  horizon):
+            raise ValueError(
+                f"parameter 'timepts' = {timepts!r} must be a whole number "
+                f"of sampling periods dt = {sys.dt} of {sys.name!r}")
+        check_memory(8.0 * (steps + 1), f"the time grid of timepts = "
+                     f"{timepts!r}", "give a shorter horizon")
+        return period * np.arange(steps + 1)
+    T = _time_array(timepts)
+    spacing = np.diff(T)
+    if not np.allclose(spacing, spacing[0]):
+        raise ValueError("parameter 'timepts' must be equally spaced for "
+                         f"discrete-time system {sys.name!r}")
+    if sys.dt is not True and not np.isclose(spacing[0], period):
+        raise ValueError(
+            f"parameter 'timepts' has spacing {spacing[0]:g}; it must be the "
+            f"sampling period dt = {sys.dt} of discrete-time system "
+            f"{sys.name!r}")
+    return T
+
+
+def _known_params(sys) -> set[str]:
+    names = set(getattr(sys, "params", {}) or {})
+    from .translate.nlsys import is_user_nlsys, params_read
+
+    if is_user_nlsys(sys):
+        names |= params_read(sys)        # params.get('k', d) has no default
+    for sub in getattr(sys, "syslist", []):
+        names |= _known_params(sub)
+    return names
+
+
+def _leaf_blocks(sys):
+    for sub in getattr(sys, "syslist", []):
+        yield from _leaf_blocks(sub) if hasattr(sub, "syslist") else [sub]
+
+
+def warn_shared_defaults(sys) -> None:
+    """Warn when blocks give one parameter name different defaults.
+
+    python-control merges the subsystems' defaults into one dictionary (the
+    last block wins) and passes it to every block, so such a block would
+    silently run with another block's value.
+    """
+    seen: dict[str, tuple[str, object]] = {}
+    for block in _leaf_blocks(sys):
+        for name, value in (getattr(block, "params", {}) or {}).items():
+            if name in seen and not np.array_equal(
+                    np.asarray(seen[name][1]), np.asarray(value)):
+                warnings.warn(
+                    f"parameter {name!r} has default {seen[name][1]!r} in "
+                    f"block {seen[name][0]!r} and {value!r} in block "
+                    f"{block.name!r}; python-control passes one value to "
+                    f"both (names are global in an interconnect): pass it "
+                    f"in params= or rename it (param_names=)", stacklevel=3)
+            seen.setdefault(name, (block.name, value))
+
+
+def check_params(sys, params: Mapping | None, known: set | None = None
+                 ) -> dict:
+    """Reject parameter names that no block of ``sys`` has.
+
+    python-control passes the whole dictionary to every subsystem and
+    silently ignores a misspelt key; here it is an error.  ``known``: the
+    names of ``sys``'s parameters, if the caller has them already (a batch
+    checks every row against the same ones).
+    """
+    if params is not None and not isinstance(params, Mapping):
+        raise TypeError(f"parameter 'params' = {params!r} must be a dict of "
+                        f"parameter overrides {{name: value}}")
+    params = dict(params or {})
+    for name, value in params.items():
+        if np.asarray(value).dtype.kind != "b":   # FMU booleans are values
+            number_array(f"params[{name!r}]", value)
+    if known is None:
+        known = _known_params(sys)
+    unknown = set(params) - known
+    if unknown:
+        raise ValueError(
+            f"params: no block of {sys.name!r} has parameter(s) "
+            f"{sorted(unknown)}; known are {sorted(known)}")
+    return params
+
+
+def default_initial_state(sys) -> np.ndarray:
+    """The state a run starts from when none is given: each block's own
+    ``initial_state()`` where it has one (an FMU block: its start values),
+    zeros elsewhere, stacked as python-control stacks an interconnect's
+    states (in ``syslist`` order)."""
+    own = getattr(sys, "initial_state", None)
+    if callable(own):
+        return np.asarray(own(), dtype=float).reshape(-1)
+    subsystems = getattr(sys, "syslist", None)
+    if subsystems:
+        return np.concatenate([np.zeros(0)] + [default_initial_state(sub)
+                                               for sub in subsystems])
+    return np.zeros(sys.nstates)
+
+
+def check_initial_state(sys, x0) -> np.ndarray:
+    """Initial state as a finite vector of length ``sys.nstates`` (default:
+    :func:`default_initial_state`)."""
+    if x0 is None:
+        return default_initial_state(sys)
+    arr = number_array("initial_state", x0)
+    if arr.ndim == 0:
+        arr = np.full(sys.nstates, float(arr))
+    arr = arr.reshape(-1)
+    if arr.shape[0] != sys.nstates:
+        raise ValueError(
+            f"initial_state has length {arr.shape[0]}; system {sys.name!r} "
+            f"has {sys.nstates} states {list(sys.state_labels)}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"initial_state = {arr.tolist()} must be finite "
+                         f"(no NaN or inf)")
+    return arr
+
+
+def check_inputs(sys, inputs, T: np.ndarray) -> np.ndarray:
+    """External inputs as python-control's ``U``, shape ``(ninputs, len(T))``.
+
+    A scalar is every input at all times; a list with one entry per input
+    broadcasts each (a scalar, or values at ``T``); an array gives the
+    values at ``T`` (shape ``(ninputs, len(T))``, or ``(len(T),)`` for one
+    input).  Between time points the engines interpolate linearly.
+    """
+    nin, nT = sys.ninputs, T.shape[0]
+    if isinstance(inputs, (list, tuple)) and nin > 1 and len(inputs) == nin \
+            and nT != nin:
+        inputs = [np.broadcast_to(number_array(f"inputs[{i}]", u), (nT,))
+                  if np.ndim(u) == 0 or np.shape(u) == (nT,) else u
+                  for i, u in enumerate(inputs)]
+    U = number_array("parameter 'inputs'", inputs)
+    if U.ndim == 0:
+        U = np.full((nin, nT), float(U))
+    elif U.shape == (nT,) and nin == 1:
+        U = U.reshape(1, nT)
+    elif U.shape != (nin, nT):
+        raise ValueError(
+            f"parameter 'inputs' has shape {U.shape}; system {sys.name!r} has "
+            f"{nin} input(s) {list(sys.input_labels)} and timepts has {nT} "
+            f"points: give a scalar, or an array of shape ({nin}, {nT})"
+            + (f" or ({nT},)" if nin == 1 else ""))
+    if not np.all(np.isfinite(U)):
+        i, k = np.argwhere(~np.isfinite(U))[0]
+        raise ValueError(
+            f"parameter 'inputs' must be finite; input "
+            f"{sys.input_labels[i]!r} is {float(U[i, k])!r} at t = "
+            f"{T[k]:g}")
+    return np.array(U, dtype=float)
+
+
+def check_tolerances(rtol, atol, max_step) -> tuple:
+    """``(rtol, atol, max_step)`` of an adaptive method, validated (None
+    keeps a default)."""
+    for name, value in (("rtol", rtol), ("atol", atol)):
+        if value is not None and not (
+                isinstance(value, numbers.Real) and np.isfinite(value)
+                and value > 0):
+            raise ValueError(f"parameter {name!r} = {value!r} must be a "
+                             f"finite number > 0")
+    if max_step is not None and not (isinstance(max_step, numbers.Real)
+                                     and max_step > 0):
+        raise ValueError(f"parameter 'max_step' = {max_step!r} must be > 0")
+    return rtol, atol, max_step

@@ -1,0 +1,352 @@
+"""Simulation of blocks, loops and scenarios with converged defaults.
+
+:func:`simulate` runs python-control's ``input_output_response`` (engine
+``'python-control'``) or the fused kernel of :mod:`smtrack_blocks.compiled`
+(engine ``'compiled'``) and returns a :class:`control.TimeResponseData`.
+
+Why the defaults are what they are
+----------------------------------
+The paper's laws switch: ``sign`` in (7), (8) and at the filter input.  A
+fixed step puts each switch on the step grid, a first-order error at every
+crossing whatever the method's order; an adaptive solver that does not know
+about the switches has its error estimate fooled by them (scipy's default
+RK45 settles on a band ~100 times too wide on Fig. 1).  The compiled
+engine's adaptive methods lock every switch between located zero crossings
+and slide where the law slides (Filippov), so their steps follow the smooth
+field.  python-control's solvers cannot; none of them converges everywhere
+in bounded time, so that engine keeps RK4 at 1 ms, whose half-step error
+estimate says where it is not converged.  The settings and their
+measurements are in :mod:`smtrack_blocks.framework.numerics`.
+
+Every run can carry its error: with ``error_estimate=True`` (the default)
+a companion run at a looser tolerance (half the step for a fixed-step
+method) is attached as ``response.companion``, and
+:func:`smtrack_blocks.metrics.summary` reports each figure with the gap
+between the two.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import time
+import warnings
+from typing import Mapping
+
+import control as ct
+
+from ..framework import diagram, numerics, fixed_step_solvers as solvers
+from . import exact
+from ..framework.arguments import (check_discrete_method, check_initial_state,
+                                   check_inputs, check_params,
+                                   check_tolerances, discrete_times,
+                                   evaluation_times, is_discrete, time_grid,
+                                   warn_shared_defaults)
+from ..framework.checks import check_memory
+from ..framework.run_setup import run_setup_of
+from .engine_choice import (ENGINES, EngineFallbackWarning, Plan,
+                            choose_engine, fall_back, plan)
+
+# the argument checks are re-exported: they were defined here before
+# smtrack_blocks.framework.arguments
+__all__ = ["simulate", "DEFAULT_DT", "choose_engine", "EngineFallbackWarning",
+           "time_grid", "evaluation_times", "check_params",
+           "check_initial_state", "check_inputs", "check_tolerances"]
+
+DEFAULT_DT = numerics.OUTPUT_DT
+
+
+def _one_sweep(system):
+    """The interconnection evaluated in feed-through order (same answers)."""
+    if isinstance(system, ct.InterconnectedSystem) and not isinstance(
+            system, diagram.OrderedInterconnect):
+        try:
+            return diagram.ordered(system)
+        except diagram.AlgebraicLoopError:
+            return system   # python-control's own sweep reports the loop
+    return system
+
+
+def _check_method(method: str) -> str:
+    if not isinstance(method, str):
+        raise TypeError(f"parameter 'method' = {method!r} must be a string")
+    return method
+
+
+def simulate(system, timepts=None, initial_state=None, params=None, *,
+             engine: str = "auto", method: str | None = None,
+             dt: float | None = None, rtol: float | None = None,
+             atol: float | None = None, max_step: float | None = None,
+             inputs=0.0, error_estimate: bool = True) -> ct.TimeResponseData:
+    """Simulate a system or a paper scenario with converged defaults.
+
+    Parameters
+    ----------
+    system : control.InputOutputSystem or Scenario
+        A block, a loop, any python-control system, or a
+        :class:`~smtrack_blocks.paper.scenarios.Scenario` (which supplies the
+        time grid, initial state and parameters).
+    timepts : array_like or float, optional
+        Time points, or a horizon in seconds (then a grid of spacing
+        ``dt``).  Default: the scenario's horizon.  For fixed-step methods
+        the points must lie on the step grid.
+    initial_state : array_like, optional
+        Initial state (see :func:`~smtrack_blocks.paper.loops.initial_state`).
+    params : dict, optional
+        Parameter overrides; every key must belong to some block.
+    engine : {'auto', 'compiled', 'python-control'}
+        ``'compiled'``: the fused numba kernel (extra ``fast``), whose
+        adaptive methods locate the switching instants.
+        ``'python-control'``: ``control.input_output_response`` (an
+        interconnection is evaluated in feed-through order, see
+        :mod:`smtrack_blocks.framework.diagram`: same answers, 2-3x fewer calls).
+        ``'auto'`` (default): the path that answers first at the default
+        accuracy (:mod:`smtrack_blocks.simulation.engine_choice`): an LTI system
+        exactly (``control.forced_response``), a diagram with switches
+        compiled, a smooth diagram whose kernel is not compiled yet on
+        python-control at the compiled engine's tolerances unless that
+        takes longer than the compile; a diagram the compiled engine
+        cannot take on python-control, with an
+        :class:`EngineFallbackWarning` naming the block.
+        ``response.solver['choice']`` says which.
+    method : str, optional
+        Default: the engine's (``numerics.DEFAULTS``: ``'RK45'`` at rtol
+        1e-7 on the compiled engine, ``'rk4'`` at 1 ms on python-control).
+        ``'exact'``: the exact solution of an LTI system by
+        ``control.forced_response`` (equally spaced time points).
+        ``'rk4'``, ``'heun'``, ``'euler'`` take a fixed step ``dt``; the compiled
+        engine's adaptive ``'RK45'`` and ``'RK23'`` lock and locate the
+        switches; python-control takes any ``solve_ivp`` method.
+    dt : float, optional
+        Fixed step, or the spacing of a horizon's output grid (default 1e-3
+        s, or the scenario's).
+    rtol, atol, max_step : float, optional
+        Tolerances of an adaptive method (default: the engine's for its
+        default method, solve_ivp's otherwise).
+    inputs : float or array_like
+        External inputs, as python-control's ``U``: a scalar for every
+        input at all times, or values at the time points (shape
+        ``(ninputs, len(timepts))``; ``(len(timepts),)`` for one input),
+        linearly interpolated between them on both engines.
+    error_estimate : bool
+        Also run the companion (``numerics.companion``: tolerances ten times
+        looser, or half the step) and attach it as ``response.companion``;
+        :func:`~smtrack_blocks.metrics.summary` then reports every figure
+        with its error.
+
+    Returns
+    -------
+    control.TimeResponseData
+        With ``states``, ``params`` and the extra attributes ``solver`` (a
+        dict of the engine, method, step/tolerances, wall time and the
+        companion's settings), ``companion`` (or None) and, from the
+        compiled engine's adaptive methods, ``switching`` (a
+        :class:`~smtrack_blocks.framework.switchlog.SwitchLog`).
+    """
+    from ..errors import UnsupportedBlockError
+
+    if engine not in ENGINES:
+        raise ValueError(f"parameter 'engine' = {engine!r} must be one of "
+                         f"{list(ENGINES)}")
+    merged: dict = {}
+    setup = run_setup_of(system)
+    if setup is not None:
+        system = setup.system
+        merged.update(setup.params)
+        if timepts is None:
+            timepts = setup.horizon
+        if initial_state is None:
+            initial_state = setup.initial_state
+        dt = setup.dt if dt is None else dt
+    elif isinstance(system, ct.TransferFunction):
+        # Neither input_output_response nor an initial state can take a
+        # transfer function (it has no states): use its realization.
+        system = ct.ss(system, name=system.name)
+    elif not isinstance(system, ct.InputOutputSystem):
+        raise TypeError(f"parameter 'system' = {system!r} must be a "
+                        f"python-control system or a Scenario")
+    _refuse_control_argument_order(params)
+    merged.update(params or {})
+    params = check_params(system, merged)
+    warn_shared_defaults(system)
+    x0 = check_initial_state(system, initial_state)
+    if method is not None:
+        _check_method(method)
+    check_tolerances(rtol, atol, max_step)
+    discrete = is_discrete(system)
+    if discrete:
+        check_discrete_method(system, method)
+        T = discrete_times(timepts, system, dt)
+    else:
+        dt = DEFAULT_DT if dt is None else dt
+        T = evaluation_times(timepts, dt, method or "RK45")
+    inputs = check_inputs(system, inputs, T)
+    how = plan(system, engine, method, T, discrete)
+    if how.method == "exact":
+        return _exact(system, T, x0, params, inputs, how)
+    for attempt in range(2):
+        try:
+            return _simulate(system, T, timepts, x0, params, inputs, dt,
+                             rtol, atol, max_step, error_estimate, how,
+                             discrete)
+        except solvers.DeadlineExceeded:
+            how = Plan("compiled", method,
+                       choice=f"auto: compiled, since python-control had not "
+                              f"answered in the {how.budget:.2g} s its "
+                              f"kernel's compile was predicted to take")
+        except RuntimeError as err:
+            if how.budget is None:
+                raise
+            # solve_ivp gave up (a blow-up): the compiled engine returns
+            # the rows up to it, NaN after, and says where
+            how = Plan("compiled", method,
+                       choice=f"auto: compiled, since python-control failed "
+                              f"({err})")
+        except UnsupportedBlockError as err:
+            if engine != "auto" or how.engine != "compiled":
+                raise
+            # numba refused a block: what analysis could not tell
+            fall_back(system, f"block {err.block!r} {err.reason}"
+                      if err.block else err.reason)
+            how = Plan("python-control", method,
+                       choice=f"auto: python-control, since the compiled "
+                              f"engine cannot take it ({err.reason})")
+    return _simulate(system, T, timepts, x0, params, inputs, dt, rtol, atol,
+                     max_step, error_estimate, how, discrete)
+
+
+def _exact(system, T, x0, params, inputs, how: Plan) -> ct.TimeResponseData:
+    """The exact response of an LTI system (no step, no error to
+    estimate: ``companion`` is None and ``solver['exact']`` True)."""
+    start = time.perf_counter()
+    response = exact.exact_response(system, T, x0, inputs, params)
+    response.solver = {"engine": "python-control", "method": "exact",
+                       "function": "control.forced_response", "exact": True,
+                       "wall_seconds": time.perf_counter() - start,
+                       "choice": how.choice}
+    response.companion = None
+    return response
+
+
+def _simulate(system, T, timepts, x0, params, inputs, dt, rtol, atol,
+              max_step, error_estimate, how: Plan, discrete: bool
+              ) -> ct.TimeResponseData:
+    """The run and its companion, as ``how`` says."""
+    engine, method = how.engine, how.method
+    rtol = how.rtol if rtol is None else rtol
+    atol = how.atol if atol is None else atol
+    if discrete:
+        method, rtol, atol, dt = "discrete", None, None, T[1] - T[0]
+        error_estimate = False     # a map has no step error to estimate
+    else:
+        method, rtol, atol = numerics.default_settings(engine, method, rtol,
+                                                       atol)
+        T = evaluation_times(timepts, dt, method)
+    signals = 1 + system.nstates + system.noutputs + system.ninputs
+    check_memory(8.0 * T.size * signals * (2 if error_estimate else 1),
+                 f"the response ({T.size} times x {signals} signals"
+                 f"{', and its companion' if error_estimate else ''})",
+                 "give a shorter horizon or a larger dt (the output grid's "
+                 "spacing)")
+    if engine == "compiled" and method != "discrete":
+        from ..compiled.engine import resolve_method
+        resolve_method(method)      # an unknown method fails before any run
+    deadline = None if how.budget is None else \
+        time.perf_counter() + how.budget
+    run = (system, T, x0, params, engine, inputs, max_step, deadline)
+    response = _run(*run, method, dt, rtol, atol)
+    response.companion = None
+    if error_estimate:
+        twin = numerics.companion(method, dt, rtol, atol)
+        response.companion = _run(*run, twin["method"], twin["dt"],
+                                  twin["rtol"], twin["atol"])
+        response.solver["companion"] = response.companion.solver
+    response.solver["choice"] = how.choice
+    return response
+
+
+def _refuse_control_argument_order(params) -> None:
+    """``simulate(sys, T, U, X0)`` is python-control's order
+    (``input_output_response(sys, T, U, X0, params)``); here the third
+    argument is the initial state and the fourth the params."""
+    if params is not None and not isinstance(params, Mapping):
+        raise TypeError(
+            f"parameter 'params' = {params!r} is not a dict: this looks like "
+            f"python-control's argument order input_output_response(sys, T, "
+            f"U, X0). smtrack_blocks.simulate takes (system, timepts, "
+            f"initial_state, params); write simulate(sys, T, "
+            f"initial_state=X0, inputs=U, params={{...}})")
+
+
+def _warn_non_finite(response, engine: str, method: str) -> None:
+    from ..metrics import first_non_finite
+
+    broken = first_non_finite(response)
+    if broken is not None:
+        when, what = broken
+        warnings.warn(
+            f"the simulation ({engine}, {method}) is not finite from t = "
+            f"{when:g}: {what!r} is the first NaN or infinite signal; the "
+            f"loop diverged or the integration failed (try a smaller step "
+            f"or tolerance, or check the parameters)", RuntimeWarning,
+            stacklevel=4)
+
+
+@contextlib.contextmanager
+def _horizon_of(system, stop: float):
+    """Tell the blocks that can use it (sampled FMU blocks: no step past the
+    horizon) the run's last time point, for the duration of the run."""
+    blocks, stack = [], [system]
+    while stack:
+        sys = stack.pop()
+        stack.extend(getattr(sys, "syslist", None) or ())
+        if callable(getattr(sys, "set_horizon", None)):
+            blocks.append(sys)
+    for block in blocks:
+        block.set_horizon(stop)
+    try:
+        yield
+    finally:
+        for block in blocks:
+            block.set_horizon(None)
+
+
+def _run(system, T, x0, params, engine, inputs, max_step, deadline, method,
+         dt, rtol, atol) -> ct.TimeResponseData:
+    """One run; ``response.solver`` says how it was made."""
+    fixed = method == "discrete" or numerics.is_fixed(method)
+    settings = {"engine": engine, "method": method}
+    if fixed:
+        settings["dt"] = float(dt)
+    else:
+        settings.update(rtol=rtol, atol=atol, max_step=max_step,
+                        output_dt=float(dt))
+    start = time.perf_counter()
+    if engine == "compiled":
+        from ..compiled import simulate_compiled
+        response = simulate_compiled(
+            system, T, x0, params, method=method.lower() if fixed else method,
+            dt=dt, rtol=rtol, atol=atol, max_step=max_step, inputs=inputs)
+    elif method == "discrete":
+        with _horizon_of(system, float(T[-1])):
+            response = ct.input_output_response(
+                _one_sweep(system), T, inputs, x0, params=params,
+                return_states=True)
+    else:
+        if fixed:
+            ivp_method = solvers.METHODS[method.lower()]
+            ivp_kwargs = {"first_step": float(dt)}
+        else:
+            ivp_method = method if deadline is None else \
+                solvers.with_deadline(method, deadline)
+            ivp_kwargs = {k: v for k, v in (("rtol", rtol), ("atol", atol),
+                                            ("max_step", max_step))
+                          if v is not None}
+        response = ct.input_output_response(
+            _one_sweep(system), T, inputs, x0, params=params, return_states=True,
+            solve_ivp_method=ivp_method, solve_ivp_kwargs=ivp_kwargs)
+    settings["wall_seconds"] = time.perf_counter() - start
+    if getattr(response, "undeclared", None):
+        settings["undeclared"] = list(response.undeclared)
+    response.solver = settings
+    _warn_non_finite(response, engine, method)
+    return response
