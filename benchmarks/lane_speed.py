@@ -155,23 +155,43 @@ def main(argv=None) -> None:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--only", choices=("fixed", "adaptive"),
                         help="only the fixed-step or the adaptive loops")
+    parser.add_argument("--record", action="store_true",
+                        help="write the medians to benchmarks/results/"
+                             "lane_speed.json (the documentation's page)")
     args = parser.parse_args(argv)
     warnings.simplefilter("ignore")
     masses = np.linspace(0.5, 1.5, args.runs)
     loops = benchmark_loops(args.runs)
+    figures = {"runs": args.runs, "repeats": args.repeats}
     if args.only != "adaptive":
-        _fixed_steps(loops, masses, args.repeats)
+        figures["RK4 1 ms"] = _fixed_steps(loops, masses, args.repeats)
     if args.only != "fixed":
         default = dict(horizon=60.0, error_estimate=False, progress=False,
                        window=20.0)
-        for name, system, rows, x0 in loops:
-            _compare(f"{name}, default accuracy (RK45, rtol 1e-7)", system,
-                     rows, x0, args.repeats, spread=True, **default)
+        figures["default accuracy"] = {
+            name: _ratios(_compare(
+                f"{name}, default accuracy (RK45, rtol 1e-7)", system, rows,
+                x0, args.repeats, spread=True, **default))
+            for name, system, rows, x0 in loops}
+    if args.record:
+        from _results import record
+
+        command = "python benchmarks/lane_speed.py " + " ".join(
+            argv if argv is not None else sys.argv[1:])
+        print("wrote", record("lane_speed", command.strip(), figures))
 
 
-def _fixed_steps(loops, masses, repeats) -> None:
+def _ratios(medians: dict) -> dict:
+    """Runs per second of each variant, and lanes over one run per thread."""
+    out = {f"{label} (runs/s)": value for label, value in medians.items()}
+    out["lanes / one run per thread"] = (medians["lanes"]
+                                         / medians["one run per thread"])
+    return out
+
+
+def _fixed_steps(loops, masses, repeats) -> dict:
     """The loops at RK4 1 ms, the Fig. 3 one with the hand-fused kernels
-    beside it."""
+    beside it; their medians by loop."""
     import fused_fig3
     import fused_fig3_lanes
 
@@ -191,10 +211,13 @@ def _fixed_steps(loops, masses, repeats) -> None:
     hand["hand-fused lanes, prange"] = (
         lambda: fused_fig3_lanes.batch_final_states(
             X0[:groups], masses[:groups], c, 1e-3, 60000))
-    _compare("Fig. 3 loop, RK4 1 ms", loop, rows, x0, repeats, extra=hand,
-             **fixed)
+    out = {"Fig. 3 loop": _ratios(_compare(
+        "Fig. 3 loop, RK4 1 ms", loop, rows, x0, repeats, extra=hand,
+        **fixed))}
     for name, system, rows, x0 in others:
-        _compare(f"{name}, RK4 1 ms", system, rows, x0, repeats, **fixed)
+        out[name] = _ratios(_compare(f"{name}, RK4 1 ms", system, rows, x0,
+                                     repeats, **fixed))
+    return out
 
 
 if __name__ == "__main__":

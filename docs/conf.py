@@ -32,6 +32,7 @@ source_suffix = {".rst": "restructuredtext", ".md": "myst-nb",
 exclude_patterns = ["_build", "**.ipynb_checkpoints", "studies/*.json",
                     "metrics.json"]
 
+templates_path = ["_templates"]
 autosummary_generate = True
 autodoc_default_options = {"members": False}
 numpydoc_show_class_members = False

@@ -15,6 +15,9 @@ import numba, compiling does.
 
 import lazy_loader as _lazy
 
+from ..errors import AlgebraicLoopError, UnsupportedBlockError
+
 __getattr__, __dir__, __all__ = _lazy.attach(__name__, submod_attrs={
     "engine": ["CompiledSystem", "compile", "simulate_compiled"],
 })
+__all__ = [*__all__, "AlgebraicLoopError", "UnsupportedBlockError"]
