@@ -34,7 +34,7 @@ exclude_patterns = ["_build", "**.ipynb_checkpoints", "studies/*.json",
 
 templates_path = ["_templates"]
 autosummary_generate = True
-autodoc_default_options = {"members": False}
+
 numpydoc_show_class_members = False
 numpydoc_class_members_toctree = False
 
