@@ -30,7 +30,7 @@ import warnings
 import numpy as np
 
 import smtrack_blocks as sb
-from smtrack_blocks.simulation import batches as batch
+from smtrack_blocks.simulation import batches
 from smtrack_blocks.compiled import engine
 from smtrack_blocks.compiled.integrators.c_library import METHODS as ADAPTIVE_METHODS
 from smtrack_blocks.compiled.runtime.kernel_cache import quiet_first_class
@@ -53,7 +53,7 @@ def main(argv=None) -> None:
                                                       None)
     kind = engine.resolve_method(method)
     rtol, atol, max_step = engine._tolerances(rtol, atol, None)
-    PP = batch._pack_rows(compiled, rows)
+    PP = batches._pack_rows(compiled, rows)
     X0 = np.tile(x0, (args.runs, 1))
     T = compiled.time_points(60.0, kind, None)
     mi, mf = compiled._metric_spec(T, 20.0, 0.1, 1e-2)

@@ -5,7 +5,7 @@ seed-0 random starts, the paper's target, 60 s, figures over the last
 20 s) at tighter and tighter settings: the default adaptive RK45 with
 located switches at rtol 1e-6 ... 1e-9, and fixed-step RK4 with the step
 halved.  Printed per setting: the three figures of the goal and the run
-time.  The test tolerances of ``tests/test_enclosing.py`` are justified by
+time.  The test tolerances of ``tests/paper/test_enclosing.py`` are justified by
 how little the figures move here against the goal's margins.
 
     python benchmarks/enclosing_convergence.py

@@ -32,7 +32,7 @@ import numpy as np
 
 import smtrack_blocks as sb
 from smtrack_blocks.compiled.runtime import (kernel_cache as cache,
-                                             jitting as jitlib)
+                                             jitting as jitting)
 from smtrack_blocks.compiled import engine
 from smtrack_blocks.compiled.mathlib import kernel_math
 
@@ -55,7 +55,7 @@ def _libm():
 
 
 def _forget():
-    for table in (jitlib._CACHE, engine._STRUCTURES, engine._COMPILED):
+    for table in (jitting._CACHE, engine._STRUCTURES, engine._COMPILED):
         table.clear()
 
 

@@ -154,7 +154,7 @@ def dividing(functions: dict) -> dict:
             continue
         twin = namespace[name]
         twin.__module__ = func.__module__
-        twin.__lane_source__ = text        # jitlib: a lane kernel
+        twin.__lane_source__ = text        # jitting: a lane kernel
         edited[name] = twin
     return edited
 

@@ -23,8 +23,8 @@ import warnings
 from pathlib import Path
 
 import smtrack_blocks as sb
-from smtrack_blocks.simulation import batches as batch
-from smtrack_blocks.compiled.lanes import batch_kernel as lane_batch
+from smtrack_blocks.simulation import batches
+from smtrack_blocks.compiled.lanes import batch_kernel
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
@@ -33,21 +33,21 @@ def _with_width(width: int, compiled, lane_states: dict, func):
     """``func()`` with ``width`` lanes per group: the package's width set
     for the call, and the lane modules ``compiled`` loaded at that width
     (kept in ``lane_states`` between calls)."""
-    default = lane_batch.LANES
-    lane_batch.LANES = batch.LANES = width
+    default = batch_kernel.LANES
+    batch_kernel.LANES = batches.LANES = width
     saved = compiled._lane_state
     compiled._lane_state = lane_states.setdefault(width, {})
     try:
         return func()
     finally:
-        lane_batch.LANES = batch.LANES = default
+        batch_kernel.LANES = batches.LANES = default
         compiled._lane_state = saved
 
 
 def _measure(name, system, rows, x0, widths, repeats, settings) -> None:
     from lane_speed import _gap
 
-    compiled = batch.compiled_for(system)
+    compiled = batches.compiled_for(system)
     states: dict = {}
 
     def run(width, rows):

@@ -27,7 +27,7 @@ import numpy as np
 import smtrack_blocks as sb
 from smtrack_blocks import metrics
 from smtrack_blocks.paper import scenarios
-from smtrack_blocks.framework import fixed_step_solvers as solvers
+from smtrack_blocks.framework import fixed_step_solvers
 
 FIGURES = ("final_distance", "steady_state_max_distance",
            "steady_state_mean_distance", "capture_time", "reaching_time",
@@ -51,8 +51,8 @@ def _relative(value, ref, resolution):
 
 
 def python_control_run(system, T, x0, params, method, tol):
-    if method.lower() in solvers.METHODS:
-        kwargs = dict(solve_ivp_method=solvers.METHODS[method.lower()],
+    if method.lower() in fixed_step_solvers.METHODS:
+        kwargs = dict(solve_ivp_method=fixed_step_solvers.METHODS[method.lower()],
                       solve_ivp_kwargs={"first_step": tol})
         T = np.arange(0.0, T[-1] + tol / 2, tol)
     else:

@@ -7,7 +7,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import smtrack_blocks as sb
-from smtrack_blocks.framework import fixed_step_solvers as solvers
+from smtrack_blocks.framework import fixed_step_solvers
 
 T_END = 2.0
 # method, step, order
@@ -22,7 +22,7 @@ def _final_error(method_cls, h):
 
 @pytest.mark.parametrize("name,h,order", CASES)
 def test_error_ratio_when_halving_the_step(name, h, order):
-    cls = solvers.METHODS[name]
+    cls = fixed_step_solvers.METHODS[name]
     assert cls.order == order
     e1, e2 = _final_error(cls, h), _final_error(cls, h / 2)
     ratio = e1 / e2
@@ -48,7 +48,7 @@ def test_rk4_one_step_is_the_taylor_polynomial():
     # One RK4 step of x' = -x is exactly 1 - h + h^2/2 - h^3/6 + h^4/24.
     h = 0.3
     sol = solve_ivp(lambda t, y: -y, (0.0, h), [1.0],
-                    method=solvers.FixedStepRK4, first_step=h, t_eval=[h])
+                    method=fixed_step_solvers.FixedStepRK4, first_step=h, t_eval=[h])
     assert sol.y[0, -1] == pytest.approx(1 - h + h**2 / 2 - h**3 / 6 + h**4 / 24,
                                          rel=1e-14)
 
@@ -56,14 +56,14 @@ def test_rk4_one_step_is_the_taylor_polynomial():
 def test_steps_on_the_grid_and_last_step_clipped():
     # t_bound not a multiple of h: grid t_k = k h, then one short step.
     sol = solve_ivp(lambda t, y: np.ones_like(y), (0.0, 0.25), [0.0],
-                    method=solvers.FixedStepEuler, first_step=0.1)
+                    method=fixed_step_solvers.FixedStepEuler, first_step=0.1)
     np.testing.assert_allclose(sol.t, [0.0, 0.1, 0.2, 0.25], atol=1e-15)
     np.testing.assert_allclose(sol.y[0], sol.t, atol=1e-15)
 
 
 def test_dense_output_between_steps_is_linear():
     sol = solve_ivp(lambda t, y: 2 * t * np.ones_like(y), (0.0, 1.0), [0.0],
-                    method=solvers.FixedStepRK4, first_step=0.5,
+                    method=fixed_step_solvers.FixedStepRK4, first_step=0.5,
                     t_eval=[0.25, 0.5])
     # RK4 is exact for x = t^2 at the grid; between, linear interpolation.
     assert sol.y[0, 1] == pytest.approx(0.25, abs=1e-15)
@@ -74,4 +74,4 @@ def test_dense_output_between_steps_is_linear():
 def test_step_is_required(bad):
     with pytest.raises(ValueError, match="first_step"):
         solve_ivp(lambda t, y: -y, (0.0, 1.0), [1.0],
-                  method=solvers.FixedStepRK4, first_step=bad)
+                  method=fixed_step_solvers.FixedStepRK4, first_step=bad)

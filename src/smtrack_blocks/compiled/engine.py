@@ -15,7 +15,7 @@ import numpy as np
 
 from ..framework.checks import check_window
 from ..framework.numerics import OUTPUT_DT
-from .integrators import c_library as adaptive, fixed_step as integrators
+from .integrators import c_library, fixed_step
 from .runtime.kernel_cache import (entry_cached, is_cached, load_kernel,
                                    quiet_first_class)
 from .graph.fused_source import generate
@@ -38,13 +38,13 @@ def resolve_method(method: str) -> str:
     if not isinstance(method, str):
         raise TypeError(f"parameter 'method' = {method!r} must be a string")
     key = method.lower()
-    if key in integrators.FIXED:
+    if key in fixed_step.FIXED:
         return key
-    if key in integrators.ADAPTIVE:
-        return integrators.ADAPTIVE[key]
+    if key in fixed_step.ADAPTIVE:
+        return fixed_step.ADAPTIVE[key]
     raise ValueError(
         f"parameter 'method' = {method!r} is not available in the compiled "
-        f"engine, which has {list(integrators.FIXED)} (fixed step), 'RK45' "
+        f"engine, which has {list(fixed_step.FIXED)} (fixed step), 'RK45' "
         f"(Dormand-Prince 5(4)) and 'RK23' (Bogacki-Shampine 3(2)), both "
         f"adaptive with located switching instants; run other solve_ivp "
         f"methods with engine='python-control'")
@@ -92,7 +92,7 @@ class CompiledSystem:
         self._model = None
         self.compile_seconds = setup_seconds
         self.compile_log: dict[str, dict] = {}
-        # the lane module (.lane_batch), or why the diagram has none
+        # the lane module (.batch_kernel), or why the diagram has none
         self._lane_state: dict = {}
         self._default_packed = self.pack({})
 
@@ -204,12 +204,12 @@ class CompiledSystem:
         return other
 
     @property
-    def model(self) -> "adaptive.Model":
+    def model(self) -> "c_library.Model":
         """The diagram as the adaptive integrators take it (the C library's
         ``smt_model``: its evaluations' addresses, the switches' signal rows
         and mode slots, buffer sizes)."""
         if self._model is None:
-            self._model = adaptive.Model(self.module, self.switches)
+            self._model = c_library.Model(self.module, self.switches)
         return self._model
 
     def kernel(self, name: str):
@@ -224,11 +224,11 @@ class CompiledSystem:
         install: nothing to compile.
         """
         if name == "adaptive_run":
-            adaptive.library()
-            return adaptive.integrate
+            c_library.library()
+            return c_library.integrate
         if name == "adaptive_batch":
-            adaptive.library()
-            return adaptive.run_rows
+            c_library.library()
+            return c_library.run_rows
         func = getattr(self.module, name)
         if name not in self.compile_log:
             self._compile(name, name, func,
@@ -262,7 +262,7 @@ class CompiledSystem:
 
         if kind in LANE_METHODS:
             return "fixed", f"_batch_lanes_{kind}"
-        if kind in adaptive.METHODS:
+        if kind in c_library.METHODS:
             return "adaptive", "_batch_lanes_adaptive"
         return None
 
@@ -305,12 +305,12 @@ class CompiledSystem:
             return "none"
         return "cached" if is_cached(source, functions) else "new"
 
-    def lane_batch(self, kind: str, uniform=None):
+    def batch_kernel(self, kind: str, uniform=None):
         """The lane batch kernel of ``kind`` compiled, or None if the
         diagram has none (``lane_note`` says why).
 
-        Fixed-step methods: :mod:`.lane_batch`; the adaptive ones:
-        :mod:`.lane_adaptive` (the signature of ``adaptive_batch``).
+        Fixed-step methods: :mod:`.batch_kernel`; the adaptive ones:
+        :mod:`.adaptive_groups` (the signature of ``adaptive_batch``).
         ``uniform`` (one bool per packed parameter entry, default all
         False) marks the entries every run of the batch shares; each
         pattern is its own module (compiled once, then cached).
@@ -410,7 +410,7 @@ class CompiledSystem:
                 raise KeyError(name)
 
     def _metric_spec(self, T, window, delta, s_tol, required=True):
-        """Integer/float descriptions of the metrics (see metrics_kernel)."""
+        """Integer/float descriptions of the metrics (see metric_accumulators)."""
         labels = self.output_labels
 
         def rows(base):
@@ -466,7 +466,7 @@ class CompiledSystem:
             Parameter overrides (python-control's global names).
         method : {'RK45', 'RK23', 'rk4', 'heun', 'euler'}, optional
             Adaptive Dormand-Prince 5(4) / Bogacki-Shampine 3(2), which
-            locate the switching instants (see :mod:`.adaptive`) and whose
+            locate the switching instants (see :mod:`.c_library`) and whose
             output times are independent of their steps, or a fixed-step
             method with step ``dt``.  Default: ``numerics.DEFAULTS``.
         dt : float, optional
@@ -497,7 +497,7 @@ class CompiledSystem:
 
         if self.graph.dt:
             check_discrete_method(self.system, method)
-            kind = integrators.DISCRETE
+            kind = fixed_step.DISCRETE
         else:
             method, rtol, atol = numerics.default_settings(
                 "compiled", method, rtol, atol)
@@ -506,7 +506,7 @@ class CompiledSystem:
         x0 = check_initial_state(self.system, initial_state)
         if isinstance(timepts, _Validated):
             T = timepts
-        elif kind == integrators.DISCRETE:
+        elif kind == fixed_step.DISCRETE:
             T = discrete_times(timepts, self.system, dt)
         else:
             T = self.time_points(timepts, kind, dt)
@@ -520,7 +520,7 @@ class CompiledSystem:
         acc = np.zeros(1)
         mi = np.zeros(4, dtype=np.int64)
         mf = np.zeros(2)
-        if kind in adaptive.METHODS:
+        if kind in c_library.METHODS:
             rtol, atol, max_step = _tolerances(rtol, atol, max_step)
             Xo, Yo, So, Lo, Ro = self._record_arrays(nT, True)
             EV = np.zeros((MAX_EVENTS, 3))
@@ -529,12 +529,12 @@ class CompiledSystem:
                 integrate = self.kernel("adaptive_run")
                 self._prepare(params, float(T[0]), x0)   # after any warm-up
                 status = integrate(
-                    adaptive.METHODS[kind], self.model, T, x0, P, rtol, atol,
+                    c_library.METHODS[kind], self.model, T, x0, P, rtol, atol,
                     max_step, True, Xo, Yo, So, Lo, Ro, False, acc, mi, mf,
                     EV, info)
             ok = status == 0
             message = None if ok else (
-                f"compiled engine ({method}): {adaptive.STATUS[int(status)]} "
+                f"compiled engine ({method}): {c_library.STATUS[int(status)]} "
                 f"at t = {T[max(int(info[4]) - 1, 0)]:.6g}; rows after that "
                 f"are NaN")
             response = self._response(T, Xo, Yo, U, params, ok, message)
@@ -542,7 +542,7 @@ class CompiledSystem:
         else:
             Xo = np.zeros((nT, self.nstates))
             Yo = np.zeros((nT, max(self.noutputs, 1)))
-            if kind == integrators.DISCRETE:
+            if kind == fixed_step.DISCRETE:
                 h, rec = float(T[1] - T[0]), np.arange(nT, dtype=np.int64)
             else:
                 h, rec = self._grid(T, dt)
@@ -628,7 +628,7 @@ class CompiledSystem:
                     out_sliding[i] |= sliding[k]
         kept = min(int(info[3]), EV.shape[0])
         events = [(float(EV[j, 0]), sw.labels[int(EV[j, 1])],
-                   adaptive.EVENT_KINDS[int(EV[j, 2])]) for j in range(kept)]
+                   c_library.EVENT_KINDS[int(EV[j, 2])]) for j in range(kept)]
         return SwitchLog(list(sw.labels), values, sliding, events,
                          int(info[3]), ripple, out_sliding, int(info[1]),
                          int(info[2]))
@@ -835,7 +835,7 @@ def compile(system) -> CompiledSystem:  # noqa: A001 - the public name
         return known._rebind(system, graph, time.perf_counter() - start)
     generated, sizes = _generated(graph, key)
     if not graph.dt:      # a map needs no integrator
-        adaptive.library()
+        c_library.library()
     blocks = len(graph.leaves)
     what = (f"the kernel of {system.name!r} ({blocks} "
             f"block{'s' if blocks != 1 else ''}, {graph.nstates} states)")

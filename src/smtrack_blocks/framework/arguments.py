@@ -19,7 +19,7 @@ from typing import Mapping
 import control as ct
 import numpy as np
 
-from . import fixed_step_solvers as solvers
+from . import fixed_step_solvers
 from .checks import check_memory, check_positive, number_array
 
 __all__ = ["time_grid", "evaluation_times", "is_discrete", "discrete_times",
@@ -54,9 +54,9 @@ def evaluation_times(timepts, dt: float, method: str) -> np.ndarray:
     dt : float
         Step of a fixed-step method; spacing of the horizon's grid otherwise.
     method : str
-        Integration method (fixed-step names are in ``solvers.METHODS``).
+        Integration method (fixed-step names are in ``fixed_step_solvers.METHODS``).
     """
-    fixed = method.lower() in solvers.METHODS
+    fixed = method.lower() in fixed_step_solvers.METHODS
     if not (isinstance(dt, numbers.Real) and np.isfinite(dt) and dt > 0):
         raise ValueError(f"parameter 'dt' = {dt!r} must be finite and > 0")
     _require_timepts(timepts)

@@ -1,32 +1,14 @@
 """Default simulation settings of both engines, and the companion run.
 
-Why these defaults (``benchmarks/convergence_map.py``: 54 points of the
-parameter box users sweep, against a reference converged to 1e-10; the
-figures are on the numerics page of the documentation):
-
-* A fixed step puts every switch of ``sign`` on the step grid, a
-  first-order error at each crossing: RK4 at 1 ms, the old default, was
-  within 2 % of the converged figures on fewer than half of the points (12 %
-  off at a mass of 0.75 on Fig. 3; unstable where the law's gain eta u0 / M
-  exceeds ~3000/s).
-* The compiled engine's adaptive methods lock the switches and locate
-  their crossings (see :mod:`smtrack_blocks.compiled.integrators.c_library`), so the
-  steps follow the smooth field between crossings.  ``DEFAULTS`` gives the
-  cheapest method and tolerances whose figures were within 2 % everywhere
-  the loop has a converged value.
-* python-control's solvers cannot lock the switches, and none of its
-  settings is within 2 % everywhere in bounded time
-  (``benchmarks/python_control_settings.py``): LSODA at rtol 1e-6 was
-  within 0.25 % on the filtered loops (all eight figures) but took 116 s on
-  a stiff one and did not finish Fig. 1 (law (7) slides) in 10 minutes;
-  RK45 at rtol 1e-6 took 17 minutes there and was 9 % off at a mass of
-  0.75; RK23 at 1e-5 was 10 % off.  So that engine keeps fixed-step RK4 at 1 ms, which never stalls, and
-  its half-step error estimate says where it is not converged (9 % at a
-  mass of 0.75, unstable where eta u0 / M exceeds ~3000/s).
-
-Every figure carries an error estimate from a *companion* run of the same
-diagram (:func:`companion`): a tolerance ``COMPANION_FACTOR`` times looser
-for an adaptive method, half the step for a fixed one.
+``DEFAULTS`` holds each engine's default method, tolerances and output
+spacing: on the compiled engine the adaptive ``RK45`` with located
+switches (the cheapest setting whose figures were within 2 % of converged
+ones everywhere the study of the documentation's numerics page looked);
+on the python-control engine fixed-step RK4, which never stalls on a
+switching loop.  Every figure carries an error estimate from a
+*companion* run of the same diagram (:func:`companion`): a tolerance
+``COMPANION_FACTOR`` times looser for an adaptive method, half the step
+for a fixed one.
 """
 
 from __future__ import annotations

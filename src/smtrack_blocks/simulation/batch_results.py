@@ -1,5 +1,5 @@
 """What a batch returns besides its table (both batch paths: the fused
-kernel's, :mod:`.batch`, and one run at a time, :mod:`.serial_batch`)."""
+kernel's, :mod:`.batch`, and one run at a time, :mod:`.serial_batches`)."""
 
 from __future__ import annotations
 

@@ -174,13 +174,13 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
         python-control, and for one with an FMU block (one instance, one
         thread) one at a time on the compiled single-run engine, with an
         :class:`~smtrack_blocks.EngineFallbackWarning` saying which and
-        why (:mod:`.serial_batch`).  ``'python-control'``: one at a time
+        why (:mod:`.serial_batches`).  ``'python-control'``: one at a time
         on python-control.
     lanes : bool, optional
         Run the batch with the runs as SIMD lanes, 64 runs per group, each
         evaluation one loop over the lanes that LLVM vectorises: fixed
-        steps in :mod:`.lane_batch` (the lanes share their time), adaptive
-        ones in :mod:`.lane_adaptive` (each lane keeps its own time, step
+        steps in :mod:`.batch_kernel` (the lanes share their time), adaptive
+        ones in :mod:`.adaptive_groups` (each lane keeps its own time, step
         and switches; a lane that starts to slide or fails runs again one
         run per thread).  Rows equal the one-run-per-thread rows to
         rounding, as amplified by the integrator (adaptive steps: as much
@@ -350,7 +350,7 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
                 per_run = (time.perf_counter() - started) / a
                 ahead = max(expected_runs or 0, nruns) - a
                 if _lanes_repay(compiled, kind, per_run * ahead):
-                    lane_kernel = compiled.lane_batch(kind,
+                    lane_kernel = compiled.batch_kernel(kind,
                                                       _shared_entries(PP))
                     if lane_kernel is not None:
                         chunk = max(chunk,
@@ -399,10 +399,10 @@ def _lane_kernel(compiled, kind: str, lanes: bool | None, PP: np.ndarray):
         if PP.shape[0] < LANE_MIN_RUNS or compiled.lane_status(
                 kind, _shared_entries(PP)) not in ("loaded", "cached"):
             return None         # lanes the batch would compile: deferred
-        return compiled.lane_batch(kind, _shared_entries(PP))
+        return compiled.batch_kernel(kind, _shared_entries(PP))
     if not lanes:
         return None
-    kernel = compiled.lane_batch(kind, _shared_entries(PP))
+    kernel = compiled.batch_kernel(kind, _shared_entries(PP))
     if kernel is None:
         warnings.warn(f"simulate_batch: {compiled.name!r} runs one run per "
                       f"thread, not in lanes: {compiled.lane_note}",

@@ -91,14 +91,14 @@ def _compiled_status(system):
     except ImportError:
         return None, "numba is not installed (pip install " \
                      "'smtrack_blocks[fast]')"
-    from ..compiled.integrators import c_library as adaptive
+    from ..compiled.integrators import c_library
     from ..compiled.engine import kernel_status
     from ..errors import UnsupportedBlockError
 
     try:
         status = kernel_status(system)
         if not status.graph.dt:
-            adaptive.library()
+            c_library.library()
     except UnsupportedBlockError as err:
         where = f"block {err.block!r} " if err.block else ""
         return None, f"{where}{err.reason}"
@@ -106,7 +106,7 @@ def _compiled_status(system):
         # python-control solves the loop at every evaluation; the kernel,
         # which evaluates in one pass, cannot
         return None, str(err)
-    except adaptive.IntegratorsMissing as err:
+    except c_library.IntegratorsMissing as err:
         return None, str(err)
     return status, None
 

@@ -34,7 +34,7 @@ from typing import Mapping
 
 import control as ct
 
-from ..framework import diagram, numerics, fixed_step_solvers as solvers
+from ..framework import diagram, numerics, fixed_step_solvers
 from . import exact
 from ..framework.arguments import (check_discrete_method, check_initial_state,
                                    check_inputs, check_params,
@@ -188,7 +188,7 @@ def simulate(system, timepts=None, initial_state=None, params=None, *,
             return _simulate(system, T, timepts, x0, params, inputs, dt,
                              rtol, atol, max_step, error_estimate, how,
                              discrete)
-        except solvers.DeadlineExceeded:
+        except fixed_step_solvers.DeadlineExceeded:
             how = Plan("compiled", method,
                        choice=f"auto: compiled, since python-control had not "
                               f"answered in the {how.budget:.2g} s its "
@@ -333,11 +333,11 @@ def _run(system, T, x0, params, engine, inputs, max_step, deadline, method,
                 return_states=True)
     else:
         if fixed:
-            ivp_method = solvers.METHODS[method.lower()]
+            ivp_method = fixed_step_solvers.METHODS[method.lower()]
             ivp_kwargs = {"first_step": float(dt)}
         else:
             ivp_method = method if deadline is None else \
-                solvers.with_deadline(method, deadline)
+                fixed_step_solvers.with_deadline(method, deadline)
             ivp_kwargs = {k: v for k, v in (("rtol", rtol), ("atol", atol),
                                             ("max_step", max_step))
                           if v is not None}

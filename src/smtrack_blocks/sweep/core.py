@@ -25,7 +25,7 @@ __all__ = ["sweep", "run_sweep_table", "DEFAULT_CHUNK_SIZE",
 _LOG = logging.getLogger(__name__)
 
 # Big enough that the batch kernel's prange keeps both cores busy (two
-# groups of SIMD lanes, compiled.lane_batch.LANES = 64 runs each) and the
+# groups of SIMD lanes, compiled.batch_kernel.LANES = 64 runs each) and the
 # per-chunk Python work (task, CSV) stays small; small enough for progress
 # and for little loss on an interruption.
 DEFAULT_CHUNK_SIZE = 128

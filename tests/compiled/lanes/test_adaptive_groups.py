@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 import smtrack_blocks as sb
-from smtrack_blocks.simulation import batches as batch
+from smtrack_blocks.simulation import batches
 from smtrack_blocks.compiled import engine
 from smtrack_blocks.compiled.integrators.c_library import METHODS
 from smtrack_blocks.compiled.runtime.kernel_cache import quiet_first_class
@@ -110,16 +110,16 @@ def test_large_adaptive_batches_run_in_lanes_by_default(fig3_batches):
 
     loop = fig3_batches[0]
     compiled = sb.compile(loop)
-    rows = [{"mass": m} for m in np.linspace(0.5, 1.5, batch.LANE_MIN_RUNS)]
-    PP = batch._pack_rows(compiled, rows)
+    rows = [{"mass": m} for m in np.linspace(0.5, 1.5, batches.LANE_MIN_RUNS)]
+    PP = batches._pack_rows(compiled, rows)
     with warnings.catch_warnings():
         warnings.simplefilter("error")          # and silently
-        assert isinstance(batch._lane_kernel(compiled, "dopri5", None, PP),
+        assert isinstance(batches._lane_kernel(compiled, "dopri5", None, PP),
                           AdaptiveLanes)
-        assert isinstance(batch._lane_kernel(compiled, "bs3", None, PP),
+        assert isinstance(batches._lane_kernel(compiled, "bs3", None, PP),
                           AdaptiveLanes)
-        assert batch._lane_kernel(compiled, "dopri5", None, PP[:-1]) is None
-        assert batch._lane_kernel(compiled, "dopri5", False, PP) is None
+        assert batches._lane_kernel(compiled, "dopri5", None, PP[:-1]) is None
+        assert batches._lane_kernel(compiled, "dopri5", False, PP) is None
 
 
 def _kernel_rows(compiled, kernel, rows, x0, horizon):
@@ -129,7 +129,7 @@ def _kernel_rows(compiled, kernel, rows, x0, horizon):
                                                       None)
     kind = engine.resolve_method(method)
     rtol, atol, max_step = engine._tolerances(rtol, atol, None)
-    PP = batch._pack_rows(compiled, rows)
+    PP = batches._pack_rows(compiled, rows)
     runs = len(rows)
     X0 = np.tile(x0, (runs, 1)) if np.ndim(x0) == 1 else x0
     T = compiled.time_points(horizon, kind, None)
@@ -152,8 +152,8 @@ def test_a_lane_that_slides_runs_again_one_run_per_thread():
     compiled = sb.compile(loop)
     x0 = sb.initial_state(loop, xt=[1.0, 1.0])
     rows = [{"alpha": a} for a in np.linspace(0.2, 1.0, LANES + 1)]
-    PP = batch._pack_rows(compiled, rows)
-    kernel = compiled.lane_batch("dopri5", batch._shared_entries(PP))
+    PP = batches._pack_rows(compiled, rows)
+    kernel = compiled.batch_kernel("dopri5", batches._shared_entries(PP))
     M, OK, INFO = _kernel_rows(compiled, kernel, rows, x0, 3.0)
     Ms, OKs, INFOs = _kernel_rows(
         compiled, compiled.kernel("adaptive_batch"), rows, x0, 3.0)
@@ -174,8 +174,8 @@ def test_when_no_lane_of_the_first_groups_stays_the_rest_skip_the_lanes():
     workers = numba.get_num_threads()
     rows = [{"alpha": a} for a in np.linspace(0.2, 1.0, (workers + 1) * LANES
                                               + 3)]
-    PP = batch._pack_rows(compiled, rows)
-    kernel = compiled.lane_batch("dopri5", batch._shared_entries(PP))
+    PP = batches._pack_rows(compiled, rows)
+    kernel = compiled.batch_kernel("dopri5", batches._shared_entries(PP))
     M, OK, INFO = _kernel_rows(compiled, kernel, rows, x0, 3.0)
     Ms, OKs, INFOs = _kernel_rows(
         compiled, compiled.kernel("adaptive_batch"), rows, x0, 3.0)
@@ -194,8 +194,8 @@ def test_lanes_that_stay_keep_every_group_in_the_lanes(fig3_batches):
     compiled = sb.compile(loop)
     rows = [{"mass": m} for m in np.linspace(0.5, 1.5, (
         numba.get_num_threads() + 1) * LANES)]
-    PP = batch._pack_rows(compiled, rows)
-    kernel = compiled.lane_batch("dopri5", batch._shared_entries(PP))
+    PP = batches._pack_rows(compiled, rows)
+    kernel = compiled.batch_kernel("dopri5", batches._shared_entries(PP))
     M, OK, INFO = _kernel_rows(compiled, kernel, rows, x0, 2.0)
     assert OK.all() and (INFO[:, 5] == 0).all() and (INFO[:, 6] > 0).all()
     Ms, _, _ = _kernel_rows(compiled, compiled.kernel("adaptive_batch"),
@@ -211,8 +211,8 @@ def test_a_lane_that_fails_runs_again_and_leaves_the_others_alone(
     # its group compute what they compute without it, bit for bit
     loop, x0, rows = fig3_batches[:3]
     compiled = sb.compile(loop)
-    PP = batch._pack_rows(compiled, rows)
-    kernel = compiled.lane_batch("dopri5", batch._shared_entries(PP))
+    PP = batches._pack_rows(compiled, rows)
+    kernel = compiled.batch_kernel("dopri5", batches._shared_entries(PP))
     X0 = np.tile(x0, (len(rows), 1))
     bad = X0.copy()
     bad[5, list(loop.state_labels).index("plant_vp[0]")] = 1.5e308
@@ -237,8 +237,8 @@ def test_lanes_that_stay_keep_the_scalar_steps_and_figures(fig3_batches):
     # iterations: its slowest lane's attempts
     loop, x0, rows = fig3_batches[:3]
     compiled = sb.compile(loop)
-    PP = batch._pack_rows(compiled, rows)
-    kernel = compiled.lane_batch("dopri5", batch._shared_entries(PP))
+    PP = batches._pack_rows(compiled, rows)
+    kernel = compiled.batch_kernel("dopri5", batches._shared_entries(PP))
     M, OK, INFO = _kernel_rows(compiled, kernel, rows, x0, 4.0)
     Ms, OKs, INFOs = _kernel_rows(
         compiled, compiled.kernel("adaptive_batch"), rows, x0, 4.0)
@@ -256,14 +256,14 @@ def test_the_lanes_forms_of_the_metrics_and_the_margin_equal_the_originals(
     # (no row views), a pass of slots per call; they must do what the C
     # library's accumulator and margin do, bit for bit, slot by slot in
     # each lane's time order, leaving the other rows alone
-    from smtrack_blocks.compiled.integrators import c_library as adaptive
+    from smtrack_blocks.compiled.integrators import c_library
 
     loop = fig3_batches[0]
     compiled = sb.compile(loop)
     module = next(m for (family, _), m in
                   compiled._lane_state["modules"].items()
                   if family == "adaptive")
-    lib = adaptive.library()
+    lib = c_library.library()
     rng = np.random.default_rng(7)
     T = np.linspace(0.0, 1.0, 60)
     mi, mf = compiled._metric_spec(T, 0.5, 0.1, 0.05)
@@ -346,15 +346,15 @@ def test_lanes_not_compiled_yet_wait_for_a_batch_that_repays_them(
     # first chunk runs one run per thread, and its time per run decides
     loop, x0 = fig3_batches[0], fig3_batches[1]
     compiled = sb.compile(loop)
-    rows = [{"mu": m} for m in np.linspace(0.2, 0.6, batch.LANE_MIN_RUNS + 8)]
-    PP = batch._pack_rows(compiled, rows)
-    assert compiled.lane_status("dopri5", batch._shared_entries(PP)) == "new"
+    rows = [{"mu": m} for m in np.linspace(0.2, 0.6, batches.LANE_MIN_RUNS + 8)]
+    PP = batches._pack_rows(compiled, rows)
+    assert compiled.lane_status("dopri5", batches._shared_entries(PP)) == "new"
     asked, decided = [], []
-    monkeypatch.setattr(compiled, "lane_batch",
+    monkeypatch.setattr(compiled, "batch_kernel",
                         lambda kind, uniform: asked.append(kind))
     settings = dict(SETTINGS, horizon=2.0, window=1.0, error_estimate=False)
     for repays in (False, True):
-        monkeypatch.setattr(batch, "_lanes_repay",
+        monkeypatch.setattr(batches, "_lanes_repay",
                             lambda c, kind, seconds, r=repays:
                             decided.append(seconds) or r)
         table = sb.simulate_batch(compiled, rows, x0, expected_runs=10_000,

@@ -161,7 +161,7 @@ def test_a_diagram_without_lanes_says_why():
     lag = ct.ss([[-1.0]], [[1.0]], [[1.0]], [[0.0]], inputs="u",
                 outputs="y", name="lag")
     compiled = sb.compile(lag)
-    assert compiled.lane_batch("rk4") is None
+    assert compiled.batch_kernel("rk4") is None
     assert "external inputs" in compiled.lane_note
     # the fused body refuses them itself too, not only lane_module
     from smtrack_blocks.compiled.graph.fused_source import evaluation_plans
@@ -173,12 +173,12 @@ def test_a_diagram_without_lanes_says_why():
                        match="^a diagram with external inputs$"):
         fused_evaluations(compiled.graph, dx_plan, full_plan,
                           compiled._slices, (False,) * compiled.nparams)
-    assert compiled.lane_batch("dopri5") is None    # nor adaptive lanes
+    assert compiled.batch_kernel("dopri5") is None    # nor adaptive lanes
     assert compiled.lane_note == "a diagram with external inputs"
-    assert compiled.lane_batch("lsoda") is None     # no such kernel
+    assert compiled.batch_kernel("lsoda") is None     # no such kernel
     discrete = sb.compile(ct.ss([[0.5]], [[0.0]], [[1.0]], [[0.0]], dt=0.1,
                                 name="map"))
-    assert discrete.lane_batch("rk4") is None
+    assert discrete.batch_kernel("rk4") is None
     assert discrete.lane_note == "a discrete-time diagram"
 
 
@@ -223,25 +223,25 @@ def test_large_fixed_step_batches_run_in_lanes_by_default(kinematic_batches):
 
 
 def test_an_evaluation_is_one_lane_loop_unless_a_block_refuses(monkeypatch):
-    from smtrack_blocks.compiled.lanes import batch_kernel as lane_batch
+    from smtrack_blocks.compiled.lanes import batch_kernel
 
     compiled = sb.compile(sb.kinematic_loop(law=7))
     uniform = (False,) * compiled.nparams
-    source, functions = lane_batch.lane_module(compiled, uniform)
+    source, functions = batch_kernel.lane_module(compiled, uniform)
     assert "FUSED = True" in source
     assert sorted(functions) == ["_F_all", "_F_dx", "_F_dxs", "_F_rec"]
     # the same text (hence the same cache entry) when generated again
     from smtrack_blocks.compiled.runtime.kernel_cache import kernel_key
 
-    again, twins = lane_batch.lane_module(compiled, uniform)
+    again, twins = batch_kernel.lane_module(compiled, uniform)
     assert twins["_F_dx"].__lane_source__ == functions["_F_dx"].__lane_source__
     assert kernel_key(again, twins) == kernel_key(source, functions)
 
     def refuse(*args, **kwargs):
         raise LaneUnsupported("a block with a while loop")
 
-    monkeypatch.setattr(lane_batch, "fused_evaluations", refuse)
-    source, functions = lane_batch.lane_module(compiled, uniform)
+    monkeypatch.setattr(batch_kernel, "fused_evaluations", refuse)
+    source, functions = batch_kernel.lane_module(compiled, uniform)
     assert "FUSED = False" in source
     assert functions and all(name.startswith("_L") for name in functions)
     assert all(f"{name}(t, X," in source for name in functions)
@@ -251,12 +251,12 @@ def test_per_block_lane_loops_equal_one_run_per_thread(monkeypatch):
     # the fallback of a diagram with a block the specialisation refuses,
     # run: a pattern no other test uses (beta per run), so that its module
     # is generated here with the refusal in place
-    from smtrack_blocks.compiled.lanes import batch_kernel as lane_batch
+    from smtrack_blocks.compiled.lanes import batch_kernel
 
     def refuse(*args, **kwargs):
         raise LaneUnsupported("a block with a while loop")
 
-    monkeypatch.setattr(lane_batch, "fused_evaluations", refuse)
+    monkeypatch.setattr(batch_kernel, "fused_evaluations", refuse)
     loop = sb.kinematic_loop(law=7)
     x0 = sb.initial_state(loop, xt=[1.0, 1.0])
     rows = [{"beta": b} for b in np.linspace(1.0, 3.0, 9)]

@@ -320,7 +320,7 @@ def _gap(a, b):
 def test_a_loop_with_a_user_plant_runs_in_lanes(user_plant_batches):
     loop, lanes, scalar, own = user_plant_batches
     compiled = sb.compile(loop)
-    assert compiled.lane_batch("rk4") is not None
+    assert compiled.batch_kernel("rk4") is not None
     assert compiled.lane_note is None
     # the batch took the lanes by default and equals one run per thread
     assert _gap(lanes, scalar) == 0.0

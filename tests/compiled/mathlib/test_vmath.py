@@ -356,7 +356,7 @@ def test_vmath_loop_vectorises(name):
 
 
 def test_vmath_loop_vectorises_through_the_engines_jit():
-    # jitlib.jitted is how the engine compiles the swapped-in functions
+    # jitting.jitted is how the engine compiles the swapped-in functions
     _assert_vectorised(_compiled_loop(jitted(vmath.vtanh)))
 
 

@@ -8,7 +8,7 @@ its reported law both take ``sign(grad J)``), so switches are identified by
 their signal: the row of the connection maps that computes the input.  One
 switch then owns the mode slots of all those inputs.
 
-The adaptive integrators of :mod:`.adaptive` lock every switch between
+The adaptive integrators of :mod:`.c_library` lock every switch between
 located zero crossings of its signal; this module tells them where the
 signal sits in ``U`` and which slots of the packed parameters to write
 (the engine hands them ``rows``, ``slot_ptr`` and ``slot_idx``).
@@ -106,7 +106,7 @@ def find_switches(graph: Graph, slices: list) -> Switches:
         From :func:`.graph.analyse`.
     slices : list
         Per leaf, its ``(start, stop)`` in the packed parameters (None for
-        LTI leaves), as :func:`.codegen.generate` lays them out.
+        LTI leaves), as :func:`.fused_source.generate` lays them out.
     """
     keys: dict[bytes, int] = {}
     rows: list[int] = []

@@ -7,14 +7,14 @@ crossings of its signal and sliding where the field pushes back from both
 sides.  The sources are in ``csrc/``; ``pip install`` builds them into the
 extension module ``smtrack_blocks.compiled._integrators``, whose file this
 module loads with :mod:`ctypes`.  A diagram reaches the library as three
-numba ``cfunc`` s (:mod:`.codegen`) whose addresses go into an
+numba ``cfunc`` s (:mod:`.fused_source`) whose addresses go into an
 ``smt_model`` (:class:`Model`), so only the diagram's own code is compiled
 on a new machine.
 
 :func:`integrate` is one run, :func:`run_rows` many runs spread over a
 :class:`concurrent.futures.ThreadPoolExecutor` (ctypes releases the GIL
 for each call), and :func:`lane_functions` the entry points the lane
-groups of :mod:`.lane_adaptive` call from numba code.
+groups of :mod:`.adaptive_groups` call from numba code.
 """
 
 from __future__ import annotations
@@ -49,7 +49,7 @@ STATUS = {
 
 EVENT_KINDS = {0: "crossing", 1: "sliding starts", 2: "sliding ends"}
 
-# figures a batch row gets (metrics_kernel's METRIC_NAMES and SCALE_NAMES)
+# figures a batch row gets (metric_accumulators's METRIC_NAMES and SCALE_NAMES)
 NFIGURES = 10
 
 _ABI_VERSION = 1
@@ -145,7 +145,7 @@ class Model:
     Parameters
     ----------
     module : module
-        The diagram's loaded kernel module (:mod:`.codegen`'s source): its
+        The diagram's loaded kernel module (:mod:`.fused_source`'s source): its
         cfuncs ``eval_dx_c``, ``eval_all_c``, ``outputs_c`` and sizes
         ``NX``, ``NY``, ``NU``, ``NO``.
     switches : Switches
@@ -184,7 +184,7 @@ def integrate(method: int, model: Model, T, x0, P, rtol, atol, max_step,
 
     ``Xo``/``Yo`` (``nT`` rows), ``So``/``Lo``/``Ro`` (``nT`` rows, or 0
     without switches) get what ``store`` records, ``acc`` what ``metric``
-    accumulates (layout of ``mi``, ``mf`` and ``acc``: :mod:`.metrics_kernel`),
+    accumulates (layout of ``mi``, ``mf`` and ``acc``: :mod:`.metric_accumulators`),
     ``EV`` the first events (time, switch, kind) and ``info`` the counters.
     Returns the status (:data:`STATUS`).
     """

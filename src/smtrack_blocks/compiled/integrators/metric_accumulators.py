@@ -8,7 +8,7 @@ same definitions as :mod:`smtrack_blocks.metrics`: the same tail window
 trapezoid rule.  Only summation order differs (numpy sums pairwise), so
 the figures agree to rounding.
 
-While switches slide (see :mod:`.adaptive`) the squared figures add the
+While switches slide (see :mod:`.c_library`) the squared figures add the
 ripple an ideal relay puts on the outputs (``ro``), and a component of s
 that is a sliding switch's own signal makes the switch rate infinite: it
 has no converged value there.

@@ -137,7 +137,7 @@ def _at(a, offset):
 # reference count each, and so does every array passed to a function numba
 # inlines, once per call: so the lanes make one call per pass, not per
 # slot, which LLVM inlines (the measurements are on the internals page).
-# tests/compiled/test_lane_adaptive.py checks both against the originals.
+# tests/compiled/lanes/test_adaptive_groups.py checks both against the originals.
 _SLOT = '''
 @njit(cache=True, error_model="numpy", forceinline=True)
 def _margins(G, SL, n, MODE, BAND, HYST, nind, V):

@@ -24,7 +24,7 @@ What keeps a block vectorisable (the contract's rule for lanes): its
 kernels index their four arrays by scalars only (no slices, no ``len``,
 no passing an array on), have no ``return`` (a lane cannot leave the loop
 alone), and call only arithmetic, ``abs``/``min``/``max``, ``np.clip`` on
-numbers (:func:`.jitlib.scalar_overloads`), ``math.sqrt``/``copysign``
+numbers (:func:`.jitting.scalar_overloads`), ``math.sqrt``/``copysign``
 and the transcendental functions of
 :mod:`.vmath`, which replace ``tanh``/``exp``/``sin``/``cos`` of ``math``
 and of ``numpy`` in the kernel and in every helper it calls
@@ -204,7 +204,7 @@ def lane_kernel(func, uniform: tuple = ()):
     result = namespace["_factory"](*values)
     result.__qualname__ = f"{where}_lanes"
     result.__module__ = func.__module__
-    # marks a lane kernel (jitlib.jitted compiles its helpers as lane code);
+    # marks a lane kernel (jitting.jitted compiles its helpers as lane code);
     # the text is there to read, the function has no source file
     result.__lane_source__ = (f"{ast.unparse(lanes)}\n# uniform "
                               f"{namespace['_UNIFORM']}")

@@ -24,7 +24,7 @@ assign (to names or the output array), assignments, augmented
 assignments and expressions; its arrays indexed by what folds to an
 integer literal; no ``return``, ``while``, ``break``, nested function or
 array passed on.  Helper calls stay calls, which LLVM inlines (the lane
-helpers are compiled ``forceinline``, :data:`.jitlib.LANE_JIT_OPTIONS`).
+helpers are compiled ``forceinline``, :data:`.jitting.LANE_JIT_OPTIONS`).
 """
 
 from __future__ import annotations
@@ -545,7 +545,7 @@ def _stage_states(lines: list[str], lane: str) -> list[str] | None:
     """``lines`` with every state read ``X[i<lane>]`` made ``(X[i<lane>]
     + a * K[i<lane>])``; None if a line reads ``X`` another way (the
     state reads are literal rows, see :func:`_plan_lines` and
-    :func:`.codegen._lti_row`, so that is not expected)."""
+    :func:`.fused_source._lti_row`, so that is not expected)."""
     read = re.compile(r"\bX\[(\d+)" + re.escape(lane) + r"\]")
     out = []
     for line in lines:
@@ -605,13 +605,13 @@ def fused_evaluations(graph, dx_plan, full_plan, slices, uniform,
     ----------
     graph : Graph
     dx_plan, full_plan : list
-        From :func:`.codegen.evaluation_plans`.
+        From :func:`.fused_source.evaluation_plans`.
     slices : list
         Per leaf, its ``(start, stop)`` in the packed parameters.
     uniform : tuple of bool
         Per packed parameter: the same in every run (read from ``PU``).
     signal_rows : sequence of int, optional
-        For the adaptive lanes (:mod:`.lane_adaptive`), whose lanes each
+        For the adaptive lanes (:mod:`.adaptive_groups`), whose lanes each
         keep their own time: the rows of ``U`` that carry the switches'
         signals.  The evaluations then take the lanes' times ``T`` (one
         per lane) instead of ``t``, and write the signals into ``G``
@@ -648,7 +648,7 @@ def fused_evaluations(graph, dx_plan, full_plan, slices, uniform,
         ``signal_rows``: ``(T, X, P, PU, DX, G)`` and ``(T, X, P, PU, YO,
         DX, G)`` (``t`` for ``T`` when not ``lane_time``); ``"_F_rec"``
         with ``recorded_rows``, the arguments of ``_F_all``.  Plain
-        functions, ready for :func:`.jitlib.jitted`.
+        functions, ready for :func:`.jitting.jitted`.
 
     Raises
     ------
@@ -718,7 +718,7 @@ def fused_evaluations(graph, dx_plan, full_plan, slices, uniform,
     for name in names:
         func = namespace[name]
         func.__module__ = __name__
-        # marks a lane kernel for jitlib (helpers get the lane math); the
+        # marks a lane kernel for jitting (helpers get the lane math); the
         # text is there to read, the function has no source file
         func.__lane_source__ = source
         out[name] = func

@@ -47,10 +47,10 @@ FUSED = _target_has_fma()
 def _fused(typingctx, a, b, c):
     signature = types.float64(types.float64, types.float64, types.float64)
 
-    def codegen(context, builder, sig, args):
+    def fused_source(context, builder, sig, args):
         return builder.fma(*args)
 
-    return signature, codegen
+    return signature, fused_source
 
 
 if FUSED:

@@ -7,13 +7,12 @@ of single runs and of one-run-per-thread batches alike.  So a run gives
 the same bits whichever path computes it.  That matters at the default
 accuracy: an adaptive step is a continuous function of the state, so two
 paths whose functions differ by an ulp (vmath against libm) give rows
-that differ by what one ulp of initial state moves them (Fig. 3:
-3.6e-6 relative); with the same functions everywhere the lane rows and
+that differ by what one ulp of initial state moves them; with the same functions everywhere the lane rows and
 single ``sb.simulate`` runs are equal bit for bit.  vmath is within 2 ulp
 of libm (:mod:`.vmath`), far below any step's truncation error.
 
 What is swapped, in a function's globals (:func:`kernel_globals`, called
-by :func:`.jitlib.jitted` for every function it compiles):
+by :func:`.jitting.jitted` for every function it compiles):
 
 * ``math`` (and a name bound to ``math.tanh`` and the like) becomes a
   stand-in module whose four functions are vmath's;
@@ -22,7 +21,7 @@ by :func:`.jitlib.jitted` for every function it compiles):
   value is a number, so the stand-in holds vmath's functions themselves;
   a scalar kernel may call ``np.sin`` on an array, so its stand-in holds
   functions that are vmath's on a real number and numpy's on anything
-  else (:func:`.jitlib.numpy_functions`).
+  else (:func:`.jitting.numpy_functions`).
 
 The python-control engine is not touched: it calls the block functions in
 Python, with libm.
@@ -48,7 +47,7 @@ MATH = {"tanh": "vtanh", "exp": "vexp", "sin": "vsin", "cos": "vcos"}
 
 
 def _stand_in_name(module: types.ModuleType, flavour: str) -> str:
-    # inside the package, so that jitlib proxies the stand-in and jits the
+    # inside the package, so that jitting proxies the stand-in and jits the
     # vmath functions it holds
     return f"{__package__}.{flavour}_{module.__name__}"
 
@@ -86,7 +85,7 @@ def _stand_in(module: types.ModuleType, lanes: bool,
         if numpy_functions is None:
             raise ValueError("kernel_globals: a scalar kernel outside the "
                              "package needs numpy_functions "
-                             "(jitlib.numpy_functions)")
+                             "(jitting.numpy_functions)")
         flavour, functions = "engine", numpy_functions()
     else:
         flavour = "lane" if module is np else "engine"
@@ -113,7 +112,7 @@ def kernel_globals(namespace: dict, lanes: bool,
     numpy_functions : callable, optional
         For a scalar kernel outside this package (``lanes`` False):
         ``numpy_functions()`` gives the dispatchers that stand in for
-        numpy's four functions (:func:`.jitlib.numpy_functions`).
+        numpy's four functions (:func:`.jitting.numpy_functions`).
 
     Returns
     -------

@@ -27,11 +27,7 @@ Two tricks stand in for integer operations:
 * ``2**k`` for an integral ``k`` in [-1022, 1023]: the low bits of
   ``k + 1.5 * 2**52``, viewed as an int64, are ``k``, so
   ``((bits + 1023) & 2047) << 52`` viewed as a float64 is ``2**k`` --
-  64-bit integer add, and, shift, which AVX2 has (``<4 x i64>``).  (A
-  pure-float version, multiplying by ``2**(2**b)`` for each binary digit
-  of ``|k|`` chosen by selects, also vectorises, gives the same bits, and
-  was 3x slower for ``exp``: 11.5 ns per element against 3.7, with the
-  same polynomial.)
+  64-bit integer add, and, shift, which AVX2 has (``<4 x i64>``).
 
 Both rely on IEEE evaluation in program order, so compile the callers
 without ``fastmath`` (reassociation would fold the rounding constant
@@ -39,7 +35,7 @@ away).  The engine's kernels use ``error_model="numpy"`` and no fastmath.
 
 The coefficients are Taylor coefficients (``exp`` and ``tanh`` share
 those of ``e**r``; ``sin``, ``cos``), each an exact rational rounded
-once; ``tests/compiled/test_vmath.py`` re-derives them with
+once; ``tests/compiled/mathlib/test_vmath.py`` re-derives them with
 :mod:`fractions` and checks them.
 """
 

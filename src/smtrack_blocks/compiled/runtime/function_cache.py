@@ -2,7 +2,7 @@
 
 A diagram's kernel module is cached as a whole (:mod:`.cache`); the block
 functions and helpers it calls are compiled as numba functions of their
-own (:func:`.jitlib.jitted`), which every new diagram with the same blocks
+own (:func:`.jitting.jitted`), which every new diagram with the same blocks
 compiled again.  Cached here, a new diagram of known blocks (another loop
 of the paper's, a test's variant, the next pursuer count of a study)
 compiles only its own evaluation.
@@ -12,7 +12,7 @@ and that file's time stamp, and does not notice a change in a function it
 calls.  :class:`ContentLocator` puts each function in a folder of the
 kernel cache named by a hash of everything its machine code depends on:
 its fingerprint (its code, closure values and every function it calls,
-:func:`.jitlib.function_fingerprint`), the engine's math, the numba
+:func:`.jitting.function_fingerprint`), the engine's math, the numba
 options and the numba, numpy and Python versions.  A changed function or
 callee is a new folder.
 """

@@ -4,7 +4,7 @@ A template: ``smtrack_blocks.compiled.integrators.metric_accumulators`` appends 
 (from the first decorator on) to every generated kernel module, whose
 ``njit`` and ``np`` these functions use; the imports below only make the
 file stand alone for readers and linters.  The layout of ``mi``, ``mf``
-and ``acc`` is in ``metrics_kernel``'s docstring.
+and ``acc`` is in ``metric_accumulators``'s docstring.
 """
 
 import numpy as np
