@@ -1,10 +1,11 @@
 """The metric accumulators, in the numba code the generated kernels run.
 
-A template: ``smtrack_blocks.compiled.integrators.metric_accumulators`` appends its text
-(from the first decorator on) to every generated kernel module, whose
-``njit`` and ``np`` these functions use; the imports below only make the
-file stand alone for readers and linters.  The layout of ``mi``, ``mf``
-and ``acc`` is in ``metrics_kernel``'s docstring.
+A template (see ``smtrack_blocks.compiled.templates``):
+``smtrack_blocks.compiled.integrators.metric_accumulators`` appends its
+text, below the cut line, to every generated kernel module, whose ``njit``
+and ``np`` these functions use; the imports below only make the file stand
+alone for readers and linters.  The layout of ``mi``, ``mf`` and ``acc`` is
+in ``metrics_kernel``'s docstring.
 """
 
 import numpy as np
@@ -14,6 +15,7 @@ from numba import njit
 # _metric_add is inlined: a call increfs and decrefs its six arrays
 # (atomics; mi and mf are shared by every thread of a batch), once per
 # output time
+# ---- templates.text(): the generated module's text from here on ----
 @njit(cache=True, error_model="numpy", inline="always")
 def _metric_add(acc, i, t, yo, ro, slide, mi, mf):
     # acc: 0 d, 1 tail max, 2 tail sum, 3 tail count, 4 last i with d > delta,
