@@ -32,6 +32,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...framework.numerics import FIXED_METHODS
+from .. import templates
 from ..integrators import metric_accumulators as metrics_kernel
 from ..graph.fused_source import (_lti_row, _signal_terms, evaluation_plans,
                                   leaf_evaluation)
@@ -45,32 +46,6 @@ LANE_METHODS = FIXED_METHODS        # every fixed step runs in lanes
 
 # what follows a row index in the lane kernel: row r of lane l is [r, l]
 LANE = ", l"
-
-_STAGES = {
-    "rk4": '''
-        h2 = 0.5 * h
-        _eval_stage_lanes(t + 0.5 * h, X, k1, h2, xs, P, PU, Y, U, k2)
-        _eval_stage_lanes(t + 0.5 * h, X, k2, h2, xs, P, PU, Y, U, k3)
-        _eval_stage_lanes(t + h, X, k3, h, xs, P, PU, Y, U, k4)
-        c = h / 6.0
-        for i in range(NX):
-            for l in range(L):
-                X[i, l] = X[i, l] + c * (k1[i, l] + 2.0 * k2[i, l]
-                                         + 2.0 * k3[i, l] + k4[i, l])
-''',
-    "heun": '''
-        _eval_stage_lanes(t + h, X, k1, h, xs, P, PU, Y, U, k2)
-        c = 0.5 * h
-        for i in range(NX):
-            for l in range(L):
-                X[i, l] = X[i, l] + c * (k1[i, l] + k2[i, l])
-''',
-    "euler": '''
-        for i in range(NX):
-            for l in range(L):
-                X[i, l] = X[i, l] + h * k1[i, l]
-''',
-}
 
 def _metric_description(compiled) -> np.ndarray:
     """The integer metric description (:mod:`.metrics_kernel`) of the
@@ -178,98 +153,6 @@ def _metric_lanes_source(mi) -> str:
         "    else:",
         *lane_loop(every + power),
         "", ""])
-
-
-# One group of lanes from T0 to tend; the step grid, the clipped last step,
-# the recording and the metrics are the scalar _fixed_<method>'s.
-_GROUP = '''
-@njit(cache=True, error_model="numpy")
-def _group_NAME(T0, hnom, tend, nsteps, rec, X, P, PU, store, XS, YS, r0,
-                used, ACC, Tgrid, mi, mf, ok):
-    L = LANES
-    xs = np.empty((NX, L))
-    k1 = np.empty((NX, L))
-    k2 = np.empty((NX, L))
-    k3 = np.empty((NX, L))
-    k4 = np.empty((NX, L))
-    Y = np.zeros((NY, L))
-    U = np.zeros((NU, L))
-    YO = np.zeros((NO, L))
-    nrec = rec.shape[0]
-    ir = 0
-    t = T0
-    for k in range(nsteps + 1):
-        if ir < nrec and rec[ir] == k:
-            # the first stage, with the outputs (into YO) where recorded:
-            # all of them for the trajectories, else the metrics' rows
-            if store:
-                _eval_lanes(t, X, P, PU, Y, U, YO, k1)
-            else:
-                _eval_recorded_lanes(t, X, P, PU, Y, U, YO, k1)
-            # flat views (see _metric_lanes_source)
-            _metric_add_lanes(ACC.reshape(ACC.size), ir, Tgrid[ir],
-                              YO.reshape(YO.size), mi, mf)
-            # a lane that is not finite any more is not recorded (scalar
-            # kernel: it stops); its figures are dropped at the end
-            if store:
-                for l in range(used):
-                    if ok[l]:
-                        for i in range(NX):
-                            XS[r0 + l, ir, i] = X[i, l]
-                        for i in range(NO):
-                            YS[r0 + l, ir, i] = YO[i, l]
-            ir += 1
-        else:
-            _eval_dx_lanes(t, X, P, PU, Y, U, k1)
-        if k == nsteps:
-            break
-        t_new = T0 + (k + 1) * hnom
-        if t_new - tend > -1e-12 * hnom:
-            t_new = tend
-        h = t_new - t
-STAGES
-        t = t_new
-        if store:
-            # a lane's trajectory stops at its first state not finite
-            for i in range(NX):
-                for l in range(L):
-                    ok[l] = ok[l] & np.isfinite(X[i, l])
-    # a state not finite stays so (inf or NaN plus anything is inf or NaN),
-    # so without trajectories one check at the end finds the same lanes
-    for i in range(NX):
-        for l in range(L):
-            ok[l] = ok[l] & np.isfinite(X[i, l])
-
-
-@njit(parallel=True, cache=True, error_model="numpy")
-def _batch_lanes_NAME(T0, hnom, tend, nsteps, rec, X0, PP, store, XS, YS,
-                      Tgrid, mi, mf, nacc, M, OK):
-    R = X0.shape[0]
-    # the entries every run shares (UNIFORM), as values
-    PU = _uniform_tuple(PP[0])
-    groups = (R + LANES - 1) // LANES
-    for g in prange(groups):
-        a = g * LANES
-        used = min(LANES, R - a)
-        X = np.empty((NX, LANES))
-        P = np.empty((NP, LANES))
-        for l in range(LANES):
-            r = a + min(l, used - 1)     # spare lanes repeat the last run
-            for i in range(NX):
-                X[i, l] = X0[r, i]
-            for i in range(NP):
-                P[i, l] = PP[r, i]
-        ACC = np.zeros((nacc, LANES))
-        for l in range(LANES):
-            ACC[4, l] = -1.0
-            ACC[5, l] = -1.0
-        ok = np.ones(LANES, dtype=np.bool_)
-        _group_NAME(T0, hnom, tend, nsteps, rec, X, P, PU, store, XS, YS,
-                    a, used, ACC, Tgrid, mi, mf, ok)
-        for l in range(used):
-            OK[a + l] = ok[l]
-            _metric_finish(ACC[:, l].copy(), Tgrid, mi, M[a + l], ok[l])
-'''
 
 
 def _lane_lines(graph, plan, slices, fname) -> list[str]:
@@ -455,10 +338,10 @@ def lane_module(compiled, uniform) -> tuple[str, dict]:
         *recorded_lines,
         "",
     ]
-    groups = "\n".join(
-        _GROUP.replace("NAME", name).replace("STAGES\n",
-                                             _STAGES[name].lstrip("\n"))
-        for name in LANE_METHODS)
+    # the template's text per method: its _stage_<method>'s body pasted
+    # into _group_<method>, and _batch_lanes_<method>
+    groups = "\n".join("\n" + templates.method_text("fixed_lane_groups", name)
+                        for name in LANE_METHODS)
     source = "\n".join(["\n".join(header), metrics_kernel.SOURCE,
                         _metric_lanes_source(mi), groups])
     return source, functions
