@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import templates
 from ..integrators import (fixed_step as integrators,
                            metric_accumulators as metrics_kernel)
 from . import switch_signals as switches
@@ -119,21 +120,9 @@ def _assign_inputs(graph: Graph, leaf, lines: list[str], external: int
         lines.append(f"    U[{row}] = {expr}")
 
 
-# External inputs between time points as python-control's
-# input_output_response gives them to its solver: linear interpolation of
-# U over its time points, extrapolated, with the same arithmetic (so the
-# engines agree to rounding).  ``tab`` is [m, T (m), U row by row (nu x m)].
-_INPUTS_AT = '''
-@njit(cache=True, error_model="numpy", forceinline=True)
-def _inputs_at(t, tab, Y, off):
-    m = int(tab[0])
-    k = np.searchsorted(tab[1:1 + m], t)
-    k = min(max(k, 1), m - 1)
-    w = (t - tab[k]) / (tab[1 + k] - tab[k])
-    for j in range(NIN):
-        row = 1 + m + j * m
-        Y[off + j] = tab[row + k - 1] * (1.0 - w) + tab[row + k] * w
-'''
+# _inputs_at: a diagram's external inputs at t, interpolated as
+# python-control's input_output_response does
+_INPUTS_AT = "\n" + templates.text("input_interpolation")
 
 
 def _sl(start: int, size: int) -> str:
