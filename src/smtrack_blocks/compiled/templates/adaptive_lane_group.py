@@ -106,7 +106,6 @@ def _adaptive_group(method, library, model, rows, slot_idx, Tgrid, X0, PP,
     OUT = np.zeros(2)                        # first step, last event
     NOUT = np.zeros(1, dtype=np.int64)
     x = np.zeros(NX)
-    xd = np.zeros(NX)
     k0 = np.zeros(NX)
     q = np.zeros((4, NX))
     yo = np.zeros(no)
