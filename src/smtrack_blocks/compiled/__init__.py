@@ -6,8 +6,9 @@ python-control LTI systems into a :class:`CompiledSystem`;
 stages, each a sub-package: ``graph`` (the diagram's leaves, switches and
 the fused kernel's source), ``integrators`` (the C library of the
 adaptive methods and the fixed-step templates), ``lanes`` (runs as SIMD
-lanes), ``mathlib`` (the kernels' transcendental functions) and
-``runtime`` (jitting, the kernel caches and the compile notice).
+lanes), ``mathlib`` (the kernels' transcendental functions),
+``runtime`` (jitting, the kernel caches and the compile notice) and
+``templates`` (the static numba code of the generated modules, as files).
 
 The names are imported on first use; importing this package does not
 import numba, compiling does.
