@@ -10,11 +10,11 @@ arithmetic for LTI leaves; ``_outputs(Y, yo)`` maps ``Y`` to the diagram
 outputs.  ``P`` is the tuple ``_param_tuple`` builds from the packed
 parameters once per run, and both evaluations are inlined into the
 integrators.  The fixed-step integrators of
-:mod:`.integrators` and the metric accumulators of :mod:`.metrics_kernel`
+:mod:`..integrators.fixed_step` and the metric accumulators of :mod:`..integrators.metric_accumulators`
 are appended, so that one file holds everything numba caches for the
 diagram.  ``eval_dx_c``, ``eval_all_c`` and ``outputs_c`` are the same
 evaluations as C functions (numba ``cfunc``, every array a pointer): the
-adaptive integrators of :mod:`.adaptive`, a C library built at install,
+adaptive integrators of :mod:`.c_library`, a C library built at install,
 call them through their addresses.
 """
 
@@ -25,9 +25,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import templates
-from ..integrators import (fixed_step as integrators,
-                           metric_accumulators as metrics_kernel)
-from . import switch_signals as switches
+from ..integrators import (fixed_step,
+                           metric_accumulators)
+from . import switch_signals
 from .analysis import Graph
 
 __all__ = ["Generated", "generate", "evaluation_plan", "evaluation_plans",
@@ -42,7 +42,7 @@ class Generated:
     functions: dict        # name in source -> plain Python kernel function
     param_slices: list     # per leaf: (start, stop) in P, or None
     nparams: int
-    switches: switches.Switches
+    switches: switch_signals.Switches
 
 
 def _num(value: float) -> str:
@@ -137,7 +137,7 @@ def evaluation_plan(graph: Graph, keep: set[int],
     ``'surfaces'`` (the switching functions of a leaf in ``surfaced``,
     after its inputs), ``'update'`` (its state derivative),
     ``'external'`` (the diagram's inputs at t) or ``'comment'`` (leaf: the
-    text).  Both the scalar kernel and the lane kernel (:mod:`.lane_batch`)
+    text).  Both the scalar kernel and the lane kernel (:mod:`.batch_kernel`)
     are rendered from it.
     """
     plan: list[tuple] = []
@@ -201,8 +201,8 @@ def evaluation_plans(graph: Graph, found) -> tuple[list, list, list]:
     Co-Simulation FMU's doStep) past the horizon.
     """
     everything = set(range(len(graph.leaves)))
-    # the blocks with surfaces are among them (switches.surface_layout)
-    needed = switches.feeds_derivatives(graph, found.rows)
+    # the blocks with surfaces are among them (switch_signals.surface_layout)
+    needed = switch_signals.feeds_derivatives(graph, found.rows)
     surfaced = frozenset(found.surface_rows)
     return (evaluation_plan(graph, needed, surfaced=surfaced),
             _rest_plan(graph, everything - needed),
@@ -262,7 +262,7 @@ def generate(graph: Graph, param_sizes: list[int | None]) -> Generated:
     nY = sum(leaf.noutputs for leaf in graph.leaves)
     nU = sum(leaf.ninputs for leaf in graph.leaves)
     nin = graph.ninputs
-    found = switches.find_switches(graph, slices)
+    found = switch_signals.find_switches(graph, slices)
 
     def surfaces(k: int, lines):
         # the block's switching functions, into the rows of U after the
@@ -403,6 +403,6 @@ def generate(graph: Graph, param_sizes: list[int | None]) -> Generated:
         *(out_lines or ["    pass"]),
         "",
     ]
-    source = "\n".join(["\n".join(header), metrics_kernel.SOURCE,
-                        integrators.SOURCE])
+    source = "\n".join(["\n".join(header), metric_accumulators.SOURCE,
+                        fixed_step.SOURCE])
     return Generated(source, functions, slices, start, found)

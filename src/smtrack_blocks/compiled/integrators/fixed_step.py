@@ -12,7 +12,7 @@ that starts there (the same ``(t, x)``), so recording costs no extra call.
 A fixed step leaves every switch unlocked (its mode slot NaN: ``sign`` is
 computed at every evaluation), so each crossing of a switch's signal falls
 on the step grid.  The adaptive methods, which locate the crossings, are in
-:mod:`.adaptive`.
+:mod:`.c_library`.
 
 Every integrator stores states/outputs at the requested times
 (``store``) and/or feeds them to the metric accumulator (``metric``), and

@@ -1,13 +1,13 @@
 """Adaptive batches with the runs as SIMD lanes: per-lane steps, masks.
 
-The engine's default methods (:mod:`.adaptive`: Dormand-Prince 5(4) or
+The engine's default methods (:mod:`.c_library`: Dormand-Prince 5(4) or
 Bogacki-Shampine 3(2), switches locked between located crossings) give
 every run its own steps, so the lanes of a group cannot share a time as
-the fixed-step lanes do (:mod:`.lane_batch`).  Each lane keeps its own
+the fixed-step lanes do (:mod:`.batch_kernel`).  Each lane keeps its own
 time, step and switch modes instead, and each iteration of a group tries
 one step in every lane that is still running:
 
-* the stages are one lane loop each (:mod:`.lane_fuse`, every lane at its
+* the stages are one lane loop each (:mod:`.fuse`, every lane at its
   own time), and so are the error norm and the dense-output coefficients;
 * each lane accepts or rejects its own step and picks its next one, with
   the C library's rules, operation for operation;
@@ -27,8 +27,8 @@ too (the docs' internals page says why).
 from __future__ import annotations
 
 from .. import templates
-from ..integrators import (c_library as adaptive,
-                           metric_accumulators as metrics_kernel)
+from ..integrators import (c_library,
+                           metric_accumulators)
 from ..graph.fused_source import evaluation_plans
 from .fuse import fused_evaluations
 from .block_lanes import LaneUnsupported
@@ -73,7 +73,7 @@ def adaptive_lane_module(compiled, uniform, group=None
         The diagram.
     uniform : sequence of bool
         Per packed parameter entry: equal in every run (as for
-        :func:`.lane_batch.lane_module`).  The switches' mode slots are
+        :func:`.batch_kernel.lane_module`).  The switches' mode slots are
         per lane whatever it says: each lane locks its own switches.
     group : str, optional
         Text of another ``_adaptive_group`` of the same signature, and of
@@ -90,8 +90,8 @@ def adaptive_lane_module(compiled, uniform, group=None
     Raises
     ------
     LaneUnsupported
-        For a diagram the lanes do not cover (see :mod:`.lane_batch`), or
-        one whose evaluation cannot be fused (:mod:`.lane_fuse`): the
+        For a diagram the lanes do not cover (see :mod:`.batch_kernel`), or
+        one whose evaluation cannot be fused (:mod:`.fuse`): the
         adaptive lanes have no per-block fallback.
     """
     from .batch_kernel import LANES, _metric_description, _metric_rows
@@ -121,7 +121,7 @@ def adaptive_lane_module(compiled, uniform, group=None
     nU = sum(leaf.ninputs for leaf in graph.leaves)
     nparams = compiled.nparams
     library = ", ".join(f"types.FunctionType({signature})" for signature
-                        in adaptive.LANE_SIGNATURES.values())
+                        in c_library.LANE_SIGNATURES.values())
     lines = [
         _HEADER.format(name=graph.system.name, library=library),
         f"LANES = {LANES}",
@@ -143,7 +143,7 @@ def adaptive_lane_module(compiled, uniform, group=None
         f"    return ({''.join(f'p[{i}], ' for i in range(nparams))})",
         "",
     ]
-    source = "\n".join([*lines, metrics_kernel.SOURCE, _HELPERS,
+    source = "\n".join([*lines, metric_accumulators.SOURCE, _HELPERS,
                         group or _GROUP])
     return source, functions
 
@@ -204,7 +204,7 @@ class AdaptiveLanes:
         starts = range(0, runs, lanes)
         workers = min(numba.get_num_threads(), len(starts))
 
-        library = adaptive.lane_functions()
+        library = c_library.lane_functions()
 
         def group(a):
             self.group(method, library, model.address, model.rows,

@@ -6,7 +6,7 @@ row of ``LANES`` values, and every loop of a step -- an evaluation of the
 diagram, the stage sums of the integrator, the metrics -- runs over the
 lanes innermost, where LLVM vectorises it.  An evaluation is one loop
 over the lanes whose body is every block specialised into straight-line
-code (:mod:`.lane_fuse`), with what is the same in every lane (a target's
+code (:mod:`.fuse`), with what is the same in every lane (a target's
 sines) computed once before it; a diagram with a block the
 specialisation refuses gets one loop per block instead (:mod:`.lanes`),
 its connections in loops of their own.  A
@@ -15,7 +15,7 @@ groups); the last group is filled up with copies of its last run, whose
 results are dropped.
 
 The module of one diagram is generated from the same evaluation plan as
-the scalar kernel (:func:`.codegen.evaluation_plans`) and cached on disk
+the scalar kernel (:func:`.fused_source.evaluation_plans`) and cached on disk
 like it.  The arithmetic of a step is the scalar kernel's, operation for
 operation, with the same transcendental functions (:mod:`.kernel_math`),
 so a lane run equals a scalar run bit for bit.
@@ -24,7 +24,7 @@ Not covered, and run by the scalar batch instead (:func:`lane_module`
 raises :class:`~.lanes.LaneUnsupported` with the reason): diagrams with
 external inputs, discrete-time diagrams and blocks whose kernels the
 rewrite refuses.  The adaptive methods, whose steps differ per run, have
-lanes of their own (:mod:`.lane_adaptive`).
+lanes of their own (:mod:`.adaptive_groups`).
 """
 
 from __future__ import annotations
@@ -33,7 +33,7 @@ import numpy as np
 
 from ...framework.numerics import FIXED_METHODS
 from .. import templates
-from ..integrators import metric_accumulators as metrics_kernel
+from ..integrators import metric_accumulators
 from ..graph.fused_source import (_lti_row, _signal_terms, evaluation_plans,
                                   leaf_evaluation)
 from .fuse import fused_evaluations
@@ -48,7 +48,7 @@ LANE_METHODS = FIXED_METHODS        # every fixed step runs in lanes
 LANE = ", l"
 
 def _metric_description(compiled) -> np.ndarray:
-    """The integer metric description (:mod:`.metrics_kernel`) of the
+    """The integer metric description (:mod:`.metric_accumulators`) of the
     diagram's figures: its output rows as every batch of it reads them
     (the tail window, read at run time, is a placeholder here)."""
     mi, _ = compiled._metric_spec(np.array([0.0, 1.0]), 1.0, 0.1, 1e-2,
@@ -58,7 +58,7 @@ def _metric_description(compiled) -> np.ndarray:
 
 def _metric_layout(mi) -> tuple[int, list[int], list[int]]:
     """The output rows the metric description ``mi`` reads (see
-    :mod:`.metrics_kernel`): the distance's, s's and u's."""
+    :mod:`.metric_accumulators`): the distance's, s's and u's."""
     drow, ns, nu = int(mi[1]), int(mi[2]), int(mi[3])
     return (drow, [int(r) for r in mi[4:4 + ns]],
             [int(r) for r in mi[4 + ns:4 + ns + nu]])
@@ -71,7 +71,7 @@ def _metric_rows(mi) -> list[int]:
 
 
 def _metric_lanes_source(mi) -> str:
-    """metrics_kernel's ``_metric_add`` for all the lanes at once.
+    """metric_accumulators's ``_metric_add`` for all the lanes at once.
 
     The same definitions and the same arithmetic per lane, as one loop over
     the lanes whose rows of ``YO`` are literals (the diagram's, from the
@@ -250,7 +250,7 @@ def lane_module(compiled, uniform) -> tuple[str, dict]:
     nU = sum(leaf.ninputs for leaf in graph.leaves)
     mi = _metric_description(compiled)
     try:
-        # one loop over the lanes per evaluation (lane_fuse)
+        # one loop over the lanes per evaluation (fuse)
         functions = fused_evaluations(graph, dx_plan, full_plan, slices,
                                       uniform, recorded_rows=_metric_rows(mi),
                                       stage_states=True)
@@ -283,7 +283,7 @@ def lane_module(compiled, uniform) -> tuple[str, dict]:
         f"NO = {max(graph.noutputs, 1)}",
         f"NP = {nparams}",
         f"NIND = {len(compiled.switches)}",
-        # True: one lane loop per evaluation (lane_fuse); False: one per
+        # True: one lane loop per evaluation (fuse); False: one per
         # block (lanes), for a block the specialisation refuses
         f"FUSED = {fused}",
         # which parameters every run shares: part of the cache key
@@ -342,6 +342,6 @@ def lane_module(compiled, uniform) -> tuple[str, dict]:
     # into _group_<method>, and _batch_lanes_<method>
     groups = "\n".join("\n" + templates.method_text("fixed_lane_groups", name)
                         for name in LANE_METHODS)
-    source = "\n".join(["\n".join(header), metrics_kernel.SOURCE,
+    source = "\n".join(["\n".join(header), metric_accumulators.SOURCE,
                         _metric_lanes_source(mi), groups])
     return source, functions

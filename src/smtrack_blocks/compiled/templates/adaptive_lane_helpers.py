@@ -108,7 +108,7 @@ def _at(a, offset):
 
 # What the lanes do at an output pass's slots, on the group's 2-D arrays
 # by index: sliding's _margin (column k of G the switches' signals of
-# lane SL[k]) and metrics_kernel's _metric_add (row SL[k] of A the lane's
+# lane SL[k]) and metric_accumulators's _metric_add (row SL[k] of A the lane's
 # accumulator, column k of YO its outputs), with the same arithmetic.
 # Without sliding (a lane that slides leaves the lanes) the relay's ripple
 # is zero and the margin is that of locked switches.  Row views of the
@@ -116,7 +116,7 @@ def _at(a, offset):
 # reference count each, and so does every array passed to a function numba
 # inlines, once per call: so the lanes make one call per pass, not per
 # slot, which LLVM inlines (the measurements are on the internals page).
-# tests/compiled/test_lane_adaptive.py checks both against the originals.
+# tests/compiled/lanes/test_adaptive_groups.py checks both against the originals.
 @njit(cache=True, error_model="numpy", forceinline=True)
 def _margins(G, SL, n, MODE, BAND, HYST, nind, V):
     for k in range(n):
@@ -183,7 +183,7 @@ def _metric_add_slots(A, SL, IK, TD, YO, n, mi, mf):
 
 
 # the two evaluations, compiled once each (one call site each in the
-# group), over flat views of the lane arrays (see lane_fuse.fused_evaluations)
+# group), over flat views of the lane arrays (see fuse.fused_evaluations)
 @njit(cache=True, error_model="numpy")
 def _eval_dx_lanes(T, X, P, PU, DX, G):
     _F_dx(T, X.reshape(X.size), P.reshape(P.size), PU, DX.reshape(DX.size),
@@ -197,7 +197,7 @@ def _eval_lanes(T, X, P, PU, YO, DX, G):
 
 
 # an output pass of a batch that keeps no trajectories: only the outputs
-# the metrics read (lane_fuse.fused_evaluations' _F_rec)
+# the metrics read (fuse.fused_evaluations' _F_rec)
 @njit(cache=True, error_model="numpy")
 def _eval_recorded_lanes(T, X, P, PU, YO, DX, G):
     _F_rec(T, X.reshape(X.size), P.reshape(P.size), PU, YO.reshape(YO.size),

@@ -5,7 +5,7 @@ A template (see ``smtrack_blocks.compiled.templates``):
 text, below the cut line, to every generated kernel module, whose ``njit``
 and ``np`` these functions use; the imports below only make the file stand
 alone for readers and linters.  The layout of ``mi``, ``mf`` and ``acc`` is
-in ``metrics_kernel``'s docstring.
+in ``metric_accumulators``'s docstring.
 """
 
 import numpy as np
