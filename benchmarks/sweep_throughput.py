@@ -39,7 +39,7 @@ from smtrack_blocks.sweep import DEFAULT_CHUNK_SIZE, sweep
 from smtrack_blocks.sweep.execute import default_runner
 from smtrack_blocks.sweep.params import ParameterInfo
 from smtrack_blocks.sweep.space import check_space, run_table
-from smtrack_blocks.sweep.testing import formula_runner
+from smtrack_blocks.sweep.stand_in import formula_runner
 
 
 def main(argv=None) -> int:

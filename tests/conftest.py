@@ -54,3 +54,26 @@ def tanh_compiled(tanh_loop):
 def sign_compiled(sign_loop):
     pytest.importorskip("numba")
     return sb.compile(sign_loop)
+
+
+@pytest.fixture(scope="session")
+def saturating_loop():
+    """A servo whose force saturates: ``y/u = 1/(s(s+1))``, gain 4, force
+    limited to 0.5 (``sb.actuator_saturation``); input ``r``, output
+    ``y``.  Its switches (the saturation's corners) are located on the
+    compiled engine."""
+    pytest.importorskip("numba")
+    import control as ct
+
+    plant = ct.ss(ct.tf([1.0], [1.0, 1.0, 0.0]), inputs="u[0]",
+                  outputs="y", name="plant")
+    saturation = sb.actuator_saturation(1, 0.5)
+    gain = ct.ss([], [], [], [[4.0]], inputs="e", outputs="v", name="gain")
+    error = ct.summing_junction(["r", "-y"], "e", name="error")
+    return ct.interconnect(
+        [error, gain, saturation, plant],
+        connections=[["gain.e", "error.e"], ["saturation.u[0]", "gain.v"],
+                     ["plant.u[0]", "saturation.u_sat[0]"],
+                     ["error.y", "plant.y"]],
+        inplist=["error.r"], inputs="r", outlist=["plant.y"], outputs="y",
+        name="saturating_loop")

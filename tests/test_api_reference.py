@@ -18,7 +18,8 @@ API = Path(__file__).resolve().parents[1] / "docs" / "api.md"
 # the packages and modules whose pages the reference generates
 PUBLIC_PACKAGES = ("errors", "metrics", "blocks", "compiled",
                    "compiled.engine", "simulation", "simulation.runs",
-                   "simulation.batches", "fmu", "sweep", "studies")
+                   "simulation.batches", "simulation.step_responses", "fmu",
+                   "sweep", "studies", "testing", "testing.step_specs")
 
 
 def _entries() -> set[str]:

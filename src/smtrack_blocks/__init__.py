@@ -22,7 +22,8 @@ __version__ = "0.1.0"
 __getattr__, __dir__, __all__ = _lazy.attach(
     __name__,
     submodules=["blocks", "cli", "compiled", "errors", "fmu", "framework",
-                "metrics", "paper", "simulation", "studies", "sweep"],
+                "metrics", "paper", "simulation", "studies", "sweep",
+                "testing"],
     submod_attrs={
         "blocks": [
             "lowpass_filter", "point_mass_plant", "distance",
@@ -42,7 +43,7 @@ __getattr__, __dir__, __all__ = _lazy.attach(
         "simulation.batches": ["simulate_batch"],
         "simulation.engine_choice": ["choose_engine",
                                      "EngineFallbackWarning"],
-        "simulation.step_responses": ["step_response"],
+        "simulation.step_responses": ["step_response", "step_info"],
         "compiled.engine": ["compile"],
         "fmu": ["fmu_block"],
         "sweep": ["robustness"],

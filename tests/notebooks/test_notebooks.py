@@ -88,3 +88,15 @@ def test_notebook_06_constraints_and_laws(tmp_path):
     assert "capture_rate" in text and "STA L=200" in text
     assert "of the proven decay" in text and "notebook run time" in text
     assert images_in(outputs) >= 2     # the speed limit, the batch, u, STA
+
+
+def test_notebook_07_testing_in_ci(tmp_path):
+    pytest.importorskip("numba")
+    outputs = run_notebook("07_testing_in_ci.ipynb", tmp_path)
+    text = text_of(outputs)
+    for loop in ("servo", "saturating_servo", "dynamic_loop"):
+        assert f"step-response specs of '{loop}': 1 failed, 0 inconclusive" \
+            in text
+        assert f"step-response specs of '{loop}': 0 failed, 1 inconclusive" \
+            in text
+    assert text.count("passed: ") == 4      # three loops, and one decided

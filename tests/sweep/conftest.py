@@ -6,7 +6,7 @@ import functools
 
 import pytest
 
-from smtrack_blocks.sweep.testing import formula_runner
+from smtrack_blocks.sweep.stand_in import formula_runner
 
 
 class Counting:

@@ -1,7 +1,7 @@
 """Tools of the fault matrix: a Dask cluster of real processes to kill, a
 sweep in a subprocess, and a row-by-row comparison with a reference.
 
-The runner is :func:`~smtrack_blocks.sweep.testing.formula_runner` with a
+The runner is :func:`~smtrack_blocks.sweep.stand_in.formula_runner` with a
 ``log`` file, so the runs computed are counted wherever they ran (this
 process, a subprocess, a worker).
 """
@@ -30,7 +30,7 @@ RUNS, CHUNKS = 24, 12
 SWEEP_SCRIPT = """
 import functools, json, sys
 from smtrack_blocks.sweep import sweep
-from smtrack_blocks.sweep.testing import formula_runner
+from smtrack_blocks.sweep.stand_in import formula_runner
 args = json.loads(sys.argv[1])
 runner = functools.partial(formula_runner, delay=args["delay"],
                            log=args["log"])

@@ -20,7 +20,7 @@ distributed = pytest.importorskip("distributed")
 
 from smtrack_blocks.sweep import robustness, sweep  # noqa: E402
 from smtrack_blocks.sweep.store import SweepStore  # noqa: E402
-from smtrack_blocks.sweep.testing import formula_runner  # noqa: E402
+from smtrack_blocks.sweep.stand_in import formula_runner  # noqa: E402
 
 # several seconds each (clusters, FMU runs, compiles): pytest -m "not slow"
 # leaves them out of the quick loop

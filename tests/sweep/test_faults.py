@@ -20,7 +20,7 @@ import pytest
 
 from smtrack_blocks.sweep import SweepError, sweep
 from smtrack_blocks.sweep.store import SweepStore, read_csv
-from smtrack_blocks.sweep.testing import formula_runner
+from smtrack_blocks.sweep.stand_in import formula_runner
 
 # several seconds each (clusters, FMU runs, compiles): pytest -m "not slow"
 # leaves them out of the quick loop

@@ -9,7 +9,7 @@ import pytest
 
 from smtrack_blocks.sweep import DEFAULT_CHUNK_SIZE, robustness, sweep
 from smtrack_blocks.sweep.store import SweepStore, read_csv
-from smtrack_blocks.sweep.testing import formula_runner
+from smtrack_blocks.sweep.stand_in import formula_runner
 
 KW = dict(grid={"mu": [0.1, 0.2, 0.5]}, samples={"mass": (0.5, 1.5)},
           runs=7, seed=11, chunk_size=4, progress=False)  # 21 runs, 6 chunks

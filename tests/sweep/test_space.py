@@ -10,7 +10,7 @@ from smtrack_blocks.paper import scenarios
 from smtrack_blocks.blocks.targets import speed_bound
 from smtrack_blocks.sweep import sweep
 from smtrack_blocks.sweep.params import ParameterInfo
-from smtrack_blocks.sweep.testing import formula_runner
+from smtrack_blocks.sweep.stand_in import formula_runner
 
 
 def never(*args, **kwargs):

@@ -10,9 +10,9 @@ import pytest
 from smtrack_blocks.sweep import sweep
 from smtrack_blocks.cli.sweep_commands import add_sweep_commands, parse_grid, parse_sample
 from smtrack_blocks.sweep.store import SweepStore
-from smtrack_blocks.sweep.testing import formula_runner
+from smtrack_blocks.sweep.stand_in import formula_runner
 
-RUNNER = "smtrack_blocks.sweep.testing:formula_runner"
+RUNNER = "smtrack_blocks.sweep.stand_in:formula_runner"
 
 
 def run(argv) -> int:

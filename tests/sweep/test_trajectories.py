@@ -13,7 +13,7 @@ pytest.importorskip("pyarrow")
 
 from smtrack_blocks.sweep import read_trajectories, sweep  # noqa: E402
 from smtrack_blocks.sweep.store import SweepStore  # noqa: E402
-from smtrack_blocks.sweep.testing import formula_runner  # noqa: E402
+from smtrack_blocks.sweep.stand_in import formula_runner  # noqa: E402
 from smtrack_blocks.sweep.trajectories import signal_columns  # noqa: E402
 
 KW = dict(grid={"mu": [0.1, 0.5]}, samples={"mass": (0.5, 1.5)}, runs=3,
@@ -122,7 +122,7 @@ def test_the_cli_keeps_trajectories_and_says_how_big(tmp_path, capsys):
                      "2", "--window", "1", "--dt", "0.01", "--trajectories",
                      "--trajectory-stride", "10", "--out", str(out),
                      "--no-progress", "--runner",
-                     "smtrack_blocks.sweep.testing:formula_runner"]) == 0
+                     "smtrack_blocks.sweep.stand_in:formula_runner"]) == 0
     err = capsys.readouterr().err
     assert "smtrack: trajectories: 21 samples x" in err
     assert len(read_trajectories(out)) == 2 * 21

@@ -66,8 +66,9 @@ def kinematic_loop(n: int = 2, law: int = 7, alpha: float = 0.01,
         Kinematic law.
     alpha, beta : float
         Params ``alpha`` and ``beta``.
-    target : BlockSystem, optional
-        A target block (default: the paper's target).
+    target : control.InputOutputSystem, optional
+        A target block with outputs ``xt[i]`` and ``vt[i]`` (default: the
+        paper's target).  Its inputs, if it has any, are the loop's.
     obstacles : sequence of (centre, magnitude, spread)
         Gaussian obstacles in J.
     name : str
@@ -97,7 +98,7 @@ def kinematic_loop(n: int = 2, law: int = 7, alpha: float = 0.01,
             ["pursuer.grad", "potential.grad"], ["law.grad", "potential.grad"],
             ["distance.xp", "pursuer.xp"], ["distance.xt", xt],
         ],
-        inplist=[],
+        inplist=_target_inputs(target), inputs=list(target.input_labels),
         outlist=["pursuer.xp", xt, "distance.distance",
                  "potential.grad", "potential.J", "potential.grad", "law.u"],
         outputs=_labels(n, "xp", "xt", "distance", "grad", "J", "s", "u"),
@@ -137,8 +138,10 @@ def dynamic_loop(n: int = 2, alpha: float = 0.01, beta: float = 2.0,
         Bounds the controller knows.
     gamma_t : float, optional
         Target speed bound used by the law (default: the target's own).
-    target : BlockSystem, optional
-        Target block (default: the paper's target).
+    target : control.InputOutputSystem, optional
+        Target block with outputs ``xt[i]`` and ``vt[i]`` (default: the
+        paper's target).  Its inputs, if it has any, are the loop's (a
+        setpoint target makes the loop a step-response subject).
     plant : control.InputOutputSystem, optional
         Replaces the point-mass plant: any system with an n-vector input and
         position and velocity outputs (an FMU block, a ``StateSpace``).
@@ -255,13 +258,19 @@ def dynamic_loop(n: int = 2, alpha: float = 0.01, beta: float = 2.0,
             [f"{pname}.{sig['u']}", force],
             ["distance.xp", xp], ["distance.xt", xt],
         ],
-        inplist=[],
+        inplist=_target_inputs(target), inputs=list(target.input_labels),
         outlist=[xp, xt, "distance.distance", "potential.grad",
                  "potential.J", "surface.s", force, "filter.z", vp,
                  "ideal.s", *law_out],
         outputs=_labels(n, "xp", "xt", "distance", "grad", "J", "s", "u", "z",
                         "vp", "s_ideal", "u0" if law == "smc" else "w"),
         ignore_outputs=_spare_outputs(target), name=name)
+
+
+def _target_inputs(target) -> list[str]:
+    """The target's inputs, which become the loop's: a target that follows
+    a setpoint (``xt = r``) makes the loop a step-response subject."""
+    return [f"{target.name}.{label}" for label in target.input_labels]
 
 
 def _spare_outputs(target) -> list[str]:

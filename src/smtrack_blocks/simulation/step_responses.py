@@ -1,11 +1,11 @@
-"""Step responses of any diagram, linear or not, on the default engine.
+"""Step responses and their figures for any diagram, on converged defaults.
 
-``control.step_response`` takes linear systems only.  CI tests of a
-closed loop (the use this project exists for) need the same for nonlinear
-diagrams: step one input, hold the others, and compare with an analytic
-answer or a bound.  :func:`step_response` returns what python-control's
-does (a :class:`control.TimeResponseData` with one trace per stepped input,
-``plot()`` included), simulated by :func:`smtrack_blocks.simulate`.
+:func:`step_response` returns what python-control's does (a
+:class:`control.TimeResponseData` with one trace per stepped input,
+``plot()`` included), simulated by :func:`smtrack_blocks.simulate`, so a
+switching loop's response is converged and carries its companion.
+:func:`step_info` gives python-control's ``step_info`` figures of it, each
+with its error estimate.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from ..framework.checks import number_array
 from .engine_choice import ENGINES
 from .runs import simulate
 
-__all__ = ["step_response"]
+__all__ = ["step_response", "step_info", "STEP_FIGURES"]
 
 
 def _index(sys, which, kind: str) -> int:
@@ -143,3 +143,179 @@ def step_response(sys, timepts, initial_state=None, input=None, output=None,
     response.solver = first.solver
     response.traces = traces
     return response
+
+
+# python-control's step_info figures, in its order; the ones that are times
+STEP_FIGURES = ("RiseTime", "SettlingTime", "SettlingMin", "SettlingMax",
+                "Overshoot", "Undershoot", "Peak", "PeakTime",
+                "SteadyStateValue")
+_TIME_FIGURES = ("RiseTime", "SettlingTime", "PeakTime")
+
+
+def step_info(sys, T=None, input=None, output=None, *, final_output=None,
+              params=None, SettlingTimeThreshold: float = 0.02,
+              RiseTimeLimits=(0.1, 0.9), engine: str = "auto",
+              **simulate_kwargs):
+    """Step-response figures of any diagram, each with its numerical error.
+
+    The figures of :func:`control.step_info` (same names, same units:
+    overshoot and undershoot in percent), computed by python-control's
+    own ``step_info`` from a :func:`step_response` of ``sys`` on this
+    library's engines, so that a nonlinear or switching loop gets them
+    too, converged.  Each figure carries the error estimate of the
+    response's companion run (see :func:`smtrack_blocks.simulate`).
+
+    Parameters
+    ----------
+    sys : control.InputOutputSystem
+        Any diagram with inputs (a ``TransferFunction`` is realised).
+    T : float or array_like, optional
+        Horizon in seconds, or time points.  Default, for an LTI system:
+        the time points ``control.step_response`` would choose, so the
+        figures equal ``control.step_info``'s.  A nonlinear system needs
+        ``T``.
+    input, output : int or str, optional
+        The input stepped and the output read (index or label).  Default:
+        every pair, as ``control.step_info`` does.
+    final_output : float or array_like, optional
+        The steady-state value the figures are relative to (python-control's
+        ``final_output``, alias ``yfinal``).  Default: the DC gain for an LTI
+        system, else the last value of the response.
+    params : dict, optional
+        Parameter overrides.
+    SettlingTimeThreshold : float
+        Half-width of the settling band, relative to the steady-state value
+        (python-control's default 2 %).
+    RiseTimeLimits : tuple of float
+        Fractions of the steady-state value between which the rise time is
+        measured.
+    engine : {'auto', 'compiled', 'python-control'}
+        See :func:`smtrack_blocks.simulate`.
+    **simulate_kwargs
+        ``method``, ``dt``, ``rtol``, ``atol``, ``max_step``,
+        ``error_estimate`` of :func:`smtrack_blocks.simulate`.
+
+    Returns
+    -------
+    smtrack_blocks.metrics.Figures or list of list of Figures
+        For one input and one output (given, or the system's only ones) a
+        dict of the figures with ``.error`` (the companion's gap; 0 for the
+        exact solution of an LTI system, NaN without a companion),
+        ``.resolution`` (what the sampled figure resolves: one output
+        spacing for the times, the most a peak can hide between samples
+        for the extrema, 0 for the steady state) and ``.note``; otherwise ``info[i][j]`` for output ``i`` and input
+        ``j``, as ``control.step_info`` returns.  ``.response`` of each is
+        the trace it was computed from.
+
+    Raises
+    ------
+    ValueError
+        For a nonlinear system without ``T``, an unknown input or output,
+        or a settling threshold or rise-time limits outside (0, 1).
+
+    Examples
+    --------
+    >>> import control as ct, smtrack_blocks as sb
+    >>> info = sb.step_info(ct.tf([4.0], [1.0, 2.0, 4.0]))
+    >>> round(info["Overshoot"], 2), info.error["Overshoot"]
+    (16.3, 0.0)
+    """
+    if isinstance(sys, ct.TransferFunction):
+        sys = ct.ss(sys, name=sys.name)
+    if not isinstance(sys, ct.InputOutputSystem):
+        raise TypeError(f"parameter 'sys' = {sys!r} must be a python-control "
+                        f"system")
+    threshold = float(number_array("parameter 'SettlingTimeThreshold'",
+                                   SettlingTimeThreshold))
+    if not 0.0 < threshold < 1.0:
+        raise ValueError(f"parameter 'SettlingTimeThreshold' = "
+                         f"{SettlingTimeThreshold!r} must be in (0, 1)")
+    limits = number_array("parameter 'RiseTimeLimits'", RiseTimeLimits)
+    if limits.shape != (2,) or not 0.0 <= limits[0] < limits[1] <= 1.0:
+        raise ValueError(f"parameter 'RiseTimeLimits' = {RiseTimeLimits!r} "
+                         f"must be two fractions 0 <= low < high <= 1")
+    lti = isinstance(sys, ct.LTI)
+    if T is None:
+        if not lti:
+            raise ValueError(f"parameter 'T' is required for the nonlinear "
+                             f"system {sys.name!r}: give the horizon in "
+                             f"seconds (python-control chooses one for LTI "
+                             f"systems only)")
+        T = ct.step_response(sys, params=params).time
+    outputs = range(sys.noutputs) if output is None else \
+        [_index(sys, output, "output")]
+    inputs = range(sys.ninputs) if input is None else \
+        [_index(sys, input, "input")]
+    gain = np.atleast_2d(ct.dcgain(sys)) if lti and final_output is None \
+        else None
+    finals = None if final_output is None else np.broadcast_to(
+        number_array("parameter 'final_output'", final_output),
+        (sys.noutputs, sys.ninputs))
+    table = []
+    for i in outputs:
+        row = []
+        for j in inputs:
+            trace = step_response(sys, T, input=j, output=i, params=params,
+                                  engine=engine, **simulate_kwargs).traces[0]
+            final = finals[i, j] if finals is not None else \
+                (gain[i, j] if gain is not None else None)
+            row.append(_step_figures(trace, i, final, threshold,
+                                     tuple(limits)))
+        table.append(row)
+    if len(table) == 1 and len(table[0]) == 1:
+        return table[0][0]
+    return table
+
+
+def _figures_of(time, y, final, threshold, limits) -> dict:
+    info = ct.step_info(y, time, yfinal=final,
+                        SettlingTimeThreshold=threshold,
+                        RiseTimeLimits=limits)
+    return {name: float(info[name]) for name in STEP_FIGURES}
+
+
+def _resolution(time, y, final) -> dict:
+    """What the sampled figures resolve: one output spacing for the times;
+    for the extrema, the most a sample can miss a peak between two
+    others by, |second difference| / 8 (the parabola through them)."""
+    spacing = float(np.max(np.diff(time))) if time.size > 1 else 0.0
+    curve = float(np.max(np.abs(np.diff(y, 2)))) / 8.0 if y.size > 2 else 0.0
+    percent = 100.0 * curve / abs(final) if final else np.inf
+    out = dict.fromkeys(STEP_FIGURES, 0.0)
+    out.update(dict.fromkeys(_TIME_FIGURES, spacing))
+    out.update(dict.fromkeys(("Peak", "SettlingMin", "SettlingMax"), curve))
+    out.update(dict.fromkeys(("Overshoot", "Undershoot"), percent))
+    return out
+
+
+def _step_figures(trace, row: int, final, threshold, limits):
+    """The figures of output ``row`` of one simulated trace, with errors."""
+    from ..metrics import DEFAULT_RTOL, Figures, _fixed_step
+
+    time = np.asarray(trace.time, dtype=float)
+    y = np.asarray(trace.outputs).reshape(-1, time.size)[row]
+    values = _figures_of(time, y, final, threshold, limits)
+    resolution = _resolution(time, y, values["SteadyStateValue"])
+    note = {}
+    companion = getattr(trace, "companion", None)
+    if trace.solver.get("exact"):
+        error = dict.fromkeys(STEP_FIGURES, 0.0)
+        note = dict.fromkeys(STEP_FIGURES, "exact solution (LTI)")
+    elif companion is None:
+        error = dict.fromkeys(STEP_FIGURES, np.nan)
+        note = dict.fromkeys(STEP_FIGURES, "no error estimate: run with "
+                                           "error_estimate=True")
+    else:
+        ct_time = np.asarray(companion.time, dtype=float)
+        yc = np.asarray(companion.outputs).reshape(-1, ct_time.size)[row]
+        if ct_time.shape != time.shape or np.any(ct_time != time):
+            yc = np.interp(time, ct_time, yc)
+        twin = _figures_of(time, yc, final, threshold, limits)
+        factor = 2.0 if _fixed_step(trace) else 1.0
+        error = {name: abs(values[name] - twin[name]) * factor
+                 if np.isfinite(values[name]) and np.isfinite(twin[name])
+                 else (0.0 if values[name] == twin[name] else np.inf)
+                 for name in STEP_FIGURES}
+    figures = Figures(values, error, resolution, note, DEFAULT_RTOL)
+    figures.response = trace
+    return figures
