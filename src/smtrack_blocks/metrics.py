@@ -28,6 +28,7 @@ when an estimate exceeds the tolerance asked for (``rtol``, default 2 %).
 
 from __future__ import annotations
 
+import numbers
 import warnings
 
 import numpy as np
@@ -117,6 +118,9 @@ def capture_time(t, d, delta: float) -> float:
     the run never leaves it.
     """
     t, d = np.asarray(t), np.asarray(d)
+    if t.shape != d.shape:
+        raise ValueError(f"capture_time: t has shape {t.shape} and d "
+                         f"{d.shape}; they must be the same samples")
     outside = np.flatnonzero(~(d <= delta))       # NaN is not inside
     if outside.size == 0:
         return float(t[0])
@@ -380,7 +384,21 @@ def summary(response, window: float = 20.0, delta: float = 0.1,
     """
     if not (np.isfinite(rtol) and rtol > 0):
         raise ValueError(f"parameter 'rtol' = {rtol!r} must be finite and > 0")
-    _tail(np.asarray(response.time), window)      # the window's rule first
+    if not hasattr(response, "time") or not hasattr(response, "outputs"):
+        raise TypeError(f"parameter 'response' = {response!r} must be a "
+                        f"control.TimeResponseData (what sb.simulate "
+                        f"returns)")
+    for name, value in (("delta", delta), ("s_tol", s_tol)):
+        if not (isinstance(value, numbers.Real) and np.isfinite(value)
+                and value >= 0):
+            raise ValueError(f"parameter {name!r} = {value!r} must be a "
+                             f"finite number >= 0")
+    time = np.asarray(response.time)
+    _tail(time, window)                           # the window's rule first
+    if time.size > 1 and window < float(np.max(np.diff(time))):
+        raise ValueError(f"parameter 'window' = {window!r} is shorter than "
+                         f"one output spacing ({float(np.max(np.diff(time))):g}"
+                         f" s): the steady-state figures would be one sample")
     broken = first_non_finite(response)
     if broken is not None:
         return _non_finite_figures(broken, rtol, warn)

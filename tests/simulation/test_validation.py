@@ -169,7 +169,7 @@ def test_plant_signals_dimension():
 
 @pytest.mark.parametrize("n", [0, -1, 1.5, "2", True])
 def test_dimension_rule(n):
-    with pytest.raises(ValueError, match=r"dimension n = .* must be an integer >= 1"):
+    with pytest.raises(ValueError, match=r"dimension n = .* must be an integer from 1 to 10000"):
         sb.kinematic_pursuer(n)
 
 

@@ -65,8 +65,16 @@ def evaluation_times(timepts, dt: float, method: str) -> np.ndarray:
         check_memory(8.0 * (horizon / dt + 1),
                      f"the time grid of timepts = {timepts!r} s at dt = {dt!r}",
                      "give a shorter horizon or a larger dt")
-        return time_grid(horizon, dt) if fixed else np.linspace(
-            0.0, horizon, int(round(horizon / dt)) + 1)
+        if fixed:
+            return time_grid(horizon, dt)
+        points = max(int(round(horizon / dt)), 1)
+        if abs(horizon / points - dt) > 1e-3 * dt:
+            raise ValueError(
+                f"parameter 'dt' = {dt!r} does not divide the horizon "
+                f"{horizon!r}: the output spacing would be "
+                f"{horizon / points:g}; give a dt that divides it, or the "
+                f"time points")
+        return np.linspace(0.0, horizon, points + 1)
     T = _time_array(timepts)
     if fixed:
         k = (T - T[0]) / dt
@@ -240,6 +248,10 @@ def check_initial_state(sys, x0) -> np.ndarray:
     arr = number_array("initial_state", x0)
     if arr.ndim == 0:
         arr = np.full(sys.nstates, float(arr))
+    if arr.ndim > 1 and arr.size != max(arr.shape):
+        raise ValueError(
+            f"initial_state has shape {arr.shape}; system {sys.name!r} takes "
+            f"a vector of its {sys.nstates} states {list(sys.state_labels)}")
     arr = arr.reshape(-1)
     if arr.shape[0] != sys.nstates:
         raise ValueError(
@@ -285,16 +297,45 @@ def check_inputs(sys, inputs, T: np.ndarray) -> np.ndarray:
     return np.array(U, dtype=float)
 
 
+# below this a relative tolerance asks float64 for digits it does not have
+MIN_RTOL = 1e-14
+
+
 def check_tolerances(rtol, atol, max_step) -> tuple:
     """``(rtol, atol, max_step)`` of an adaptive method, validated (None
     keeps a default)."""
     for name, value in (("rtol", rtol), ("atol", atol)):
         if value is not None and not (
-                isinstance(value, numbers.Real) and np.isfinite(value)
-                and value > 0):
+                isinstance(value, numbers.Real)
+                and not isinstance(value, (bool, np.bool_))
+                and np.isfinite(value) and value > 0):
             raise ValueError(f"parameter {name!r} = {value!r} must be a "
                              f"finite number > 0")
+    if rtol is not None and not MIN_RTOL <= rtol < 1.0:
+        raise ValueError(f"parameter 'rtol' = {rtol!r} must be in "
+                         f"[{MIN_RTOL:g}, 1): a relative tolerance of 1 or "
+                         f"more accepts any step, one below {MIN_RTOL:g} asks "
+                         f"for more digits than float64 has")
     if max_step is not None and not (isinstance(max_step, numbers.Real)
+                                     and np.isfinite(max_step)
                                      and max_step > 0):
-        raise ValueError(f"parameter 'max_step' = {max_step!r} must be > 0")
+        raise ValueError(f"parameter 'max_step' = {max_step!r} must be a "
+                         f"finite number > 0")
     return rtol, atol, max_step
+
+
+# steps one run may take: beyond this a run would not end in a session
+MAX_STEPS = 10**9
+
+
+def check_step_budget(horizon: float, step: float | None, name: str) -> None:
+    """Refuse a run whose ``horizon / step`` exceeds :data:`MAX_STEPS`
+    before it starts, naming the setting (``max_step`` or ``dt``)."""
+    if step is None or not horizon > 0:
+        return
+    steps = horizon / step
+    if steps > MAX_STEPS:
+        raise ValueError(f"parameter {name!r} = {step!r} asks for {steps:.2g} "
+                         f"steps over {horizon:g} s; a run may take at most "
+                         f"{MAX_STEPS:.0e} (arguments.MAX_STEPS): give a "
+                         f"larger {name} or a shorter horizon")

@@ -31,10 +31,18 @@ def check_integer(name: str, value, minimum: int = 1,
     return int(value)
 
 
+# a block's dimension beyond this is a typo, not a pursuit: its labels
+# alone would take the memory of the machine
+MAX_DIMENSION = 10_000
+
+
 def check_dimension(n) -> int:
-    """Return ``n`` as an int >= 1 or raise naming the rule."""
-    if isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < 1:
-        raise ValueError(f"dimension n = {n!r} must be an integer >= 1")
+    """Return ``n`` as an int in ``[1, MAX_DIMENSION]`` or raise naming the
+    rule."""
+    if isinstance(n, (bool, np.bool_)) or not isinstance(
+            n, numbers.Integral) or not 1 <= n <= MAX_DIMENSION:
+        raise ValueError(f"dimension n = {n!r} must be an integer from 1 to "
+                         f"{MAX_DIMENSION}")
     return int(n)
 
 

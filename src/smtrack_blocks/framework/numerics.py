@@ -53,9 +53,18 @@ def default_settings(engine: str, method: str | None, rtol, atol) -> tuple:
     for python-control's own methods; fixed-step methods take none.
     """
     d_method, d_rtol, d_atol = DEFAULTS[engine]
+    given = method
     if method is None:
         method = d_method
     if is_fixed(method):
+        for name, value in (("rtol", rtol), ("atol", atol)):
+            if value is not None:
+                why = (f"method {method!r}" if given is not None else
+                       f"the default method {method!r} of engine {engine!r}")
+                raise ValueError(
+                    f"parameter {name!r} = {value!r} has no effect: {why} "
+                    f"is a fixed step, which no tolerance controls; give an "
+                    f"adaptive method (method='RK45') or drop {name}")
         return method, None, None
     if method.lower() == d_method.lower():
         return (method, d_rtol if rtol is None else rtol,

@@ -33,12 +33,14 @@ import warnings
 from typing import Mapping
 
 import control as ct
+import numpy as np
 
 from ..framework import diagram, numerics, fixed_step_solvers
 from . import exact
 from ..framework.arguments import (check_discrete_method, check_initial_state,
                                    check_inputs, check_params,
-                                   check_tolerances, discrete_times,
+                                   check_step_budget, check_tolerances,
+                                   discrete_times,
                                    evaluation_times, is_discrete, time_grid,
                                    warn_shared_defaults)
 from ..framework.checks import check_memory
@@ -172,6 +174,9 @@ def simulate(system, timepts=None, initial_state=None, params=None, *,
     if method is not None:
         _check_method(method)
     check_tolerances(rtol, atol, max_step)
+    if not isinstance(error_estimate, (bool, np.bool_)):
+        raise TypeError(f"parameter 'error_estimate' = {error_estimate!r} "
+                        f"must be True or False")
     discrete = is_discrete(system)
     if discrete:
         check_discrete_method(system, method)
@@ -180,6 +185,7 @@ def simulate(system, timepts=None, initial_state=None, params=None, *,
         dt = DEFAULT_DT if dt is None else dt
         T = evaluation_times(timepts, dt, method or "RK45")
     inputs = check_inputs(system, inputs, T)
+    check_step_budget(float(T[-1] - T[0]), max_step, "max_step")
     how = plan(system, engine, method, T, discrete)
     if how.method == "exact":
         return _exact(system, T, x0, params, inputs, how)
