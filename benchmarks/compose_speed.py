@@ -102,13 +102,13 @@ def snippet_figures(args) -> None:
     loop = sb.dynamic_loop(mu=0.1, gamma_t=2.0)
     x0 = sb.initial_state(loop, xt=[1, 1])
     start = time.perf_counter()
-    sb.simulate(loop, 60.0, x0)
+    sb.simulate(loop, 60.0, initial_state=x0)
     print(f"snippet: first call (compile or cache load) "
           f"{time.perf_counter() - start:.2f} s")
-    fast, r_fast = median_seconds(lambda: sb.simulate(loop, 60.0, x0),
+    fast, r_fast = median_seconds(lambda: sb.simulate(loop, 60.0, initial_state=x0),
                                   args.repeats)
     slow, r_slow = median_seconds(
-        lambda: sb.simulate(loop, 60.0, x0, engine="python-control"),
+        lambda: sb.simulate(loop, 60.0, initial_state=x0, engine="python-control"),
         args.python_repeats)
     d_fast = sb.metrics.summary(r_fast, warn=False)
     d_slow = sb.metrics.summary(r_slow, warn=False)
@@ -135,13 +135,13 @@ def user_figures(args) -> None:
     x0 = examples.fig3_initial_state(user)
     run = dict(method="rk4", error_estimate=False)
     start = time.perf_counter()
-    sb.simulate(user, 60.0, x0, **run)
+    sb.simulate(user, 60.0, initial_state=x0, **run)
     print(f"user nlsys Fig. 3: first call (compile or cache load) "
           f"{time.perf_counter() - start:.2f} s")
-    fast, r_fast = median_seconds(lambda: sb.simulate(user, 60.0, x0, **run),
+    fast, r_fast = median_seconds(lambda: sb.simulate(user, 60.0, initial_state=x0, **run),
                                   args.repeats)
     slow, r_slow = median_seconds(
-        lambda: sb.simulate(user, 60.0, x0, engine="python-control", **run),
+        lambda: sb.simulate(user, 60.0, initial_state=x0, engine="python-control", **run),
         args.python_repeats)
     a, b = steady_distance(r_fast), steady_distance(r_slow)
     print(f"user nlsys Fig. 3 (5 ct.nlsys blocks, 60 s, RK4 1 ms): default "
@@ -196,12 +196,12 @@ def fmu_figures(args) -> None:
         run = dict(method="rk4", error_estimate=False)
         horizon = args.fmu_horizon
         start = time.perf_counter()
-        sb.simulate(loop, horizon, x0, **run)
+        sb.simulate(loop, horizon, initial_state=x0, **run)
         first = time.perf_counter() - start
         fast, r_fast = median_seconds(
-            lambda: sb.simulate(loop, horizon, x0, **run), args.repeats)
+            lambda: sb.simulate(loop, horizon, initial_state=x0, **run), args.repeats)
         slow, r_slow = median_seconds(
-            lambda: sb.simulate(loop, horizon, x0, engine="python-control",
+            lambda: sb.simulate(loop, horizon, initial_state=x0, engine="python-control",
                                 **run), args.python_repeats)
         gap = float(np.max(np.abs(r_fast.outputs - r_slow.outputs)))
         print(f"FMI {version} ME plant in the Fig. 5 loop ({horizon:g} s, RK4 "
@@ -215,12 +215,12 @@ def fmu_figures(args) -> None:
         cs_loop = sampled_loop(python_loop, 1e-3, replace={
             "plant": fmu_block(path, "CS", dt=1e-3, name="plant")})
         start = time.perf_counter()
-        sb.simulate(cs_loop, horizon, x0)
+        sb.simulate(cs_loop, horizon, initial_state=x0)
         first = time.perf_counter() - start
         fast, r_fast = median_seconds(
-            lambda: sb.simulate(cs_loop, horizon, x0), args.repeats)
+            lambda: sb.simulate(cs_loop, horizon, initial_state=x0), args.repeats)
         slow, r_slow = median_seconds(
-            lambda: sb.simulate(cs_loop, horizon, x0,
+            lambda: sb.simulate(cs_loop, horizon, initial_state=x0,
                                 engine="python-control"),
             args.python_repeats)
         gap = float(np.max(np.abs(r_fast.outputs - r_slow.outputs)))

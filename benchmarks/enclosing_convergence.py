@@ -47,7 +47,7 @@ def main(argv=None) -> None:
         # a 10 ms output grid for every setting: the figures compare alike
         grid = 0.01 if method == "RK45" else options["dt"]
         start = time.perf_counter()
-        response = sb.simulate(loop, 60.0, x0, method=method,
+        response = sb.simulate(loop, 60.0, initial_state=x0, method=method,
                                error_estimate=False,
                                **({"dt": grid} | options))
         seconds = time.perf_counter() - start

@@ -152,7 +152,7 @@ def main() -> None:
     # (a) one run: ours at the defaults vs python-control's settings
     ours = lambda: compiled.run(T, x0)  # noqa: E731
     ours_estimated = lambda: sb.simulate(  # noqa: E731
-        sys_, HORIZON, x0, engine="compiled")
+        sys_, HORIZON, initial_state=x0, engine="compiled")
     err_ours = worst_error(figures(ours()), reference)
     est = figures(ours_estimated())
     python = {

@@ -46,7 +46,7 @@ def ball(path):
     block = fmu_block(path, "ME", dt=0.01)
     T = np.arange(0.0, 3.0 + 1e-9, 0.01)
     y = dict(zip(block.output_labels,
-                 np.asarray(sb.simulate(block, T, block.initial_state())
+                 np.asarray(sb.simulate(block, T, initial_state=block.initial_state())
                             .outputs)))
     impacts = np.array([e.time for e in block.events
                         if e.kind == "state" and e.states_changed])
@@ -62,7 +62,7 @@ def staircase(path):
     block = fmu_block(path, "ME", dt=0.1)
     T = np.arange(0.0, 2.0 + 1e-9, 0.1)
     y = dict(zip(block.output_labels,
-                 np.asarray(sb.simulate(block, T, block.initial_state())
+                 np.asarray(sb.simulate(block, T, initial_state=block.initial_state())
                             .outputs)))
     times = np.array([e.time for e in block.events
                       if e.kind == "time" and e.time <= 2.0])
@@ -85,7 +85,7 @@ def counter(path):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
             x = np.asarray(sb.simulate(
-                block, T, block.initial_state(),
+                block, T, initial_state=block.initial_state(),
                 inputs=np.vstack([k, 0 * T])).outputs)[0]
         exact = np.where(T <= 0.5, T, 0.5 + 2 * (T - 0.5))
         kept = np.isfinite(x)
@@ -104,7 +104,7 @@ def types(path):
               for i, label in enumerate(labels)}
     values.update(b=1.0, mode=2.0)
     y = dict(zip(block.output_labels, np.asarray(sb.simulate(
-        block, T, block.initial_state(),
+        block, T, initial_state=block.initial_state(),
         inputs=np.array([[values[lab]] * 2 for lab in labels])).outputs)))
     start = {lab: (values[lab] if lab in ("x", "f32") else
                    True if lab == "b" else int(values[lab]))
@@ -132,7 +132,7 @@ def wall(folder, version):
             ("python", sampled_loop(base, dt,
                                     steps={"plant": end_stop_step(0.6)}))):
         start = time.perf_counter()
-        runs[label] = sb.simulate(loop, T, x0)
+        runs[label] = sb.simulate(loop, T, initial_state=x0)
         timed[label] = time.perf_counter() - start
     i = list(runs["fmu"].output_labels).index("xp[0]")
     a, b = (np.asarray(runs[k].outputs)[i:i + 2] for k in ("fmu", "python"))

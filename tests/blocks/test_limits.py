@@ -64,12 +64,12 @@ def test_a_speed_limited_loop_never_passes_its_limit(v_max, amplitude,
                            disturbance_frequency=frequency,
                            disturbance_phase=phase)
     x0 = sb.initial_state(loop, xt=[1.0, 1.0])
-    r = sb.simulate(loop, 15.0, x0, error_estimate=False)
+    r = sb.simulate(loop, 15.0, initial_state=x0, error_estimate=False)
     assert _max_speed(r) <= v_max * (1 + 1e-6)
     # and the limit is what holds it: without it the pursuer goes faster
     if v_max < 1.0:
         free = sb.simulate(sb.dynamic_loop(mu=0.1, gamma_t=2.0, mass=mass),
-                           15.0, x0, error_estimate=False)
+                           15.0, initial_state=x0, error_estimate=False)
         assert _max_speed(free) > 1.5 * v_max
 
 
@@ -80,7 +80,7 @@ def test_the_default_loop_brakes_with_the_disturbance_norm_not_fbar():
     assert loop.params["brake_force"] == pytest.approx(math.sqrt(2.0))
     assert loop.params["fbar"] == 1.0          # the law's bound, unchanged
     x0 = sb.initial_state(loop, xt=[1.0, 1.0])
-    r = sb.simulate(loop, 60.0, x0, error_estimate=False)
+    r = sb.simulate(loop, 60.0, initial_state=x0, error_estimate=False)
     assert _max_speed(r) <= 1.0 * (1 + 1e-6)
     custom = sb.dynamic_loop(n=3, mu=0.1, v_max=1.0, fbar=2.0)
     assert custom.params["brake_force"] == pytest.approx(2.0 * math.sqrt(3))
@@ -92,7 +92,7 @@ def test_the_default_loop_brakes_with_the_disturbance_norm_not_fbar():
 def test_a_saturated_loop_never_exceeds_its_force_limit(u_max):
     loop = sb.dynamic_loop(mu=0.1, gamma_t=2.0, u_max=u_max)
     x0 = sb.initial_state(loop, xt=[1.0, 1.0])
-    r = sb.simulate(loop, 10.0, x0, error_estimate=False)
+    r = sb.simulate(loop, 10.0, initial_state=x0, error_estimate=False)
     u = sb.metrics.signal(r, "u")
     assert np.max(np.abs(u)) <= u_max
     assert np.max(np.abs(u)) == pytest.approx(u_max)     # it does saturate
@@ -104,7 +104,7 @@ def test_a_pursuer_slower_than_the_target_does_not_capture():
     target = sb.constant_velocity_target([1.6, 1.2])
     loop = sb.dynamic_loop(mu=0.1, gamma_t=2.0, target=target, v_max=1.0)
     x0 = sb.initial_state(loop, xt=[1.0, 1.0])
-    r = sb.simulate(loop, 20.0, x0, error_estimate=False)
+    r = sb.simulate(loop, 20.0, initial_state=x0, error_estimate=False)
     d = sb.metrics.signal(r, "distance")[0]
     figures = sb.metrics.summary(r, window=5.0, warn=False)
     assert math.isnan(figures["capture_time"])
@@ -156,8 +156,8 @@ def test_at_u_max_u0_the_saturation_never_acts():
     free = sb.dynamic_loop(mu=0.1, gamma_t=2.0)
     saturated = sb.dynamic_loop(mu=0.1, gamma_t=2.0, u_max=u0 * 1.0001)
     x0 = sb.initial_state(free, xt=[1.0, 1.0])
-    a = sb.simulate(free, 10.0, x0, error_estimate=False)
-    b = sb.simulate(saturated, 10.0, x0, error_estimate=False)
+    a = sb.simulate(free, 10.0, initial_state=x0, error_estimate=False)
+    b = sb.simulate(saturated, 10.0, initial_state=x0, error_estimate=False)
     np.testing.assert_array_equal(sb.metrics.signal(a, "distance"),
                                   sb.metrics.signal(b, "distance"))
     assert np.max(np.abs(sb.metrics.signal(b, "u"))) <= u0

@@ -29,8 +29,8 @@ def _position(response):
 
 def test_same_labels_shapes_params(tanh_loop, tanh_compiled):
     params = {"mu": 0.4}
-    py = sb.simulate(tanh_loop, 0.1, _x0(tanh_loop), params)
-    cc = sb.simulate(tanh_loop, 0.1, _x0(tanh_loop), params, engine="compiled")
+    py = sb.simulate(tanh_loop, 0.1, initial_state=_x0(tanh_loop), params=params)
+    cc = sb.simulate(tanh_loop, 0.1, initial_state=_x0(tanh_loop), params=params, engine="compiled")
     assert list(cc.output_labels) == list(py.output_labels)
     assert list(cc.state_labels) == list(py.state_labels)
     assert cc.input_labels == py.input_labels
@@ -45,7 +45,7 @@ def test_same_labels_shapes_params(tanh_loop, tanh_compiled):
 
 def test_tanh_loop_rk4_near_bit_level(tanh_loop, tanh_compiled):
     x0 = _x0(tanh_loop)
-    py = sb.simulate(tanh_loop, HORIZON, x0, method="rk4", dt=1e-3)
+    py = sb.simulate(tanh_loop, HORIZON, initial_state=x0, method="rk4", dt=1e-3)
     cc = tanh_compiled.run(HORIZON, x0, method="rk4", dt=1e-3)
     # Same stage arithmetic; only libm ulps (exp/tanh) may differ.
     assert np.max(np.abs(cc.states - py.states)) < 1e-10
@@ -56,8 +56,8 @@ def test_tanh_loop_rk4_near_bit_level(tanh_loop, tanh_compiled):
 def test_tanh_loop_adaptive_tight(tanh_loop, tanh_compiled):
     x0 = _x0(tanh_loop)
     T = np.linspace(0.0, HORIZON, 201)
-    py = sb.simulate(tanh_loop, T, x0, method="RK45", rtol=1e-10, atol=1e-12)
-    cc = sb.simulate(tanh_loop, T, x0, method="RK45", rtol=1e-10, atol=1e-12,
+    py = sb.simulate(tanh_loop, T, initial_state=x0, method="RK45", rtol=1e-10, atol=1e-12)
+    cc = sb.simulate(tanh_loop, T, initial_state=x0, method="RK45", rtol=1e-10, atol=1e-12,
                      engine="compiled")
     assert cc.success
     assert np.max(np.abs(_position(cc) - _position(py))) <= 1e-6
@@ -76,7 +76,7 @@ def test_adaptive_tolerance_is_used(tanh_compiled, tanh_loop):
 @pytest.mark.parametrize("method", ["heun", "euler"])
 def test_other_fixed_methods_follow_solvers(tanh_loop, tanh_compiled, method):
     x0 = _x0(tanh_loop)
-    py = sb.simulate(tanh_loop, 0.5, x0, method=method, dt=1e-3)
+    py = sb.simulate(tanh_loop, 0.5, initial_state=x0, method=method, dt=1e-3)
     cc = tanh_compiled.run(0.5, x0, method=method, dt=1e-3)
     assert np.max(np.abs(cc.states - py.states)) < 1e-10
 
@@ -84,7 +84,7 @@ def test_other_fixed_methods_follow_solvers(tanh_loop, tanh_compiled, method):
 def test_sign_loop_steady_state_band(sign_loop, sign_compiled):
     x0 = _x0(sign_loop)
     horizon, window = 3.0, 1.0
-    py = summary(sb.simulate(sign_loop, horizon, x0), window=window)
+    py = summary(sb.simulate(sign_loop, horizon, initial_state=x0), window=window)
     cc = summary(sign_compiled.run(horizon, x0), window=window)
     for key in ("steady_state_max_distance", "steady_state_mean_distance",
                 "final_distance"):
@@ -98,7 +98,7 @@ def test_kinematic_sign_law_band_on_rk4_and_sliding_by_default():
         sys = sb.kinematic_loop(law=7, alpha=0.01, beta=2.0)
     x0 = _x0(sys)
     cc_sys = compile_system(sys)
-    py = summary(sb.simulate(sys, 3.0, x0, error_estimate=False,
+    py = summary(sb.simulate(sys, 3.0, initial_state=x0, error_estimate=False,
                              engine="python-control"), window=1.0,
                  warn=False)
     # On the same fixed step both engines chatter in the same band ...
@@ -137,10 +137,10 @@ def test_statespace_plant_mixed_with_blocks(fig3_options):
     compiled = compile_system(mixed)
     assert {leaf.kind for leaf in compiled.graph.leaves} == {"block", "lti"}
     cc = compiled.run(1.0, x0, method="rk4")
-    py = sb.simulate(mixed, 1.0, x0, method="rk4", error_estimate=False)
+    py = sb.simulate(mixed, 1.0, initial_state=x0, method="rk4", error_estimate=False)
     assert np.max(np.abs(cc.states - py.states)) < 1e-9
     # ... and the same motion as our plant block without disturbance.
-    same = sb.simulate(ours, 1.0, x0, engine="compiled", method="rk4",
+    same = sb.simulate(ours, 1.0, initial_state=x0, engine="compiled", method="rk4",
                        error_estimate=False)
     assert np.max(np.abs(_position(cc) - _position(same))) < 1e-9
     # The defaults of the two engines (adaptive, and RK4 at 1 ms) agree to
@@ -167,7 +167,7 @@ def test_gains_and_summing_junction_nested():
     compiled = compile_system(sys)
     x0 = np.array([0.5, 0.0])
     cc = compiled.run(1.0, x0, method="rk4")
-    py = sb.simulate(sys, 1.0, x0, error_estimate=False,
+    py = sb.simulate(sys, 1.0, initial_state=x0, error_estimate=False,
                      engine="python-control")
     assert np.max(np.abs(cc.outputs - py.outputs)) < 1e-12
     assert np.max(np.abs(cc.states - py.states)) < 1e-12

@@ -56,9 +56,9 @@ def test_a_discrete_nlsys_with_time_and_params_agrees():
                    dt=0.05, name="dnl", params={"a": 0.9})
     T = np.arange(0.0, 3.0 + 1e-9, 0.05)
     for params in ({}, {"a": -0.5}):
-        a = sb.simulate(blk, T, [0.3], inputs=np.cos(T), params=params,
+        a = sb.simulate(blk, T, initial_state=[0.3], inputs=np.cos(T), params=params,
                         engine="compiled")
-        b = sb.simulate(blk, T, [0.3], inputs=np.cos(T), params=params,
+        b = sb.simulate(blk, T, initial_state=[0.3], inputs=np.cos(T), params=params,
                         engine="python-control")
         assert np.max(np.abs(a.outputs - b.outputs)) <= EXACT
 
@@ -68,7 +68,7 @@ def test_the_projects_sampled_loop_runs_compiled():
     x0 = sb.initial_state(loop, xt=[1, 1])
     assert sb.choose_engine(loop) == "compiled"
     T = 1e-3 * np.arange(2001)
-    ours = sb.simulate(loop, T, x0)
+    ours = sb.simulate(loop, T, initial_state=x0)
     theirs = ct.input_output_response(loop, T, 0, x0)
     assert np.max(np.abs(ours.outputs - theirs.outputs)) <= 1e-10
 

@@ -137,5 +137,5 @@ def test_validation_is_the_blocks_own(tanh_compiled, tanh_loop):
     with pytest.raises(ValueError) as compiled_err:
         tanh_compiled.run(0.01, None, params={"mu": -1.0})
     with pytest.raises(ValueError) as python_err:
-        sb.simulate(tanh_loop, 0.01, None, params={"mu": -1.0})
+        sb.simulate(tanh_loop, 0.01, initial_state=None, params={"mu": -1.0})
     assert str(compiled_err.value) == str(python_err.value)

@@ -263,7 +263,7 @@ def test_a_switch_at_rest_on_zero_stays_zero_until_its_input_leaves():
     filt = sb.lowpass_filter(1, mu=0.5, beta=2.0)
     T = np.linspace(0.0, 3.0, 3001)
     U = np.where(T >= 1.0, 1.0, 0.0)
-    r = sb.simulate(filt, T, [0.0], inputs=U, error_estimate=False)
+    r = sb.simulate(filt, T, initial_state=[0.0], inputs=U, error_estimate=False)
     assert r.solver["engine"] == "compiled"
     y = np.asarray(r.outputs).reshape(-1)
     assert np.all(y[T < 0.999] == 0.0)

@@ -162,7 +162,7 @@ def test_order_two_sliding_has_the_figures_a_fixed_step_tends_to():
 def test_the_warning_fires_when_the_settings_cannot_meet_the_tolerance(
         sign_compiled, sign_loop):
     x0 = sb.initial_state(sign_loop, xt=[1.0, 1.0])
-    resp = sb.simulate(sign_loop, 3.0, x0, engine="compiled")
+    resp = sb.simulate(sign_loop, 3.0, initial_state=x0, engine="compiled")
     with pytest.warns(metrics.ConvergenceWarning, match=r"exceed the "
                       r"tolerance rtol = 1e-12"):
         figs = metrics.summary(resp, window=1.0, rtol=1e-12)
@@ -182,7 +182,7 @@ def test_batch_rows_carry_the_errors_of_single_runs(sign_compiled,
     table = sb.simulate_batch(sign_compiled, rows, x0, horizon=3.0,
                               window=1.0)
     for i, row in enumerate(rows):
-        single = sb.simulate(sign_loop, 3.0, x0, row, engine="compiled")
+        single = sb.simulate(sign_loop, 3.0, initial_state=x0, params=row, engine="compiled")
         figs = metrics.summary(single, window=1.0)
         for name, value in figs.items():
             assert table.loc[i, name] == pytest.approx(

@@ -41,7 +41,7 @@ def test_a_relay_switches_at_its_closed_form_instants():
     # x' = -x + sign(cos t): switches at pi/2 + k pi, x piecewise exponential
     blk = ct.nlsys(_relay_of_time, None, inputs=0, states=1, outputs=1,
                    name="relay")
-    r = sb.simulate(blk, 10.0, [0.0], **TIGHT)
+    r = sb.simulate(blk, 10.0, initial_state=[0.0], **TIGHT)
     times = [t for t, _ in _events(r, "crossing")]
     expected = [math.pi / 2 + k * math.pi for k in range(3)]
     np.testing.assert_allclose(times, expected, rtol=0, atol=1e-10)
@@ -61,7 +61,7 @@ def test_a_relay_closing_a_loop_slides_at_its_set_point():
                      inputs=["u"], outputs=["y"], states=1, name="plant")
     loop = ct.interconnect([relay, plant], inputs=[], outputs=["y", "u"],
                            name="relay_loop")
-    r = sb.simulate(loop, 3.0, [0.0], **TIGHT)
+    r = sb.simulate(loop, 3.0, initial_state=[0.0], **TIGHT)
     (start, label), = _events(r, "sliding starts")
     assert start == pytest.approx(math.log(2.0), abs=1e-10)
     assert "relay" in label
@@ -91,7 +91,7 @@ def saturated_lag(t, x, u, limit):
 def test_a_saturation_corner_is_located(make):
     # x' = clip(1 - x, -0.25, 0.25) from 0: x = t/4 up to the corner at t = 3
     # (x = 0.75), then x = 1 - exp(-(t - 3)) / 4
-    r = sb.simulate(make(), 6.0, [0.0], **TIGHT)
+    r = sb.simulate(make(), 6.0, initial_state=[0.0], **TIGHT)
     (when, label), = _events(r)
     assert when == pytest.approx(3.0, abs=1e-10)
     assert "high bound" in label
@@ -123,7 +123,7 @@ def test_a_dead_zone_written_with_if_is_located():
                    name="dz", params={"width": 0.5})
     definition = definition_from_nlsys(blk, "dz")
     assert len(definition.surface_labels) == 2 and not definition.undeclared
-    r = sb.simulate(blk, 10.0, [2.0], inputs=0.0, **TIGHT)
+    r = sb.simulate(blk, 10.0, initial_state=[2.0], inputs=0.0, **TIGHT)
     t1 = math.log(8.5)
     t2 = t1 + 5.0
     np.testing.assert_allclose([t for t, _ in _events(r)], [t1, t2],
@@ -151,7 +151,7 @@ def test_abs_in_an_output_that_feeds_back_is_located_and_one_only_recorded_is_no
     loop = ct.interconnect([osc, lyapunov, total, shown], inputs=[],
                            outputs=["z", "shown"], name="lyapunov_loop")
     T = 7.0
-    r = sb.simulate(loop, T, [1.0, 0.0, 0.0], **TIGHT)
+    r = sb.simulate(loop, T, initial_state=[1.0, 0.0, 0.0], **TIGHT)
     labels = r.switching.labels
     assert labels == ["lyapunov.s"]       # the input switch; not the monitor
     # s starts on zero (the first event, at t = 0), then crosses at k pi
@@ -183,7 +183,7 @@ def test_an_opaque_discontinuity_is_flagged_and_its_estimate_covers_it():
                    name="lookup")
     definition = definition_from_nlsys(blk, "lookup")
     assert any("_stepped" in why for why in definition.undeclared)
-    r = sb.simulate(blk, 30.0, [0.0, 0.0], rtol=1e-5)
+    r = sb.simulate(blk, 30.0, initial_state=[0.0, 0.0], rtol=1e-5)
     assert any("_stepped" in why for why in r.solver["undeclared"])
     figures = metrics.summary(r, window=10.0, warn=False)
     assert "cannot locate" in figures.note["final_distance"]
@@ -268,7 +268,7 @@ def test_the_users_fig3_loop_equals_the_projects_when_converged(fig3_pair,
                                                                 mass):
     loop, x0, fig3 = fig3_pair
     ref = dict(rtol=1e-10, atol=1e-12, error_estimate=False)
-    ours = sb.simulate(loop, 60.0, x0, params={"mass": mass}, **ref)
+    ours = sb.simulate(loop, 60.0, initial_state=x0, params={"mass": mass}, **ref)
     theirs = sb.simulate(fig3, params={"mass": mass}, **ref)
     a = metrics.summary(ours, warn=False)
     b = metrics.summary(theirs, warn=False)
@@ -284,7 +284,7 @@ def test_the_users_fig3_loop_at_the_defaults_is_converged_and_estimated(
     # were located, with no estimate at all
     loop, x0, fig3 = fig3_pair
     params = {"mass": 0.75}
-    default = sb.simulate(loop, 60.0, x0, params=params)
+    default = sb.simulate(loop, 60.0, initial_state=x0, params=params)
     assert default.solver["engine"] == "compiled"
     converged = sb.simulate(fig3, params=params, rtol=1e-10, atol=1e-12,
                             error_estimate=False)
@@ -309,7 +309,7 @@ def test_batch_rows_of_the_users_loop_equal_single_runs(fig3_pair, lanes):
     batch = sb.simulate_batch(loop, rows, x0, lanes=lanes, **run)
     assert batch["success"].all()
     for i, row in enumerate(rows):
-        single = sb.simulate(loop, 60.0, x0, params=row,
+        single = sb.simulate(loop, 60.0, initial_state=x0, params=row,
                              error_estimate=False)
         figures = metrics.summary(single, warn=False)
         for name in DISTANCE_FIGURES:
@@ -335,7 +335,7 @@ def test_a_sampled_continuous_block_steps_onto_its_switches_inside_a_period():
     t1 = math.log(8.5)
     t2 = t1 + 5.0
     for engine in ("compiled", "python-control"):
-        r = sb.simulate(loop, 10.0, [2.0, 0.0], engine=engine,
+        r = sb.simulate(loop, 10.0, initial_state=[2.0, 0.0], engine=engine,
                         error_estimate=False)
         t = np.asarray(r.time)
         exact = np.where(t <= t1, 0.3 + 1.7 * np.exp(-t),

@@ -20,7 +20,7 @@ pytestmark = pytest.mark.filterwarnings("ignore::UserWarning")
 
 
 def _run(block, horizon=1.0, x0=None):
-    return sb.simulate(block, horizon, x0, inputs=1.0, method="rk4",
+    return sb.simulate(block, horizon, initial_state=x0, inputs=1.0, method="rk4",
                        error_estimate=False, engine="python-control")
 
 

@@ -37,7 +37,7 @@ def test_the_ball_bounces_at_the_analytic_times(test_fmus, version, e):
     ball = fmu_block(test_fmus["bouncing_ball", version], "ME", dt=0.01,
                      params={"e": e})
     T = _grid(3.0, 0.01)
-    r = sb.simulate(ball, T, ball.initial_state())
+    r = sb.simulate(ball, T, initial_state=ball.initial_state())
     assert r.solver["engine"] == "python-control"
     # the impacts; leaving the floor (h = 0 -> h > 0) is an event too
     located = np.array([e.time for e in ball.events
@@ -60,7 +60,7 @@ def test_the_ball_agrees_with_fmpy(test_fmus, version):
     path = test_fmus["bouncing_ball", version]
     ball = fmu_block(path, "ME", dt=0.01)
     T = _grid(3.0, 0.01)
-    y = _outputs(ball, sb.simulate(ball, T, ball.initial_state()))
+    y = _outputs(ball, sb.simulate(ball, T, initial_state=ball.initial_state()))
     ref = fmpy.simulate_fmu(str(path), stop_time=3.0, output_interval=0.01,
                             relative_tolerance=1e-10)
     # fmpy records an event's time twice (before and after): keep the
@@ -79,7 +79,7 @@ def test_the_staircase_steps_at_its_time_events(test_fmus, version):
     path = test_fmus["staircase", version]
     stairs = fmu_block(path, "ME", dt=0.1, params={"period": 0.3})
     T = _grid(2.0, 0.1)
-    y = _outputs(stairs, sb.simulate(stairs, T, stairs.initial_state()))
+    y = _outputs(stairs, sb.simulate(stairs, T, initial_state=stairs.initial_state()))
     # (python-control also steps from the last point: to 2.1)
     times = [e.time for e in stairs.events
              if e.kind == "time" and e.time <= 2.0]
@@ -99,7 +99,7 @@ def test_a_discrete_input_is_set_in_event_mode(test_fmus, version):
     counter = fmu_block(test_fmus["counter", version], "ME", dt=0.1)
     T = _grid(1.0, 0.1)
     k = np.where(T < 0.5, 1.0, 3.0)
-    r = sb.simulate(counter, T, counter.initial_state(),
+    r = sb.simulate(counter, T, initial_state=counter.initial_state(),
                     inputs=np.vstack([k, np.full_like(T, 0.25)]))
     x = np.where(T <= 0.5, 1.25 * T, 0.625 + 3.25 * (T - 0.5))
     assert np.max(np.abs(np.asarray(r.outputs)[0] - x)) < 1e-12
@@ -125,7 +125,7 @@ def test_an_fmu_that_terminates_ends_the_run_cleanly(test_fmus, version,
     says = "terminated the simulation" if engine != "compiled" or \
         version == 2 else "non-finite"
     with pytest.warns(RuntimeWarning, match=says):
-        r = sb.simulate(counter, T, counter.initial_state(), engine=engine,
+        r = sb.simulate(counter, T, initial_state=counter.initial_state(), engine=engine,
                         inputs=np.vstack([np.ones_like(T), 0 * T]))
     x = np.asarray(r.outputs)[0]
     # x = t reaches 0.45 in the step from 0.4 to 0.5: kept up to 0.4
@@ -150,7 +150,7 @@ def test_every_variable_type_crosses_as_floats(test_fmus, version, interface):
     # (the kernel's typed calls are compared with these in
     # test_typed_signals_run_in_the_kernel_and_events_fall_back)
     y = {k: v[-1] for k, v in _outputs(
-        block, sb.simulate(block, T, block.initial_state(), inputs=U,
+        block, sb.simulate(block, T, initial_state=block.initial_state(), inputs=U,
                            engine="python-control")).items()}
     total = 0.0
     for label in labels:
@@ -197,14 +197,14 @@ def test_values_an_integer_type_cannot_take_are_named(test_fmus, version):
     U[list(block.input_labels).index("int32")] = 3e9
     with pytest.raises(ValueError, match=r"'int32' = 3000000000.0 is outside "
                                          r"the range of its FMU type int32"):
-        sb.simulate(block, T, block.initial_state(), inputs=U,
+        sb.simulate(block, T, initial_state=block.initial_state(), inputs=U,
                     engine="python-control")
     if version == 3:
         return        # one kernel compile is enough (FMU kernels are not
         #               cached: they call their instance by address)
     # the kernel stops the run there (NaN) and says why
     with pytest.warns(RuntimeWarning, match="outside its type's range"):
-        r = sb.simulate(block, T, block.initial_state(), inputs=U,
+        r = sb.simulate(block, T, initial_state=block.initial_state(), inputs=U,
                         engine="compiled")
     assert np.all(np.isnan(np.asarray(r.outputs)[:, 1:]))
 
@@ -253,16 +253,16 @@ def test_typed_signals_run_in_the_kernel_and_events_fall_back(test_fmus,
             U[list(types.input_labels).index(name)] = 7.5   # rint: 8
     with warnings.catch_warnings():
         warnings.simplefilter("error", sb.EngineFallbackWarning)
-        ours = sb.simulate(types, T, types.initial_state(), inputs=U)
+        ours = sb.simulate(types, T, initial_state=types.initial_state(), inputs=U)
     assert ours.solver["engine"] == "compiled"
-    theirs = sb.simulate(types, T, types.initial_state(), inputs=U,
+    theirs = sb.simulate(types, T, initial_state=types.initial_state(), inputs=U,
                          engine="python-control")
     np.testing.assert_array_equal(ours.outputs, theirs.outputs)
     # the event block integrates with scipy: python-control, by name
     ball = fmu_block(test_fmus["bouncing_ball", version], "ME", dt=0.01)
     why = "communication points with scipy"
     with pytest.raises(UnsupportedBlockError, match=why):
-        sb.simulate(ball, _grid(0.1, 0.01), ball.initial_state(),
+        sb.simulate(ball, _grid(0.1, 0.01), initial_state=ball.initial_state(),
                     engine="compiled")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -281,7 +281,7 @@ def test_a_copy_of_a_sampled_me_block_owns_its_instance(test_fmus):
     assert twin._stepper_options == ball._stepper_options
     del ball
     T = _grid(1.0, 0.01)
-    r = sb.simulate(twin, T, twin.initial_state())
+    r = sb.simulate(twin, T, initial_state=twin.initial_state())
     assert np.asarray(r.outputs)[2][-1] == 2          # bounces by t = 1
     with pytest.raises(ValueError, match="method = 'Euler' must name"):
         fmu_block(test_fmus["bouncing_ball", 3], "ME", dt=0.01,
@@ -317,7 +317,7 @@ def test_the_pursuer_meets_an_end_stop_in_the_closed_loop(tmp_path, version):
     python_loop = sampled_loop(base, dt, steps={"plant": end_stop_step(0.6)})
     x0 = sb.initial_state(base, xt=[1, 1])
     T = _grid(4.0, dt)
-    a, b = sb.simulate(fmu_loop, T, x0), sb.simulate(python_loop, T, x0)
+    a, b = sb.simulate(fmu_loop, T, initial_state=x0), sb.simulate(python_loop, T, initial_state=x0)
     i = list(a.output_labels).index("xp[0]")
     ours, theirs = (np.asarray(r.outputs)[i:i + 2] for r in (a, b))
     assert ours[0].max() <= 0.6 + 1e-12 and theirs[0].max() <= 0.6 + 1e-12
@@ -354,7 +354,7 @@ def test_no_step_is_made_past_the_horizon(test_fmus, version, interface,
     T = _grid(1.0, 0.1)
     with warnings.catch_warnings():
         warnings.simplefilter("error", RuntimeWarning)
-        r = sb.simulate(counter, T, counter.initial_state(), engine=engine,
+        r = sb.simulate(counter, T, initial_state=counter.initial_state(), engine=engine,
                         inputs=np.vstack([np.ones_like(T), 0 * T]))
     np.testing.assert_allclose(np.asarray(r.outputs)[0], T, atol=1e-12)
     if interface == "CS":

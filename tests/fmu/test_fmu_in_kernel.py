@@ -30,7 +30,7 @@ def test_an_me_step_on_the_default_engine_is_analytic(fmus, version,
     x, v = analytic(T, 0.5, -0.2, 1.5, 2.0, 0.3, 0.7, 1.3, 0.4)
     # engine='auto' (whichever answers first) and the compiled engine
     for engine in ("auto", "compiled"):
-        r = sb.simulate(block, T, [0.5, 0.0, -0.2, 0.0], inputs=U,
+        r = sb.simulate(block, T, initial_state=[0.5, 0.0, -0.2, 0.0], inputs=U,
                         rtol=1e-12, atol=1e-13, error_estimate=False,
                         engine=engine)
         assert np.abs(np.asarray(r.outputs)[0] - x).max() < 1e-8
@@ -49,18 +49,18 @@ def test_the_fig5_loop_with_an_me_fmu_agrees_with_python_control(fmus,
         warnings.simplefilter("error", sb.EngineFallbackWarning)
         assert sb.choose_engine(loop) == "compiled"
     run = dict(method="rk4", error_estimate=False)
-    ours = sb.simulate(loop, 1.0, x0, **run)
-    theirs = sb.simulate(loop, 1.0, x0, engine="python-control", **run)
+    ours = sb.simulate(loop, 1.0, initial_state=x0, **run)
+    theirs = sb.simulate(loop, 1.0, initial_state=x0, engine="python-control", **run)
     assert np.max(np.abs(ours.outputs - theirs.outputs)) <= 1e-9
     # params reach the FMU on each compiled run (reset and initialized)
-    heavy = sb.simulate(loop, 1.0, x0, params={"mass": 3.0}, **run)
-    ref = sb.simulate(loop, 1.0, x0, params={"mass": 3.0},
+    heavy = sb.simulate(loop, 1.0, initial_state=x0, params={"mass": 3.0}, **run)
+    ref = sb.simulate(loop, 1.0, initial_state=x0, params={"mass": 3.0},
                       engine="python-control", **run)
     assert np.max(np.abs(heavy.outputs - ref.outputs)) <= 1e-9
     assert np.max(np.abs(heavy.outputs - ours.outputs)) > 1e-6
     # and against the Python plant on the default (adaptive) engine
-    python = sb.simulate(sb.dynamic_loop(mu=0.1, gamma_t=2.0), 1.0, x0)
-    fmu = sb.simulate(loop, 1.0, x0)
+    python = sb.simulate(sb.dynamic_loop(mu=0.1, gamma_t=2.0), 1.0, initial_state=x0)
+    fmu = sb.simulate(loop, 1.0, initial_state=x0)
     i = list(loop.output_labels).index("xp[0]")
     j = list(python.output_labels).index("xp[0]")
     assert np.max(np.abs(np.asarray(fmu.outputs)[i:i + 2]
@@ -85,7 +85,7 @@ def test_a_batch_of_an_fmu_loop_runs_one_at_a_time_on_the_kernel(fmus):
     assert list(table["success"]) == [True, True, False]
     assert np.isnan(table.loc[2, "final_distance"])
     for r in (0, 1):
-        single = sb.simulate(loop, 3.0, x0, params=rows[r])
+        single = sb.simulate(loop, 3.0, initial_state=x0, params=rows[r])
         assert single.solver["engine"] == "compiled"
         figures = sb.metrics.summary(single, window=1.0, warn=False)
         for name in ("final_distance", "steady_state_max_distance",
@@ -109,9 +109,9 @@ def test_a_sampled_loop_with_a_cs_fmu_runs_compiled_and_agrees(fmus,
         "plant": fmu_block(fmus[version], "CS", dt=dt, name="plant")})
     assert sb.choose_engine(loop) == "compiled"
     T = dt * np.arange(1001)
-    ours = sb.simulate(loop, T, x0)
+    ours = sb.simulate(loop, T, initial_state=x0)
     assert ours.solver["engine"] == "compiled"
     theirs = ct.input_output_response(loop, T, 0, x0)
     assert np.max(np.abs(ours.outputs - theirs.outputs)) <= 1e-12
-    again = sb.simulate(loop, T, x0)          # reset and initialized again
+    again = sb.simulate(loop, T, initial_state=x0)          # reset and initialized again
     assert np.max(np.abs(again.outputs - ours.outputs)) == 0.0

@@ -37,7 +37,7 @@ def test_order_through_simulate(name, h, order):
     sys = ct.ss([[-1.0]], [[0.0]], [[1.0]], [[0.0]])
     errors = []
     for step in (h, h / 2):
-        r = sb.simulate(sys, T_END, [1.0], method=name, dt=step)
+        r = sb.simulate(sys, T_END, initial_state=[1.0], method=name, dt=step)
         np.testing.assert_allclose(r.time, np.arange(0, T_END + step / 2, step),
                                    atol=1e-12)
         errors.append(abs(r.states[0, -1] - np.exp(-T_END)))

@@ -218,7 +218,7 @@ def test_law_7_never_brings_two_pursuers_closer_than_the_bound(
     bound = collision_bound(j0, 1.0, spread)
     assert bound > 0.3          # the draws start with J(0) < A
     x0 = enclosing_initial_state(kinematic_ring, start, xt=xt)
-    response = sb.simulate(kinematic_ring, 20.0, x0, dt=0.01,
+    response = sb.simulate(kinematic_ring, 20.0, initial_state=x0, dt=0.01,
                            error_estimate=False)
     closest = sb.metrics.signal(response, "min_pair")
     assert np.min(closest) >= bound * (1 - 1e-6)
@@ -277,7 +277,7 @@ def test_no_collision_from_random_starts(four_pursuer_loop, seed,
     starts = random_placements(4, [1.0, 1.0], r_min=inner, r_max=inner + 2,
                                min_separation=separation, seed=seed)
     x0 = enclosing_initial_state(four_pursuer_loop, starts, xt=[1.0, 1.0])
-    response = sb.simulate(four_pursuer_loop, 30.0, x0, dt=0.01,
+    response = sb.simulate(four_pursuer_loop, 30.0, initial_state=x0, dt=0.01,
                            error_estimate=False)
     figures = enclosing_figures(response, radius=1.0, window=10.0)
     assert figures["min_pair_distance"] >= 0.3

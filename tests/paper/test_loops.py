@@ -44,7 +44,7 @@ def test_kinematic_loop_n1_against_analytic_law_7():
     alpha, beta, vt, h = 1.0, 2.0, 0.5, 1e-2
     loop = sb.kinematic_loop(1, alpha=alpha, beta=beta,
                              target=sb.constant_velocity_target([vt]))
-    r = sb.simulate(loop, 1.0, sb.initial_state(loop, xt=[1.0]), dt=h,
+    r = sb.simulate(loop, 1.0, initial_state=sb.initial_state(loop, xt=[1.0]), dt=h,
                     engine="python-control")
     t = r.time
     e = metrics.signal(r, "xp")[0] - metrics.signal(r, "xt")[0]
@@ -86,8 +86,8 @@ def test_blocks_with_a_user_lti_pursuer_match_the_builder():
     ours = sb.kinematic_loop(n, alpha=alpha, beta=beta, target=target)
     x0_user = sb.initial_state(user, xt=[1.0, 1.0], q=[0.0, 0.0])
     x0_ours = sb.initial_state(ours, xt=[1.0, 1.0])
-    r_user = sb.simulate(user, 1.0, x0_user, dt=h)
-    r_ours = sb.simulate(ours, 1.0, x0_ours, dt=h)
+    r_user = sb.simulate(user, 1.0, initial_state=x0_user, dt=h)
+    r_ours = sb.simulate(ours, 1.0, initial_state=x0_ours, dt=h)
     # Same arithmetic; the sign chattering after capture can only differ by
     # one step of the law.
     np.testing.assert_allclose(r_user.outputs[:2], metrics.signal(r_ours, "xp"),
@@ -109,8 +109,8 @@ def test_dynamic_loop_with_a_user_lti_plant():
                                                      "vp": "vel"}, gamma_t=2.0)
     ours = sb.dynamic_loop(mass=2.0, disturbance_amplitude=0.0, gamma_t=2.0)
     assert list(user.output_labels) == list(ours.output_labels)
-    r_user = sb.simulate(user, 0.5, sb.initial_state(user, xt=[1, 1]), dt=h)
-    r_ours = sb.simulate(ours, 0.5, sb.initial_state(ours, xt=[1, 1]), dt=h)
+    r_user = sb.simulate(user, 0.5, initial_state=sb.initial_state(user, xt=[1, 1]), dt=h)
+    r_ours = sb.simulate(ours, 0.5, initial_state=sb.initial_state(ours, xt=[1, 1]), dt=h)
     np.testing.assert_allclose(r_user.outputs, r_ours.outputs, rtol=1e-9,
                                atol=1e-9)
     with pytest.raises(TypeError, match=r"plant parameters \['mass'\]"):
@@ -123,7 +123,7 @@ def test_params_overrides_reach_every_block_of_the_dynamic_loop():
     x0 = sb.initial_state(loop, xt=[1.0, 1.0], vp=v0)
     h = 1e-3
     params = {"alpha": 0.5, "beta": 3.0, "mu": 0.1, "mass_max": 2.0}
-    r = sb.simulate(loop, [0.0, h], x0, params=params, dt=h)
+    r = sb.simulate(loop, [0.0, h], initial_state=x0, params=params, dt=h)
     g = np.array([-1.0, -1.0])                     # xp - xt at t = 0
     s0 = metrics.signal(r, "s")[:, 0]
     np.testing.assert_allclose(s0, v0 + 0.5 * g)                  # z(0) = 0
@@ -137,7 +137,7 @@ def test_params_overrides_reach_every_block_of_the_dynamic_loop():
                                h * 3.0 * np.sign(g) / 0.1, rtol=1e-2)
     assert r.params == params
     # Defaults again without params.
-    r = sb.simulate(loop, [0.0, h], x0, dt=h)
+    r = sb.simulate(loop, [0.0, h], initial_state=x0, dt=h)
     np.testing.assert_allclose(metrics.signal(r, "s")[:, 0], v0 + 0.01 * g)
 
 
@@ -163,7 +163,7 @@ def test_simulate_evaluates_like_python_control_itself():
     ref = ct.input_output_response(loop, T, 0.0, x0, return_states=True,
                                    solve_ivp_method=FixedStepRK4,
                                    solve_ivp_kwargs={"first_step": h})
-    r = sb.simulate(loop, 0.2, x0, dt=h, engine="python-control")
+    r = sb.simulate(loop, 0.2, initial_state=x0, dt=h, engine="python-control")
     np.testing.assert_allclose(r.outputs, ref.outputs, rtol=0, atol=1e-12)
     np.testing.assert_allclose(r.states, ref.states, rtol=0, atol=1e-12)
 

@@ -205,7 +205,7 @@ def test_reaching_s_new_zero_within_t_max(v0, mass, phase):
     # (<= t_max); simulate a little past that, never past t_max.
     t_comp = np.max(np.abs(s0)) / eps
     horizon = h * math.ceil(min(t_max, t_comp + 0.25) / h)
-    r = sb.simulate(loop, horizon, x0, dt=h, params={
+    r = sb.simulate(loop, horizon, initial_state=x0, dt=h, params={
         "mass": mass, "disturbance_phase": phase})
     t = r.time
     s = metrics.signal(r, "s")
@@ -246,7 +246,7 @@ def test_steady_state_distance_within_bound_16(seed, start, mass, mu):
     loop = sb.dynamic_loop(alpha=alpha, beta=beta, mu=mu, gamma_t=gamma,
                            target=target)
     x0 = sb.initial_state(loop, xt=start, xp=[0.0, 0.0])
-    r = sb.simulate(loop, 1.5, x0, dt=h, params={"mass": mass})
+    r = sb.simulate(loop, 1.5, initial_state=x0, dt=h, params={"mass": mass})
     d = metrics.signal(r, "distance")[0]
     bound = gains.tracking_bound(alpha, beta, gamma)
     assert d[0] > bound

@@ -48,7 +48,7 @@ def test_a_numpy_integer_step_is_a_step():
 def test_an_initial_state_of_the_wrong_shape_is_not_flattened():
     loop = sb.kinematic_loop()          # 4 states
     with pytest.raises(ValueError, match=r"initial_state has shape \(2, 2\)"):
-        sb.simulate(loop, 0.5, np.zeros((2, 2)))
+        sb.simulate(loop, 0.5, initial_state=np.zeros((2, 2)))
 
 
 def test_a_dimension_is_bounded():
@@ -64,7 +64,7 @@ def test_capture_time_needs_one_distance_per_time():
 
 @pytest.fixture(scope="module")
 def run():
-    return sb.simulate(sb.kinematic_loop(), 2.0, sb.initial_state(
+    return sb.simulate(sb.kinematic_loop(), 2.0, initial_state=sb.initial_state(
         sb.kinematic_loop(), xt=[1.0, 1.0]), error_estimate=False)
 
 
@@ -84,3 +84,14 @@ def test_summary_refuses_settings_that_would_answer_silently(run, kwargs,
 def test_summary_of_something_else_names_what_it_takes():
     with pytest.raises(TypeError, match="must be a control.TimeResponseData"):
         sb.metrics.summary("not a response")
+
+
+def test_a_loop_without_inputs_plots_its_outputs(run):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    plot = run.plot()              # python-control's plot, no input panel
+    assert len(plot.axes.flat) == run.noutputs
+    plt.close("all")

@@ -139,7 +139,7 @@ def test_a_batch_of_a_loop_numba_refuses_runs_one_at_a_time_on_python_control():
                                **settings)
     assert list(table.columns[:2]) == ["mu", "success"]
     for r, row in enumerate(rows):
-        single = sb.simulate(loop, 1.0, x0, params=row,
+        single = sb.simulate(loop, 1.0, initial_state=x0, params=row,
                              engine="python-control", **settings)
         figures = summary(single, window=0.5, warn=False)
         for name in ("final_distance", "steady_state_max_distance", "s_rms"):

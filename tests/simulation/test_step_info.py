@@ -74,7 +74,7 @@ def test_saturating_loop_figures_are_within_their_errors(saturating_loop):
 
 
 def test_a_nonlinear_system_needs_the_horizon(saturating_loop):
-    with pytest.raises(ValueError, match="parameter 'T' is required"):
+    with pytest.raises(ValueError, match=r"parameter 'timepts' \(or T\) is required"):
         sb.step_info(saturating_loop)
 
 

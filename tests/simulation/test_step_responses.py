@@ -84,11 +84,11 @@ def test_filter_step_with_mu_and_beta_overrides_through_params():
                                atol=tol, rtol=0)
     # The same through sb.simulate (RK4, on each engine).
     for engine in ("python-control", "compiled"):
-        r2 = sb.simulate(filt, 1.0, [0, 0], params={"mu": 0.2, "beta": 3.0},
+        r2 = sb.simulate(filt, 1.0, initial_state=[0, 0], params={"mu": 0.2, "beta": 3.0},
                          dt=h, inputs=g, method="rk4", engine=engine)
         np.testing.assert_allclose(r2.outputs, r.outputs, atol=ROUND, rtol=0)
     # And the defaults come back when no params are given.
-    r3 = sb.simulate(filt, 1.0, [0, 0], dt=h, inputs=g, method="rk4")
+    r3 = sb.simulate(filt, 1.0, initial_state=[0, 0], dt=h, inputs=g, method="rk4")
     np.testing.assert_allclose(r3.outputs[0], 2.0 * (1 - np.exp(-T / 0.5)),
                                atol=2.0 * lin_mode_bound(T.size - 1, h, 2) + ROUND)
 
@@ -137,7 +137,7 @@ def test_plant_with_damping():
     T = np.arange(0.0, horizon + h / 2, h)
     M, c, F, v0, x0 = 0.5, 2.0, 3.0, -1.0, 0.4
     plant = sb.point_mass_plant(1, mass=M, damping=c, disturbance_amplitude=0.0)
-    r = sb.simulate(plant, horizon, [x0, v0], dt=h, inputs=np.full(T.size, F))
+    r = sb.simulate(plant, horizon, initial_state=[x0, v0], dt=h, inputs=np.full(T.size, F))
     vinf = F / c
     decay = np.exp(-c * T / M)
     v = vinf + (v0 - vinf) * decay

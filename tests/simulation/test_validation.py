@@ -176,7 +176,7 @@ def test_dimension_rule(n):
 def test_initial_state_length(kin):
     with pytest.raises(ValueError, match=r"initial_state has length 3; system "
                                          r"'kinematic_loop' has 4 states"):
-        sb.simulate(kin, 0.01, [0.0, 0.0, 0.0])
+        sb.simulate(kin, 0.01, initial_state=[0.0, 0.0, 0.0])
     for bad in ([1.0], [1.0, 2.0, 3.0]):
         with pytest.raises(ValueError, match=rf"initial value 'xt' = .* has length "
                                              rf"{len(bad)}; state target\.xt has 2"):
@@ -189,11 +189,11 @@ def test_initial_state_length(kin):
 def test_initial_state_not_finite(kin, dyn, bad):
     with pytest.raises(ValueError, match=r"initial_state = .*(nan|inf).* must be "
                                          r"finite \(no NaN or inf\)"):
-        sb.simulate(kin, 0.01, [0.0, bad, 0.0, 0.0])
+        sb.simulate(kin, 0.01, initial_state=[0.0, bad, 0.0, 0.0])
     x0 = np.zeros(dyn.nstates)
     x0[-1] = bad
     with pytest.raises(ValueError, match=r"must be finite"):
-        sb.simulate(dyn, 0.01, x0)
+        sb.simulate(dyn, 0.01, initial_state=x0)
     with pytest.raises(ValueError, match=r"initial state .*(nan|inf).* must be finite"):
         sb.initial_state(kin, xt=[bad, 0.0])
 
@@ -222,7 +222,7 @@ def test_bad_params_fail_before_the_first_step():
     with pytest.raises(ValueError, match="'mass'"):
         sb.simulate(loop, 1.0, params={"mass": -1.0})
     with pytest.raises(ValueError, match="initial_state"):
-        sb.simulate(loop, 1.0, np.full(loop.nstates, np.nan))
+        sb.simulate(loop, 1.0, initial_state=np.full(loop.nstates, np.nan))
     assert len(calls) == before
 
 
@@ -292,7 +292,7 @@ def test_beta_below_gamma_t_warns():
 
 def test_beta_below_gamma_t_through_params_warns(dyn):
     with pytest.warns(UserWarning, match=BETA_RULE):
-        sb.simulate(dyn, 0.002, sb.initial_state(dyn, xt=[1, 1]),
+        sb.simulate(dyn, 0.002, initial_state=sb.initial_state(dyn, xt=[1, 1]),
                     params={"beta": 1.0})
 
 
@@ -332,17 +332,57 @@ def test_simulate_does_not_warn_for_consistent_shared_names():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         sb.simulate(sb.scenarios.get("fig3").build(), 0.002,
-                    sb.scenarios.get("fig3").initial_state())
+                    initial_state=sb.scenarios.get("fig3").initial_state())
 
 
 # ------------------------------------- traps a python-control user falls in
 
-def test_python_control_argument_order_says_what_to_write(kin):
+def test_python_control_argument_order_is_the_order(kin):
     T = np.linspace(0.0, 0.01, 11)
-    with pytest.raises(TypeError, match=r"python-control's argument order "
-                       r"input_output_response\(sys, T, U, X0\).*write "
-                       r"simulate\(sys, T, initial_state=X0, inputs=U"):
-        sb.simulate(kin, T, 0.0, np.zeros(kin.nstates))
+    x0 = sb.initial_state(kin, xt=[1.0, 1.0])
+    by_position = sb.simulate(kin, T, 0.0, x0, {"alpha": 0.5},
+                              error_estimate=False)
+    by_alias = sb.simulate(kin, T=T, U=0.0, X0=x0, params={"alpha": 0.5},
+                           error_estimate=False)
+    by_name = sb.simulate(kin, T, initial_state=x0, params={"alpha": 0.5},
+                          error_estimate=False)
+    assert np.array_equal(by_position.outputs, by_alias.outputs)
+    assert np.array_equal(by_position.outputs, by_name.outputs)
+
+
+def test_a_unit_input_is_an_input_as_python_control_means_it():
+    lag = ct.ss([[-1.0]], [[1.0]], [[1.0]], 0.0, name="lag")
+    response = sb.simulate(lag, 5.0, 1.0)          # U = 1, as in python-control
+    assert np.allclose(response.outputs, 1.0 - np.exp(-response.time),
+                       atol=1e-9)
+
+
+def test_the_old_order_is_refused_with_what_to_write(kin):
+    # simulate(loop, T, x0): before python-control's order the third
+    # argument was the initial state
+    x0 = sb.initial_state(kin, xt=[1.0, 1.0])
+    with pytest.raises(TypeError, match=r"'kinematic_loop' has no inputs.*"
+                       r"python-control's inputs \(simulate\(sys, timepts, "
+                       r"inputs, initial_state, params\)\); give an initial "
+                       r"state as initial_state=\.\.\. \(or X0=\.\.\.\)"):
+        sb.simulate(kin, 0.01, x0)
+
+
+def test_a_state_sized_vector_for_a_system_with_inputs_is_refused():
+    plant = sb.point_mass_plant(2)          # 2 inputs, 4 states
+    with pytest.raises(TypeError, match=r"'plant' has 2 input\(s\)"):
+        sb.simulate(plant, 0.01, [0.0, 0.0, 1.0, 1.0])
+
+
+def test_a_name_and_its_alias_together_are_refused(kin):
+    with pytest.raises(TypeError, match="'initial_state' and its "
+                                        "python-control alias 'X0'"):
+        sb.simulate(kin, 0.01, initial_state=np.zeros(4), X0=np.zeros(4))
+
+
+def test_params_in_the_fifth_place_must_be_a_dict(kin):
+    with pytest.raises(TypeError, match=r"'params' = \[1\] must be a dict"):
+        sb.simulate(kin, 0.01, 0.0, None, [1])
 
 
 @pytest.mark.parametrize("call, match", [
@@ -357,7 +397,7 @@ def test_python_control_argument_order_says_what_to_write(kin):
     (lambda s: sb.simulate(s, 0.01, params={"alpha": "0.1"}),
      r"params\['alpha'\] = '0.1' must be a number"),
     (lambda s: sb.simulate(s, 0.01, params="alpha=0.1"),
-     r"'params' = 'alpha=0.1' is not a dict"),
+     r"'params' = 'alpha=0.1' must be a dict"),
 ])
 def test_wrongly_typed_arguments_name_the_parameter(kin, call, match):
     with pytest.raises(TypeError, match=match):
@@ -438,7 +478,7 @@ def test_simulate_warns_when_the_states_go_non_finite():
     with pytest.warns(RuntimeWarning, match=r"not finite from t = 1\.\d+: "
                       r"'x' is the first NaN or infinite signal"), \
             np.errstate(over="ignore", invalid="ignore"):
-        response = sb.simulate(_blowing_up(), 2.0, 1.0, error_estimate=False)
+        response = sb.simulate(_blowing_up(), 2.0, initial_state=1.0, error_estimate=False)
     assert not np.all(np.isfinite(response.states))
 
 

@@ -120,7 +120,7 @@ H = 1e-3
 def test_super_twisting_reaches_zero_within_the_lyapunov_bound(s0, w0, k1,
                                                                k2):
     bound = sta_reaching_time_bound(s0, w0, k1, k2)
-    r = sb.simulate(_LOOP, math.ceil(bound + H), [w0, s0],
+    r = sb.simulate(_LOOP, math.ceil(bound + H), initial_state=[w0, s0],
                     params={"k1": k1, "k2": k2}, method="rk4", dt=H,
                     error_estimate=False)
     t, (s, w) = r.time, r.outputs
@@ -147,9 +147,9 @@ def test_super_twisting_reaches_zero_within_the_lyapunov_bound(s0, w0, k1,
 
 def test_both_engines_agree_on_the_super_twisting_block():
     x0, params = [0.4, -1.0], {"k1": 1.5, "k2": 2.0}
-    a = sb.simulate(_LOOP, 2.0, x0, params=params, method="rk4", dt=H,
+    a = sb.simulate(_LOOP, 2.0, initial_state=x0, params=params, method="rk4", dt=H,
                     engine="compiled", error_estimate=False)
-    b = sb.simulate(_LOOP, 2.0, x0, params=params, method="rk4", dt=H,
+    b = sb.simulate(_LOOP, 2.0, initial_state=x0, params=params, method="rk4", dt=H,
                     engine="python-control", error_estimate=False)
     np.testing.assert_allclose(a.outputs, b.outputs, rtol=1e-9, atol=1e-12)
 
@@ -161,7 +161,7 @@ def test_dynamic_loop_with_the_super_twisting_law():
     assert "w[0]" in labels and "u0" not in labels
     assert {"distance", "s[0]", "s[1]", "u[0]", "u[1]"} <= set(labels)
     x0 = sb.initial_state(loop, xt=[1.0, 1.0])
-    r = sb.simulate(loop, 4.0, x0, method="rk4", dt=2.5e-4)
+    r = sb.simulate(loop, 4.0, initial_state=x0, method="rk4", dt=2.5e-4)
     f = sb.metrics.summary(r, window=2.0, warn=False)
     assert all(np.isfinite(f[k]) for k in ("steady_state_max_distance",
                                            "s_rms", "control_energy"))

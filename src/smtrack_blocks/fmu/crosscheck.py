@@ -43,7 +43,8 @@ def _loop_response(sys, timepts, x0):
         # the default engine: the compiled one for the Python plant and the
         # FMU alike (its FMI calls made from the kernel), so that the two
         # differ by the plant alone; a sampled loop runs as its map
-        return simulate(sys, timepts, x0, dt=float(timepts[1] - timepts[0]))
+        return simulate(sys, timepts, initial_state=x0,
+                        dt=float(timepts[1] - timepts[0]))
 
 
 def _xp_and_distance(response):

@@ -297,6 +297,42 @@ def check_inputs(sys, inputs, T: np.ndarray) -> np.ndarray:
     return np.array(U, dtype=float)
 
 
+def either(name: str, value, alias: str, alias_value):
+    """``value``, or python-control's short name for it (``T``, ``U``,
+    ``X0``); both given is an error naming the two."""
+    if alias_value is None:
+        return value
+    if value is not None:
+        raise TypeError(f"parameter {name!r} and its python-control alias "
+                        f"{alias!r} are both given: give one")
+    return alias_value
+
+
+def refuse_old_argument_order(sys, inputs, points: int | None) -> None:
+    """Refuse an initial state given where python-control's ``inputs`` go.
+
+    Before python-control's order, the third argument of ``simulate`` was
+    the initial state: a vector of the states' length where the system
+    takes no inputs, or not that many, is one of those calls.
+    """
+    if inputs is None or np.ndim(inputs) == 0 and (
+            sys.ninputs or not np.any(np.asarray(inputs, dtype=object) != 0)):
+        return
+    length = len(inputs) if np.ndim(inputs) == 1 else None
+    looks_like_a_state = sys.ninputs == 0 or (
+        length == sys.nstates and length not in (sys.ninputs, points))
+    if looks_like_a_state:
+        shown = np.array2string(np.asarray(inputs, dtype=object),
+                                threshold=6) if np.ndim(inputs) else inputs
+        has = f"has {sys.ninputs} input(s)" if sys.ninputs else \
+            "has no inputs"
+        raise TypeError(
+            f"parameter 'inputs' = {shown}: {sys.name!r} {has}.  The third "
+            f"argument of simulate is python-control's inputs "
+            f"(simulate(sys, timepts, inputs, initial_state, params)); give "
+            f"an initial state as initial_state=... (or X0=...)")
+
+
 # below this a relative tolerance asks float64 for digits it does not have
 MIN_RTOL = 1e-14
 

@@ -40,7 +40,8 @@ from . import exact
 from ..framework.arguments import (check_discrete_method, check_initial_state,
                                    check_inputs, check_params,
                                    check_step_budget, check_tolerances,
-                                   discrete_times,
+                                   discrete_times, either,
+                                   refuse_old_argument_order,
                                    evaluation_times, is_discrete, time_grid,
                                    warn_shared_defaults)
 from ..framework.checks import check_memory
@@ -74,12 +75,17 @@ def _check_method(method: str) -> str:
     return method
 
 
-def simulate(system, timepts=None, initial_state=None, params=None, *,
-             engine: str = "auto", method: str | None = None,
+def simulate(system, timepts=None, inputs=None, initial_state=None,
+             params=None, *, engine: str = "auto", method: str | None = None,
              dt: float | None = None, rtol: float | None = None,
              atol: float | None = None, max_step: float | None = None,
-             inputs=0.0, error_estimate: bool = True) -> ct.TimeResponseData:
+             error_estimate: bool = True, T=None, U=None, X0=None
+             ) -> ct.TimeResponseData:
     """Simulate a system or a paper scenario with converged defaults.
+
+    The arguments are python-control's, in its order
+    (``control.input_output_response(sys, timepts, inputs, initial_state,
+    params)``), with its short names ``T``, ``U`` and ``X0``.
 
     Parameters
     ----------
@@ -90,9 +96,15 @@ def simulate(system, timepts=None, initial_state=None, params=None, *,
     timepts : array_like or float, optional
         Time points, or a horizon in seconds (then a grid of spacing
         ``dt``).  Default: the scenario's horizon.  For fixed-step methods
-        the points must lie on the step grid.
+        the points must lie on the step grid.  Alias ``T``.
+    inputs : float or array_like, optional
+        External inputs, as python-control's ``U`` (alias ``U``; default
+        0): a scalar for every input at all times, or values at the time
+        points (shape ``(ninputs, len(timepts))``; ``(len(timepts),)`` for
+        one input), linearly interpolated between them on both engines.
     initial_state : array_like, optional
-        Initial state (see :func:`~smtrack_blocks.paper.loops.initial_state`).
+        Initial state (see :func:`~smtrack_blocks.paper.loops.initial_state`;
+        default the system's own, zeros for most).  Alias ``X0``.
     params : dict, optional
         Parameter overrides; every key must belong to some block.
     engine : {'auto', 'compiled', 'python-control'}
@@ -124,11 +136,6 @@ def simulate(system, timepts=None, initial_state=None, params=None, *,
     rtol, atol, max_step : float, optional
         Tolerances of an adaptive method (default: the engine's for its
         default method, solve_ivp's otherwise).
-    inputs : float or array_like
-        External inputs, as python-control's ``U``: a scalar for every
-        input at all times, or values at the time points (shape
-        ``(ninputs, len(timepts))``; ``(len(timepts),)`` for one input),
-        linearly interpolated between them on both engines.
     error_estimate : bool
         Also run the companion (``numerics.companion``: tolerances ten times
         looser, or half the step) and attach it as ``response.companion``;
@@ -146,6 +153,9 @@ def simulate(system, timepts=None, initial_state=None, params=None, *,
     """
     from ..errors import UnsupportedBlockError
 
+    timepts = either("timepts", timepts, "T", T)
+    inputs = either("inputs", inputs, "U", U)
+    initial_state = either("initial_state", initial_state, "X0", X0)
     if engine not in ENGINES:
         raise ValueError(f"parameter 'engine' = {engine!r} must be one of "
                          f"{list(ENGINES)}")
@@ -166,7 +176,11 @@ def simulate(system, timepts=None, initial_state=None, params=None, *,
     elif not isinstance(system, ct.InputOutputSystem):
         raise TypeError(f"parameter 'system' = {system!r} must be a "
                         f"python-control system or a Scenario")
-    _refuse_control_argument_order(params)
+    _check_params_mapping(params)
+    refuse_old_argument_order(system, inputs,
+                              None if np.ndim(timepts) == 0 else
+                              len(np.atleast_1d(timepts)))
+    inputs = 0.0 if inputs is None else inputs
     merged.update(params or {})
     params = check_params(system, merged)
     warn_shared_defaults(system)
@@ -188,12 +202,13 @@ def simulate(system, timepts=None, initial_state=None, params=None, *,
     check_step_budget(float(T[-1] - T[0]), max_step, "max_step")
     how = plan(system, engine, method, T, discrete)
     if how.method == "exact":
-        return _exact(system, T, x0, params, inputs, how)
+        return _plottable(_exact(system, T, x0, params, inputs, how), system)
     for attempt in range(2):
         try:
-            return _simulate(system, T, timepts, x0, params, inputs, dt,
-                             rtol, atol, max_step, error_estimate, how,
-                             discrete)
+            return _plottable(_simulate(system, T, timepts, x0, params,
+                                        inputs, dt, rtol, atol, max_step,
+                                        error_estimate, how, discrete),
+                              system)
         except fixed_step_solvers.DeadlineExceeded:
             how = Plan("compiled", method,
                        choice=f"auto: compiled, since python-control had not "
@@ -216,8 +231,9 @@ def simulate(system, timepts=None, initial_state=None, params=None, *,
             how = Plan("python-control", method,
                        choice=f"auto: python-control, since the compiled "
                               f"engine cannot take it ({err.reason})")
-    return _simulate(system, T, timepts, x0, params, inputs, dt, rtol, atol,
-                     max_step, error_estimate, how, discrete)
+    return _plottable(_simulate(system, T, timepts, x0, params, inputs, dt,
+                                rtol, atol, max_step, error_estimate, how,
+                                discrete), system)
 
 
 def _exact(system, T, x0, params, inputs, how: Plan) -> ct.TimeResponseData:
@@ -270,17 +286,19 @@ def _simulate(system, T, timepts, x0, params, inputs, dt, rtol, atol,
     return response
 
 
-def _refuse_control_argument_order(params) -> None:
-    """``simulate(sys, T, U, X0)`` is python-control's order
-    (``input_output_response(sys, T, U, X0, params)``); here the third
-    argument is the initial state and the fourth the params."""
+def _plottable(response, system):
+    """``response.plot()`` plots what there is: a system without inputs
+    has no input panels (python-control's default asks for them)."""
+    response.plot_inputs = bool(system.ninputs)
+    return response
+
+
+def _check_params_mapping(params) -> None:
     if params is not None and not isinstance(params, Mapping):
         raise TypeError(
-            f"parameter 'params' = {params!r} is not a dict: this looks like "
-            f"python-control's argument order input_output_response(sys, T, "
-            f"U, X0). smtrack_blocks.simulate takes (system, timepts, "
-            f"initial_state, params); write simulate(sys, T, "
-            f"initial_state=X0, inputs=U, params={{...}})")
+            f"parameter 'params' = {params!r} must be a dict of parameter "
+            f"values by name (the fifth argument, as in python-control's "
+            f"input_output_response(sys, T, U, X0, params))")
 
 
 def _warn_non_finite(response, engine: str, method: str) -> None:

@@ -65,8 +65,8 @@ def run_one_by_one(system, rows: list[dict], initial_states, *, engine: str,
                 with warnings.catch_warnings():
                     # said once for the batch, not once per run
                     warnings.simplefilter("ignore", EngineFallbackWarning)
-                    response = simulate(system, T, X0[r], merged[r],
-                                        **settings)
+                    response = simulate(system, T, initial_state=X0[r],
+                                        params=merged[r], **settings)
             except Exception as err:      # an FMU's error, a solver's
                 # the run fails, not the batch: the other rows are kept
                 failed.append(f"run {r}: {type(err).__name__}: {err}")

@@ -15,6 +15,7 @@ import numbers
 import control as ct
 import numpy as np
 
+from ..framework.arguments import either
 from ..framework.checks import number_array
 from .engine_choice import ENGINES
 from .runs import simulate
@@ -38,11 +39,14 @@ def _index(sys, which, kind: str) -> int:
     return int(which)
 
 
-def step_response(sys, timepts, initial_state=None, input=None, output=None,
-                  params=None, *, amplitude: float = 1.0, held=0.0,
-                  engine: str = "auto", **simulate_kwargs
-                  ) -> ct.TimeResponseData:
+def step_response(sys, timepts=None, initial_state=None, input=None,
+                  output=None, params=None, *, amplitude: float = 1.0,
+                  held=0.0, engine: str = "auto", T=None, X0=None,
+                  **simulate_kwargs) -> ct.TimeResponseData:
     """Response to a step of one input, the others held.
+
+    The arguments are ``control.step_response``'s, in its order, with its
+    short names ``T`` and ``X0``.
 
     Parameters
     ----------
@@ -50,8 +54,9 @@ def step_response(sys, timepts, initial_state=None, input=None, output=None,
         Any diagram with inputs (a ``TransferFunction`` is realised).
     timepts : float or array_like
         Horizon in seconds, or time points (as in :func:`simulate`).
+        Alias ``T``.
     initial_state : array_like, optional
-        Initial state (default zeros).
+        Initial state (default zeros).  Alias ``X0``.
     input : int or str, optional
         The input stepped (index or label).  Default: each input in turn,
         one trace each, as ``control.step_response`` does.
@@ -88,6 +93,11 @@ def step_response(sys, timepts, initial_state=None, input=None, output=None,
     >>> r.outputs[-1]                            # doctest: +SKIP
     0.993...
     """
+    timepts = either("timepts", timepts, "T", T)
+    initial_state = either("initial_state", initial_state, "X0", X0)
+    if timepts is None:
+        raise TypeError("step_response() needs timepts (or T): a horizon in "
+                        "seconds or the time points")
     if isinstance(sys, ct.TransferFunction):
         sys = ct.ss(sys, name=sys.name)
     if not isinstance(sys, ct.InputOutputSystem):
@@ -115,9 +125,8 @@ def step_response(sys, timepts, initial_state=None, input=None, output=None,
         level[i] += amplitude
         # U is constant from the first time point on: the step is at t0
         inputs = list(level) if sys.ninputs > 1 else level[0]
-        traces.append(simulate(sys, timepts, initial_state, params,
-                               engine=engine, inputs=inputs,
-                               **simulate_kwargs))
+        traces.append(simulate(sys, timepts, inputs, initial_state, params,
+                               engine=engine, **simulate_kwargs))
     first = traces[0]
     nT = first.time.shape[0]
     y = np.stack([np.asarray(r.outputs).reshape(sys.noutputs, nT)
@@ -152,10 +161,10 @@ STEP_FIGURES = ("RiseTime", "SettlingTime", "SettlingMin", "SettlingMax",
 _TIME_FIGURES = ("RiseTime", "SettlingTime", "PeakTime")
 
 
-def step_info(sys, T=None, input=None, output=None, *, final_output=None,
-              params=None, SettlingTimeThreshold: float = 0.02,
-              RiseTimeLimits=(0.1, 0.9), engine: str = "auto",
-              **simulate_kwargs):
+def step_info(sys, timepts=None, *, input=None, output=None,
+              final_output=None, params=None,
+              SettlingTimeThreshold: float = 0.02, RiseTimeLimits=(0.1, 0.9),
+              engine: str = "auto", T=None, yfinal=None, **simulate_kwargs):
     """Step-response figures of any diagram, each with its numerical error.
 
     The figures of :func:`control.step_info` (same names, same units:
@@ -169,8 +178,9 @@ def step_info(sys, T=None, input=None, output=None, *, final_output=None,
     ----------
     sys : control.InputOutputSystem
         Any diagram with inputs (a ``TransferFunction`` is realised).
-    T : float or array_like, optional
-        Horizon in seconds, or time points.  Default, for an LTI system:
+    timepts : float or array_like, optional
+        Horizon in seconds, or time points (alias ``T``).  Default, for an
+        LTI system:
         the time points ``control.step_response`` would choose, so the
         figures equal ``control.step_info``'s.  A nonlinear system needs
         ``T``.
@@ -220,6 +230,8 @@ def step_info(sys, T=None, input=None, output=None, *, final_output=None,
     >>> round(info["Overshoot"], 2), info.error["Overshoot"]
     (16.3, 0.0)
     """
+    T = either("timepts", timepts, "T", T)
+    final_output = either("final_output", final_output, "yfinal", yfinal)
     if isinstance(sys, ct.TransferFunction):
         sys = ct.ss(sys, name=sys.name)
     if not isinstance(sys, ct.InputOutputSystem):
@@ -237,10 +249,10 @@ def step_info(sys, T=None, input=None, output=None, *, final_output=None,
     lti = isinstance(sys, ct.LTI)
     if T is None:
         if not lti:
-            raise ValueError(f"parameter 'T' is required for the nonlinear "
-                             f"system {sys.name!r}: give the horizon in "
-                             f"seconds (python-control chooses one for LTI "
-                             f"systems only)")
+            raise ValueError(f"parameter 'timepts' (or T) is required for the "
+                             f"nonlinear system {sys.name!r}: give the "
+                             f"horizon in seconds (python-control chooses "
+                             f"one for LTI systems only)")
         T = ct.step_response(sys, params=params).time
     outputs = range(sys.noutputs) if output is None else \
         [_index(sys, output, "output")]

@@ -99,7 +99,7 @@ def _main_run(pursuers, radius, horizon, window, dt):
     x0 = enclosing_initial_state(
         loop, random_placements(pursuers, _START, seed=0), xt=_START)
     start = time.perf_counter()
-    response = sb.simulate(loop, horizon, x0, dt=dt)
+    response = sb.simulate(loop, horizon, initial_state=x0, dt=dt)
     wall = time.perf_counter() - start
     figures = enclosing_figures(response, radius, window)
     twin = enclosing_figures(response.companion, radius, window)

@@ -196,8 +196,8 @@ def _plot(figures, verdicts, checked, path: Path, threshold: float) -> Path:
     return path
 
 
-def assert_step_response(sys, T=None, input=None, output=None, *,
-                         params=None, save_to=None,
+def assert_step_response(sys, timepts=None, *, input=None, output=None,
+                         params=None, save_to=None, T=None,
                          SettlingTimeThreshold: float = 0.02,
                          RiseTimeLimits=(0.1, 0.9), engine: str = "auto",
                          simulate_options=None, **specs) -> list[Verdict]:
@@ -207,8 +207,9 @@ def assert_step_response(sys, T=None, input=None, output=None, *,
     ----------
     sys : control.InputOutputSystem
         Any diagram (see :func:`smtrack_blocks.step_info`).
-    T : float or array_like, optional
-        Horizon or time points (required for a nonlinear system).
+    timepts : float or array_like, optional
+        Horizon or time points (required for a nonlinear system); alias
+        ``T``.
     input, output : int or str, optional
         The input stepped and the output read; required when the system
         has several.
@@ -268,7 +269,8 @@ def assert_step_response(sys, T=None, input=None, output=None, *,
             raise ValueError(f"parameter {name!r} is required: "
                              f"{getattr(sys, 'name', 'the system')!r} has "
                              f"{count} {name}s")
-    figures = step_info(sys, T, input, output, params=params,
+    figures = step_info(sys, timepts, T=T, input=input, output=output,
+                        params=params,
                         SettlingTimeThreshold=SettlingTimeThreshold,
                         RiseTimeLimits=RiseTimeLimits, engine=engine,
                         **(simulate_options or {}))

@@ -88,7 +88,7 @@ def test_adaptive_lane_rows_equal_one_run_per_thread_bit_for_bit(
 def test_adaptive_lane_rows_equal_single_runs(fig3_batches):
     loop, x0, rows, (lanes, lane_paths), (scalar, paths), _ = fig3_batches
     for run in (0, LANES - 1, LANES + 7):  # group 1, both ends; the last
-        single = sb.simulate(loop, SETTINGS["horizon"], x0,
+        single = sb.simulate(loop, SETTINGS["horizon"], initial_state=x0,
                              params=rows[run])
         # a single sb.simulate run is its lane run and its run of one run
         # per thread, to the bit

@@ -129,7 +129,7 @@ def test_a_diverging_lane_without_trajectories_fails_as_its_scalar_run(
 def test_lane_rows_equal_single_runs(kinematic_batches):
     loop, x0, rows, (lanes, lane_paths), _ = kinematic_batches
     for run in (0, LANES - 1, LANES + 3):  # group 1, both ends; the last
-        single = sb.simulate(loop, 10.0, x0, params=rows[run],
+        single = sb.simulate(loop, 10.0, initial_state=x0, params=rows[run],
                              method="rk4", dt=1e-3)
         # the run, to the bit
         np.testing.assert_array_equal(single.outputs, lane_paths.outputs[run])
