@@ -394,6 +394,16 @@ def summary(response, window: float = 20.0, delta: float = 0.1,
             raise ValueError(f"parameter {name!r} = {value!r} must be a "
                              f"finite number >= 0")
     time = np.asarray(response.time)
+    if reference is not None:
+        other = np.asarray(getattr(reference, "time", []))
+        if other.size == 0 or not (np.isclose(other[0], time[0]) and
+                                   np.isclose(other[-1], time[-1])):
+            span = f"[{other[0]:g}, {other[-1]:g}] s" if other.size else \
+                "no time points"
+            raise ValueError(
+                f"parameter 'reference' covers {span}; the response covers "
+                f"[{time[0]:g}, {time[-1]:g}] s: a reference estimates the "
+                f"error only of a run over the same times")
     _tail(time, window)                           # the window's rule first
     if time.size > 1 and window < float(np.max(np.diff(time))):
         raise ValueError(f"parameter 'window' = {window!r} is shorter than "

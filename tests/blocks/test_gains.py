@@ -1,6 +1,7 @@
 """The paper's bounds and gain formulas: (12), (13), (15), u0, t_max, (16)."""
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -156,3 +157,37 @@ def test_scenarios_quote_what_the_formulas_give():
             sc.paper["tracking_bound"])
     assert math.isclose(sb.scenarios.get("fig5").paper["jbar_s"]
                         / sb.scenarios.get("fig3").paper["jbar_s"], 5.0)
+
+
+@pytest.mark.parametrize("call, message", [
+    (lambda: gains.jbar_s(2.0, 0.0), "'mu' = 0.0 must be finite and > 0"),
+    (lambda: gains.jbar_s(-2.0, 0.5), "'beta' = -2.0 must be finite and >= 0"),
+    (lambda: gains.tracking_bound(0.0, 2.0, 2.0),
+     "'alpha' = 0.0 must be finite and > 0"),
+    (lambda: gains.tracking_bound(0.01, -1.0, 2.0),
+     "'beta' = -1.0 must be finite and >= 0"),
+    (lambda: gains.jbar_distance(0.01, 2.0, 2.0, float("nan"), 0.0),
+     "'distance' = nan must be finite and >= 0"),
+    (lambda: gains.jbar_velocity(-0.01, 1.0, 2.0),
+     "'alpha' = -0.01 must be finite and > 0"),
+    (lambda: gains.alpha_for_accuracy(2.0, float("inf")),
+     "'delta' = inf must be finite and > 0"),
+    (lambda: gains.alpha_for_accuracy(-2.0, 0.1),
+     "'beta' = -2.0 must be finite and > 0"),
+    (lambda: gains.reaching_time_bound([1.0, 0.0], 0.0),
+     "'eps' = 0.0 must be finite and > 0"),
+    (lambda: gains.switching_gain(0.5, 1.5, 1.0, 1.0, 8.0, -1.0),
+     "'eps' = -1.0 must be finite and > 0"),
+])
+def test_bad_gain_arguments_are_named_not_divided_by(call, message):
+    # they used to return negative bounds or raise ZeroDivisionError
+    with pytest.raises(ValueError, match=re.escape(message)):
+        call()
+
+
+def test_the_formulas_the_kernels_call_are_the_checked_ones_unchecked():
+    assert gains.jbar_s_formula(2.0, 0.5) == gains.jbar_s(2.0, 0.5)
+    assert gains.jbar_distance_formula(0.01, 2.0, 2.0, 1.0, 0.5) == \
+        gains.jbar_distance(0.01, 2.0, 2.0, 1.0, 0.5)
+    assert gains.jbar_velocity_formula(0.01, 1.0, 2.0) == \
+        gains.jbar_velocity(0.01, 1.0, 2.0)

@@ -95,3 +95,93 @@ def test_a_loop_without_inputs_plots_its_outputs(run):
     plot = run.plot()              # python-control's plot, no input panel
     assert len(plot.axes.flat) == run.noutputs
     plt.close("all")
+
+
+def _user_block(update, name, params=None):
+    return ct.nlsys(update, None, inputs=1, states=1, outputs=1, name=name,
+                    params=params or {})
+
+
+@pytest.mark.parametrize("engine", ["compiled", "python-control"])
+@pytest.mark.parametrize("update, error, message", [
+    # all-NaN outputs and "the loop diverged" before
+    (lambda t, x, u, p: None, ValueError,
+     r"block 'user': its update function '<lambda>' at t = 0, x = \[0.0\] "
+     r"returned None; it must return 1 value"),
+    # the extras were dropped
+    (lambda t, x, u, p: np.array([1.0, 2.0, 3.0]), ValueError,
+     r"returned 3 value\(s\); the block has 1 state derivative"),
+    # a bare IndexError
+    (lambda t, x, u, p: np.array([u[3]]), IndexError,
+     r"block 'user'.*reads past its signals .*it has 1 input\(s\) "
+     r"\['u\[0\]'\]"),
+    # 'nan must be finite' for a parameter nobody gave
+    (lambda t, x, u, p: np.array([-p["k"] * x[0]]), ValueError,
+     r"reads parameter 'k', which is missing.*give params=\{'k': \.\.\.\}"),
+])
+def test_a_users_block_is_named_with_its_mistake(engine, update, error,
+                                                 message):
+    if engine == "compiled":
+        pytest.importorskip("numba")
+    with pytest.raises(error, match=message):
+        sb.simulate(_user_block(update, "user"), 1.0, engine=engine)
+
+
+def test_a_block_that_fails_only_on_some_values_is_left_to_the_run():
+    # log of a zero input at the probe: the run itself decides
+    import math
+
+    block = _user_block(lambda t, x, u, p: np.array(
+        [math.log(u[0]) - x[0]]), "logarithm")
+    response = sb.simulate(block, 0.1, 1.0, engine="python-control",
+                           error_estimate=False)
+    assert np.isfinite(response.outputs).all()
+
+
+def test_a_reference_over_other_times_is_refused(run):
+    shorter = sb.simulate(sb.kinematic_loop(), 1.0, X0=sb.initial_state(
+        sb.kinematic_loop(), xt=[1.0, 1.0]), error_estimate=False)
+    # it used to be the error estimate, and the warning blamed the tolerance
+    with pytest.raises(ValueError, match=r"'reference' covers \[0, 1\] s; "
+                                         r"the response covers \[0, 2\] s"):
+        sb.metrics.summary(run, window=0.5, reference=shorter)
+
+
+def test_u_max_below_the_braking_force_is_refused():
+    with pytest.raises(ValueError, match=r"'u_max' = 0.5 is below the speed "
+                                         r"limit's braking force sqrt\(n\) "
+                                         r"fbar = 1.41421"):
+        sb.dynamic_loop(u_max=0.5, v_max=1.0)
+
+
+@pytest.mark.parametrize("obstacle, message", [
+    ((["a", 0.0], 1.0, 0.5), r"obstacle 0 centre = \['a', 0.0\] must be a "
+                             r"number"),
+    (([1.0, 0.0], "big", 0.5), r"'obstacle 0 magnitude' = 'big' must be a "
+                               r"number, not str"),
+])
+def test_obstacle_strings_are_named(obstacle, message):
+    with pytest.raises(TypeError, match=message):
+        sb.dynamic_loop(obstacles=[obstacle])
+
+
+@pytest.mark.parametrize("seed", ["x", -1, 1.5])
+def test_a_seed_numpy_would_refuse_is_named(seed):
+    with pytest.raises(ValueError, match=r"parameter 'seed' = .* must be an "
+                                         r"integer >= 0"):
+        sb.random_target(seed=seed)
+
+
+def test_batch_rows_must_give_the_same_parameters():
+    with pytest.raises(ValueError, match=r"params row 1 has the keys "
+                                         r"\['beta'\]; row 0 has \['alpha'\]"):
+        sb.simulate_batch(sb.kinematic_loop(), [{"alpha": 0.1},
+                                                {"beta": 2.0}],
+                          horizon=0.1, window=0.05, progress=False)
+
+
+def test_a_batch_takes_timepts_or_horizon_not_both():
+    with pytest.raises(TypeError, match="give 'timepts' or 'horizon', not "
+                                        "both"):
+        sb.simulate_batch(sb.kinematic_loop(), [{"alpha": 0.1}],
+                          timepts=np.linspace(0.0, 1.0, 11), horizon=1.0)

@@ -115,3 +115,13 @@ def test_package_is_callable_as_sweep():
     b = sweep("fig3", grid={"mu": [0.1, 0.2]}, runner=formula_runner,
               progress=False)
     pd.testing.assert_frame_equal(a, b)
+
+
+def test_a_grid_of_strings_is_refused():
+    # float('0.1') used to read them as numbers
+    import smtrack_blocks as sb
+
+    with pytest.raises(ValueError, match=r"grid: parameter 'mu' = '0.1' "
+                                         r"must be a number, not str"):
+        sb.sweep(sb.scenarios.get("fig3"), grid={"mu": ["0.1"]},
+                 out=None)

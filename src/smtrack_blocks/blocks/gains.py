@@ -2,8 +2,10 @@
 
 The formulas are plain scalar arithmetic (numba-compilable), so the
 sliding-mode law block calls on line the same code that a user calls by
-hand; :func:`switching_gain` checks its arguments first and calls
-:func:`switching_gain_formula`, the unchecked form the compiled kernel uses.
+hand.  Each public function checks its arguments first (a bound of a
+negative gain, a NaN distance or a zero divisor is refused, naming the
+parameter) and calls its ``*_formula``, the unchecked form the compiled
+kernels use.
 
 Equation numbers are the paper's.
 """
@@ -12,15 +14,24 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..framework.checks import check_number, check_positive
+from ..framework.checks import check_number, check_positive, number_array
 
 __all__ = ["jbar_velocity", "jbar_distance", "jbar_s", "switching_gain",
+           "jbar_velocity_formula", "jbar_distance_formula", "jbar_s_formula",
            "switching_gain_formula",
            "reaching_time_bound", "tracking_bound", "alpha_for_accuracy",
            "CONSERVATIVE", "PAPER"]
 
 CONSERVATIVE = 0
 PAPER = 1
+
+
+def _nonnegative(name: str, value) -> float:
+    v = check_number(name, value)
+    if not (np.isfinite(v) and v >= 0):
+        raise ValueError(f"parameter {name!r} = {value!r} must be finite and "
+                         f">= 0")
+    return v
 
 
 def jbar_velocity(alpha, speed, gamma_t):
@@ -34,7 +45,21 @@ def jbar_velocity(alpha, speed, gamma_t):
         Pursuer speed ``||x_p'||``.
     gamma_t : float
         Target speed bound.
+
+    Raises
+    ------
+    ValueError
+        Unless ``alpha > 0`` and ``speed``, ``gamma_t`` are finite and
+        ``>= 0``.
     """
+    check_positive("alpha", alpha)
+    _nonnegative("speed", speed)
+    _nonnegative("gamma_t", gamma_t)
+    return jbar_velocity_formula(alpha, speed, gamma_t)
+
+
+def jbar_velocity_formula(alpha, speed, gamma_t):
+    """:func:`jbar_velocity` without its checks (for kernels)."""
     return alpha * speed + alpha * gamma_t
 
 
@@ -44,12 +69,40 @@ def jbar_distance(alpha, beta, gamma_t, distance, s_norm):
     With obstacles the blocks pass ``||grad J||`` as ``distance`` (equal to
     ``||x_p - x_t||`` for the potential (4)); the paper keeps the same bound
     for its obstacle example.
+
+    Raises
+    ------
+    ValueError
+        Unless ``alpha > 0`` and ``beta``, ``gamma_t``, ``distance`` and
+        ``s_norm`` are finite and ``>= 0``.
     """
+    check_positive("alpha", alpha)
+    for name, value in (("beta", beta), ("gamma_t", gamma_t),
+                        ("distance", distance), ("s_norm", s_norm)):
+        _nonnegative(name, value)
+    return jbar_distance_formula(alpha, beta, gamma_t, distance, s_norm)
+
+
+def jbar_distance_formula(alpha, beta, gamma_t, distance, s_norm):
+    """:func:`jbar_distance` without its checks (for kernels)."""
     return alpha * alpha * distance + alpha * (s_norm + beta + gamma_t)
 
 
 def jbar_s(beta, mu):
-    """Bound (15) on ||z'||: ``2 beta / mu`` (8 for beta=2, mu=0.5)."""
+    """Bound (15) on ||z'||: ``2 beta / mu`` (8 for beta=2, mu=0.5).
+
+    Raises
+    ------
+    ValueError
+        Unless ``beta >= 0`` and ``mu > 0`` are finite.
+    """
+    _nonnegative("beta", beta)
+    check_positive("mu", mu)
+    return jbar_s_formula(beta, mu)
+
+
+def jbar_s_formula(beta, mu):
+    """:func:`jbar_s` without its checks (for kernels)."""
     return 2.0 * beta / mu
 
 
@@ -112,20 +165,29 @@ def switching_gain_formula(mass_min, mass_max, fbar, jbar, jbar_s_value, eps,
 
 
 def reaching_time_bound(s0, eps):
-    """Finite reaching time ``t_max = 2 ||s(0)|| / eps``."""
-    return 2.0 * float(np.linalg.norm(np.asarray(s0, float))) / eps
+    """Finite reaching time ``t_max = 2 ||s(0)|| / eps`` (``eps > 0``)."""
+    check_positive("eps", eps)
+    s0 = number_array("parameter 's0'", s0)
+    if not np.all(np.isfinite(s0)):
+        raise ValueError(f"parameter 's0' = {s0.tolist()!r} must be finite")
+    return 2.0 * float(np.linalg.norm(s0)) / eps
 
 
 def tracking_bound(alpha, beta, gamma_t):
     """Ultimate bound (16) on the distance: ``(beta + gamma_t) / alpha``.
 
     400 for the paper's alpha = 0.01, beta = gamma_t = 2; 0.4 for alpha = 10.
+    ``alpha > 0``; ``beta`` and ``gamma_t`` finite and ``>= 0``.
     """
+    check_positive("alpha", alpha)
+    _nonnegative("beta", beta)
+    _nonnegative("gamma_t", gamma_t)
     return (beta + gamma_t) / alpha
 
 
 def alpha_for_accuracy(beta, delta):
-    """``alpha = 2 beta / delta`` for a wanted tracking accuracy delta."""
-    if not delta > 0:
-        raise ValueError(f"parameter 'delta' = {delta!r} must be > 0")
+    """``alpha = 2 beta / delta`` for a wanted tracking accuracy delta
+    (``beta > 0``, ``delta`` finite and ``> 0``)."""
+    check_positive("beta", beta)
+    check_positive("delta", delta)
     return 2.0 * beta / delta

@@ -35,7 +35,8 @@ import numpy as np
 
 from .potential import split_obstacle
 from ..framework.checks import (check_integer, check_number, check_positive,
-                                number_array)
+                                check_seed, number_array)
+
 
 __all__ = ["random_environment", "corridor", "pad_obstacles",
            "obstacle_params", "local_minimum_episodes", "trapped"]
@@ -49,6 +50,7 @@ def _generator(rng_or_seed) -> np.random.Generator:
         raise TypeError(f"parameter 'rng_or_seed' = {rng_or_seed!r} must be "
                         f"a numpy Generator, a SeedSequence or an integer "
                         f"seed")
+    check_seed("rng_or_seed", rng_or_seed)
     return np.random.default_rng(rng_or_seed)
 
 

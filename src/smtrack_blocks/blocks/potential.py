@@ -15,7 +15,7 @@ import numpy as np
 from . import potential_functions as potentials
 from ..framework.contract import (BlockDefinition, BlockSystem, ParamSpec,
                                   vector_labels)
-from ..framework.checks import check_dimension
+from ..framework.checks import check_dimension, check_number, number_array
 
 
 def distance_kernel(n):
@@ -58,7 +58,9 @@ def potential_gradient(n: int = 2, obstacles=(), name: str = "potential"):
     centres, magnitudes, spreads = [], [], []
     for k, obstacle in enumerate(obstacles):
         centre, magnitude, spread = split_obstacle(k, obstacle)
-        centre = np.asarray(centre, float).reshape(-1)
+        centre = number_array(f"obstacle {k} centre", centre).reshape(-1)
+        magnitude = check_number(f"obstacle {k} magnitude", magnitude)
+        spread = check_number(f"obstacle {k} spread", spread)
         if centre.shape != (n,):
             raise ValueError(f"obstacle {k} centre {centre.tolist()} has length "
                              f"{centre.size}; dimension n = {n}")

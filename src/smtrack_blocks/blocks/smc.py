@@ -15,7 +15,8 @@ import math
 import warnings
 
 from . import gains
-from .gains import jbar_distance, jbar_s, jbar_velocity, switching_gain_formula
+from .gains import (jbar_distance_formula, jbar_s_formula,
+                    jbar_velocity_formula, switching_gain_formula)
 from ..framework.contract import (BlockDefinition, BlockSystem, ParamSpec,
                                   mode_offset, vector_labels)
 from ..framework.discontinuities import declare_switches
@@ -38,11 +39,12 @@ def smc_gain(mode, rule, u0_fixed, mass_min, mass_max, fbar, eps, alpha,
     if mode == FIXED:
         return u0_fixed
     if mode == JBAR_12:
-        jbar = jbar_velocity(alpha, v_norm, gamma_t)
+        jbar = jbar_velocity_formula(alpha, v_norm, gamma_t)
     else:
-        jbar = jbar_distance(alpha, beta, gamma_t, grad_norm, s_norm)
+        jbar = jbar_distance_formula(alpha, beta, gamma_t, grad_norm,
+                                     s_norm)
     return switching_gain_formula(mass_min, mass_max, fbar, jbar,
-                                  jbar_s(beta, mu), eps, rule)
+                                  jbar_s_formula(beta, mu), eps, rule)
 
 
 def smc_kernel(n, kind, mode, rule, modes):

@@ -24,7 +24,8 @@ import numpy as np
 
 from ..framework.contract import (BlockDefinition, BlockSystem, ParamSpec,
                                   vector_labels)
-from ..framework.checks import check_dimension, check_positive, check_vector
+from ..framework.checks import (check_dimension, check_positive, check_seed,
+                               check_vector)
 
 __all__ = ["sinusoidal_target", "paper_target", "constant_velocity_target",
            "random_target", "function_target", "speed_bound"]
@@ -169,6 +170,7 @@ def random_target(n: int = 2, speed: float = 1.9, seed: int = 0,
     max_frequency = check_positive("max_frequency", max_frequency)
     if int(modes) < 1:
         raise ValueError(f"parameter 'modes' = {modes!r} must be >= 1")
+    check_seed("seed", seed)
     rng = np.random.default_rng(seed)
     b = rng.uniform(0.1, 1.0, size=(n, modes)) * rng.choice([-1, 1], (n, modes))
     b *= speed / speed_bound(np.zeros(n), b)

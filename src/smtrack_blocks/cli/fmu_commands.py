@@ -16,6 +16,8 @@ import sys
 if importlib.util.find_spec("fmpy") is None:
     raise ImportError("No module named 'fmpy'")
 
+from .paths import writable_file
+
 __all__ = ["add_fmu_commands"]
 
 
@@ -39,6 +41,8 @@ def _crosscheck(args) -> int:
     from ..fmu.crosscheck import crosscheck
     from ..fmu.loader import FMUError
 
+    if args.csv:
+        writable_file("--csv", args.csv)
     try:
         table = crosscheck(args.fmu, setups=args.setups, horizon=args.horizon,
                            dt=args.dt, window=args.window,

@@ -13,12 +13,15 @@ from pathlib import Path
 if importlib.util.find_spec("numba") is None:
     raise ImportError("No module named 'numba'")
 
+from .paths import writable_folder
+
 __all__ = ["add_study_commands"]
 
 
 def _study(args) -> int:
     from ..studies import _MODULES, STUDIES
 
+    writable_folder("--out", args.out)
     start = time.perf_counter()
     settings = {}
     if args.quick:

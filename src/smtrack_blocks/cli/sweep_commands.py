@@ -83,7 +83,14 @@ def _runner(text: str | None):
     module, sep, function = text.partition(":")
     if not sep:
         raise ValueError(f"--runner {text!r} must be module:function")
-    return getattr(importlib.import_module(module), function)
+    try:
+        return getattr(importlib.import_module(module), function)
+    except ImportError as exc:
+        raise ValueError(f"--runner {text!r}: module {module!r} cannot be "
+                         f"imported ({exc})") from None
+    except AttributeError:
+        raise ValueError(f"--runner {text!r}: module {module!r} has no "
+                         f"{function!r}") from None
 
 
 def _common(cmd: argparse.ArgumentParser) -> None:

@@ -26,7 +26,8 @@ __all__ = ["time_grid", "evaluation_times", "is_discrete", "discrete_times",
            "check_discrete_method",
            "check_inputs", "check_params", "check_initial_state",
            "default_initial_state", "check_tolerances",
-           "warn_shared_defaults"]
+           "check_step_budget", "either", "refuse_old_argument_order",
+           "warn_shared_defaults", "MIN_RTOL", "MAX_STEPS"]
 
 
 def time_grid(horizon: float, dt: float, t0: float = 0.0) -> np.ndarray:
@@ -65,6 +66,10 @@ def evaluation_times(timepts, dt: float, method: str) -> np.ndarray:
         check_memory(8.0 * (horizon / dt + 1),
                      f"the time grid of timepts = {timepts!r} s at dt = {dt!r}",
                      "give a shorter horizon or a larger dt")
+        if horizon < dt:
+            raise ValueError(f"parameter 'timepts' = {timepts!r} is a horizon "
+                             f"shorter than one output spacing dt = {dt!r}: "
+                             f"give a longer horizon or a smaller dt")
         if fixed:
             return time_grid(horizon, dt)
         points = max(int(round(horizon / dt)), 1)

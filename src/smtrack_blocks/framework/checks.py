@@ -12,9 +12,10 @@ import numbers
 
 import numpy as np
 
-__all__ = ["check_dimension", "check_number", "check_positive",
-           "check_vector", "number_array", "check_window", "check_memory",
-           "available_memory"]
+__all__ = ["check_dimension", "check_integer", "check_number",
+           "check_positive", "check_seed", "check_vector", "number_array",
+           "check_window", "check_memory", "available_memory",
+           "MAX_DIMENSION"]
 
 
 def check_integer(name: str, value, minimum: int = 1,
@@ -34,6 +35,21 @@ def check_integer(name: str, value, minimum: int = 1,
 # a block's dimension beyond this is a typo, not a pursuit: its labels
 # alone would take the memory of the machine
 MAX_DIMENSION = 10_000
+
+
+def check_seed(name: str, seed) -> None:
+    """Refuse a seed numpy's generators do not take (an integer >= 0, a
+    sequence of them, a ``SeedSequence`` or a ``Generator``), naming it."""
+    if seed is None or isinstance(seed, (np.random.SeedSequence,
+                                         np.random.Generator)):
+        return
+    values = seed if isinstance(seed, (list, tuple)) else [seed]
+    for value in values:
+        if isinstance(value, (bool, np.bool_)) or not isinstance(
+                value, numbers.Integral) or value < 0:
+            raise ValueError(f"parameter {name!r} = {seed!r} must be an "
+                             f"integer >= 0 (or a sequence of them, or a "
+                             f"numpy SeedSequence or Generator)")
 
 
 def check_dimension(n) -> int:

@@ -39,7 +39,7 @@ import numpy as np
 from .. import blocks
 from ..blocks.formation import (enclosing_potential, formation_error,
                                 pursuer_labels)
-from ..framework.checks import check_dimension, check_positive
+from ..framework.checks import check_dimension, check_positive, check_seed
 from ..framework.contract import rename_params
 
 __all__ = ["enclosing_loop", "ring_positions", "random_placements",
@@ -239,6 +239,7 @@ def random_placements(pursuers: int, centre, r_min: float = 2.0,
     ValueError
         If 1000 draws in a row cannot place the next pursuer.
     """
+    check_seed("seed", seed)
     rng = np.random.default_rng(seed)
     centre = np.asarray(centre, float).reshape(-1)
     if not 0.0 <= r_min <= r_max:

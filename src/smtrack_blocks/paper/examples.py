@@ -13,7 +13,8 @@ import math
 import control as ct
 import numpy as np
 
-from ..blocks.gains import jbar_distance, jbar_s, switching_gain_formula
+from ..blocks.gains import (jbar_distance_formula, jbar_s_formula,
+                            switching_gain_formula)
 from .scenarios import PAPER_GAMMA_T
 
 __all__ = ["fig3_nlsys_loop", "fig3_initial_state", "FIG3_GAINS"]
@@ -50,10 +51,11 @@ def law_output(t, x, u, params):
     s1 = u[1] + alpha * u[3] + u[5]
     s_norm = math.sqrt(s0 * s0 + s1 * s1)
     g_norm = math.sqrt(u[2] * u[2] + u[3] * u[3])
-    jbar = jbar_distance(alpha, beta, gamma_t, g_norm, s_norm)
+    jbar = jbar_distance_formula(alpha, beta, gamma_t, g_norm, s_norm)
+    jbar_s = jbar_s_formula(beta, mu)
     u0 = switching_gain_formula(params["mass_min"], params["mass_max"],
-                                params["fbar"], jbar, jbar_s(beta, mu),
-                                params["eps"], 0)
+                                params["fbar"], jbar, jbar_s, params["eps"],
+                                0)
     return np.array([-u0 * math.tanh(eta * s0), -u0 * math.tanh(eta * s1)])
 
 

@@ -233,6 +233,13 @@ def dynamic_loop(n: int = 2, alpha: float = 0.01, beta: float = 2.0,
     dist = blocks.distance(n)
     # the law's force, through the constraints, to the plant
     constraints, wiring, force = [], [], f"{control.name}.u"
+    if v_max is not None and u_max is not None and \
+            u_max < math.sqrt(n) * fbar:
+        raise ValueError(
+            f"parameter 'u_max' = {u_max!r} is below the speed limit's "
+            f"braking force sqrt(n) fbar = {math.sqrt(n) * fbar:g}: the "
+            f"saturation would cut the force that holds the speed at "
+            f"v_max; give u_max >= {math.sqrt(n) * fbar:g} or a smaller fbar")
     if v_max is not None:
         # the block brakes with a bound of ||f_p^u||; fbar bounds each axis
         # (the paper's sin(0.2 t) on every axis has norm up to sqrt(n))

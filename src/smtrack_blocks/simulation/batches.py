@@ -69,6 +69,18 @@ def _rows(params, nruns: int | None) -> list[dict]:
         if not isinstance(row, Mapping):
             raise TypeError(f"params row {i} = {row!r} must be a dict of "
                             f"parameter overrides")
+    # the table has one column per key: a row without one would run at the
+    # default and show NaN
+    names = set(rows[0]) if rows else set()
+    for i, row in enumerate(rows[1:], start=1):
+        if set(row) != names:
+            missing = sorted(names - set(row))
+            extra = sorted(set(row) - names)
+            raise ValueError(
+                f"params row {i} has the keys {sorted(row)}; row 0 has "
+                f"{sorted(names)} (every row must give the same parameters"
+                f"{': missing ' + str(missing) if missing else ''}"
+                f"{', extra ' + str(extra) if extra else ''})")
     return [dict(row) for row in rows]
 
 
@@ -227,6 +239,9 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
             or expected_runs < 1):
         raise ValueError(f"parameter 'expected_runs' = {expected_runs!r} "
                          f"must be an integer >= 1")
+    if timepts is not None and horizon is not None:
+        raise TypeError(f"give 'timepts' or 'horizon', not both (horizon "
+                        f"= {horizon!r} with timepts given)")
     default_x0 = None
     scenario_params: dict = {}
     setup = run_setup_of(system)

@@ -46,6 +46,7 @@ from ..framework.arguments import (check_discrete_method, check_initial_state,
                                    warn_shared_defaults)
 from ..framework.checks import check_memory
 from ..framework.run_setup import run_setup_of
+from ..framework.user_blocks import check_user_blocks
 from .engine_choice import (ENGINES, EngineFallbackWarning, Plan,
                             choose_engine, fall_back, plan)
 
@@ -156,7 +157,7 @@ def simulate(system, timepts=None, inputs=None, initial_state=None,
     timepts = either("timepts", timepts, "T", T)
     inputs = either("inputs", inputs, "U", U)
     initial_state = either("initial_state", initial_state, "X0", X0)
-    if engine not in ENGINES:
+    if not isinstance(engine, str) or engine not in ENGINES:
         raise ValueError(f"parameter 'engine' = {engine!r} must be one of "
                          f"{list(ENGINES)}")
     merged: dict = {}
@@ -200,6 +201,7 @@ def simulate(system, timepts=None, inputs=None, initial_state=None,
         T = evaluation_times(timepts, dt, method or "RK45")
     inputs = check_inputs(system, inputs, T)
     check_step_budget(float(T[-1] - T[0]), max_step, "max_step")
+    check_user_blocks(system, float(T[0]), x0, params)
     how = plan(system, engine, method, T, discrete)
     if how.method == "exact":
         return _plottable(_exact(system, T, x0, params, inputs, how), system)

@@ -39,7 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..framework.checks import check_integer
+from ..framework.checks import check_integer, check_seed
 
 __all__ = ["constraints", "RATIOS", "FORCE_RATIOS", "capture_gain",
            "QUICK"]
@@ -74,6 +74,7 @@ def _target_draws(targets: int, seed: int, n: int, modes: int,
     """Seeded random target modes with speed bound ``gamma_t``."""
     from ..blocks.targets import speed_bound
 
+    check_seed("seed", seed)
     rng = np.random.default_rng(seed)
     draws = []
     for _ in range(targets):

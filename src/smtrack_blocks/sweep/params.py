@@ -121,7 +121,11 @@ class ParameterInfo:
                              f"loop (shape {self.specs[name][0].shape})")
 
     def check_value(self, column: str, value, where: str) -> None:
-        """Raise ``ValueError`` if ``value`` breaks the parameter's rule."""
+        """Raise ``ValueError`` if ``value`` breaks the parameter's rule
+        (a string is not a number, even one that reads as one)."""
+        if isinstance(value, (str, bytes, bool, np.bool_)):
+            raise ValueError(f"{where}: parameter {column!r} = {value!r} must "
+                             f"be a number, not {type(value).__name__}")
         try:
             number = float(value)
         except (TypeError, ValueError):
