@@ -92,8 +92,28 @@ def test_a_loop_without_inputs_plots_its_outputs(run):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    plot = run.plot()              # python-control's plot, no input panel
+    # python-control's plot with its options: no input panels
+    plot = run.plot(plot_inputs=False)
     assert len(plot.axes.flat) == run.noutputs
+    # without options: a panel per vector signal, the positions together
+    grouped = run.plot()
+    titles = [ax.get_ylabel() for ax in grouped.axes.flat]
+    assert titles[:3] == ["position", "distance", "grad"]
+    assert len(grouped.axes[0, 0].lines) == 4       # xp[0..1], xt[0..1]
+    assert "kinematic_loop" in grouped.figure.get_suptitle()
+    plt.close("all")
+
+
+def test_a_step_response_plots_its_input_and_output():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    response = sb.simulate(LAG, 1.0, 1.0, error_estimate=False)
+    plot = response.plot()
+    assert [ax.get_ylabel() for ax in plot.axes.flat] == ["input u", "y"]
+    assert isinstance(response, ct.TimeResponseData)
     plt.close("all")
 
 

@@ -47,6 +47,7 @@ from ..framework.arguments import (check_discrete_method, check_initial_state,
 from ..framework.checks import check_memory
 from ..framework.run_setup import run_setup_of
 from ..framework.user_blocks import check_user_blocks
+from .response_plot import Response
 from .engine_choice import (ENGINES, EngineFallbackWarning, Plan,
                             choose_engine, fall_back, plan)
 
@@ -289,9 +290,12 @@ def _simulate(system, T, timepts, x0, params, inputs, dt, rtol, atol,
 
 
 def _plottable(response, system):
-    """``response.plot()`` plots what there is: a system without inputs
-    has no input panels (python-control's default asks for them)."""
+    """``response.plot()`` plots what there is (:class:`.Response`): a
+    system without inputs has no input panels (python-control's default
+    asks for them), and vector signals share a panel."""
     response.plot_inputs = bool(system.ninputs)
+    if type(response) is ct.TimeResponseData:
+        response.__class__ = Response
     return response
 
 
