@@ -192,12 +192,14 @@ def test_a_seed_numpy_would_refuse_is_named(seed):
         sb.random_target(seed=seed)
 
 
-def test_batch_rows_must_give_the_same_parameters():
-    with pytest.raises(ValueError, match=r"params row 1 has the keys "
-                                         r"\['beta'\]; row 0 has \['alpha'\]"):
-        sb.simulate_batch(sb.kinematic_loop(), [{"alpha": 0.1},
-                                                {"beta": 2.0}],
-                          horizon=0.1, window=0.05, progress=False)
+def test_batch_rows_without_a_key_show_the_default_they_ran_with():
+    loop = sb.kinematic_loop()
+    table = sb.simulate_batch(loop, [{"alpha": 0.1}, {"beta": 3.0}],
+                              horizon=0.1, window=0.05, progress=False,
+                              error_estimate=False)
+    # NaN before, although the runs used the defaults
+    assert table["alpha"].tolist() == [0.1, loop.params["alpha"]]
+    assert table["beta"].tolist() == [loop.params["beta"], 3.0]
 
 
 def test_a_batch_takes_timepts_or_horizon_not_both():

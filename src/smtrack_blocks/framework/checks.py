@@ -63,6 +63,8 @@ def check_dimension(n) -> int:
 
 
 def _is_number(value) -> bool:
+    if isinstance(value, np.ndarray):      # a 0-d array (a NamedSignal's)
+        return value.ndim == 0 and value.dtype.kind in "fiu"
     return isinstance(value, numbers.Real) and not isinstance(
         value, (bool, np.bool_))
 

@@ -52,7 +52,25 @@ LANE_COMPILE_FACTOR = {"fixed": 5.0, "adaptive": 4.0}
 DEFAULT_MAX_MEMORY = 2 * 1024 ** 3
 
 
-def _rows(params, nruns: int | None) -> list[dict]:
+def _rows(params, nruns: int | None, defaults=None) -> list[dict]:
+    """One dict of overrides per run.  A key some rows give and others do
+    not is filled in from ``defaults`` (the diagram's), so that the table
+    shows the value each run ran with, not NaN."""
+    rows = _given_rows(params, nruns)
+    keys = set().union(*rows) if rows else set()
+    if defaults and any(set(row) != keys for row in rows):
+        rows = [{**{k: defaults[k] for k in keys - set(row)
+                    if k in defaults}, **row} for row in rows]
+    return rows
+
+
+def _defaults(system, scenario_params) -> dict:
+    """The values a run takes for a parameter its row does not give."""
+    diagram = getattr(system, "system", system)      # a CompiledSystem's
+    return {**(getattr(diagram, "params", None) or {}), **scenario_params}
+
+
+def _given_rows(params, nruns: int | None) -> list[dict]:
     if params is None:
         return [{} for _ in range(nruns or 1)]
     try:
@@ -69,18 +87,6 @@ def _rows(params, nruns: int | None) -> list[dict]:
         if not isinstance(row, Mapping):
             raise TypeError(f"params row {i} = {row!r} must be a dict of "
                             f"parameter overrides")
-    # the table has one column per key: a row without one would run at the
-    # default and show NaN
-    names = set(rows[0]) if rows else set()
-    for i, row in enumerate(rows[1:], start=1):
-        if set(row) != names:
-            missing = sorted(names - set(row))
-            extra = sorted(set(row) - names)
-            raise ValueError(
-                f"params row {i} has the keys {sorted(row)}; row 0 has "
-                f"{sorted(names)} (every row must give the same parameters"
-                f"{': missing ' + str(missing) if missing else ''}"
-                f"{', extra ' + str(extra) if extra else ''})")
     return [dict(row) for row in rows]
 
 
@@ -261,7 +267,8 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
         if isinstance(system, CompiledSystem):
             system = system.system
         return run_one_by_one(
-            system, _rows(params, _given_runs(initial_states)),
+            system, _rows(params, _given_runs(initial_states),
+                          _defaults(system, scenario_params)),
             initial_states, engine=one_by_one, timepts=timepts,
             horizon=horizon, default_x0=default_x0,
             scenario_params=scenario_params, method=method, dt=dt,
@@ -284,7 +291,7 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
         raise ValueError(f"parameter 'max_memory' = {max_memory!r} must be "
                          f"> 0 bytes")
     runs_given = _given_runs(initial_states)
-    rows = _rows(params, runs_given)
+    rows = _rows(params, runs_given, _defaults(system, scenario_params))
     if runs_given is not None and params is not None and len(rows) != runs_given:
         raise ValueError(f"params has {len(rows)} rows but initial_states has "
                          f"{runs_given}; they must match (one per run)")
