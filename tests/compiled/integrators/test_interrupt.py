@@ -18,8 +18,8 @@ scenario = sb.scenarios.get("fig3")
 sb.simulate(scenario, 1.0, error_estimate=False)     # compiled (or loaded)
 print("ready", flush=True)
 try:
-    # about 150 s of integration on this machine
-    sb.simulate(scenario, 2e5, dt=1.0, error_estimate=False)
+    # about five minutes of integration on this machine
+    sb.simulate(scenario, 1e6, dt=10.0, error_estimate=False)
     print("finished", flush=True)
 except KeyboardInterrupt:
     print("interrupted", flush=True)

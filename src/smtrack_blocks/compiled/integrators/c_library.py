@@ -22,6 +22,7 @@ from __future__ import annotations
 import ctypes
 import functools
 import importlib
+import threading
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -45,6 +46,7 @@ STATUS = {
     4: "the sliding switches' equivalent values are not determined "
        "(singular system)",
     5: "the integrator could not allocate its scratch memory",
+    6: "interrupted",
 }
 
 EVENT_KINDS = {0: "crossing", 1: "sliding starts", 2: "sliding ends"}
@@ -52,7 +54,7 @@ EVENT_KINDS = {0: "crossing", 1: "sliding starts", 2: "sliding ends"}
 # figures a batch row gets (metric_accumulators's METRIC_NAMES and SCALE_NAMES)
 NFIGURES = 10
 
-_ABI_VERSION = 1
+_ABI_VERSION = 2
 
 _P = ctypes.c_void_p
 _I = ctypes.c_int64
@@ -177,6 +179,45 @@ class Model:
         return ctypes.addressof(self.struct)
 
 
+def _stop_flag() -> ctypes.c_int32:
+    return ctypes.c_int32.in_dll(library(), "smt_stop")
+
+
+def interruptible(function, *args):
+    """``function(*args)``, a call into the library, stopped by Ctrl-C.
+
+    A signal reaches Python only between bytecodes, never inside a C call,
+    so in the main thread the call runs on a helper thread (ctypes releases
+    the GIL) while this one waits in short sleeps; on ``KeyboardInterrupt``
+    the library's stop flag ends every run at its next step, and the
+    interrupt is raised again once the call has returned.  Elsewhere (a
+    worker thread) the call is made directly.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        return function(*args)
+    result = []
+    worker = threading.Thread(target=lambda: result.append(function(*args)),
+                              daemon=True)
+    worker.start()
+    try:
+        while worker.is_alive():
+            worker.join(0.05)
+    except KeyboardInterrupt:
+        _stop(worker.join)
+        raise
+    return result[0]
+
+
+def _stop(wait) -> None:
+    """Raise the stop flag, ``wait()`` for the runs to end, lower it."""
+    flag = _stop_flag()
+    flag.value = 1
+    try:
+        wait()
+    finally:
+        flag.value = 0
+
+
 def integrate(method: int, model: Model, T, x0, P, rtol, atol, max_step,
               store, Xo, Yo, So, Lo, Ro, metric, acc, mi, mf, EV,
               info) -> int:
@@ -195,10 +236,11 @@ def integrate(method: int, model: Model, T, x0, P, rtol, atol, max_step,
                   _address(Ro, f8), So.shape[0], So.shape[1],
                   int(bool(metric)), _address(acc, f8), _address(mi, i8),
                   _address(mf, f8), _address(EV, f8), EV.shape[0])
-    return int(lib.smt_integrate(
-        ctypes.byref(model.struct), int(method), _address(T, f8), T.shape[0],
-        _address(x0, f8), _address(P, f8), P.shape[0], float(rtol),
-        float(atol), float(max_step), ctypes.byref(rec), _address(info, i8)))
+    return int(interruptible(
+        lib.smt_integrate, ctypes.byref(model.struct), int(method),
+        _address(T, f8), T.shape[0], _address(x0, f8), _address(P, f8),
+        P.shape[0], float(rtol), float(atol), float(max_step),
+        ctypes.byref(rec), _address(info, i8)))
 
 
 def _threads() -> int:
@@ -227,15 +269,22 @@ def run_rows(method: int, model: Model, T, X0, PP, rtol, atol, max_step,
             _address(_bools(OK), np.uint8), _address(INFO, i8))
     workers = min(_threads(), runs)
     if workers <= 1:
-        lib.smt_run_rows(*args, 0, runs)
+        interruptible(lib.smt_run_rows, *args, 0, runs)
         return
     # small tasks: a free thread takes the next, so unequal runs balance
     size = max(1, runs // (4 * workers))
     with ThreadPoolExecutor(max_workers=workers) as pool:
-        for done in [pool.submit(lib.smt_run_rows, *args, a,
-                                 min(a + size, runs))
-                     for a in range(0, runs, size)]:
-            done.result()
+        tasks = [pool.submit(lib.smt_run_rows, *args, a, min(a + size, runs))
+                 for a in range(0, runs, size)]
+        try:
+            for done in tasks:
+                done.result()
+        except KeyboardInterrupt:
+            for task in tasks:
+                task.cancel()
+            _stop(lambda: [task.result() for task in tasks
+                           if not task.cancelled()])
+            raise
 
 
 # numba signatures of the entry points the lane groups call (in the

@@ -130,6 +130,10 @@ static int64_t integrate(run *R, int64_t method, const double *T, int64_t nT,
     double last_t = -INFINITY;
     int64_t repeats = 0;
     while (t < tend && status == SMT_FINISHED) {
+        if (smt_stop) {
+            status = SMT_INTERRUPTED;
+            break;
+        }
         double min_step = 10.0 * fabs(nextafter(t, INFINITY) - t);
         if (h_abs > max_step)
             h_abs = max_step;
@@ -299,6 +303,8 @@ static int64_t integrate(run *R, int64_t method, const double *T, int64_t nT,
     info[4] = ir;
     return status;
 }
+
+volatile int32_t smt_stop = 0;
 
 int64_t smt_integrate(const smt_model *m, int64_t method, const double *T,
                       int64_t nT, const double *x0, const double *params,

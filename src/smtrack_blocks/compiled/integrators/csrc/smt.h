@@ -14,7 +14,7 @@
 
 #include <stdint.h>
 
-#define SMT_ABI_VERSION 1
+#define SMT_ABI_VERSION 2
 
 /* eval(t, x, p, Y, U, dx): every leaf output into Y, every leaf input into
  * U (the switches' signals among them) and the state derivative into dx. */
@@ -61,8 +61,13 @@ enum {
     SMT_STEP_UNDERFLOW = 2,
     SMT_ZENO = 3,
     SMT_SINGULAR = 4,
-    SMT_NO_MEMORY = 5
+    SMT_NO_MEMORY = 5,
+    SMT_INTERRUPTED = 6
 };
+
+/* Set to 1 (from Python, on Ctrl-C) to stop every run at its next step;
+ * the runs return SMT_INTERRUPTED.  The binding resets it. */
+extern volatile int32_t smt_stop;
 
 /* One run; info gets status, accepted and rejected steps, events and the
  * output times reached.  Returns the status. */
