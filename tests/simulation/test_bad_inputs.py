@@ -207,3 +207,25 @@ def test_a_batch_takes_timepts_or_horizon_not_both():
                                         "both"):
         sb.simulate_batch(sb.kinematic_loop(), [{"alpha": 0.1}],
                           timepts=np.linspace(0.0, 1.0, 11), horizon=1.0)
+
+
+def test_an_error_inside_a_users_block_says_which_block_when_and_where():
+    def update(t, x, u, p):
+        if t > 0.5:
+            raise RuntimeError("the user's own error")
+        return -x + u
+
+    late = ct.nlsys(update, None, inputs=1, states=1, outputs=1,
+                    name="fails_late")
+    gain = ct.ss([], [], [], [[1.0]], inputs="e", outputs="y", name="gain")
+    loop = ct.interconnect([late, gain],
+                           connections=[["gain.e", "fails_late.y[0]"]],
+                           inplist=["fails_late.u[0]"], outlist=["gain.y"],
+                           name="loop")
+    with pytest.raises(RuntimeError, match="the user's own error") as err:
+        sb.simulate(loop, 1.0, 1.0, engine="python-control",
+                    error_estimate=False)
+    note, = err.value.__notes__
+    assert note.startswith("in block 'fails_late', its update function, at "
+                           "t = 0.5")
+    assert "with x = [" in note

@@ -144,12 +144,39 @@ class OrderedInterconnect(ct.InterconnectedSystem):
         for k in self._order:
             isl, osl, xsl = self._slices[k]
             u_k = ulist[isl] + self.connect_map[isl] @ ylist[:noutputs]
-            ylist[osl] = self.syslist[k]._out(t, x[xsl], u_k)
+            ylist[osl] = _named_call(self.syslist[k], "output", t, x[xsl],
+                                     u_k)
         # Blocks without feed-through were evaluated before their inputs
         # existed; their inputs (needed by _rhs) are complete only now.
         ulist = ulist + self.connect_map @ ylist[:noutputs]
         ylist[noutputs:] = ulist
         return ulist, ylist
+
+    def _rhs(self, t, x, u):
+        # python-control's, with each block's call named in its errors
+        x = np.array(x, ndmin=1)
+        ulist, _ = self._compute_static_io(t, x, np.array(u, ndmin=1))
+        xdot = np.zeros((self.nstates,))
+        for sub, (isl, _, xsl) in zip(self.syslist, self._slices):
+            if sub.nstates:
+                xdot[xsl] = _named_call(sub, "update", t, x[xsl], ulist[isl])
+        return xdot
+
+
+def _named_call(block, kind: str, t, x, u):
+    """``block._out`` or ``block._rhs``; an error raised inside says which
+    block, function, time and state (a note on the exception, whose type
+    and traceback stay the user's)."""
+    try:
+        return block._out(t, x, u) if kind == "output" else \
+            block._rhs(t, x, u)
+    except Exception as err:
+        if hasattr(err, "add_note") and not getattr(err, "_smtrack_named",
+                                                    False):
+            err.add_note(f"in block {block.name!r}, its {kind} function, at "
+                         f"t = {t:g} with x = {np.asarray(x).tolist()}")
+            err._smtrack_named = True
+        raise
 
 
 def ordered(sys: ct.InterconnectedSystem) -> OrderedInterconnect:
