@@ -35,21 +35,20 @@ from typing import Mapping
 import control as ct
 import numpy as np
 
-from ..framework import diagram, numerics, fixed_step_solvers
-from . import exact
+from ..framework import diagram, fixed_step_solvers, numerics
 from ..framework.arguments import (check_discrete_method, check_initial_state,
                                    check_inputs, check_params,
                                    check_step_budget, check_tolerances,
-                                   discrete_times, either,
-                                   refuse_old_argument_order,
-                                   evaluation_times, is_discrete, time_grid,
-                                   warn_shared_defaults)
+                                   discrete_times, either, evaluation_times,
+                                   is_discrete, refuse_old_argument_order,
+                                   time_grid, warn_shared_defaults)
 from ..framework.checks import check_memory
 from ..framework.run_setup import run_setup_of
 from ..framework.user_blocks import check_user_blocks
-from .response_plot import Response
+from . import exact
 from .engine_choice import (ENGINES, EngineFallbackWarning, Plan,
                             choose_engine, fall_back, plan)
+from .response_plot import Response
 
 # the argument checks are re-exported: they were defined here before
 # smtrack_blocks.framework.arguments

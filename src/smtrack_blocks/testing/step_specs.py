@@ -11,8 +11,8 @@ tell, and the message says which setting would.
 from __future__ import annotations
 
 import math
-import re
 import numbers
+import re
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -64,7 +64,8 @@ class Verdict:
 
 def _check_spec(name: str, spec):
     """``(kind, a, b)``: ``('max', bound, None)`` or ``('target', value,
-    tolerance)``, or ValueError naming the spec."""
+    tolerance)``; TypeError for an unknown spec, ValueError for a bad
+    one."""
     if name not in SPEC_FIGURES:
         raise TypeError(f"assert_step_response() got an unknown spec "
                         f"{name!r}; the specs are {sorted(SPEC_FIGURES)}")
