@@ -229,3 +229,13 @@ def test_an_error_inside_a_users_block_says_which_block_when_and_where():
     assert note.startswith("in block 'fails_late', its update function, at "
                            "t = 0.5")
     assert "with x = [" in note
+
+
+def test_obstacle_parameters_on_a_loop_without_obstacles_are_refused():
+    # a value broadcast to shape (0,) used to be dropped without a word
+    with pytest.raises(sb.errors.ParameterError,
+                       match=r"'obstacle_magnitudes' = array\(\[1\.\]\) has "
+                             r"no entries to set.*give the builder "
+                             r"obstacles="):
+        sb.simulate(sb.kinematic_loop(), 0.1,
+                    params={"obstacle_magnitudes": [1.0]})

@@ -149,6 +149,13 @@ class ParamSpec:
     def coerce(self, value, owner: str) -> np.ndarray:
         """Return ``value`` as a flat float array, or raise naming the rule."""
         arr = number_array(f"{owner}: parameter {self.name!r}", value)
+        if self.size == 0 and arr.size > 0:
+            # a scalar would broadcast to nothing and be dropped silently
+            raise ParameterError(
+                f"{owner}: parameter {self.name!r} = {np.asarray(value)!r} "
+                f"has no entries to set: the block was built with none "
+                f"(shape {self.shape}; a loop without obstacles has no "
+                f"obstacle parameters: give the builder obstacles=...)")
         if arr.shape != self.shape:
             try:
                 arr = np.broadcast_to(arr, self.shape)
