@@ -33,7 +33,7 @@ import warnings
 
 import numpy as np
 
-from .framework.checks import check_window
+from .framework.checks import check_number, check_window
 from .errors import ConvergenceWarning
 
 __all__ = ["distance", "steady_state", "capture_time", "reaching_time",
@@ -117,6 +117,7 @@ def capture_time(t, d, delta: float) -> float:
     Returns ``nan`` if the last sample is outside the ball and ``t[0]`` if
     the run never leaves it.
     """
+    check_number("delta", delta)
     t, d = np.asarray(t), np.asarray(d)
     if t.shape != d.shape:
         raise ValueError(f"capture_time: t has shape {t.shape} and d "

@@ -239,3 +239,12 @@ def test_obstacle_parameters_on_a_loop_without_obstacles_are_refused():
                              r"obstacles="):
         sb.simulate(sb.kinematic_loop(), 0.1,
                     params={"obstacle_magnitudes": [1.0]})
+
+
+def test_strings_in_an_initial_state_or_a_capture_radius_are_named():
+    with pytest.raises(TypeError, match=r"parameter 'xt' = \['a', 1\] must "
+                                        r"be a number"):
+        sb.initial_state(sb.kinematic_loop(), xt=["a", 1])
+    with pytest.raises(TypeError, match=r"parameter 'delta' = '0.1' must be "
+                                        r"a number, not str"):
+        sb.metrics.capture_time([0.0, 1.0], [1.0, 0.0], "0.1")

@@ -28,7 +28,7 @@ import control as ct
 import numpy as np
 
 from .. import blocks
-from ..framework.checks import check_dimension, check_positive
+from ..framework.checks import check_dimension, check_positive, number_array
 from ..framework.contract import rename_params, vector_labels
 
 __all__ = ["kinematic_loop", "dynamic_loop", "initial_state"]
@@ -337,7 +337,8 @@ def initial_state(sys, **values) -> np.ndarray:
             index = int(label[label.index("[") + 1:-1]) if "[" in label else 0
             for key in (f"{sub.name}__{base}", base):
                 if key in values:
-                    vec = np.atleast_1d(np.asarray(values[key], float))
+                    vec = np.atleast_1d(number_array(
+                        f"parameter {key!r}", values[key]))
                     size = sum(1 for lab in sub.state_labels
                                if lab.split("[")[0] == base)
                     if vec.size != size:
