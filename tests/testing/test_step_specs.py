@@ -91,3 +91,36 @@ def test_bad_specs_are_refused_before_any_run(monkeypatch, specs, error,
 def test_a_system_with_several_outputs_needs_one_named():
     with pytest.raises(ValueError, match="parameter 'output' is required"):
         assert_step_response(ct.rss(2, 2, 1), overshoot=10)
+
+
+def test_the_png_draws_the_output_the_specs_are_about(tmp_path, monkeypatch):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    kept = []
+    monkeypatch.setattr(plt, "close", kept.append)      # keep the figure
+    # two outputs: y[0] = x, y[1] = 2 x; the spec is about y[1]
+    two = ct.ss([[-1.0]], [[1.0]], [[1.0], [2.0]], [[0.0], [0.0]],
+                name="two")
+    with pytest.raises(AssertionError):
+        assert_step_response(two, output=1, save_to=tmp_path,
+                             final_value=(1.0, 1e-3))
+    drawn = kept[0].axes[0].lines[0].get_ydata()
+    assert drawn[-1] == pytest.approx(2.0, rel=1e-2)    # y[0] ends at 1
+    plt.close("all")
+
+
+def test_step_info_of_several_outputs_simulates_once_per_input(monkeypatch):
+    import smtrack_blocks.simulation.step_responses as module
+
+    calls = []
+    step_response = module.step_response
+    monkeypatch.setattr(module, "step_response", lambda *a, **k: (
+        calls.append(k.get("input")) or step_response(*a, **k)))
+    sys = ct.ss([[-1.0, 0.5], [-0.5, -2.0]], [[1.0, 0.0], [0.3, 1.0]],
+                [[1.0, 0.0], [0.2, 1.0]], 0.0)
+    info = sb.step_info(sys)
+    assert calls == [0, 1]                 # not once per output and input
+    assert info[1][0] == pytest.approx(ct.step_info(sys)[1][0], rel=1e-9)

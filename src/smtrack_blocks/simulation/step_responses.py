@@ -20,7 +20,7 @@ from ..framework.checks import number_array
 from .engine_choice import ENGINES
 from .runs import simulate
 
-__all__ = ["step_response", "step_info", "STEP_FIGURES"]
+__all__ = ["step_response", "step_info", "STEP_FIGURES", "TIME_FIGURES"]
 
 
 def _index(sys, which, kind: str) -> int:
@@ -158,7 +158,7 @@ def step_response(sys, timepts=None, initial_state=None, input=None,
 STEP_FIGURES = ("RiseTime", "SettlingTime", "SettlingMin", "SettlingMax",
                 "Overshoot", "Undershoot", "Peak", "PeakTime",
                 "SteadyStateValue")
-_TIME_FIGURES = ("RiseTime", "SettlingTime", "PeakTime")
+TIME_FIGURES = ("RiseTime", "SettlingTime", "PeakTime")
 
 
 def step_info(sys, timepts=None, *, input=None, output=None,
@@ -180,10 +180,9 @@ def step_info(sys, timepts=None, *, input=None, output=None,
         Any diagram with inputs (a ``TransferFunction`` is realised).
     timepts : float or array_like, optional
         Horizon in seconds, or time points (alias ``T``).  Default, for an
-        LTI system:
-        the time points ``control.step_response`` would choose, so the
-        figures equal ``control.step_info``'s.  A nonlinear system needs
-        ``T``.
+        LTI system: the time points ``control.step_response`` would
+        choose, so the figures equal ``control.step_info``'s.  A nonlinear
+        system needs them.
     input, output : int or str, optional
         The input stepped and the output read (index or label).  Default:
         every pair, as ``control.step_info`` does.
@@ -213,9 +212,10 @@ def step_info(sys, timepts=None, *, input=None, output=None,
         exact solution of an LTI system, NaN without a companion),
         ``.resolution`` (what the sampled figure resolves: one output
         spacing for the times, the most a peak can hide between samples
-        for the extrema, 0 for the steady state) and ``.note``; otherwise ``info[i][j]`` for output ``i`` and input
-        ``j``, as ``control.step_info`` returns.  ``.response`` of each is
-        the trace it was computed from.
+        for the extrema, 0 for the steady state) and ``.note``; otherwise
+        ``info[i][j]`` for output ``i`` and input ``j``, as
+        ``control.step_info`` returns.  ``.response`` of each is the trace
+        it was computed from, ``.output`` the row of its output.
 
     Raises
     ------
@@ -263,20 +263,28 @@ def step_info(sys, timepts=None, *, input=None, output=None,
     finals = None if final_output is None else np.broadcast_to(
         number_array("parameter 'final_output'", final_output),
         (sys.noutputs, sys.ninputs))
-    table = []
-    for i in outputs:
-        row = []
-        for j in inputs:
-            trace = step_response(sys, T, input=j, output=i, params=params,
-                                  engine=engine, **simulate_kwargs).traces[0]
-            final = finals[i, j] if finals is not None else \
-                (gain[i, j] if gain is not None else None)
-            row.append(_step_figures(trace, i, final, threshold,
-                                     tuple(limits)))
-        table.append(row)
+    # one run per input stepped; every output is read from it
+    columns = []
+    for j in inputs:
+        trace = step_response(sys, T, input=j, params=params, engine=engine,
+                              **simulate_kwargs).traces[0]
+        columns.append([_step_figures(
+            trace, i, _final(finals, gain, i, j), threshold, tuple(limits))
+            for i in outputs])
+    table = [list(row) for row in zip(*columns)] if columns else \
+        [[] for _ in outputs]
     if len(table) == 1 and len(table[0]) == 1:
         return table[0][0]
     return table
+
+
+def _final(finals, gain, i: int, j: int):
+    """The steady state output ``i`` is measured against for input ``j``:
+    the given one, else the DC gain of an LTI system, else None (the last
+    value)."""
+    if finals is not None:
+        return finals[i, j]
+    return gain[i, j] if gain is not None else None
 
 
 def _figures_of(time, y, final, threshold, limits) -> dict:
@@ -294,7 +302,7 @@ def _resolution(time, y, final) -> dict:
     curve = float(np.max(np.abs(np.diff(y, 2)))) / 8.0 if y.size > 2 else 0.0
     percent = 100.0 * curve / abs(final) if final else np.inf
     out = dict.fromkeys(STEP_FIGURES, 0.0)
-    out.update(dict.fromkeys(_TIME_FIGURES, spacing))
+    out.update(dict.fromkeys(TIME_FIGURES, spacing))
     out.update(dict.fromkeys(("Peak", "SettlingMin", "SettlingMax"), curve))
     out.update(dict.fromkeys(("Overshoot", "Undershoot"), percent))
     return out
@@ -302,7 +310,7 @@ def _resolution(time, y, final) -> dict:
 
 def _step_figures(trace, row: int, final, threshold, limits):
     """The figures of output ``row`` of one simulated trace, with errors."""
-    from ..metrics import DEFAULT_RTOL, Figures, _fixed_step
+    from ..metrics import DEFAULT_RTOL, Figures, _fixed_step, _gap
 
     time = np.asarray(trace.time, dtype=float)
     y = np.asarray(trace.outputs).reshape(-1, time.size)[row]
@@ -324,10 +332,8 @@ def _step_figures(trace, row: int, final, threshold, limits):
             yc = np.interp(time, ct_time, yc)
         twin = _figures_of(time, yc, final, threshold, limits)
         factor = 2.0 if _fixed_step(trace) else 1.0
-        error = {name: abs(values[name] - twin[name]) * factor
-                 if np.isfinite(values[name]) and np.isfinite(twin[name])
-                 else (0.0 if values[name] == twin[name] else np.inf)
+        error = {name: _gap(values[name], twin[name]) * factor
                  for name in STEP_FIGURES}
     figures = Figures(values, error, resolution, note, DEFAULT_RTOL)
-    figures.response = trace
+    figures.response, figures.output = trace, row
     return figures

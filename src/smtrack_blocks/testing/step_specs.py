@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..simulation.step_responses import step_info
+from ..simulation.step_responses import TIME_FIGURES, step_info
 
 __all__ = ["assert_step_response", "SPEC_FIGURES", "Verdict"]
 
@@ -31,8 +31,8 @@ SPEC_FIGURES = {
     "peak_time": "PeakTime", "steady_state_value": "SteadyStateValue",
     "final_value": "SteadyStateValue",
 }
-_UNITS = {"RiseTime": " s", "SettlingTime": " s", "PeakTime": " s",
-          "Overshoot": " %", "Undershoot": " %"}
+_UNITS = {**dict.fromkeys(TIME_FIGURES, " s"), "Overshoot": " %",
+          "Undershoot": " %"}
 
 
 @dataclass(frozen=True)
@@ -160,7 +160,7 @@ def _bound_line(ax, verdict, kind, a, final):
                  label=label)
     if kind == "target":
         return                      # a target is drawn as its value's line
-    if figure in ("RiseTime", "SettlingTime", "PeakTime"):
+    if figure in TIME_FIGURES:
         ax.axvline(a, **style)
     elif figure == "Overshoot" and math.isfinite(final):
         ax.axhline(final * (1.0 + a / 100.0), **style)
@@ -178,7 +178,7 @@ def _plot(figures, verdicts, checked, path: Path, threshold: float) -> Path:
 
     response = figures.response
     time = np.asarray(response.time, dtype=float)
-    y = np.asarray(response.outputs).reshape(-1, time.size)[0]
+    y = np.asarray(response.outputs).reshape(-1, time.size)[figures.output]
     final = figures["SteadyStateValue"]
     fig, ax = plt.subplots(figsize=(7.0, 4.2))
     ax.plot(time, y, color="tab:blue", label="response")
