@@ -15,10 +15,7 @@ from __future__ import annotations
 
 from typing import Mapping
 
-import control as ct
 import numpy as np
-
-from .contract import BlockSystem
 
 __all__ = ["check_user_blocks", "user_leaves"]
 
@@ -27,15 +24,14 @@ def user_leaves(system, offset: int = 0):
     """``(block, state offset)`` of every block users wrote in ``system``:
     the ``ct.nlsys`` leaves that are not this library's blocks, with where
     their states start in python-control's state vector."""
+    from .translate.nlsys import is_user_nlsys
+
     subsystems = getattr(system, "syslist", None)
     if subsystems:
         for sub in subsystems:
             yield from user_leaves(sub, offset)
             offset += sub.nstates
-        return
-    if isinstance(system, ct.NonlinearIOSystem) and not isinstance(
-            system, (BlockSystem, ct.LTI)) and \
-            type(system).__module__.startswith("control."):
+    elif is_user_nlsys(system):
         yield system, offset
 
 
