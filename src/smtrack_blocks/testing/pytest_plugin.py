@@ -16,13 +16,11 @@ from __future__ import annotations
 
 import functools
 import os
+from collections import Counter
 
 import pytest
 
 __all__ = ["assert_step_response"]
-
-_KEYS = ("compiled", "loaded", "compile_seconds", "load_seconds")
-
 
 def pytest_addoption(parser):
     group = parser.getgroup("smtrack_blocks")
@@ -36,7 +34,7 @@ def pytest_configure(config):
     folder = config.getoption("smtrack_cache_dir", None)
     if folder:
         os.environ["SMTRACK_CACHE_DIR"] = os.path.abspath(folder)
-    config._smtrack_totals = dict.fromkeys(_KEYS, 0)
+    config._smtrack_totals = Counter()     # the xdist workers' totals
 
 
 def _this_process() -> dict:
@@ -53,18 +51,15 @@ def pytest_sessionfinish(session):
 
 @pytest.hookimpl(optionalhook=True)
 def pytest_testnodedown(node, error):
-    totals = getattr(node, "workeroutput", {}).get("smtrack_totals")
-    if totals:
-        for key in _KEYS:
-            node.config._smtrack_totals[key] += totals.get(key, 0)
+    node.config._smtrack_totals.update(
+        getattr(node, "workeroutput", {}).get("smtrack_totals", {}))
 
 
 def pytest_terminal_summary(terminalreporter, config):
     if hasattr(config, "workeroutput"):
         return
-    totals = dict(config._smtrack_totals)
-    for key, value in _this_process().items():
-        totals[key] = totals.get(key, 0) + value
+    totals = config._smtrack_totals.copy()
+    totals.update(_this_process())
     if not (totals["compiled"] or totals["loaded"]):
         return
     from ..compiled.runtime.cache_location import cache_dir
