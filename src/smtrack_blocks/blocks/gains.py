@@ -14,7 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..framework.checks import check_number, check_positive, number_array
+from ..framework.checks import (check_nonnegative, check_positive,
+                               number_array)
 
 __all__ = ["jbar_velocity", "jbar_distance", "jbar_s", "switching_gain",
            "jbar_velocity_formula", "jbar_distance_formula", "jbar_s_formula",
@@ -24,14 +25,6 @@ __all__ = ["jbar_velocity", "jbar_distance", "jbar_s", "switching_gain",
 
 CONSERVATIVE = 0
 PAPER = 1
-
-
-def _nonnegative(name: str, value) -> float:
-    v = check_number(name, value)
-    if not (np.isfinite(v) and v >= 0):
-        raise ValueError(f"parameter {name!r} = {value!r} must be finite and "
-                         f">= 0")
-    return v
 
 
 def jbar_velocity(alpha, speed, gamma_t):
@@ -53,8 +46,8 @@ def jbar_velocity(alpha, speed, gamma_t):
         ``>= 0``.
     """
     check_positive("alpha", alpha)
-    _nonnegative("speed", speed)
-    _nonnegative("gamma_t", gamma_t)
+    check_nonnegative("speed", speed)
+    check_nonnegative("gamma_t", gamma_t)
     return jbar_velocity_formula(alpha, speed, gamma_t)
 
 
@@ -79,7 +72,7 @@ def jbar_distance(alpha, beta, gamma_t, distance, s_norm):
     check_positive("alpha", alpha)
     for name, value in (("beta", beta), ("gamma_t", gamma_t),
                         ("distance", distance), ("s_norm", s_norm)):
-        _nonnegative(name, value)
+        check_nonnegative(name, value)
     return jbar_distance_formula(alpha, beta, gamma_t, distance, s_norm)
 
 
@@ -96,7 +89,7 @@ def jbar_s(beta, mu):
     ValueError
         Unless ``beta >= 0`` and ``mu > 0`` are finite.
     """
-    _nonnegative("beta", beta)
+    check_nonnegative("beta", beta)
     check_positive("mu", mu)
     return jbar_s_formula(beta, mu)
 
@@ -142,9 +135,7 @@ def switching_gain(mass_min, mass_max, fbar, jbar, jbar_s_value, eps,
         check_positive(name, value)
     for name, value in (("fbar", fbar), ("jbar", jbar),
                         ("jbar_s_value", jbar_s_value)):
-        if not check_number(name, value) >= 0 or not np.isfinite(value):
-            raise ValueError(f"parameter {name!r} = {value!r} must be "
-                             f"finite and >= 0 (a bound on a norm)")
+        check_nonnegative(name, value, "a bound on a norm")
     if mass_min > mass_max:
         raise ValueError(f"parameter 'mass_min' = {mass_min!r} > 'mass_max' "
                          f"= {mass_max!r}; the bounds must satisfy mass_min "
@@ -180,8 +171,8 @@ def tracking_bound(alpha, beta, gamma_t):
     ``alpha > 0``; ``beta`` and ``gamma_t`` finite and ``>= 0``.
     """
     check_positive("alpha", alpha)
-    _nonnegative("beta", beta)
-    _nonnegative("gamma_t", gamma_t)
+    check_nonnegative("beta", beta)
+    check_nonnegative("gamma_t", gamma_t)
     return (beta + gamma_t) / alpha
 
 

@@ -12,8 +12,8 @@ import numbers
 
 import numpy as np
 
-__all__ = ["check_dimension", "check_integer", "check_number",
-           "check_positive", "check_seed", "check_vector", "number_array",
+__all__ = ["check_dimension", "check_integer", "check_nonnegative",
+           "check_number", "check_positive", "check_seed", "check_vector", "number_array",
            "check_window", "check_memory", "available_memory",
            "MAX_DIMENSION"]
 
@@ -83,6 +83,16 @@ def check_positive(name: str, value) -> float:
     v = check_number(name, value)
     if not np.isfinite(v) or v <= 0:
         raise ValueError(f"parameter {name!r} = {value!r} must be finite and > 0")
+    return v
+
+
+def check_nonnegative(name: str, value, what: str = "") -> float:
+    """Return ``value`` as a finite float >= 0 or raise naming the rule
+    (``what``, if given, says what the value is: ``'a bound on a norm'``)."""
+    v = check_number(name, value)
+    if not np.isfinite(v) or v < 0:
+        raise ValueError(f"parameter {name!r} = {value!r} must be finite and "
+                         f">= 0{f' ({what})' if what else ''}")
     return v
 
 
