@@ -320,12 +320,15 @@ def refuse_old_argument_order(sys, inputs, points: int | None) -> None:
     the initial state: a vector of the states' length where the system
     takes no inputs, or not that many, is one of those calls.
     """
-    if inputs is None or np.ndim(inputs) == 0 and (
-            sys.ninputs or not np.any(np.asarray(inputs, dtype=object) != 0)):
+    if inputs is None:
         return
-    length = len(inputs) if np.ndim(inputs) == 1 else None
-    looks_like_a_state = sys.ninputs == 0 or (
-        length == sys.nstates and length not in (sys.ninputs, points))
+    if np.ndim(inputs) == 0:
+        # a scalar is every input's value; with no inputs only 0 means that
+        looks_like_a_state = sys.ninputs == 0 and inputs != 0
+    else:
+        length = len(inputs) if np.ndim(inputs) == 1 else None
+        looks_like_a_state = sys.ninputs == 0 or (
+            length == sys.nstates and length not in (sys.ninputs, points))
     if looks_like_a_state:
         shown = np.array2string(np.asarray(inputs, dtype=object),
                                 threshold=6) if np.ndim(inputs) else inputs
