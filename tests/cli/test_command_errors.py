@@ -43,3 +43,21 @@ def test_an_unwritable_csv_fails_before_the_crosscheck_runs(tmp_path):
                          str(tmp_path / "missing" / "table.csv"))
     assert code == 1
     assert "error: --csv" in err and "cannot be written" in err
+
+
+def test_a_runner_without_the_function_is_one_line(tmp_path):
+    pytest.importorskip("dask")
+    code, err = _smtrack("sweep", "fig3", "--grid", "mu=0.1,0.2", "--runner",
+                         "json:no_such_function", "--out", str(tmp_path / "s"))
+    assert code == 2
+    assert err.strip().splitlines() == [
+        "smtrack sweep: error: --runner 'json:no_such_function': module "
+        "'json' has no 'no_such_function'"]
+
+
+def test_a_csv_that_is_a_folder_is_named(tmp_path):
+    from smtrack_blocks.cli.paths import writable_file
+
+    with pytest.raises(OSError, match=r"--csv '.*' is a folder; give a file "
+                                      r"name"):
+        writable_file("--csv", tmp_path)

@@ -248,3 +248,33 @@ def test_strings_in_an_initial_state_or_a_capture_radius_are_named():
     with pytest.raises(TypeError, match=r"parameter 'delta' = '0.1' must be "
                                         r"a number, not str"):
         sb.metrics.capture_time([0.0, 1.0], [1.0, 0.0], "0.1")
+
+
+@pytest.mark.parametrize("kwargs, error, message", [
+    ({"timepts": 1e-4}, ValueError,
+     r"'timepts' = 0.0001 is a horizon shorter than one output spacing "
+     r"dt = 0.001"),
+    ({"timepts": 0.1, "engine": 3}, ValueError,
+     r"'engine' = 3 must be one of \['auto', 'python-control', "
+     r"'compiled'\]"),
+])
+def test_a_horizon_below_dt_and_a_non_string_engine_are_named(kwargs, error,
+                                                              message):
+    with pytest.raises(error, match=message):
+        sb.simulate(LAG, **kwargs)
+
+
+def test_step_response_needs_its_time_points():
+    with pytest.raises(TypeError, match=r"step_response\(\) needs timepts "
+                                        r"\(or T\)"):
+        sb.step_response(LAG)
+
+
+def test_a_run_setup_that_is_not_one_is_named():
+    class Odd:
+        def run_setup(self):
+            return {"system": LAG}
+
+    with pytest.raises(TypeError, match=r"Odd.run_setup\(\) returned .*; it "
+                                        r"must return a RunSetup"):
+        sb.simulate(Odd())
