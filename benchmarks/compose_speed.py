@@ -6,7 +6,7 @@ process, warm kernel cache (the first compiled call is not timed; its
 compile time is printed):
 
 1. README's Jupyter snippet: the Fig. 5 loop of this project's blocks, 60 s,
-   ``sb.simulate(loop, 60.0, x0)`` as written (error estimate included).
+   ``sb.simulate(loop, 60.0, X0=x0)`` as written (error estimate included).
 2. The Fig. 3 loop written the way a python-control user writes it: five
    plain ``ct.nlsys`` blocks (target, potential gradient, filter, sliding
    law with the on-line gain (13), plant) whose functions return arrays and
@@ -117,7 +117,7 @@ def snippet_figures(args) -> None:
     # error estimate says so), the python-control engine's RK4 at 1 ms is
     # not; the ratio is labelled with that engine's error.
     error = abs(d_slow[key] - d_fast[key]) / d_fast[key]
-    print(f"snippet (Fig. 5 loop, 60 s, sb.simulate(loop, 60.0, x0)): "
+    print(f"snippet (Fig. 5 loop, 60 s, sb.simulate(loop, 60.0, X0=x0)): "
           f"default engine ({r_fast.solver['engine']}, "
           f"{r_fast.solver['method']}) {fast * 1e3:.1f} ms, python-control "
           f"engine ({r_slow.solver['method']}) {slow:.1f} s: "

@@ -98,8 +98,8 @@ COLD_SCRIPT = """
 import json, time, warnings
 warnings.filterwarnings("ignore")
 start = time.perf_counter()
-from smtrack_blocks.compiled import adaptive
-adaptive.library()              # the C integrators, built at install
+from smtrack_blocks.compiled.integrators import c_library
+c_library.library()             # the C integrators, built at install
 library = time.perf_counter() - start
 import smtrack_blocks as sb
 from smtrack_blocks.compiled import compile
