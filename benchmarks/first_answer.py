@@ -19,14 +19,18 @@ baselines run in the same loop, pair by pair.
 * ``nlsys``: the same loop written as plain ``ct.nlsys`` blocks
   (``sb.examples.fig3_nlsys_loop``, mass 0.75), against python-control's
   RK23 at rtol 3e-5 on that loop;
+* ``step_info``: step-response figures of a saturating servo (force
+  limited by ``sb.actuator_saturation``, 20 s) with their errors,
+  ``sb.step_info``, against python-control's ``input_output_response``
+  at its defaults and ``ct.step_info`` of it on the same 1 ms grid;
 * ``sampled``: the composing guide's ``sampled_interconnect`` example, the
   first call (``sb.step_response`` of the digital loop), timed inside the
   process;
 * ``import``: ``import smtrack_blocks`` against ``import control``;
 * ``reproduce`` and ``study NAME`` (``--cli``): the commands, cold.
 
-Run: ``python benchmarks/first_answer.py [--repeats 3] [--cli [--quick]
-[--cli-repeats 1]] [--out first_answer.json]``.
+Run: ``python benchmarks/first_answer.py [--repeats 3] [--only JOB ...]
+[--cli [--quick] [--cli-repeats 1]] [--out first_answer.json]``.
 """
 
 from __future__ import annotations
@@ -50,6 +54,22 @@ pi = ct.tf([2.0, 1.0], [1.0, 0.0], inputs="e", outputs="v", name="pi")
 error = ct.summing_junction(["r", "-y"], "e", name="error")
 loop = ct.interconnect([plant, lag, pi, error], inputs="r", outputs="y")
 T = np.linspace(0.0, 5.0, 5001)
+"""
+
+SERVO = """
+import control as ct, numpy as np
+import smtrack_blocks as sb
+plant = ct.ss(ct.tf([1.0], [1.0, 1.0, 0.0]), inputs="u[0]", outputs="y",
+              name="plant")
+gain = ct.ss([], [], [], [[4.0]], inputs="e", outputs="v", name="gain")
+error = ct.summing_junction(["r", "-y"], "e", name="error")
+loop = ct.interconnect(
+    [error, gain, sb.actuator_saturation(1, 0.5), plant],
+    connections=[["gain.e", "error.e"], ["saturation.u[0]", "gain.v"],
+                 ["plant.u[0]", "saturation.u_sat[0]"],
+                 ["error.y", "plant.y"]],
+    inplist=["error.r"], inputs="r", outlist=["plant.y"], outputs="y",
+    name="saturating_servo")
 """
 
 PROGRAMS = {
@@ -88,7 +108,7 @@ print(np.max(r.outputs[list(loop.output_labels).index("distance")][tail]))
 import smtrack_blocks as sb
 loop = sb.examples.fig3_nlsys_loop()
 x0 = sb.examples.fig3_initial_state(loop)
-response = sb.simulate(loop, 60.0, x0, params={"mass": 0.75})
+response = sb.simulate(loop, 60.0, X0=x0, params={"mass": 0.75})
 figures = sb.metrics.summary(response, window=20.0, warn=False)
 print(figures["steady_state_max_distance"],
       figures.error["steady_state_max_distance"])
@@ -104,6 +124,17 @@ r = ct.input_output_response(loop, T, 0.0, x0, params={"mass": 0.75},
                              solve_ivp_kwargs={"rtol": 3e-5})
 tail = T >= T[-1] - 20.0 - 1e-12
 print(np.max(r.outputs[list(loop.output_labels).index("distance")][tail]))
+""",
+    "step_info": SERVO + """
+import smtrack_blocks as sb
+info = sb.step_info(loop, 20.0)
+print(info["Overshoot"], info.error["Overshoot"], info["SettlingTime"])
+""",
+    "step_info baseline": SERVO + """
+T = np.linspace(0.0, 20.0, 20001)
+r = ct.input_output_response(loop, T, 1.0)
+info = ct.step_info(r.outputs, T)
+print(info["Overshoot"], info["SettlingTime"])
 """,
     "sampled": """
 import time
@@ -184,6 +215,9 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true",
                         help="with --cli: the studies at their --quick size "
                              "too")
+    parser.add_argument("--only", action="append", metavar="JOB",
+                        help="run only this job (repeatable): ci, fig3, "
+                             "nlsys, step_info, import, sampled")
     parser.add_argument("--out", help="write the figures to this JSON file")
     parser.add_argument("--record", action="store_true",
                         help="write the figures to benchmarks/results/"
@@ -194,7 +228,11 @@ def main() -> None:
 
     result = {**stamp(), "repeats": args.repeats, "figures": {}}
     figures = result["figures"]
-    for name in ("ci", "fig3", "nlsys", "import"):
+    wanted = set(args.only or ("ci", "fig3", "nlsys", "step_info", "import",
+                               "sampled"))
+    for name in ("ci", "fig3", "nlsys", "step_info", "import"):
+        if name not in wanted:
+            continue
         ours = _cold_and_warm(name, args.repeats)
         base = _cold_and_warm(f"{name} baseline", args.repeats)
         figures[name] = {"ours": ours, "baseline": base,
@@ -204,9 +242,10 @@ def main() -> None:
               f" ({figures[name]['cold_ratio']:.2f}x), warm "
               f"{ours['warm']:6.2f} s vs {base['warm']:6.2f} s "
               f"({figures[name]['warm_ratio']:.2f}x)")
-    figures["sampled"] = _cold_and_warm("sampled", args.repeats)
-    print(f" sampled: first call cold {figures['sampled']['cold']:.2f} s, "
-          f"warm {figures['sampled']['warm']:.2f} s")
+    if "sampled" in wanted:
+        figures["sampled"] = _cold_and_warm("sampled", args.repeats)
+        print(f" sampled: first call cold {figures['sampled']['cold']:.2f} s, "
+              f"warm {figures['sampled']['warm']:.2f} s")
     if args.cli:
         commands = {"reproduce": ["reproduce"]}
         for study in ("constraints", "enclose", "environments",
