@@ -66,7 +66,8 @@ import numpy as np
 
 import smtrack_blocks as sb
 from smtrack_blocks.framework import numerics
-from smtrack_blocks.compiled.integrators.c_library import METHODS
+from smtrack_blocks.compiled.integrators.c_library import (METHODS,
+                                                           stop_flag_array)
 from smtrack_blocks.simulation.batches import _shared_entries
 from smtrack_blocks.compiled.runtime.kernel_cache import load_kernel
 from smtrack_blocks.compiled.engine import _nacc, _tolerances, resolve_method
@@ -205,7 +206,7 @@ def fixed_cases(fig: Fig3) -> dict:
             XS, YS, figures, ok = fig.outputs()
             module._batch_lanes_rk4(T[0], h, T[-1], int(rec[-1]), rec, fig.X0,
                                     fig.PP, False, XS, YS, T, mi, mf,
-                                    _nacc(mi), figures, ok)
+                                    _nacc(mi), figures, ok, stop_flag_array())
             return figures
         return run
 

@@ -231,6 +231,61 @@ def test_an_error_inside_a_users_block_says_which_block_when_and_where():
     assert "with x = [" in note
 
 
+def _fails_late(t, x, u, p):
+    if x[0] > 0.5:
+        raise RuntimeError("the user's own error")
+    return [1.0]
+
+
+FAILS_LATE = ct.nlsys(_fails_late, None, states=1, outputs=["distance"],
+                      name="fails_late")
+
+
+@pytest.mark.parametrize("kwargs, where", [
+    # a cfunc called from C: numba reports the exception and goes on
+    ({}, "raised in the compiled engine's adaptive run, at a time t <= "),
+    # an njit kernel: the exception comes out, named by its rewritten copy
+    ({"method": "rk4", "dt": 0.01}, None),
+])
+def test_a_users_exception_on_the_compiled_engine_ends_the_run_named(
+        kwargs, where, recwarn):
+    with pytest.raises(RuntimeError, match="the user's own error") as err:
+        sb.simulate(FAILS_LATE, np.linspace(0.0, 2.0, 21), engine="compiled",
+                    error_estimate=False, **kwargs)
+    notes = err.value.__notes__
+    assert notes[-1] == ("in block 'fails_late', its update function "
+                         "'_fails_late', on the compiled engine; "
+                         "engine='python-control' names the time and state")
+    if where:
+        assert notes[0].startswith(where)
+        assert 0.5 <= float(notes[0].rsplit("<= ", 1)[1]) <= 2.0
+    # nothing was reported as unraisable and left behind
+    assert not [w for w in recwarn if "unraisable" in str(w.message).lower()]
+
+
+def _grows_late(t, x, u, p):
+    if x[0] > 0.5:
+        raise RuntimeError("the user's own error")
+    return [p.get("k", 1.0)]
+
+
+@pytest.mark.parametrize("method, lanes", [
+    ("RK45", False), ("rk4", False),
+    # the lanes of a parallel kernel: numba reports a SystemError over it
+    ("rk4", True)])
+def test_a_users_exception_in_a_batch_is_raised_named(method, lanes):
+    grows = ct.nlsys(_grows_late, None, states=1, outputs=["distance"],
+                     params={"k": 1.0}, name="grows")
+    dt = {"dt": 0.01} if method == "rk4" else {}
+    with pytest.raises(RuntimeError, match="the user's own error") as err:
+        sb.simulate_batch(grows, [{"k": 1.0 + i / 10} for i in range(20)],
+                          horizon=2.0, window=1.0, method=method,
+                          error_estimate=False, lanes=lanes, **dt)
+    assert err.value.__notes__[-1] == (
+        "in block 'grows', its update function '_grows_late', on the "
+        "compiled engine; engine='python-control' names the time and state")
+
+
 def test_obstacle_parameters_on_a_loop_without_obstacles_are_refused():
     # a value broadcast to shape (0,) used to be dropped without a word
     with pytest.raises(sb.errors.ParameterError,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import time
 import warnings
@@ -15,6 +16,7 @@ import numpy as np
 
 from ..framework.checks import check_window
 from ..framework.numerics import OUTPUT_DT
+from ..framework.translate.nlsys import raising_function
 from .integrators import c_library, fixed_step
 from .runtime.kernel_cache import (entry_cached, is_cached, load_kernel,
                                    quiet_first_class)
@@ -394,7 +396,7 @@ class CompiledSystem:
             if name.startswith("_fixed_"):
                 func(0.0, DEFAULT_DT, DEFAULT_DT, 1, rec, x0, P, True,
                      np.zeros((2, nx)), np.zeros((2, max(ny, 1))), False, acc,
-                     T, mi, mf)
+                     T, mi, mf, c_library.stop_flag_array())
             elif name == "_batch_lanes_adaptive":
                 func(0, self.model, T, x0[None, :], P[None, :], 1e-3, 1e-6,
                      np.inf, False, np.zeros((1, 0, 0)), np.zeros((1, 0, 0)),
@@ -405,7 +407,7 @@ class CompiledSystem:
                 func(0.0, DEFAULT_DT, DEFAULT_DT, 1, rec, x0[None, :],
                      P[None, :], False, np.zeros((1, 0, 0)),
                      np.zeros((1, 0, 0)), T, mi, mf, nacc, np.zeros((1, 10)),
-                     np.zeros(1, dtype=np.bool_))
+                     np.zeros(1, dtype=np.bool_), c_library.stop_flag_array())
             else:
                 raise KeyError(name)
 
@@ -525,7 +527,7 @@ class CompiledSystem:
             Xo, Yo, So, Lo, Ro = self._record_arrays(nT, True)
             EV = np.zeros((MAX_EVENTS, 3))
             info = np.zeros(8, dtype=np.int64)
-            with quiet_first_class():
+            with quiet_first_class(), self.naming_raising_block():
                 integrate = self.kernel("adaptive_run")
                 self._prepare(params, float(T[0]), x0)   # after any warm-up
                 status = integrate(
@@ -548,9 +550,11 @@ class CompiledSystem:
                 h, rec = self._grid(T, dt)
             integrate = self.kernel(f"_fixed_{kind}")
             self._prepare(params, float(T[0]), x0)       # after any warm-up
-            ok = integrate(
-                T[0], h, T[-1], int(rec[-1]), rec, x0, P, True, Xo, Yo, False,
-                acc, T, mi, mf)
+            with self.naming_raising_block():
+                ok = c_library.interruptible(
+                    integrate, T[0], h, T[-1], int(rec[-1]), rec, x0, P, True,
+                    Xo, Yo, False, acc, T, mi, mf,
+                    c_library.stop_flag_array(), steps=int(rec[-1]))
             message = None if ok else (
                 "compiled engine: the state became non-finite; rows after "
                 "that are NaN")
@@ -575,6 +579,35 @@ class CompiledSystem:
             response.message = message
             warnings.warn(message, RuntimeWarning, stacklevel=2)
         return response
+
+    @contextlib.contextmanager
+    def naming_raising_block(self):
+        """Within: a user's exception raised inside a kernel gets a note
+        naming its block and function (the traceback's frame names only
+        the rewritten copy)."""
+        try:
+            yield
+        except Exception as err:
+            # a parallel kernel's region sets the user's exception, then
+            # numba reports a SystemError about it
+            user = err.__context__ if isinstance(err, SystemError) and \
+                isinstance(err.__context__, Exception) else err
+            origin = raising_function(user)
+            if origin is None or getattr(user, "_smtrack_named", False):
+                raise
+            kind, qualname = origin
+            attribute = {"update": "updfcn", "output": "outfcn"}[kind]
+            blocks = [leaf.path for leaf in self.graph.leaves
+                      if getattr(getattr(leaf.system, attribute, None),
+                                 "__qualname__", None) == qualname]
+            where = f"block {blocks[0]!r}, " if len(blocks) == 1 else ""
+            user.add_note(f"in {where}its {kind} function {qualname!r}, on "
+                          f"the compiled engine; engine='python-control' "
+                          f"names the time and state")
+            user._smtrack_named = True
+            if user is err:
+                raise
+            raise user from None
 
     def _prepared_leaves(self):
         return [leaf for leaf in self.graph.leaves if leaf.holds_instance]

@@ -27,7 +27,7 @@ __all__ = ["time_grid", "evaluation_times", "is_discrete", "discrete_times",
            "check_inputs", "check_params", "check_initial_state",
            "default_initial_state", "check_tolerances",
            "check_step_budget", "either", "refuse_old_argument_order",
-           "warn_shared_defaults", "MIN_RTOL", "MAX_STEPS"]
+           "warn_shared_defaults", "sized_inputs", "MIN_RTOL", "MAX_STEPS"]
 
 
 def time_grid(horizon: float, dt: float, t0: float = 0.0) -> np.ndarray:
@@ -266,6 +266,18 @@ def check_initial_state(sys, x0) -> np.ndarray:
         raise ValueError(f"initial_state = {arr.tolist()} must be finite "
                          f"(no NaN or inf)")
     return arr
+
+
+def sized_inputs(sys):
+    """``sys``, its input count set to 0 if it was left unsized.
+
+    ``ct.nlsys(f, g, states=1, outputs=1)`` without ``inputs=`` has
+    ``ninputs`` None, which python-control runs as a system without
+    inputs; so does this library, by making the count say so.
+    """
+    if isinstance(sys, ct.InputOutputSystem) and sys.ninputs is None:
+        sys.ninputs = 0
+    return sys
 
 
 def check_inputs(sys, inputs, T: np.ndarray) -> np.ndarray:

@@ -20,9 +20,11 @@ from typing import Mapping
 import numpy as np
 
 from ..framework import numerics
+from ..framework.arguments import sized_inputs
 from ..framework.checks import check_number
 from ..framework.run_setup import run_setup_of
 from ..compiled.integrators.c_library import METHODS as ADAPTIVE_METHODS
+from ..compiled.integrators.c_library import interruptible, stop_flag_array
 from .batch_results import BatchTrajectories, check_trajectory_memory
 from ..compiled.runtime.kernel_cache import quiet_first_class
 from ..compiled.engine import (CompiledSystem, _nacc, _tolerances,
@@ -259,6 +261,7 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
             else horizon
         dt = setup.dt if dt is None else dt
         window = setup.window if window is None else window
+    system = sized_inputs(system)
     window = 20.0 if window is None else window
     one_by_one = _one_by_one_engine(system, engine)
     if one_by_one is not None:
@@ -334,6 +337,10 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
             kind, _shared_entries(PP)) == "new"
 
     def run(a, b, rtol_, atol_, h, store, XS_, YS_, M_, OK_):
+        with compiled.naming_raising_block():
+            run_chunk(a, b, rtol_, atol_, h, store, XS_, YS_, M_, OK_)
+
+    def run_chunk(a, b, rtol_, atol_, h, store, XS_, YS_, M_, OK_):
         if adaptive:
             with quiet_first_class():
                 (lane_kernel or compiled.kernel("adaptive_batch"))(
@@ -344,8 +351,10 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
         else:
             hh, rec = compiled._grid(T, h)
             kernel = lane_kernel or compiled.kernel(f"_batch_{kind}")
-            kernel(T[0], hh, T[-1], int(rec[-1]), rec, X0[a:b], PP[a:b], store,
-                   XS_[a:b], YS_[a:b], T, mi, mf, nacc, M_[a:b], OK_[a:b])
+            interruptible(kernel, T[0], hh, T[-1], int(rec[-1]), rec, X0[a:b],
+                          PP[a:b], store, XS_[a:b], YS_[a:b], T, mi, mf, nacc,
+                          M_[a:b], OK_[a:b], stop_flag_array(),
+                          steps=int(rec[-1]) * (b - a))
 
     import numba
     chunk = max(8 * numba.get_num_threads(), 64)

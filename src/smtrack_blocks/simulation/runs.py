@@ -41,7 +41,8 @@ from ..framework.arguments import (check_discrete_method, check_initial_state,
                                    check_step_budget, check_tolerances,
                                    discrete_times, either, evaluation_times,
                                    is_discrete, refuse_old_argument_order,
-                                   time_grid, warn_shared_defaults)
+                                   sized_inputs, time_grid,
+                                   warn_shared_defaults)
 from ..framework.checks import check_memory
 from ..framework.run_setup import run_setup_of
 from ..framework.user_blocks import check_user_blocks
@@ -177,6 +178,7 @@ def simulate(system, timepts=None, inputs=None, initial_state=None,
     elif not isinstance(system, ct.InputOutputSystem):
         raise TypeError(f"parameter 'system' = {system!r} must be a "
                         f"python-control system or a Scenario")
+    system = sized_inputs(system)
     _check_params_mapping(params)
     refuse_old_argument_order(system, inputs,
                               None if np.ndim(timepts) == 0 else

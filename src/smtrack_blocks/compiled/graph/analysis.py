@@ -153,7 +153,8 @@ def _leaf(sys, path: str, ancestors: list) -> Leaf:
     else:
         definition = None
     if definition is not None:
-        return Leaf(path, sys, "block", sys.nstates, sys.ninputs,
+        # python-control takes an unsized input (inputs=None) as none
+        return Leaf(path, sys, "block", sys.nstates, sys.ninputs or 0,
                     sys.noutputs, bool(definition.feedthrough),
                     list(ancestors), block_definition=definition)
     if isinstance(sys, ct.TransferFunction):
@@ -253,8 +254,8 @@ def analyse(sys) -> Graph:
         io += leaf.ninputs
         oo += leaf.noutputs
     dt = _timebase(sys, leaves)
-    graph = Graph(sys, leaves, G, H, P, Q, [], xo, sys.ninputs, sys.noutputs,
-                  dt)
+    graph = Graph(sys, leaves, G, H, P, Q, [], xo, sys.ninputs or 0,
+                  sys.noutputs, dt)
     if xo != sys.nstates:
         raise AssertionError(f"flattened {xo} states, system has {sys.nstates}")
     graph.order = _order(graph)

@@ -19,9 +19,11 @@ groups of :mod:`.adaptive_groups` call from numba code.
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import functools
 import importlib
+import sys
 import threading
 from concurrent.futures import ThreadPoolExecutor
 
@@ -32,6 +34,7 @@ from ...framework.numerics import ADAPTIVE_SCHEMES
 
 __all__ = ["METHODS", "STATUS", "EVENT_KINDS", "Model", "integrate",
            "run_rows", "lane_functions", "library", "IntegratorsMissing",
+           "interruptible", "stop_flag_array",
            "NFIGURES"]
 
 # scheme -> method code of the library
@@ -183,21 +186,48 @@ def _stop_flag() -> ctypes.c_int32:
     return ctypes.c_int32.in_dll(library(), "smt_stop")
 
 
-def interruptible(function, *args):
-    """``function(*args)``, a call into the library, stopped by Ctrl-C.
+@functools.lru_cache(maxsize=None)
+def stop_flag_array() -> np.ndarray:
+    """The library's stop flag as a one-entry int32 array over its memory:
+    the fixed-step numba kernels take it as an argument and read it every
+    1024 steps, so that :func:`interruptible` stops them too."""
+    flag = _stop_flag()
+    return np.ctypeslib.as_array(
+        (ctypes.c_int32 * 1).from_address(ctypes.addressof(flag)))
+
+
+# a call of fewer steps is made directly: it ends before a wait for it
+# would matter, and a thread costs a short run more than the check
+DIRECT_STEPS = 100_000
+
+
+def interruptible(function, *args, steps: int | None = None):
+    """``function(*args)``, a call into the library or into a numba kernel
+    that reads :func:`stop_flag_array`, stopped by Ctrl-C.
+
+    ``steps``, the call's work in steps if known: below
+    :data:`DIRECT_STEPS` the call is made directly.
 
     A signal reaches Python only between bytecodes, never inside a C call,
-    so in the main thread the call runs on a helper thread (ctypes releases
-    the GIL) while this one waits in short sleeps; on ``KeyboardInterrupt``
-    the library's stop flag ends every run at its next step, and the
-    interrupt is raised again once the call has returned.  Elsewhere (a
-    worker thread) the call is made directly.
+    so in the main thread the call runs on a helper thread (ctypes and
+    ``nogil`` kernels release the GIL) while this one waits in short
+    sleeps; on ``KeyboardInterrupt`` the stop flag ends every run at its
+    next step (the kernels' at their next 1024), and the interrupt is
+    raised again once the call has returned.  An exception the call raises
+    is raised here.  Elsewhere (a worker thread) the call is made directly.
     """
-    if threading.current_thread() is not threading.main_thread():
+    if threading.current_thread() is not threading.main_thread() or \
+            (steps is not None and steps < DIRECT_STEPS):
         return function(*args)
-    result = []
-    worker = threading.Thread(target=lambda: result.append(function(*args)),
-                              daemon=True)
+    outcome = {}
+
+    def call():
+        try:
+            outcome["value"] = function(*args)
+        except BaseException as err:     # carried to the caller's thread
+            outcome["error"] = err
+
+    worker = threading.Thread(target=call, daemon=True)
     worker.start()
     try:
         while worker.is_alive():
@@ -205,7 +235,9 @@ def interruptible(function, *args):
     except KeyboardInterrupt:
         _stop(worker.join)
         raise
-    return result[0]
+    if "error" in outcome:
+        raise outcome["error"]
+    return outcome["value"]
 
 
 def _stop(wait) -> None:
@@ -218,6 +250,42 @@ def _stop(wait) -> None:
         flag.value = 0
 
 
+@contextlib.contextmanager
+def raised_in_kernels():
+    """The first exception a block raised inside a call into the library.
+
+    numba cannot carry an exception out of a ``cfunc``: it reports it as
+    unraisable and the call goes on with whatever the block had written.
+    Inside this context such a report is kept instead, and it raises the
+    stop flag, so the run ends at its next step; the caller re-raises it.
+
+    Yields
+    ------
+    list
+        Empty, or the exception after the call.
+    """
+    caught = []
+    previous = sys.unraisablehook
+
+    def keep(unraisable):
+        # numba names its context as the object, in a string
+        if "numba" in str(unraisable.object) and \
+                isinstance(unraisable.exc_value, Exception):
+            if not caught:
+                caught.append(unraisable.exc_value)
+                _stop_flag().value = 1
+        else:
+            previous(unraisable)
+
+    sys.unraisablehook = keep
+    try:
+        yield caught
+    finally:
+        sys.unraisablehook = previous
+        if caught:
+            _stop_flag().value = 0
+
+
 def integrate(method: int, model: Model, T, x0, P, rtol, atol, max_step,
               store, Xo, Yo, So, Lo, Ro, metric, acc, mi, mf, EV,
               info) -> int:
@@ -227,7 +295,8 @@ def integrate(method: int, model: Model, T, x0, P, rtol, atol, max_step,
     without switches) get what ``store`` records, ``acc`` what ``metric``
     accumulates (layout of ``mi``, ``mf`` and ``acc``: :mod:`.metric_accumulators`),
     ``EV`` the first events (time, switch, kind) and ``info`` the counters.
-    Returns the status (:data:`STATUS`).
+    Returns the status (:data:`STATUS`); an exception a block raised is
+    raised again, with a note of the last output time reached.
     """
     lib = library()
     f8, i8 = np.float64, np.int64
@@ -236,11 +305,18 @@ def integrate(method: int, model: Model, T, x0, P, rtol, atol, max_step,
                   _address(Ro, f8), So.shape[0], So.shape[1],
                   int(bool(metric)), _address(acc, f8), _address(mi, i8),
                   _address(mf, f8), _address(EV, f8), EV.shape[0])
-    return int(interruptible(
-        lib.smt_integrate, ctypes.byref(model.struct), int(method),
-        _address(T, f8), T.shape[0], _address(x0, f8), _address(P, f8),
-        P.shape[0], float(rtol), float(atol), float(max_step),
-        ctypes.byref(rec), _address(info, i8)))
+    with raised_in_kernels() as caught:
+        status = interruptible(
+            lib.smt_integrate, ctypes.byref(model.struct), int(method),
+            _address(T, f8), T.shape[0], _address(x0, f8), _address(P, f8),
+            P.shape[0], float(rtol), float(atol), float(max_step),
+            ctypes.byref(rec), _address(info, i8))
+    if caught:
+        reached = T[max(int(info[4]) - 1, 0)]
+        caught[0].add_note(f"raised in the compiled engine's adaptive run, "
+                           f"at a time t <= {reached:g}")
+        raise caught[0]
+    return int(status)
 
 
 def _threads() -> int:
@@ -267,6 +343,17 @@ def run_rows(method: int, model: Model, T, X0, PP, rtol, atol, max_step,
             _address(YS, f8) if store else None, ycols, _address(mi, i8),
             _address(mf, f8), int(nacc), M.shape[1], _address(M, f8),
             _address(_bools(OK), np.uint8), _address(INFO, i8))
+    with raised_in_kernels() as caught:
+        _spread_rows(lib, args, runs)
+    if caught:
+        caught[0].add_note("raised in a run of the compiled engine's "
+                           "adaptive batch")
+        raise caught[0]
+
+
+def _spread_rows(lib, args, runs) -> None:
+    """``smt_run_rows`` over the runs, on ``numba.get_num_threads()``
+    threads."""
     workers = min(_threads(), runs)
     if workers <= 1:
         interruptible(lib.smt_run_rows, *args, 0, runs)

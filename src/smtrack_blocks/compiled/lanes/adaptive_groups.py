@@ -218,8 +218,15 @@ class AdaptiveLanes:
                     group(a)
                 return
             with ThreadPoolExecutor(max_workers=workers) as pool:
-                for done in [pool.submit(group, a) for a in starts]:
-                    done.result()
+                tasks = [pool.submit(group, a) for a in starts]
+                try:
+                    for done in tasks:
+                        done.result()
+                except KeyboardInterrupt:
+                    # Ctrl-C: the groups in flight finish, no other starts
+                    for task in tasks:
+                        task.cancel()
+                    raise
 
         if self.scalar is None or len(starts) <= workers:
             groups(starts)

@@ -86,9 +86,9 @@ def _stage_euler(t, h, X, xs, k1, k2, k3, k4, P, PU, Y, U, L):
 # One group of lanes from T0 to tend; the step grid, the clipped last step,
 # the recording and the metrics are the scalar _fixed_<method>'s.
 # ---- templates.text(): the generated module's text from here on ----
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _group_NAME(T0, hnom, tend, nsteps, rec, X, P, PU, store, XS, YS, r0,
-                used, ACC, Tgrid, mi, mf, ok):
+                used, ACC, Tgrid, mi, mf, ok, stop):
     L = LANES
     xs = np.empty((NX, L))
     k1 = np.empty((NX, L))
@@ -126,6 +126,10 @@ def _group_NAME(T0, hnom, tend, nsteps, rec, X, P, PU, store, XS, YS, r0,
             _eval_dx_lanes(t, X, P, PU, Y, U, k1)
         if k == nsteps:
             break
+        if (k & 1023) == 1023 and stop[0] != 0:     # Ctrl-C (see _fixed_)
+            for l in range(L):
+                ok[l] = False
+            break
         t_new = T0 + (k + 1) * hnom
         if t_new - tend > -1e-12 * hnom:
             t_new = tend
@@ -144,9 +148,9 @@ def _group_NAME(T0, hnom, tend, nsteps, rec, X, P, PU, store, XS, YS, r0,
             ok[l] = ok[l] & np.isfinite(X[i, l])
 
 
-@njit(parallel=True, cache=True, error_model="numpy")
+@njit(parallel=True, cache=True, nogil=True, error_model="numpy")
 def _batch_lanes_NAME(T0, hnom, tend, nsteps, rec, X0, PP, store, XS, YS,
-                      Tgrid, mi, mf, nacc, M, OK):
+                      Tgrid, mi, mf, nacc, M, OK, stop):
     R = X0.shape[0]
     # the entries every run shares (UNIFORM), as values
     PU = _uniform_tuple(PP[0])
@@ -168,7 +172,7 @@ def _batch_lanes_NAME(T0, hnom, tend, nsteps, rec, X0, PP, store, XS, YS,
             ACC[5, l] = -1.0
         ok = np.ones(LANES, dtype=np.bool_)
         _group_NAME(T0, hnom, tend, nsteps, rec, X, P, PU, store, XS, YS,
-                    a, used, ACC, Tgrid, mi, mf, ok)
+                    a, used, ACC, Tgrid, mi, mf, ok, stop)
         for l in range(used):
             OK[a + l] = ok[l]
             _metric_finish(ACC[:, l].copy(), Tgrid, mi, M[a + l], ok[l])

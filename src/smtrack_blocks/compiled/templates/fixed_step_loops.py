@@ -94,9 +94,11 @@ def _stage_discrete(t, h, nx, x, xs, k1, k2, k3, k4, P, Y, U):
 
 
 # ---- templates.text(): the generated module's text from here on ----
-@njit(cache=True, error_model="numpy")
+# nogil, and the stop flag (the C library's, c_library.stop_flag_array)
+# read every 1024 steps: a long run on a helper thread ends on Ctrl-C.
+@njit(cache=True, nogil=True, error_model="numpy")
 def _fixed_NAME(T0, hnom, tend, nsteps, rec, x0, params, store, Xo, Yo,
-                metric, acc, Tgrid, mi, mf):
+                metric, acc, Tgrid, mi, mf, stop):
     P = _param_tuple(params)
     # Sizes as constants, so that the blocks' views of x fold away.
     nx = NX
@@ -132,6 +134,9 @@ def _fixed_NAME(T0, hnom, tend, nsteps, rec, x0, params, store, Xo, Yo,
             ir += 1
         if k == nsteps:
             break
+        if (k & 1023) == 1023 and stop[0] != 0:
+            ok = False
+            break
         t_new = T0 + (k + 1) * hnom
         if t_new - tend > -1e-12 * hnom:
             t_new = tend
@@ -149,14 +154,14 @@ def _fixed_NAME(T0, hnom, tend, nsteps, rec, x0, params, store, Xo, Yo,
             Yo[j, :] = np.nan
     return ok
 
-@njit(parallel=True, cache=True, error_model="numpy")
+@njit(parallel=True, cache=True, nogil=True, error_model="numpy")
 def _batch_NAME(T0, hnom, tend, nsteps, rec, X0, PP, store, XS, YS, Tgrid, mi,
-                mf, nacc, M, OK):
+                mf, nacc, M, OK, stop):
     R = X0.shape[0]
     for r in prange(R):
         acc = np.zeros(nacc)
         _metric_start(acc)
         ok = _fixed_NAME(T0, hnom, tend, nsteps, rec, X0[r], PP[r], store,
-                         XS[r], YS[r], True, acc, Tgrid, mi, mf)
+                         XS[r], YS[r], True, acc, Tgrid, mi, mf, stop)
         OK[r] = ok
         _metric_finish(acc, Tgrid, mi, M[r], ok)

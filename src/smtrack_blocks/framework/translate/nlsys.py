@@ -39,7 +39,9 @@ import copy
 import inspect
 import linecache
 import numbers
+import re
 import textwrap
+import traceback
 import types
 
 import control as ct
@@ -50,7 +52,8 @@ from ...errors import UnsupportedBlockError
 from .direct_kernels import body_kernel, closure_values, statements_kernel
 
 __all__ = ["definition_from_nlsys", "function_node", "closure_constants",
-           "is_user_nlsys", "params_read", "switch_layout"]
+           "is_user_nlsys", "params_read", "raising_function",
+           "switch_layout"]
 
 
 def is_user_nlsys(sys) -> bool:
@@ -459,3 +462,30 @@ def switch_layout(parts: dict, located: dict, first_mode: int):
                        for what, (func, *_rest) in parts.items()
                        for why in located[what].undeclared)
     return switched, labels, undeclared, modes
+
+
+# the file names the rewritten copies are compiled under: here, in
+# direct_kernels and in the lanes (compiled.lanes.block_lanes)
+_KERNEL_FILES = (re.compile(r"<(?:nlsys )?(update|output)\w* of (.+)>"),
+                 re.compile(r"<lanes of (.+?)_(update|output)(?:_\w+)?>"))
+
+
+def raising_function(err: BaseException) -> tuple[str, str] | None:
+    """Which user function an exception from a compiled kernel came from.
+
+    Returns
+    -------
+    tuple of str or None
+        ``(kind, qualname)``, kind ``'update'`` or ``'output'``, of the
+        innermost rewritten function in the traceback; None when no frame
+        is one of theirs.
+    """
+    for frame in reversed(traceback.extract_tb(err.__traceback__)):
+        direct, lanes = (pattern.fullmatch(frame.filename)
+                         for pattern in _KERNEL_FILES)
+        if direct:
+            return direct.group(1), direct.group(2)
+        if lanes:
+            return lanes.group(2), lanes.group(1)
+    return None
+
