@@ -100,7 +100,7 @@ def test_every_exception_and_warning_is_defined_in_errors():
 # The layers, bottom up: a module imports only from its own layer or below.
 LAYERS = [("errors",), ("framework",), ("blocks",), ("metrics",),
           ("compiled",), ("simulation",), ("paper",),
-          ("fmu", "sweep", "studies", "testing"), ("cli",)]
+          ("explorer", "fmu", "sweep", "studies", "testing"), ("cli",)]
 RANK = {part: rank for rank, parts in enumerate(LAYERS) for part in parts}
 
 

@@ -21,7 +21,8 @@ __version__ = "0.1.0"
 
 __getattr__, __dir__, __all__ = _lazy.attach(
     __name__,
-    submodules=["blocks", "cli", "compiled", "errors", "fmu", "framework",
+    submodules=["blocks", "cli", "compiled", "errors", "explorer", "fmu",
+                "framework",
                 "metrics", "paper", "simulation", "studies", "sweep",
                 "testing"],
     submod_attrs={
@@ -45,6 +46,7 @@ __getattr__, __dir__, __all__ = _lazy.attach(
                                      "EngineFallbackWarning"],
         "simulation.step_responses": ["step_response", "step_info"],
         "compiled.engine": ["compile"],
+        "explorer": ["explore", "Explorer"],
         "fmu": ["fmu_block"],
         "sweep": ["robustness"],
     })

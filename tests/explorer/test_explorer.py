@@ -1,0 +1,185 @@
+"""The explorer from code: its figures are simulate's, stale slider
+values are never run, and the figures table marks what is outside the
+tolerance."""
+
+import threading
+
+import control as ct
+import numpy as np
+import pytest
+
+import smtrack_blocks as sb
+from smtrack_blocks.explorer.controls import read_controls
+from smtrack_blocks.explorer.latest_only import LatestOnly
+
+pytest.importorskip("ipywidgets")
+
+FIG3 = sb.scenarios.get("fig3")
+
+
+def _same(a, b) -> bool:
+    return all(a[k] == b[k] or (np.isnan(a[k]) and np.isnan(b[k]))
+               or abs(a[k] - b[k]) <= 1e-12 * abs(b[k]) for k in b)
+
+
+@pytest.fixture(scope="module")
+def fig3_explorer():
+    return sb.explore(FIG3.with_options(), {"mu": (0.05, 2.0),
+                                            "eta": (1.0, 100.0, "log")},
+                      horizon=20.0, window=10.0)
+
+
+@pytest.mark.filterwarnings("ignore::smtrack_blocks.errors.ConvergenceWarning")
+@pytest.mark.parametrize("mu", [0.3, 0.8])
+def test_set_returns_the_figures_of_the_same_simulate(fig3_explorer, mu):
+    figures = fig3_explorer.set(mu=mu)
+    expected = sb.metrics.summary(
+        sb.simulate(FIG3, 20.0, params={"mu": mu, "eta": 10.0}),
+        window=10.0)
+    assert _same(figures, expected)
+    assert _same(figures.error, expected.error)
+    assert fig3_explorer.sliders["mu"].value == mu
+    assert fig3_explorer.figures is figures
+    assert fig3_explorer.response.params["mu"] == mu
+    timing = fig3_explorer.timings[-1]
+    assert timing["total"] >= timing["simulate"] + timing["draw"]
+    # the code it shows runs the same set-up
+    namespace = {}
+    exec(fig3_explorer.code, namespace)
+    assert _same(namespace["figures"], expected)
+
+
+def test_the_sliders_start_at_the_systems_values(fig3_explorer):
+    slider = fig3_explorer.sliders["eta"]
+    assert type(slider).__name__ == "FloatLogSlider"
+    assert slider.value == pytest.approx(10.0)
+    assert (slider.min, slider.max) == (0.0, 2.0)
+
+
+def test_a_slider_move_runs_in_the_background_and_redraws():
+    explorer = sb.explore(FIG3, {"mu": (0.05, 2.0)}, horizon=5.0,
+                          window=2.0, error_estimate=False)
+    before = explorer.png
+    explorer.sliders["mu"].value = 1.5
+    assert explorer.wait(120)
+    assert explorer.values["mu"] == 1.5
+    assert explorer.response.params["mu"] == 1.5
+    assert explorer.png != before
+    assert "steady_state_max_distance" in explorer.table_html
+
+
+def test_latest_only_drops_the_stale_requests():
+    started, release = threading.Event(), threading.Event()
+
+    def work(request):
+        if request == 0:
+            started.set()
+            release.wait(10)
+
+    runner = LatestOnly(work, lambda request, error: None)
+    runner.request(0)
+    assert started.wait(10)
+    for value in range(1, 6):          # while 0 is in flight
+        runner.request(value)
+    release.set()
+    assert runner.wait(10)
+    assert runner.ran == [0, 5]
+
+
+def test_a_failed_run_is_reported_not_lost():
+    errors = []
+    runner = LatestOnly(lambda r: 1 / r, lambda r, e: errors.append((r, e)))
+    runner.request(0)
+    assert runner.wait(10)
+    (request, error), = errors
+    assert request == 0 and isinstance(error, ZeroDivisionError)
+    runner.request(2)                  # and the runner goes on
+    assert runner.wait(10) and runner.ran == [0, 2]
+
+
+@pytest.mark.filterwarnings("ignore::smtrack_blocks.errors.ConvergenceWarning")
+def test_the_table_marks_the_figures_outside_the_tolerance():
+    # a coarse fixed step: its doubled companion gap exceeds 2 % somewhere
+    explorer = sb.explore(FIG3, {"mu": (0.05, 2.0)}, horizon=20.0,
+                          window=10.0, method="rk4", dt=0.02)
+    outside = explorer.figures.exceeding()
+    assert outside
+    marked = [name for name in explorer.figures
+              if f'class="outside" data-figure="{name}"'
+              in explorer.table_html]
+    assert marked == outside
+    within = [name for name, ok in
+              explorer.figures.within_tolerance.items() if ok]
+    assert all(f'class="within" data-figure="{name}"' in explorer.table_html
+               for name in within)
+
+
+def _lag(t, x, u, p):
+    return -p.get("k", 1.0) * x + u
+
+
+def _distance(t, x, u, p):
+    return [abs(u[0] - 1.0)]
+
+
+@pytest.mark.filterwarnings("ignore::smtrack_blocks.errors.ConvergenceWarning")
+def test_a_users_own_loop_and_a_dropdown_that_rebuilds():
+    builds = []
+
+    def build(gain=2.0):
+        builds.append(gain)
+        plant = ct.nlsys(_lag, None, inputs=1, states=1, outputs=1,
+                         params={"k": 1.0}, name="plant")
+        meter = ct.nlsys(None, _distance, inputs=1, outputs=1, name="meter")
+        feed = ct.ss([], [], [], [[gain]], inputs=1, outputs=1, name="feed")
+        return ct.interconnect(
+            [feed, plant, meter],
+            connections=[["plant.u[0]", "feed.y[0]"],
+                         ["meter.u[0]", "plant.y[0]"]],
+            inplist=["feed.u[0]"], outlist=["meter.y[0]"],
+            outputs=["distance"], name="users_loop")
+
+    explorer = sb.explore(build, {"k": (0.5, 4.0), "gain": [1.0, 2.0]},
+                          horizon=4.0, initial_state=[0.0])
+    assert explorer.sliders["gain"].value == 2.0
+    explorer.set(gain=1.0)
+    explorer.set(k=3.0)
+    explorer.set(gain=1.0, k=2.0)
+    assert builds == [2.0, 1.0]        # each choice built once
+    expected = sb.metrics.summary(
+        sb.simulate(build(gain=1.0), 4.0, initial_state=[0.0],
+                    params={"k": 2.0}),
+        window=4.0 / 3.0)
+    assert _same(explorer.figures, expected)
+    assert "engine: compiled" in explorer.status
+
+
+@pytest.mark.parametrize("spec, message", [
+    ({"nope": (0, 1)}, "key 'nope' is not a parameter of the system"),
+    ({"mu": (1.0, 0.5)}, r"\[.mu.\] = \(1.0, 0.5\) must be \(low, high\)"),
+    ({"mu": (0.0, 1.0, "log")}, "a log slider's low end must be > 0"),
+    ({"mu": (0.1, 1.0, "lin")}, "the third entry must be 'log'"),
+    ({"mu": (0.6, 1.0)}, r"does not hold the system's value mu = 0.5"),
+    ({"switch": (0.0, 1.0)}, "'switch' builds the diagram"),
+    ({"obstacle_centres": (0.0, 1.0)}, "a slider moves a scalar"),
+    ({}, "must be a non-empty dict"),
+])
+def test_bad_controls_are_named_before_any_run(spec, message):
+    with pytest.raises((TypeError, ValueError), match=message):
+        sb.explore(FIG3, spec)
+
+
+def test_set_refuses_a_value_outside_its_control(fig3_explorer):
+    with pytest.raises(ValueError, match=r"'mu' = 3.0 must be in the "
+                                         r"slider's range \[0.05, 2\]"):
+        fig3_explorer.set(mu=3.0)
+    with pytest.raises(ValueError, match="'alpha' is not a control"):
+        fig3_explorer.set(alpha=0.1)
+
+
+def test_controls_read_without_widgets():
+    controls = read_controls({"a": (1, 10, "log"), "b": ["x", "y"]},
+                             {"a": 2.0}, {"b": "x"})
+    assert [c.name for c in controls] == ["a", "b"]
+    assert controls[0].log and controls[0].step() == pytest.approx(0.01)
+    assert controls[1].rebuilds and controls[1].choices == ("x", "y")
