@@ -1,6 +1,6 @@
 """Live tuning: sliders over a loop's parameters that re-simulate and
 redraw it (:func:`explore`)."""
 
-from .explorer import Explorer, explore
+from .live import Explorer, explore
 
 __all__ = ["explore", "Explorer"]
