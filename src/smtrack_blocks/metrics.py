@@ -38,12 +38,19 @@ from .errors import ConvergenceWarning
 
 __all__ = ["distance", "steady_state", "capture_time", "reaching_time",
            "sign_switch_rate", "rms", "control_energy", "signal", "summary",
-           "Figures", "ConvergenceWarning", "FIGURE_NAMES", "DEFAULT_RTOL",
-           "first_non_finite"]
+           "Figures", "ConvergenceWarning", "FIGURE_NAMES", "FIGURE_UNITS",
+           "DEFAULT_RTOL", "first_non_finite"]
 
 FIGURE_NAMES = ("final_distance", "steady_state_max_distance",
                 "steady_state_mean_distance", "capture_time",
                 "reaching_time", "switch_rate", "s_rms", "control_energy")
+
+# units of the figures for the paper's loops (s = v + alpha grad + z is a
+# velocity; the energy's unit is that of the control u, squared, times s)
+FIGURE_UNITS = {"final_distance": "m", "steady_state_max_distance": "m",
+                "steady_state_mean_distance": "m", "capture_time": "s",
+                "reaching_time": "s", "switch_rate": "1/s", "s_rms": "m/s",
+                "control_energy": "u² s"}
 
 DEFAULT_RTOL = 0.02
 

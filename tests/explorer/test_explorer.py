@@ -181,5 +181,5 @@ def test_controls_read_without_widgets():
     controls = read_controls({"a": (1, 10, "log"), "b": ["x", "y"]},
                              {"a": 2.0}, {"b": "x"})
     assert [c.name for c in controls] == ["a", "b"]
-    assert controls[0].log and controls[0].step() == pytest.approx(0.01)
+    assert controls[0].log and (controls[0].low, controls[0].high) == (1, 10)
     assert controls[1].rebuilds and controls[1].choices == ("x", "y")

@@ -100,3 +100,16 @@ def test_notebook_07_testing_in_ci(tmp_path):
         assert f"step-response specs of '{loop}': 0 failed, 1 inconclusive" \
             in text
     assert text.count("passed: ") == 4      # three loops, and one decided
+
+
+def test_notebook_08_live_tuning_headless(tmp_path):
+    pytest.importorskip("numba")
+    pytest.importorskip("ipywidgets")
+    outputs = run_notebook("08_live_tuning.ipynb", tmp_path)
+    widgets = [out for out in outputs if "application/vnd.jupyter.widget-"
+               "view+json" in out.get("data", {})]
+    assert len(widgets) == 2           # Fig. 3's explorer and the user's
+    text = text_of(outputs)
+    assert "mu = 0.3: steady-state max distance" in text
+    assert "response = sb.simulate(sb.scenarios.get('fig3'), params=" in text
+    assert "engine: compiled RK45" in text

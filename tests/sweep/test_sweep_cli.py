@@ -41,6 +41,7 @@ def test_sweep_command_writes_the_api_table(tmp_path, capsys):
                 "mass=0.5:1.5", "--samples", "3", "--seed", "4", "--out",
                 str(out), "--no-progress", "--runner", RUNNER])
     assert code == 0 and "6 runs" in capsys.readouterr().out
+    assert out.with_suffix(".png").stat().st_size > 1000
     api = sweep("fig3", grid={"mu": [0.1, 0.5]}, samples={"mass": (0.5, 1.5)},
                 runs=3, seed=4, runner=formula_runner, progress=False)
     pd.testing.assert_frame_equal(pd.read_csv(out), api, check_exact=True)

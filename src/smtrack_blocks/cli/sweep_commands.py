@@ -161,12 +161,19 @@ def _say_the_trajectory_estimate() -> None:
 
 
 def _sweep(args) -> int:
+    import matplotlib
+    matplotlib.use("Agg")
     from ..sweep.core import sweep
-    table = sweep(args.scenario, grid=parse_grid(args.grid),
-                  samples=parse_sample(args.sample), runs=args.samples,
-                  out=args.out, **_options(args))
+    from ..sweep.plotting import plot_sweep
+    grid, samples = parse_grid(args.grid), parse_sample(args.sample)
+    table = sweep(args.scenario, grid=grid, samples=samples,
+                  runs=args.samples, out=args.out, **_options(args))
     ok = int(table["success"].sum())
-    print(f"{len(table)} runs ({ok} successful) written to {args.out}")
+    png = Path(args.out).with_suffix(".png")
+    plot_sweep(table, [*(grid or {}), *(samples or {})]).savefig(png,
+                                                                 dpi=120)
+    print(f"{len(table)} runs ({ok} successful) written to {args.out}; "
+          f"their figures over the parameters in {png}")
     return 0
 
 
@@ -193,7 +200,8 @@ def add_sweep_commands(subparsers) -> None:
     cmd = subparsers.add_parser(
         "sweep", help="grid or seeded random sweep over block parameters",
         description="Sweep block parameters of a paper scenario on the "
-                    "compiled engine; CSV at --out, resumable.")
+                    "compiled engine; CSV at --out, resumable; a plot of the "
+                    "figures over the parameters beside it (.png).")
     cmd.add_argument("scenario", help="fig1, fig3, fig5, fig7 or alpha10")
     cmd.add_argument("--grid", action="append", metavar="NAME=V1,V2,...",
                      help="grid values (repeatable; full factorial)")

@@ -10,12 +10,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-__all__ = ["Control", "read_controls", "SLIDER_STEPS"]
-
-# a slider's range in this many steps (a log slider's in as many of its
-# exponent): fine enough to tune, coarse enough that an arrow key visibly
-# moves the answer
-SLIDER_STEPS = 100
+__all__ = ["Control", "read_controls"]
 
 
 @dataclass(frozen=True)
@@ -62,13 +57,6 @@ class Control:
                              f"in the slider's range [{self.low:g}, "
                              f"{self.high:g}]")
         return number
-
-    def step(self) -> float:
-        """The slider's step (of the exponent, for a log slider)."""
-        if self.log:
-            return (math.log10(self.high) - math.log10(self.low)) / \
-                SLIDER_STEPS
-        return (self.high - self.low) / SLIDER_STEPS
 
 
 def _number(name: str, value) -> float:

@@ -375,6 +375,8 @@ class Explorer:
         sliders = {}
         for name, control in self.controls.items():
             value = self.values[name]
+            # step=None: any value (a grid would move the system's own
+            # value, or one given to set(), to its nearest point)
             layout = w.Layout(width="420px")
             style = {"description_width": "80px"}
             if control.choices:
@@ -384,13 +386,13 @@ class Explorer:
             elif control.log:
                 slider = w.FloatLogSlider(
                     value=value, base=10, min=math.log10(control.low),
-                    max=math.log10(control.high), step=control.step(),
+                    max=math.log10(control.high), step=None,
                     description=name, readout_format=".4g",
                     layout=layout, style=style)
             else:
                 slider = w.FloatSlider(
                     value=value, min=control.low, max=control.high,
-                    step=control.step(), description=name,
+                    step=None, description=name,
                     readout_format=".4g", layout=layout, style=style)
             slider.observe(self._moved, names="value")
             sliders[name] = slider

@@ -134,8 +134,11 @@ def plot_robustness(table: pd.DataFrame, summary: dict | None = None,
     if d.size:
         ax.axvline(np.median(d), color="k", ls="--", lw=1,
                    label=f"median {np.median(d):.3g}")
-    ax.set_xlabel("steady-state max distance $\\|x_p - x_t\\|$")
+    ax.set_xlabel("steady-state max distance $\\|x_p - x_t\\|$ [m]")
     ax.set_ylabel("runs")
+    from matplotlib.ticker import MaxNLocator
+
+    ax.yaxis.set_major_locator(MaxNLocator(integer=True))    # whole runs
     if summary:
         ax.set_title(
             f"{summary['scenario']}: {summary['runs']} runs; reached s=0 by "
