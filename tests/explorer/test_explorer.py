@@ -183,3 +183,33 @@ def test_controls_read_without_widgets():
     assert [c.name for c in controls] == ["a", "b"]
     assert controls[0].log and (controls[0].low, controls[0].high) == (1, 10)
     assert controls[1].rebuilds and controls[1].choices == ("x", "y")
+
+
+def _pixels(png: bytes) -> np.ndarray:
+    import io
+
+    from PIL import Image
+
+    return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=int)
+
+
+def test_a_redraw_over_the_saved_axes_equals_a_full_drawing():
+    from smtrack_blocks.explorer.drawing import RunPlot
+
+    runs = [sb.simulate(FIG3, 20.0, params={"mu": mu}, error_estimate=False)
+            for mu in (0.5, 0.45)]
+    blitted = RunPlot(runs[0].output_labels, ("distance",))
+    blitted.draw(runs[0], 10.0)
+    background = blitted._background
+    fast = blitted.draw(runs[1], 10.0)
+    assert blitted._background is background      # the lines only
+    full = RunPlot(runs[0].output_labels, ("distance",))
+    full.draw(runs[0], 10.0)
+    full._background = None                        # everything again
+    slow = full.draw(runs[1], 10.0)
+    assert full._background is not None
+    assert np.abs(_pixels(fast) - _pixels(slow)).max() <= 1
+    # and lines that leave the axes make new ones
+    far = sb.simulate(FIG3, 20.0, params={"mu": 2.0}, error_estimate=False)
+    blitted.draw(far, 10.0)
+    assert blitted._background is not background

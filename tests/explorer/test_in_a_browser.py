@@ -135,7 +135,8 @@ def test_moving_mu_in_the_browser_redraws_simulates_answer(voila_page):
     assert mu > old_mu
     assert float(readout.inner_text()) == pytest.approx(mu, rel=1e-3)
     ARTIFACTS.mkdir(parents=True, exist_ok=True)
-    page.screenshot(path=str(ARTIFACTS / "explorer.png"), full_page=False)
+    page.screenshot(path=str(ARTIFACTS / "explorer-page.png"))
+    box.screenshot(path=str(ARTIFACTS / "explorer.png"))
 
     # what sb.simulate answers at the new mu, drawn by an explorer here
     fig3 = sb.scenarios.get("fig3")
@@ -151,7 +152,8 @@ def test_moving_mu_in_the_browser_redraws_simulates_answer(voila_page):
                                     "eta": (1.0, 100.0, "log"),
                                     "alpha": (0.001, 1.0, "log"),
                                     "switch": ["tanh", "sign"]})
-    here.set(mu=mu)
+    here.set(mu=0.3)                   # the notebook's move, then the key's:
+    here.set(mu=mu)                    # the axes keep limits that still fit
     image = _image(page, box)
     assert image != before_image
     assert image == here.png

@@ -9,6 +9,8 @@ import re
 
 import numpy as np
 
+from ..metrics import FIGURE_UNITS
+
 __all__ = ["RunPlot", "figures_table", "envelope", "UNITS",
            "DRAWN_POINTS"]
 
@@ -115,32 +117,91 @@ class RunPlot:
         for axes in self.figure.axes:
             axes.locator_params(nbins=4)
         self._window = None
+        self._span = None
+        self._background = None
 
     def draw(self, response, window: float | None) -> bytes:
-        """Redraw from ``response``; the PNG bytes of the figure."""
+        """Redraw from ``response``; the PNG bytes of the figure.
+
+        The axes keep their limits while the new lines fit them and fill
+        at least half of them, so that a small move redraws only the lines
+        over the saved axes (blitting); otherwise everything is drawn.
+        """
         t = np.asarray(response.time)
         y = np.asarray(response.outputs).reshape(len(response.output_labels),
                                                  -1)
         if self.paths:
             for line, rows in zip(self.path_lines, (self._xp, self._xt)):
                 line.set_data(*_thinned(y[rows[0]], y[rows[1]]))
-            self.path_axes.relim()
-            self.path_axes.autoscale_view()
         lines = iter(self.time_lines)
         for _, rows in self._series:
             for r in rows:
                 next(lines).set_data(*envelope(t, y[r]))
-        if self._window is not None:
-            self._window.remove()
-            self._window = None
-        if window is not None and t.size and window < t[-1] - t[0]:
-            self._window = self.time_axes.axvspan(
-                t[-1] - window, t[-1], color="0.9", zorder=0)
-        self.time_axes.relim()
-        self.time_axes.autoscale_view()
-        buffer = io.BytesIO()
-        self.figure.canvas.print_png(buffer)
-        return buffer.getvalue()
+        span = (float(t[-1] - window), float(t[-1])) if window is not None \
+            and t.size and window < t[-1] - t[0] else None
+        moved = [axes for axes in self.figure.axes if _refit(axes)]
+        canvas = self.figure.canvas
+        if moved or span != self._span or self._background is None:
+            if self._window is not None:
+                self._window.remove()
+                self._window = None
+            if span is not None:
+                self._window = self.time_axes.axvspan(*span, color="0.9",
+                                                      zorder=0)
+            self._span = span
+            moving = self._moving()
+            for artist, _ in moving:
+                artist.set_visible(False)
+            canvas.draw()
+            self._background = canvas.copy_from_bbox(self.figure.bbox)
+            for artist, _ in moving:
+                artist.set_visible(True)
+        else:
+            canvas.restore_region(self._background)
+        for artist, axes in self._moving():
+            axes.draw_artist(artist)       # the legends over the lines
+        return _png(canvas)
+
+    def _moving(self) -> list:
+        """What a blit redraws, with its axes: the lines, then the
+        legends."""
+        pairs = [(line, line.axes) for line in
+                 [*getattr(self, "path_lines", []), *self.time_lines]]
+        return pairs + [(axes.get_legend(), axes) for axes in
+                        self.figure.axes if axes.get_legend() is not None]
+
+
+def _refit(axes) -> bool:
+    """New limits for ``axes`` if its lines left them or fill less than
+    half of them (the margins matplotlib would give); True if so."""
+    points = [line.get_xydata() for line in axes.get_lines()]
+    points = np.concatenate(points) if points else np.empty((0, 2))
+    points = points[np.all(np.isfinite(points), axis=1)]
+    if not points.size:
+        return False
+    low, high = points.min(axis=0), points.max(axis=0)
+    limits = np.array([axes.get_xlim(), axes.get_ylim()])
+    inside = np.all(low >= limits[:, 0]) and np.all(high <= limits[:, 1])
+    filled = np.all(high - low >= 0.5 * (limits[:, 1] - limits[:, 0]))
+    if inside and filled:
+        return False
+    pad = 0.05 * np.where(high > low, high - low, 1.0)
+    axes.set_xlim(low[0] - pad[0], high[0] + pad[0])
+    axes.set_ylim(low[1] - pad[1], high[1] + pad[1])
+    return True
+
+
+def _png(canvas) -> bytes:
+    """The canvas as PNG, compressed for speed (the image travels once, to
+    the browser)."""
+    from PIL import Image
+
+    width, height = canvas.get_width_height()
+    image = Image.frombuffer("RGBA", (width, height), canvas.buffer_rgba(),
+                             "raw", "RGBA", 0, 1)
+    buffer = io.BytesIO()
+    image.save(buffer, format="png", compress_level=1)
+    return buffer.getvalue()
 
 
 def figures_table(figures) -> str:
@@ -159,9 +220,15 @@ def figures_table(figures) -> str:
         rows.append(
             f'<tr class="{state.replace(" ", "-")}" data-figure="{name}"'
             f'{style}><td>{name}</td><td class="value">{value:.6g}</td>'
+            f'<td>{html.escape(FIGURE_UNITS.get(name, ""))}</td>'
             f'<td class="error">{error:.2g}</td><td>{state}</td>'
             f'<td>{html.escape(note)}</td></tr>')
-    head = ("<tr><th>figure</th><th>value</th><th>error estimate</th>"
+    head = ("<tr><th>figure</th><th>value</th><th>unit</th>"
+            "<th>error estimate</th>"
             f"<th>tolerance (rtol {figures.rtol:g})</th><th>note</th></tr>")
-    return (f'<table class="smtrack-figures">{head}{"".join(rows)}'
+    style = ("<style>table.smtrack-figures {border-collapse: collapse} "
+             "table.smtrack-figures td, table.smtrack-figures th "
+             "{padding: 1px 10px; border-bottom: 1px solid #ddd; "
+             "text-align: left}</style>")
+    return (f'{style}<table class="smtrack-figures">{head}{"".join(rows)}'
             f'</table>')
