@@ -213,3 +213,63 @@ def test_a_redraw_over_the_saved_axes_equals_a_full_drawing():
     far = sb.simulate(FIG3, 20.0, params={"mu": 2.0}, error_estimate=False)
     blitted.draw(far, 10.0)
     assert blitted._background is not background
+
+
+@sb.equation_block(states=1, inputs=1, params={"k": 2.0})
+def _first_order(t, x, u, k):
+    return k * (u[0] - x[0])
+
+
+def test_an_equation_block_without_figures_shows_its_outputs():
+    block = _first_order(name="first_order")
+    explorer = sb.explore(block, {"k": (0.5, 10.0)}, horizon=3.0,
+                          outputs=block.output_labels, inputs=1.0,
+                          initial_state=[0.0])
+    explorer.set(k=6.0)
+    expected = sb.simulate(block, 3.0, 1.0, initial_state=[0.0],
+                           params={"k": 6.0}, engine="compiled")
+    assert np.array_equal(explorer.response.outputs, expected.outputs)
+    assert explorer.figures is None
+    assert "no figures" in explorer.table_html
+    assert "inputs=1.0" in explorer.code
+
+
+def _decay_by_a_computed_key(t, x, u, p):
+    key = "k"
+    return [-p[key] * x[0]]
+
+
+def test_a_block_the_compiled_engine_cannot_take_says_so_on_screen():
+    opaque = ct.nlsys(_decay_by_a_computed_key, None, states=1,
+                      outputs=["distance"], params={"k": 1.0},
+                      name="opaque")
+    explorer = sb.explore(opaque, {"k": (0.5, 2.0)}, horizon=2.0,
+                          initial_state=[1.0])
+    explorer.widget
+    explorer.set(k=1.5)
+    assert explorer.response.solver["engine"] == "python-control"
+    assert explorer.status.startswith("engine: python-control")
+    reason = "reads params with a key that is not a string literal"
+    assert reason in explorer.status
+    assert reason in explorer._status.value
+
+
+@pytest.mark.slow
+@pytest.mark.filterwarnings("ignore::UserWarning")
+def test_a_slider_on_an_fmu_plants_parameter(tmp_path):
+    pytest.importorskip("fmpy")
+    from smtrack_blocks.fmu import export_plant, fmu_block
+
+    plant = fmu_block(export_plant(tmp_path / "plant.fmu"), "ME",
+                      name="plant")
+    loop = sb.dynamic_loop(mu=0.5, gamma_t=2.0, plant=plant,
+                           plant_signals={"u": "u", "xp": "x", "vp": "v"})
+    x0 = sb.initial_state(loop, xt=[1, 1])
+    explorer = sb.explore(loop, {"mass": (0.5, 1.5)}, horizon=10.0,
+                          window=5.0, initial_state=x0)
+    figures = explorer.set(mass=1.3)
+    expected = sb.metrics.summary(
+        sb.simulate(loop, 10.0, initial_state=x0, params={"mass": 1.3},
+                    engine="compiled"), window=5.0)
+    assert _same(figures, expected)
+    assert explorer.response.solver["engine"] == "compiled"

@@ -46,8 +46,9 @@ def _thinned(x: np.ndarray, y: np.ndarray, points: int = DRAWN_POINTS):
 
 
 def _rows(labels, base: str) -> list[int]:
+    """The rows of output ``base``: the label itself, or its entries."""
     return [i for i, label in enumerate(labels)
-            if re.sub(r"\[\d+\]$", "", label) == base]
+            if label == base or re.sub(r"\[\d+\]$", "", label) == base]
 
 
 def _label(base: str) -> str:

@@ -309,10 +309,11 @@ class Explorer:
             self.values = dict(values)
             self.response, self.figures = response, figures
             self.png, self.table_html = png, table
-            notes = [str(w.message) for w in caught
-                     if issubclass(w.category, (EngineFallbackWarning,
-                                                RuntimeWarning))
-                     and not issubclass(w.category, ConvergenceWarning)]
+            notes = self._engine_notes(target) + [
+                str(w.message) for w in caught
+                if issubclass(w.category, (EngineFallbackWarning,
+                                           RuntimeWarning))
+                and not issubclass(w.category, ConvergenceWarning)]
             self._show_result(response, notes)
             if self._widget is not None:
                 self._image.value = png
@@ -333,9 +334,20 @@ class Explorer:
             setup = run_setup_of(target)
             system = setup.system if setup is not None else target
             if id(system) not in self._engines:
-                self._engines[id(system)] = choose_engine(system)
-            options["engine"] = self._engines[id(system)]
+                with warnings.catch_warnings(record=True) as caught:
+                    warnings.simplefilter("always", EngineFallbackWarning)
+                    engine = choose_engine(system)
+                # why it is not the compiled engine, shown at every run
+                why = [str(w.message) for w in caught
+                       if issubclass(w.category, EngineFallbackWarning)]
+                self._engines[id(system)] = engine, why
+            options["engine"] = self._engines[id(system)][0]
         return options
+
+    def _engine_notes(self, target) -> list[str]:
+        setup = run_setup_of(target)
+        system = setup.system if setup is not None else target
+        return self._engines.get(id(system), (None, []))[1]
 
     def _show_status(self, state: str, values: dict) -> None:
         if self._widget is None:
