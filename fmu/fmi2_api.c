@@ -52,7 +52,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType,
     (void)visible;
     if (!functions || !functions->logger) return NULL;
     return (fmi2Component)layer_new(
-        instanceName, fmuType == fmi2ModelExchange ? IFACE_ME : IFACE_CS,
+        "fmi2", instanceName, fmuType == fmi2ModelExchange ? IFACE_ME : IFACE_CS,
         fmuGUID, emit2, functions->componentEnvironment,
         (AnyFn)functions->logger, loggingOn);
 }

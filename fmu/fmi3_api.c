@@ -59,7 +59,7 @@ fmi3Instance fmi3InstantiateModelExchange(
     fmi3LogMessageCallback logMessage)
 {
     (void)resourcePath; (void)visible;
-    return (fmi3Instance)layer_new(instanceName, IFACE_ME, instantiationToken,
+    return (fmi3Instance)layer_new("fmi3", instanceName, IFACE_ME, instantiationToken,
                                    emit3, instanceEnvironment,
                                    (AnyFn)logMessage, loggingOn);
 }
@@ -78,7 +78,7 @@ fmi3Instance fmi3InstantiateCoSimulation(
     (void)resourcePath; (void)visible; (void)earlyReturnAllowed;
     (void)requiredIntermediateVariables; (void)nRequiredIntermediateVariables;
     (void)intermediateUpdate;
-    inst = layer_new(instanceName, IFACE_CS, instantiationToken, emit3,
+    inst = layer_new("fmi3", instanceName, IFACE_CS, instantiationToken, emit3,
                      instanceEnvironment, (AnyFn)logMessage, loggingOn);
     if (inst) inst->cs_event_mode = eventModeUsed;
     return (fmi3Instance)inst;

@@ -3,6 +3,7 @@
  * Model Exchange state access, the Co-Simulation step and FMU state copies.
  * Nothing here depends on the FMI version or on the equations.
  */
+#include <ctype.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -29,8 +30,9 @@ void layer_log(Instance *inst, int status, const char *category,
 #define FAIL(inst, ...) \
     (layer_log((inst), ST_ERROR, "logStatusError", __VA_ARGS__), ST_ERROR)
 
-Instance *layer_new(const char *name, Interface iface, const char *token,
-                    EmitFn emit, void *env, AnyFn logger, int logging)
+Instance *layer_new(const char *api, const char *name, Interface iface,
+                    const char *token, EmitFn emit, void *env, AnyFn logger,
+                    int logging)
 {
     Instance *inst;
     Instance probe;            /* lets us log before anything is allocated */
@@ -39,6 +41,7 @@ Instance *layer_new(const char *name, Interface iface, const char *token,
     probe.emit = emit;
     probe.env = env;
     probe.logger = logger;
+    probe.api = api;
     if (!name || !*name) {
         (void)FAIL(&probe, "instantiate: instanceName must be a non-empty string");
         return NULL;
@@ -66,6 +69,7 @@ Instance *layer_new(const char *name, Interface iface, const char *token,
     inst->env = env;
     inst->logger = logger;
     inst->logging = logging;
+    inst->api = api;
     model_defaults(inst->v);
     return inst;
 }
@@ -77,15 +81,29 @@ void layer_free(Instance *inst)
     free(inst);
 }
 
+/* The FMI name of a call: the API file's own ("fmi2GetReal"), or the
+ * layer's short one with the API's prefix ("doStep" -> "fmi2DoStep"). */
+static void api_name(const Instance *inst, const char *fn, char *out,
+                     size_t size)
+{
+    if (strncmp(fn, "fmi", 3) == 0 || !inst->api)
+        snprintf(out, size, "%s", fn);
+    else
+        snprintf(out, size, "%s%c%s", inst->api,
+                 toupper((unsigned char)fn[0]), fn + 1);
+}
+
 int layer_in_mode(Instance *inst, const char *fn, unsigned modes)
 {
+    char name[96];
     if (!inst) return 0;
+    api_name(inst, fn, name, sizeof(name));
     if (!(inst->mode & modes)) {
-        (void)FAIL(inst, "%s must not be called in the current state (mode %u)", fn,
-             (unsigned)inst->mode);
+        (void)FAIL(inst, "%s must not be called in the current state (mode %u)",
+                   name, (unsigned)inst->mode);
         return 0;
     }
-    layer_log(inst, ST_OK, "logCalls", "%s", fn);
+    layer_log(inst, ST_OK, "logCalls", "%s", name);
     return 1;
 }
 

@@ -45,6 +45,7 @@ typedef struct Instance {
     EmitFn emit;
     void *env;            /* importer's environment pointer */
     AnyFn logger;         /* importer's logger function */
+    const char *api;      /* "fmi2" or "fmi3": the prefix of logged names */
 } Instance;
 
 typedef struct {
@@ -53,8 +54,9 @@ typedef struct {
     double v[MODEL_NVR];
 } InstanceState;
 
-Instance *layer_new(const char *name, Interface iface, const char *token,
-                    EmitFn emit, void *env, AnyFn logger, int logging);
+Instance *layer_new(const char *api, const char *name, Interface iface,
+                    const char *token, EmitFn emit, void *env, AnyFn logger,
+                    int logging);
 void layer_free(Instance *inst);
 void layer_log(Instance *inst, int status, const char *category,
                const char *fmt, ...);

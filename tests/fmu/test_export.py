@@ -88,3 +88,33 @@ def test_export_other_dimension_and_parameters(tmp_path):
     assert float(starts["mass"]) == 1.5
     assert float(starts["disturbance_amplitude[2]"]) == 2.0
     assert "u[2]" in starts and len(md.derivatives) == 6
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_model_exchange_needs_no_completed_integrator_step(fmus, version):
+    # FMI 2 says completedIntegratorStepNotNeeded="true"; fmpy reads both
+    # versions into needsCompletedIntegratorStep
+    md = fmpy.read_model_description(str(fmus[version]))
+    assert md.modelExchange.needsCompletedIntegratorStep is False
+
+
+@pytest.mark.parametrize("version, fmi_type", [(2, "ModelExchange"),
+                                               (2, "CoSimulation"),
+                                               (3, "CoSimulation")])
+def test_logged_calls_carry_their_fmi_names(fmus, version, fmi_type):
+    messages = []
+
+    def logger(*args):
+        messages.append(args[-1].decode())
+
+    fmpy.simulate_fmu(str(fmus[version]), fmi_type=fmi_type, stop_time=0.01,
+                      output_interval=0.005, debug_logging=True,
+                      logger=logger)
+    called = {m for m in messages if m.isidentifier()}
+    assert called, messages[:5]
+    prefix = f"fmi{version}"
+    assert all(name.startswith(prefix) for name in called), sorted(called)
+    step = "DoStep" if fmi_type == "CoSimulation" else "SetTime"
+    assert f"{prefix}{step}" in called
+    # an importer that reads the description skips it
+    assert f"{prefix}CompletedIntegratorStep" not in called

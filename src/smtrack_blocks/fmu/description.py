@@ -65,11 +65,16 @@ def model_description(fmi_version: int, variables: list[Variable], *,
         common = {"modelIdentifier": model_identifier,
                   "canGetAndSetFMUstate": "true",
                   "canNotUseMemoryManagementFunctions": "true"}
+        # the plant has no step events (model_step_event is 0): importers
+        # need not call fmi2CompletedIntegratorStep after each step
+        model_exchange = ("ModelExchange",
+                          {"completedIntegratorStepNotNeeded": "true"})
+        co_simulation = ("CoSimulation",
+                         {"canHandleVariableCommunicationStepSize": "true"})
         # a plant with an end stop is Model Exchange only (its exact
         # Co-Simulation step knows no wall)
-        interfaces = [("ModelExchange", {})] + ([] if indicators else [
-            ("CoSimulation",
-             {"canHandleVariableCommunicationStepSize": "true"})])
+        interfaces = [model_exchange] + ([] if indicators else
+                                         [co_simulation])
         for tag, extra in interfaces:
             element = ET.SubElement(root, tag, {**common, **extra})
             files = ET.SubElement(element, "SourceFiles")
