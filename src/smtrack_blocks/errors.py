@@ -9,7 +9,8 @@ from __future__ import annotations
 __all__ = ["ParameterError", "AlgebraicLoopError", "UnsupportedBlockError",
            "LaneUnsupported", "IntegratorsMissing", "UnsafeCacheError",
            "DeadlineExceeded", "FMUError", "FMUExportError", "SweepError",
-           "ConvergenceWarning", "EngineFallbackWarning"]
+           "ConvergenceWarning", "EngineFallbackWarning",
+           "FMUStandardWarning"]
 
 
 # -- the model -----------------------------------------------------------------
@@ -97,3 +98,8 @@ class ConvergenceWarning(UserWarning):
 class EngineFallbackWarning(UserWarning):
     """``engine='auto'`` ran a diagram on python-control: the message names
     the block the compiled engine could not fuse, and why."""
+
+
+class FMUStandardWarning(UserWarning):
+    """An FMU breaks a rule of the FMI standard that does not stop it from
+    loading here (the message names the variable and the rule)."""

@@ -182,3 +182,110 @@ def test_bad_block_arguments(fmus):
     with pytest.raises(ValueError, match="parameter 'mass' = nan must be"):
         ct.input_output_response(block, np.array([0, 0.1]), 0, np.zeros(4),
                                  params={"mass": float("nan")})
+
+
+# ---- what a file or an argument can be -------------------------------------
+
+@pytest.mark.parametrize("path", [None, 3])
+def test_a_path_that_is_not_one_is_named(path):
+    with pytest.raises(TypeError, match=rf"parameter 'path' = {path} must be "
+                                        rf"the path of an .fmu file"):
+        fmu_block(path)
+
+
+def _zip_with(tmp_path, xml: str):
+    path = tmp_path / "model.fmu"
+    with zipfile.ZipFile(path, "w") as archive:
+        archive.writestr("modelDescription.xml", xml)
+    return path
+
+
+def test_fmi_1_is_refused_as_unsupported(tmp_path):
+    path = _zip_with(tmp_path, '<?xml version="1.0"?><fmiModelDescription '
+                               'fmiVersion="1.0" modelName="m" guid="{1}"/>')
+    with pytest.raises(FMUError, match=r"is an FMI 1.0 FMU: FMI 1.0 is not "
+                                       r"supported \(FMI 2.0 and 3.0 are\)"):
+        fmu_block(path)
+
+
+def test_an_xml_that_is_not_fmi_is_named(tmp_path):
+    path = _zip_with(tmp_path, "<html><body/></html>")
+    with pytest.raises(FMUError, match=r"is not an FMU: the root element of "
+                                       r"its modelDescription.xml is <html>"):
+        fmu_block(path)
+
+
+def test_bad_steps_integrators_and_start_values_are_named(fmus):
+    # numpy's integers are steps, a bool is not one
+    block = fmu_block(fmus[2], "CS", dt=np.int64(1))
+    assert block.dt == 1.0
+    with pytest.raises(TypeError, match=r"dt = True must be a number"):
+        fmu_block(fmus[2], "CS", dt=True)
+    with pytest.raises(ValueError, match=r"dt = -0.5 must be the "
+                                         r"communication step"):
+        fmu_block(fmus[2], "ME", dt=-0.5)
+    with pytest.raises(ValueError, match=r"'integrator' has unknown key\(s\) "
+                                         r"\['solver'\]; its keys are "
+                                         r"\['method', 'rtol', 'atol'\]"):
+        fmu_block(fmus[2], "ME", dt=0.1, integrator={"solver": "RK45"})
+    with pytest.raises(ValueError, match="sets the integration of a sampled "
+                                         "Model Exchange block"):
+        fmu_block(fmus[2], "CS", dt=0.1, integrator={"rtol": 1e-8})
+    with pytest.raises(ValueError, match=r"start value for 'x\[0\]' = 'two' "
+                                         r"must be a number"):
+        fmu_block(fmus[2], "ME", start={"x[0]": "two"})
+
+
+def _with_binary(fmus, tmp_path, change):
+    def cut(name, data):
+        return name, change(data) if name.endswith(".so") else data
+    return _rewrite(fmus[2], tmp_path / "changed.fmu", cut)
+
+
+@pytest.mark.parametrize("change, message", [
+    (lambda data: data[:len(data) // 2], "it is truncated"),
+    (lambda data: data[:40], "it is not an ELF shared library|truncated"),
+    (lambda data: b"#!/bin/sh\necho not a library\n",
+     "it is not an ELF shared library"),
+])
+def test_a_cut_or_foreign_binary_is_an_exception_not_a_crash(
+        fmus, tmp_path, change, message):
+    import subprocess
+    import sys
+
+    broken = _with_binary(fmus, tmp_path, change)
+    # in a process of its own: a dlopen that crashes must not take the
+    # test run with it
+    script = (f"from smtrack_blocks.fmu import fmu_block, FMUError\n"
+              f"try:\n    fmu_block({str(broken)!r}, 'ME')\n"
+              f"except FMUError as e:\n    print(e)\n")
+    done = subprocess.run([sys.executable, "-c", script],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert "the FMU's binary 'smtrack_plant.so' cannot be loaded" in \
+        done.stdout
+    import re
+    assert re.search(message, done.stdout), done.stdout
+
+
+def test_a_discrete_type_declared_continuous_loads_with_a_warning(fmus,
+                                                                  tmp_path):
+    from smtrack_blocks.errors import FMUStandardWarning
+
+    extra = ('<ScalarVariable name="count" valueReference="9999" '
+             'causality="local" variability="continuous">'
+             '<Integer start="0"/></ScalarVariable>')
+
+    def add(name, data):
+        if name == "modelDescription.xml":
+            data = data.decode().replace("</ModelVariables>",
+                                         extra + "</ModelVariables>").encode()
+        return name, data
+
+    changed = _rewrite(fmus[2], tmp_path / "pythonfmu_like.fmu", add)
+    with pytest.warns(FMUStandardWarning,
+                      match=r"variable 'count' is of type Integer with "
+                            r"variability='continuous'; FMI 2.0 allows "
+                            r"continuous variability for Real variables"):
+        block = fmu_block(changed, "ME")
+    assert block.nstates == 4

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import ctypes
 import math
+import numbers
 import re
 import warnings
 from typing import Mapping
@@ -189,7 +190,13 @@ class _FMUSystem(ct.NonlinearIOSystem):
                     f"parameter (use params= for those), or a String "
                     f"parameter")
             shape = variable_shape(md, v)
-            value = np.asarray(value, dtype=float)
+            try:
+                value = np.asarray(value, dtype=float)
+            except (TypeError, ValueError):
+                raise ValueError(f"fmu_block: start value for {name!r} = "
+                                 f"{value!r} must be a number (an array of "
+                                 f"the variable's shape for an array "
+                                 f"variable)") from None
             if value.shape != shape:
                 raise ValueError(f"fmu_block: start value for {name!r} has "
                                  f"shape {value.shape}; the variable has "
@@ -812,6 +819,20 @@ class FMUModelExchangeSampledSystem(FMUCoSimulationSystem):
                    "points with scipy, handling events")
 
 
+# what a sampled Model Exchange block's integrator= takes
+INTEGRATOR_KEYS = ("method", "rtol", "atol")
+
+
+def _communication_step(dt, what: str) -> float:
+    """``dt`` as a float if it is a finite number > 0 (numpy's included);
+    a bool is refused (True is not a step of 1 s)."""
+    if isinstance(dt, (bool, np.bool_)) or not isinstance(dt, numbers.Real):
+        raise TypeError(f"dt = {dt!r} must be a number: {what}")
+    if not (math.isfinite(dt) and dt > 0):
+        raise ValueError(f"dt = {dt!r} must be {what}, finite and > 0")
+    return float(dt)
+
+
 def _default_name(description) -> str:
     kind = description.modelExchange or description.coSimulation
     ident = getattr(kind, "modelIdentifier", None) or description.modelName
@@ -889,15 +910,27 @@ def fmu_block(path, interface: str | None = None, *, dt: float | None = None,
         if dt is None:
             exp = description.defaultExperiment
             dt = float(exp.stepSize) if exp is not None and exp.stepSize else None
-        if dt is None or not (isinstance(dt, (int, float)) and math.isfinite(dt)
-                              and dt > 0):
-            raise ValueError(f"dt = {dt!r} must be the communication step, "
-                             f"finite and > 0 (the FMU gives no default)")
-    if interface == "ME" and dt is not None and not (
-            isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
-        raise ValueError(f"dt = {dt!r} must be the communication step of the "
-                         f"sampled Model Exchange block, finite and > 0 (or "
-                         f"None for a continuous-time block)")
+        if dt is None:
+            raise ValueError("dt = None: give the communication step of the "
+                             "Co-Simulation block (the FMU gives no default)")
+        dt = _communication_step(dt, "the communication step")
+    if interface == "ME" and dt is not None:
+        dt = _communication_step(dt, "the communication step of the sampled "
+                                     "Model Exchange block (or None for a "
+                                     "continuous-time block)")
+    if integrator is not None:
+        if not isinstance(integrator, Mapping):
+            raise TypeError(f"parameter 'integrator' = {integrator!r} must be "
+                            f"a dict with keys {list(INTEGRATOR_KEYS)}")
+        unknown = sorted(set(integrator) - set(INTEGRATOR_KEYS))
+        if unknown:
+            raise ValueError(f"parameter 'integrator' has unknown key(s) "
+                             f"{unknown}; its keys are "
+                             f"{list(INTEGRATOR_KEYS)}")
+        if dt is None or interface != "ME":
+            raise ValueError("parameter 'integrator' sets the integration of "
+                             "a sampled Model Exchange block: give it with "
+                             "interface='ME' and dt=")
     name = name or _default_name(description)
     inst = open_fmu(path, interface, name)
     if interface == "ME" and dt is not None:

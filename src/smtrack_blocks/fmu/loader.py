@@ -14,11 +14,13 @@ import ctypes
 import os
 import shutil
 import tempfile
+import warnings
 import weakref
 import zipfile
 from pathlib import Path
 
-from ..errors import FMUError
+from ..errors import FMUError, FMUStandardWarning
+from .binary_check import check_shared_library
 
 __all__ = ["FMUError", "FMUInstance", "open_fmu"]
 
@@ -44,6 +46,9 @@ def read_description(path):
     fmpy = _require_fmpy()
     from fmpy import read_model_description
 
+    if not isinstance(path, (str, os.PathLike)):
+        raise TypeError(f"parameter 'path' = {path!r} must be the path of "
+                        f"an .fmu file (a str or path-like)")
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"FMU file {str(path)!r} does not exist")
@@ -54,11 +59,13 @@ def read_description(path):
         if "modelDescription.xml" not in archive.namelist():
             raise FMUError(f"{str(path)!r} is not an FMU: the archive has no "
                            f"modelDescription.xml")
+        _check_root(path, archive.read("modelDescription.xml"))
     try:
         description = read_model_description(str(path), validate=False)
     except Exception as exc:   # fmpy raises lxml, ValueError, ... alike
         raise FMUError(f"{str(path)!r} has a broken modelDescription.xml: "
                        f"{exc}") from exc
+    _warn_variabilities(path, description)
     platforms = [p for p in fmpy.supported_platforms(str(path))
                  if p != "c-code"]
     if fmpy.platform not in platforms:
@@ -69,6 +76,50 @@ def read_description(path):
                "compile_platform_binary)" if "c-code" in
                fmpy.supported_platforms(str(path)) else ""))
     return description
+
+
+def _check_root(path, xml: bytes) -> None:
+    """Refuse a description that is not FMI's, or of FMI 1.0, by name
+    (fmpy's reader fails on them with messages about its internals)."""
+    from xml.etree import ElementTree
+
+    try:
+        root = ElementTree.fromstring(xml)
+    except ElementTree.ParseError as exc:
+        raise FMUError(f"{str(path)!r} has a broken modelDescription.xml: "
+                       f"{exc}") from exc
+    if root.tag != "fmiModelDescription":
+        raise FMUError(f"{str(path)!r} is not an FMU: the root element of "
+                       f"its modelDescription.xml is <{root.tag}>, not "
+                       f"<fmiModelDescription>")
+    version = root.get("fmiVersion", "")
+    if version.startswith("1"):
+        raise FMUError(f"{str(path)!r} is an FMI {version} FMU: FMI 1.0 is "
+                       f"not supported (FMI 2.0 and 3.0 are)")
+    if not version.startswith(("2", "3")):
+        raise FMUError(f"{str(path)!r}: fmiVersion = {version!r} in its "
+                       f"modelDescription.xml; FMI 2.0 and 3.0 are "
+                       f"supported")
+
+
+# the types a continuous variable may have (FMI 2.0 2.2.7, FMI 3.0 2.4.7.4)
+_CONTINUOUS_TYPES = {"Real", "Float32", "Float64"}
+
+
+def _warn_variabilities(path, description) -> None:
+    """Warn of variables whose variability the standard forbids for their
+    type; fmpy's validator refuses such an FMU, here it loads (it runs as
+    if the variable were discrete)."""
+    version = description.fmiVersion
+    for v in description.modelVariables:
+        if v.variability == "continuous" and v.type not in _CONTINUOUS_TYPES:
+            warnings.warn(
+                f"{str(path)!r}: variable {v.name!r} is of type {v.type} "
+                f"with variability='continuous'; FMI {version} allows "
+                f"continuous variability for "
+                f"{'Real' if version.startswith('2') else 'Float32/Float64'}"
+                f" variables only (it is used as discrete)",
+                FMUStandardWarning, stacklevel=4)
 
 
 class FMUInstance:
@@ -118,6 +169,11 @@ class FMUInstance:
                (3, "ME"): "FMU3Model", (3, "CS"): "FMU3Slave"}[
                    (self.version, interface)]
         module = fmpy.fmi2 if self.version == 2 else fmpy.fmi3
+        folder = fmpy.platform if self.version == 2 else fmpy.platform_tuple
+        binary = Path(self._unzip, "binaries", folder,
+                      kind.modelIdentifier + fmpy.sharedLibraryExtension)
+        if binary.is_file():
+            check_shared_library(binary)
         # fmpy changes into the binary's folder to load it and does not
         # change back when loading fails; that folder is deleted below
         cwd = os.getcwd()
