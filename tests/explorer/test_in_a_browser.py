@@ -111,8 +111,16 @@ def test_moving_mu_in_the_browser_redraws_simulates_answer(voila_page):
     import smtrack_blocks as sb
 
     page = voila_page
+    # the explorer, or the traceback of a cell that failed
+    page.wait_for_function(
+        """() => document.querySelector('.smtrack-explorer') ||
+                 document.body.innerText.includes('Traceback')""",
+        timeout=600_000)
+    if "Traceback" in page.inner_text("body"):
+        pytest.fail("notebook 08 failed in Voila:\n"
+                    + page.inner_text("body")[-3000:])
     box = page.locator(".smtrack-explorer").first
-    box.wait_for(timeout=600_000)
+    box.wait_for(timeout=60_000)
     box.locator("table.smtrack-figures").wait_for(timeout=60_000)
     before_table, before_image = _table(box), _image(page, box)
     slider = box.locator(".widget-slider", has_text="mu").first
