@@ -98,7 +98,7 @@ def test_a_binary_that_fails_to_load_leaves_the_working_directory(
                 data = b"not a shared library"
             target.writestr(item, data)
     monkeypatch.chdir(tmp_path)
-    with pytest.raises(FMUError, match="could not be loaded"):
+    with pytest.raises(FMUError, match="(cannot|could not) be loaded"):
         fmu_block(broken, "CS", dt=0.01)
     assert os.getcwd() == str(tmp_path)
 

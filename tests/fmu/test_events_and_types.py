@@ -408,3 +408,27 @@ def test_a_repeated_step_restores_the_steppers_knowledge_with_the_fmu(
     then = counter._rhs(0.1, again, np.array([3.0, 0.0]))
     assert (first[0], again[0], then[0]) == pytest.approx((0.1, 0.3, 0.6))
     assert [e.kind for e in counter.events] == ["discrete input"]
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_the_default_initial_state_follows_the_runs_parameters(test_fmus,
+                                                               version):
+    # the types model's Int32 output starts at its input plus 'offset'
+    types = fmu_block(test_fmus["types", version], "CS", dt=0.1)
+    T = _grid(0.3, 0.1)
+    default = types.initial_state()
+    moved = types.initial_state(params={"offset": 7})
+    assert np.any(moved != default)
+    runs = [sb.simulate(types, T, params={"offset": 7}, engine=engine)
+            for engine in ("compiled", "python-control")]
+    for run in runs:
+        np.testing.assert_array_equal(np.asarray(run.states)[:, 0], moved)
+    np.testing.assert_array_equal(runs[0].outputs, runs[1].outputs)
+    # what was run before does not count
+    np.testing.assert_array_equal(types.initial_state(), default)
+    plain = sb.simulate(types, T)
+    np.testing.assert_array_equal(np.asarray(plain.states)[:, 0], default)
+    # a given initial state of other parameters is refused, with the way
+    with pytest.raises(ValueError, match=r"with this run's parameters.*"
+                                         r"X0=block.initial_state\(params="):
+        sb.simulate(types, T, initial_state=default, params={"offset": 7})

@@ -505,7 +505,7 @@ class CompiledSystem:
                 "compiled", method, rtol, atol)
             kind = resolve_method(method)
         params = dict(params or {})
-        x0 = check_initial_state(self.system, initial_state)
+        x0 = check_initial_state(self.system, initial_state, params)
         if isinstance(timepts, _Validated):
             T = timepts
         elif kind == fixed_step.DISCRETE:

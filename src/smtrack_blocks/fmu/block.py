@@ -24,6 +24,7 @@ instance with the current params and start values.
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import math
 import numbers
@@ -318,6 +319,20 @@ class _FMUSystem(ct.NonlinearIOSystem):
         self._check_params(self._current_params)
         self._ready = False       # re-initialize at the first call
 
+    @contextlib.contextmanager
+    def _params_of_a_run(self, params: Mapping | None):
+        """Within: the block's own ``params`` updated by ``params``, as a
+        run passes them; the parameters of the last run come back after."""
+        previous = getattr(self, "_current_params", None)
+        self._current_params = {**self.params, **(params or {})}
+        try:
+            yield
+        finally:
+            if previous is None:
+                del self._current_params
+            else:
+                self._current_params = previous
+
     def __del__(self):
         inst = getattr(self, "_inst", None)
         if inst is not None:
@@ -436,18 +451,21 @@ class FMUModelExchangeSystem(_FMUSystem):
         self._update_params(params)
         self._initialize()
 
-    def initial_state(self) -> np.ndarray:
+    def initial_state(self, params: Mapping | None = None) -> np.ndarray:
         """The continuous states after the FMU's initialization: its start
-        values, with ``start=`` and the current ``params`` applied (the
-        default initial state of :func:`smtrack_blocks.simulate`)."""
+        values, with ``start=`` applied and the block's ``params`` updated
+        by ``params`` (the default initial state of
+        :func:`smtrack_blocks.simulate`, which passes the run's).  What
+        earlier runs passed does not count."""
         if not self._nx:
             return np.zeros(0)
-        self._initialize()
-        v3 = self._inst.version == 3
-        get_x = self._inst.fn["fmi3GetContinuousStates" if v3
-                              else "fmi2GetContinuousStates"]
-        self._inst.check(get_x(self._inst.component, self._x_p, self._nx),
-                         "getContinuousStates")
+        with self._params_of_a_run(params):
+            self._initialize()
+            v3 = self._inst.version == 3
+            get_x = self._inst.fn["fmi3GetContinuousStates" if v3
+                                  else "fmi2GetContinuousStates"]
+            self._inst.check(get_x(self._inst.component, self._x_p,
+                                   self._nx), "getContinuousStates")
         self._ready = False        # the next run initializes again
         return self._x[:self._nx].copy()
 
@@ -553,8 +571,11 @@ class FMUCoSimulationSystem(_FMUSystem):
             raise ValueError(
                 f"{self.name}: initial state {np.asarray(x).tolist()} must "
                 f"equal the FMU's initial outputs {y0.tolist()} "
-                f"({self._out_ports.labels}); only outputs with "
-                f"initial='exact' take their start from x0")
+                f"({self._out_ports.labels}) with this run's parameters; "
+                f"only outputs with initial='exact' take their start from "
+                f"x0.  sb.simulate starts from them when no initial state "
+                f"is given; python-control starts from zeros: give it "
+                f"X0=block.initial_state(params=...)")
         self._t0, self._steps = float(t), 0
         self._time = float(t)
         self._x_now = np.array(y0)
@@ -585,14 +606,17 @@ class FMUCoSimulationSystem(_FMUSystem):
             x0 = self.initial_state()
         self._initialize(t0, np.asarray(x0, dtype=float))
 
-    def initial_state(self) -> np.ndarray:
+    def initial_state(self, params: Mapping | None = None) -> np.ndarray:
         """The outputs after the FMU's initialization at ``start_time``,
-        with ``start=`` and the current ``params`` applied: the state a
-        simulation must start from (the default initial state of
-        :func:`smtrack_blocks.simulate`)."""
-        self._reset_and_set()
-        self._enter_init(self._start_time)
-        y0 = self._read_outputs("reading the initial outputs")
+        with ``start=`` applied and the block's ``params`` updated by
+        ``params``: the state a simulation with those parameters must start
+        from (the default initial state of :func:`smtrack_blocks.simulate`,
+        which passes the run's).  What earlier runs passed does not
+        count."""
+        with self._params_of_a_run(params):
+            self._reset_and_set()
+            self._enter_init(self._start_time)
+            y0 = self._read_outputs("reading the initial outputs")
         self._ready = False        # the next run initializes again
         return y0
 

@@ -12,6 +12,7 @@ tolerances.  They live here, below :mod:`smtrack_blocks.simulation.runs` and
 
 from __future__ import annotations
 
+import inspect
 import numbers
 import warnings
 from typing import Mapping
@@ -230,26 +231,39 @@ def check_params(sys, params: Mapping | None, known: set | None = None
     return params
 
 
-def default_initial_state(sys) -> np.ndarray:
+def default_initial_state(sys, params: Mapping | None = None) -> np.ndarray:
     """The state a run starts from when none is given: each block's own
-    ``initial_state()`` where it has one (an FMU block: its start values),
-    zeros elsewhere, stacked as python-control stacks an interconnect's
-    states (in ``syslist`` order)."""
+    ``initial_state()`` where it has one (an FMU block: its start values,
+    with the parameters the run gives it), zeros elsewhere, stacked as
+    python-control stacks an interconnect's states (in ``syslist`` order).
+
+    ``params`` are the run's: each block gets them merged as
+    python-control's interconnect merges them (its own, the
+    interconnect's, the run's).
+    """
     own = getattr(sys, "initial_state", None)
     if callable(own):
+        if params and "params" in inspect.signature(own).parameters:
+            return np.asarray(own(params=dict(params)),
+                              dtype=float).reshape(-1)
         return np.asarray(own(), dtype=float).reshape(-1)
     subsystems = getattr(sys, "syslist", None)
     if subsystems:
-        return np.concatenate([np.zeros(0)] + [default_initial_state(sub)
-                                               for sub in subsystems])
+        parts = []
+        for sub in subsystems:
+            local = {**(getattr(sub, "params", {}) or {}),
+                     **(getattr(sys, "params", {}) or {}), **(params or {})}
+            parts.append(default_initial_state(sub, local))
+        return np.concatenate([np.zeros(0)] + parts)
     return np.zeros(sys.nstates)
 
 
-def check_initial_state(sys, x0) -> np.ndarray:
+def check_initial_state(sys, x0, params: Mapping | None = None
+                        ) -> np.ndarray:
     """Initial state as a finite vector of length ``sys.nstates`` (default:
-    :func:`default_initial_state`)."""
+    :func:`default_initial_state` with the run's ``params``)."""
     if x0 is None:
-        return default_initial_state(sys)
+        return default_initial_state(sys, params)
     arr = number_array("initial_state", x0)
     if arr.ndim == 0:
         arr = np.full(sys.nstates, float(arr))

@@ -187,7 +187,7 @@ def simulate(system, timepts=None, inputs=None, initial_state=None,
     merged.update(params or {})
     params = check_params(system, merged)
     warn_shared_defaults(system)
-    x0 = check_initial_state(system, initial_state)
+    x0 = check_initial_state(system, initial_state, params)
     if method is not None:
         _check_method(method)
     check_tolerances(rtol, atol, max_step)
