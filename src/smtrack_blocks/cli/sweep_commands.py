@@ -164,7 +164,7 @@ def _sweep(args) -> int:
     import matplotlib
     matplotlib.use("Agg")
     from ..sweep.core import sweep
-    from ..sweep.plotting import plot_sweep
+    from ..sweep.grid_plots import plot_sweep
     grid, samples = parse_grid(args.grid), parse_sample(args.sample)
     table = sweep(args.scenario, grid=grid, samples=samples,
                   runs=args.samples, out=args.out, **_options(args))

@@ -18,7 +18,7 @@ import lazy_loader as _lazy
 __getattr__, __dir__, __all__ = _lazy.attach(__name__, submod_attrs={
     "core": ["DEFAULT_CHUNK_SIZE", "sweep"],
     "execute": ["SweepError"],
-    "plotting": ["plot_sweep"],
+    "grid_plots": ["plot_sweep"],
     "robustness": ["RobustnessResult", "plot_robustness", "robustness"],
     "space": ["Distribution", "run_rng"],
     "trajectories": ["read_trajectories"],

@@ -5,7 +5,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from smtrack_blocks.sweep.plotting import figure_label, plot_sweep
+from smtrack_blocks.sweep.grid_plots import figure_label, plot_sweep
 
 
 def _table(mu, eta, repeats=2):
