@@ -98,7 +98,7 @@ def test_a_loop_without_inputs_plots_its_outputs(run):
     # without options: a panel per vector signal, the positions together
     grouped = run.plot()
     titles = [ax.get_ylabel() for ax in grouped.axes.flat]
-    assert titles[:3] == ["position", "distance", "grad"]
+    assert titles[:3] == ["position [m]", "distance [m]", "grad"]
     assert len(grouped.axes[0, 0].lines) == 4       # xp[0..1], xt[0..1]
     assert "kinematic_loop" in grouped.figure.get_suptitle()
     plt.close("all")

@@ -10,12 +10,10 @@ import re
 import numpy as np
 
 from ..metrics import FIGURE_UNITS
+from ..simulation.response_plot import axis_label
 
-__all__ = ["RunPlot", "figures_table", "envelope", "UNITS",
-           "DRAWN_POINTS"]
+__all__ = ["RunPlot", "figures_table", "envelope", "DRAWN_POINTS"]
 
-# units of the paper's loops' signals, for the axis labels
-UNITS = {"distance": "m", "xp": "m", "xt": "m", "J": "1", "s": "m/s"}
 
 # points drawn per line: a few per pixel column of the plot, so that the
 # drawing costs the same for any horizon and step
@@ -49,11 +47,6 @@ def _rows(labels, base: str) -> list[int]:
     """The rows of output ``base``: the label itself, or its entries."""
     return [i for i, label in enumerate(labels)
             if label == base or re.sub(r"\[\d+\]$", "", label) == base]
-
-
-def _label(base: str) -> str:
-    unit = UNITS.get(base)
-    return f"{base} [{unit}]" if unit else base
 
 
 class RunPlot:
@@ -105,7 +98,7 @@ class RunPlot:
         self.time_lines = [self.time_axes.plot([], [], label=labels[r])[0]
                            for _, rows in self._series for r in rows]
         self.time_axes.set_xlabel("time [s]")
-        self.time_axes.set_ylabel(", ".join(_label(name)
+        self.time_axes.set_ylabel(", ".join(axis_label(name)
                                             for name, _ in self._series))
         self.time_axes.set_title("over time")
         from matplotlib.patches import Patch

@@ -15,10 +15,22 @@ import re
 import control as ct
 import numpy as np
 
-__all__ = ["Response", "signal_groups"]
+__all__ = ["Response", "signal_groups", "SIGNAL_UNITS", "axis_label"]
 
 # vector signals drawn in one panel together: (panel title, base names)
 _TOGETHER = (("position", ("xp", "xt")),)
+
+# units of the paper's loops' signals (s = v + alpha grad + z is a
+# velocity; u is a force on the dynamic loop, a velocity on the kinematic
+# one, so it has none here)
+SIGNAL_UNITS = {"position": "m", "xp": "m", "xt": "m", "vp": "m/s",
+                "distance": "m", "s": "m/s"}
+
+
+def axis_label(title: str) -> str:
+    """A panel's title with its unit where the signal has a known one."""
+    unit = SIGNAL_UNITS.get(title)
+    return f"{title} [{unit}]" if unit else title
 
 
 def signal_groups(labels) -> list[tuple[str, list[int]]]:
@@ -73,7 +85,7 @@ class Response(ct.TimeResponseData):
             ax = axes[k, 0]
             lines[k, 0] = [ax.plot(time, row, label=label)[0]
                            for row, label in zip(values, labels)]
-            ax.set_ylabel(title)
+            ax.set_ylabel(axis_label(title))
             if len(labels) > 1:
                 ax.legend(loc="upper right", fontsize=7, ncol=len(labels))
         axes[-1, 0].set_xlabel("time [s]")
