@@ -140,3 +140,38 @@ def test_cs_communication_points_are_t0_plus_k_h(fmus):
     # 51 updates from t = 0 (the last one past the horizon): 51 h exactly,
     # where adding h 51 times gives 0.5100000000000002
     assert block._time == 51 * 0.01
+
+
+def _two_plants(fmus, **a_options):
+    a = fmu_block(fmus[2], "ME", name="a", **a_options)
+    b = fmu_block(fmus[2], "ME", name="b")
+    inputs = [f"{name}.u[{i}]" for name in "ab" for i in range(2)]
+    outputs = [f"{name}.x[0]" for name in "ab"]
+    return ct.interconnect([a, b], inplist=inputs, outlist=outputs,
+                           inputs=4, outputs=2, name="two_plants")
+
+
+def test_two_fmu_blocks_with_one_parameter_name_are_refused_by_name(fmus):
+    both = _two_plants(fmus, params={"mass": 2.0})
+    with pytest.raises(ValueError, match=r"parameter 'mass' is 2.0 in block "
+                                         r"'a' and 1.0 in block 'b'.*"
+                                         r"param_names="):
+        sb.simulate(both, 1.0, 1.0)
+    # a value the run gives is every block's, as the caller chose
+    same = sb.simulate(both, 1.0, 1.0, params={"mass": 4.0})
+    x = np.asarray(same.outputs)[:, -1]
+    assert x[0] == pytest.approx(x[1])
+
+
+def test_two_fmu_blocks_with_their_own_names_run_with_their_own_values(fmus):
+    both = _two_plants(fmus, params={"a.mass": 2.0}, param_names="a.")
+    assert {"a.mass", "mass"} <= set(both.params)
+    run = sb.simulate(both, 1.0, 1.0)
+    alone = [sb.simulate(fmu_block(fmus[2], "ME", params={"mass": mass}),
+                         1.0, 1.0) for mass in (2.0, 1.0)]
+    x = np.asarray(run.outputs)[:, -1]
+    assert x[0] == pytest.approx(np.asarray(alone[0].outputs)[0, -1],
+                                 rel=1e-9)
+    assert x[1] == pytest.approx(np.asarray(alone[1].outputs)[0, -1],
+                                 rel=1e-9)
+    assert x[0] < x[1]             # the heavier one moved less

@@ -184,25 +184,44 @@ def _leaf_blocks(sys):
         yield from _leaf_blocks(sub) if hasattr(sub, "syslist") else [sub]
 
 
-def warn_shared_defaults(sys) -> None:
-    """Warn when blocks give one parameter name different defaults.
+def warn_shared_defaults(sys, given=()) -> None:
+    """Warn when blocks give one parameter name different defaults; refuse
+    it between two blocks that hold an instance (FMU blocks).
 
     python-control merges the subsystems' defaults into one dictionary (the
     last block wins) and passes it to every block, so such a block would
-    silently run with another block's value.
+    silently run with another block's value.  ``given``: the names the run
+    sets (every block then gets the value the caller chose).
+
+    Raises
+    ------
+    ValueError
+        Two FMU blocks with different values of a name the run does not
+        set, naming both blocks.
     """
-    seen: dict[str, tuple[str, object]] = {}
+    seen: dict[str, tuple[object, object]] = {}
     for block in _leaf_blocks(sys):
         for name, value in (getattr(block, "params", {}) or {}).items():
-            if name in seen and not np.array_equal(
+            if name in seen and name not in given and not np.array_equal(
                     np.asarray(seen[name][1]), np.asarray(value)):
+                first = seen[name][0]
+                if all(callable(getattr(b, "prepare_run", None))
+                       for b in (first, block)):
+                    raise ValueError(
+                        f"parameter {name!r} is {seen[name][1]!r} in block "
+                        f"{first.name!r} and {value!r} in block "
+                        f"{block.name!r}: python-control passes one value "
+                        f"to every block of an interconnect, so one of them "
+                        f"would run with the other's.  Build them with "
+                        f"param_names= (a prefix such as "
+                        f"'{block.name}.'), or give {name!r} in params=")
                 warnings.warn(
                     f"parameter {name!r} has default {seen[name][1]!r} in "
-                    f"block {seen[name][0]!r} and {value!r} in block "
+                    f"block {first.name!r} and {value!r} in block "
                     f"{block.name!r}; python-control passes one value to "
                     f"both (names are global in an interconnect): pass it "
                     f"in params= or rename it (param_names=)", stacklevel=3)
-            seen.setdefault(name, (block.name, value))
+            seen.setdefault(name, (block, value))
 
 
 def check_params(sys, params: Mapping | None, known: set | None = None

@@ -186,7 +186,7 @@ def simulate(system, timepts=None, inputs=None, initial_state=None,
     inputs = 0.0 if inputs is None else inputs
     merged.update(params or {})
     params = check_params(system, merged)
-    warn_shared_defaults(system)
+    warn_shared_defaults(system, given=set(params))
     x0 = check_initial_state(system, initial_state, params)
     if method is not None:
         _check_method(method)
