@@ -333,3 +333,27 @@ def test_a_run_setup_that_is_not_one_is_named():
     with pytest.raises(TypeError, match=r"Odd.run_setup\(\) returned .*; it "
                                         r"must return a RunSetup"):
         sb.simulate(Odd())
+
+
+def _gain_block(name, k):
+    return ct.nlsys(None, lambda t, x, u, p: [p["k"] * u[0]], inputs=1,
+                    outputs=1, params={"k": k}, name=name)
+
+
+def test_two_blocks_with_one_parameter_name_warn_unless_the_run_sets_it():
+    chain = ct.interconnect([_gain_block("first", 1.0),
+                             _gain_block("second", 2.0)],
+                            connections=[["second.u[0]", "first.y[0]"]],
+                            inplist=["first.u[0]"], outlist=["second.y[0]"],
+                            name="chain")
+    with pytest.warns(UserWarning, match=r"parameter 'k' has default 1.0 in "
+                                         r"block 'first' and 2.0 in block "
+                                         r"'second'"):
+        sb.simulate(chain, 0.1, 1.0, engine="python-control",
+                    error_estimate=False)
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sb.simulate(chain, 0.1, 1.0, params={"k": 3.0},
+                    engine="python-control", error_estimate=False)
