@@ -175,3 +175,25 @@ def test_two_fmu_blocks_with_their_own_names_run_with_their_own_values(fmus):
     assert x[1] == pytest.approx(np.asarray(alone[1].outputs)[0, -1],
                                  rel=1e-9)
     assert x[0] < x[1]             # the heavier one moved less
+
+
+def test_python_controls_zero_start_is_refused_where_the_fmu_starts_elsewhere(
+        fmus):
+    plant = fmu_block(fmus[2], "ME", start={"x[0]": 2.0})
+    T = np.linspace(0.0, 0.5, 6)
+    U = np.zeros((2, T.size))
+    with pytest.raises(ValueError, match=r"the FMU's start values are "
+                                         r"\[2.0, 0.0, 0.0, 0.0\]: "
+                                         r"python-control's "
+                                         r"input_output_response starts "
+                                         r"from zeros.*X0=block.initial_"
+                                         r"state\(\)"):
+        ct.input_output_response(plant, T, U)
+    given = ct.input_output_response(plant, T, U, plant.initial_state())
+    assert given.outputs[0][0] == 2.0
+    # sb.simulate starts from the FMU's start, or from what it is given
+    for engine in ("compiled", "python-control"):
+        assert sb.simulate(plant, T, U, engine=engine).outputs[0][0] == 2.0
+        zeros = sb.simulate(plant, T, U, initial_state=np.zeros(4),
+                            engine=engine)
+        assert zeros.outputs[0][0] == 0.0

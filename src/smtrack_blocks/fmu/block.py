@@ -469,14 +469,40 @@ class FMUModelExchangeSystem(_FMUSystem):
         self._ready = False        # the next run initializes again
         return self._x[:self._nx].copy()
 
+    # True while sb.simulate runs the block: it gave the initial state
+    initial_state_given = False
+
     def _load(self, t, x, u):
         if not self._ready:
             self._initialize()
+            if not self.initial_state_given:
+                self._refuse_python_controls_zeros(x)
         self._x[:self._nx] = x
         self._u[:self._in_ports.size] = u
         status = self._set_time(t) | self._set_states() | self._set_inputs()
         if status > 1:
             self._inst.check(status, f"setting time {t}, states and inputs")
+
+    def _refuse_python_controls_zeros(self, x) -> None:
+        """python-control starts a run from zeros when no X0 is given; an
+        FMU whose start values are not zeros would then silently run from
+        a state nobody chose."""
+        if not self._nx or np.any(np.asarray(x, dtype=float)):
+            return
+        v3 = self._inst.version == 3
+        get_x = self._inst.fn["fmi3GetContinuousStates" if v3
+                              else "fmi2GetContinuousStates"]
+        self._inst.check(get_x(self._inst.component, self._x_p, self._nx),
+                         "getContinuousStates")
+        start = self._x[:self._nx].copy()
+        if np.any(start):
+            raise ValueError(
+                f"{self.name}: the run starts from x = "
+                f"{np.asarray(x, dtype=float).tolist()}, but the FMU's start "
+                f"values are {start.tolist()}: python-control's "
+                f"input_output_response starts from zeros when X0 is not "
+                f"given.  Give X0=block.initial_state() (sb.simulate starts "
+                f"from it), or start= values of zero to start there")
 
     def _rhs(self, t, x, u):
         self._load(t, x, u)

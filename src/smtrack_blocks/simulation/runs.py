@@ -324,21 +324,29 @@ def _warn_non_finite(response, engine: str, method: str) -> None:
 
 @contextlib.contextmanager
 def _horizon_of(system, stop: float):
-    """Tell the blocks that can use it (sampled FMU blocks: no step past the
-    horizon) the run's last time point, for the duration of the run."""
-    blocks, stack = [], [system]
+    """Tell the blocks that can use it the run's last time point (sampled
+    FMU blocks: no step past the horizon) and that this run gave their
+    initial state (Model Exchange FMU blocks refuse python-control's
+    zeros otherwise), for the duration of the run."""
+    blocks, given, stack = [], [], [system]
     while stack:
         sys = stack.pop()
         stack.extend(getattr(sys, "syslist", None) or ())
         if callable(getattr(sys, "set_horizon", None)):
             blocks.append(sys)
+        if hasattr(sys, "initial_state_given"):
+            given.append(sys)
     for block in blocks:
         block.set_horizon(stop)
+    for block in given:
+        block.initial_state_given = True
     try:
         yield
     finally:
         for block in blocks:
             block.set_horizon(None)
+        for block in given:
+            block.initial_state_given = False
 
 
 def _run(system, T, x0, params, engine, inputs, max_step, deadline, method,
@@ -372,9 +380,11 @@ def _run(system, T, x0, params, engine, inputs, max_step, deadline, method,
             ivp_kwargs = {k: v for k, v in (("rtol", rtol), ("atol", atol),
                                             ("max_step", max_step))
                           if v is not None}
-        response = ct.input_output_response(
-            _one_sweep(system), T, inputs, x0, params=params, return_states=True,
-            solve_ivp_method=ivp_method, solve_ivp_kwargs=ivp_kwargs)
+        with _horizon_of(system, float(T[-1])):
+            response = ct.input_output_response(
+                _one_sweep(system), T, inputs, x0, params=params,
+                return_states=True, solve_ivp_method=ivp_method,
+                solve_ivp_kwargs=ivp_kwargs)
     settings["wall_seconds"] = time.perf_counter() - start
     if getattr(response, "undeclared", None):
         settings["undeclared"] = list(response.undeclared)
