@@ -97,13 +97,16 @@ int layer_in_mode(Instance *inst, const char *fn, unsigned modes)
 {
     char name[96];
     if (!inst) return 0;
-    api_name(inst, fn, name, sizeof(name));
     if (!(inst->mode & modes)) {
+        api_name(inst, fn, name, sizeof(name));
         (void)FAIL(inst, "%s must not be called in the current state (mode %u)",
                    name, (unsigned)inst->mode);
         return 0;
     }
-    layer_log(inst, ST_OK, "logCalls", "%s", name);
+    if (inst->logging) {     /* the name costs a format: only when logged */
+        api_name(inst, fn, name, sizeof(name));
+        layer_log(inst, ST_OK, "logCalls", "%s", name);
+    }
     return 1;
 }
 
