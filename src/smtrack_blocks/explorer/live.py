@@ -16,9 +16,9 @@ import control as ct
 import numpy as np
 
 from .. import metrics
+from ..errors import ConvergenceWarning
 from ..framework.run_setup import run_setup_of
 from ..paper.scenarios import Scenario
-from ..errors import ConvergenceWarning
 from ..simulation.engine_choice import EngineFallbackWarning, choose_engine
 from ..simulation.runs import simulate
 from .controls import Control, read_controls
@@ -284,7 +284,7 @@ class Explorer:
     def _update(self, values: dict) -> None:
         with self._lock:
             start = time.perf_counter()
-            self._show_status("running", values)
+            self._show_running(values)
             choices = {n: v for n, v in values.items()
                        if self.controls[n].rebuilds}
             params = {n: v for n, v in values.items()
@@ -349,7 +349,7 @@ class Explorer:
         system = setup.system if setup is not None else target
         return self._engines.get(id(system), (None, []))[1]
 
-    def _show_status(self, state: str, values: dict) -> None:
+    def _show_running(self, values: dict) -> None:
         if self._widget is None:
             return
         moved = ", ".join(f"{n} = {v:.4g}" if isinstance(v, float)

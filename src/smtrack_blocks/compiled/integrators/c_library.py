@@ -34,7 +34,7 @@ from ...framework.numerics import ADAPTIVE_SCHEMES
 
 __all__ = ["METHODS", "STATUS", "EVENT_KINDS", "Model", "integrate",
            "run_rows", "lane_functions", "library", "IntegratorsMissing",
-           "interruptible", "stop_flag_array",
+           "interruptible", "stop_flag_array", "run_on_threads",
            "NFIGURES"]
 
 # scheme -> method code of the library
@@ -360,9 +360,19 @@ def _spread_rows(lib, args, runs) -> None:
         return
     # small tasks: a free thread takes the next, so unequal runs balance
     size = max(1, runs // (4 * workers))
+    run_on_threads([functools.partial(lib.smt_run_rows, *args, a,
+                                      min(a + size, runs))
+                    for a in range(0, runs, size)], workers)
+
+
+def run_on_threads(calls, workers: int) -> None:
+    """Each of ``calls`` (callables without arguments) on a pool of
+    ``workers`` threads, a free thread taking the next.  On Ctrl-C the
+    calls not started are cancelled, the stop flag ends those running at
+    their next step, and the interrupt is raised once they have
+    returned."""
     with ThreadPoolExecutor(max_workers=workers) as pool:
-        tasks = [pool.submit(lib.smt_run_rows, *args, a, min(a + size, runs))
-                 for a in range(0, runs, size)]
+        tasks = [pool.submit(call) for call in calls]
         try:
             for done in tasks:
                 done.result()

@@ -26,6 +26,8 @@ too (the docs' internals page says why).
 
 from __future__ import annotations
 
+import functools
+
 from .. import templates
 from ..integrators import (c_library,
                            metric_accumulators)
@@ -194,8 +196,6 @@ class AdaptiveLanes:
 
     def __call__(self, method, model, Tgrid, X0, PP, rtol, atol, max_step,
                  store, XS, YS, mi, mf, nacc, M, OK, INFO):
-        from concurrent.futures import ThreadPoolExecutor
-
         import numba
 
         lanes = self.module.LANES
@@ -217,16 +217,9 @@ class AdaptiveLanes:
                 for a in starts:
                     group(a)
                 return
-            with ThreadPoolExecutor(max_workers=workers) as pool:
-                tasks = [pool.submit(group, a) for a in starts]
-                try:
-                    for done in tasks:
-                        done.result()
-                except KeyboardInterrupt:
-                    # Ctrl-C: the groups in flight finish, no other starts
-                    for task in tasks:
-                        task.cancel()
-                    raise
+            # Ctrl-C: the groups in flight finish, no other starts
+            c_library.run_on_threads(
+                [functools.partial(group, a) for a in starts], workers)
 
         if self.scalar is None or len(starts) <= workers:
             groups(starts)
