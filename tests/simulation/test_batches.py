@@ -187,3 +187,16 @@ def test_rows_packed_once_per_block_values_equal_rows_packed_alone():
                                          r"'dynamic_loop' has parameter\(s\) "
                                          r"\['masss'\]; known are \['alpha'"):
         _pack_rows(compiled, [{"mass": 1.0}, {"mass": 1.1}, {"masss": 1.2}])
+
+
+def test_adaptive_rows_run_in_the_order_of_what_varies():
+    from smtrack_blocks.simulation.batches import _neighbour_order
+
+    PP = np.array([[1.0, 0.3, 7.0], [1.0, 0.1, 7.0], [1.0, 0.2, 7.0]])
+    X0 = np.zeros((3, 2))
+    assert _neighbour_order(PP, X0).tolist() == [1, 2, 0]
+    assert _neighbour_order(PP[[1, 2, 0]], X0) is None     # sorted already
+    assert _neighbour_order(np.ones((3, 3)), X0) is None   # nothing varies
+    # NaN mode slots equal in every row do not count as varying
+    PP[:, 0] = np.nan
+    assert _neighbour_order(PP, X0).tolist() == [1, 2, 0]

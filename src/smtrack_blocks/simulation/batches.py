@@ -303,6 +303,12 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
     nruns = len(rows)
     PP = _pack_rows(compiled, [{**scenario_params, **row} for row in rows])
     X0 = _initial_states(compiled, initial_states, nruns, default_x0)
+    # adaptive steps: rows run in the order of their parameters, so that a
+    # group of lanes holds neighbours, whose steps stay close (fewer lanes
+    # wait on masks); the results go back to the rows' order at the end
+    order = _neighbour_order(PP, X0) if adaptive else None
+    if order is not None:
+        PP, X0 = PP[order], X0[order]
     if timepts is None and horizon is None:
         raise ValueError("give 'timepts' or 'horizon'")
     dt = numerics.OUTPUT_DT if dt is None else dt
@@ -387,6 +393,11 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
                         chunk = max(chunk,
                                     2 * LANES * numba.get_num_threads())
 
+    if order is not None:
+        back = np.argsort(order)
+        M, OK, XS, YS = M[back], OK[back], XS[back], YS[back]
+        if error_estimate:
+            Mc, OKc = Mc[back], OKc[back]
     table = pd.DataFrame(rows) if any(rows) else pd.DataFrame(index=range(nruns))
     table = table.reset_index(drop=True)
     table["success"] = OK
@@ -401,6 +412,20 @@ def simulate_batch(system, params=None, initial_states=None, *, timepts=None,
                              YS[:, :, :compiled.noutputs].transpose(0, 2, 1),
                              compiled, [dict(r) for r in rows])
     return table, traj
+
+
+def _neighbour_order(PP: np.ndarray, X0: np.ndarray):
+    """The rows sorted by the parameters and initial states that vary
+    between them (the first varying entry first); None if nothing varies
+    or the rows are in that order already."""
+    keys = np.concatenate([PP, X0], axis=1)
+    varying = [keys[:, j] for j in range(keys.shape[1])
+               if not np.all((keys[:, j] == keys[0, j])
+                             | (np.isnan(keys[:, j]) & np.isnan(keys[0, j])))]
+    if not varying:
+        return None
+    order = np.lexsort(varying[::-1])
+    return None if np.array_equal(order, np.arange(order.size)) else order
 
 
 def _shared_entries(PP: np.ndarray) -> np.ndarray:
