@@ -432,3 +432,27 @@ def test_the_default_initial_state_follows_the_runs_parameters(test_fmus,
     with pytest.raises(ValueError, match=r"with this run's parameters.*"
                                          r"X0=block.initial_state\(params="):
         sb.simulate(types, T, initial_state=default, params={"offset": 7})
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_an_fmu_that_ends_the_run_early_says_so(test_fmus, version):
+    counter = fmu_block(test_fmus["counter", version], "CS", dt=0.1,
+                        params={"x_stop": 0.55})
+    T = _grid(1.0, 0.1)
+    with pytest.warns(RuntimeWarning, match="the FMU terminated"):
+        run = sb.simulate(counter, T, [1.0, 0.0], engine="python-control")
+    assert not run.success
+    assert run.message == ("counter: the FMU terminated the simulation at "
+                           "t = 0.5; the rows after that are NaN")
+    assert counter.terminated_at == pytest.approx(0.5)
+    # the compiled engine says so (FMI 2), or what can stop it (FMI 3)
+    with pytest.warns(RuntimeWarning, match="the FMU terminated the "
+                                            "simulation|an FMU that asks to "
+                                            "terminate"):
+        compiled = sb.simulate(counter, T, [1.0, 0.0], engine="compiled")
+    assert not compiled.success
+    np.testing.assert_array_equal(compiled.outputs, run.outputs)
+    # and a run that ends before the FMU does is a success
+    short = sb.simulate(counter, _grid(0.5, 0.1), [1.0, 0.0],
+                        engine="python-control")
+    assert short.success and counter.terminated_at is None

@@ -571,11 +571,12 @@ class CompiledSystem:
                      and (note := leaf.system.run_note())]
             if notes:
                 message += "; " + "; ".join(notes)
-            elif any(not getattr(leaf.system, "all_real", True)
-                     for leaf in self._prepared_leaves()):
-                message += (" (an FMU integer or Enumeration input given a "
-                            "value outside its type's range also stops the "
-                            "run; engine='python-control' names it)")
+            elif self._prepared_leaves():
+                message += (" (an FMU that asks to terminate or for event "
+                            "handling, or an FMU integer or Enumeration "
+                            "input given a value outside its type's range, "
+                            "also stops the run; engine='python-control' "
+                            "names it)")
             response.message = message
             warnings.warn(message, RuntimeWarning, stacklevel=2)
         return response

@@ -728,6 +728,12 @@ class FMUCoSimulationSystem(_FMUSystem):
         current communication point."""
         return self._time
 
+    @property
+    def terminated_at(self) -> float | None:
+        """When the FMU ended the simulation in the last run (the
+        communication point its last step started from), or None."""
+        return getattr(self, "_terminated", None)
+
     def run_note(self) -> str | None:
         """After a compiled run that stopped: what the FMU says about it
         (FMI 2: ``fmi2Terminated``), or None."""

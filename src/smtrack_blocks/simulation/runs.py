@@ -389,5 +389,25 @@ def _run(system, T, x0, params, engine, inputs, max_step, deadline, method,
     if getattr(response, "undeclared", None):
         settings["undeclared"] = list(response.undeclared)
     response.solver = settings
-    _warn_non_finite(response, engine, method)
+    ended = _fmu_termination(system, T) if engine != "compiled" else None
+    if ended:
+        # the block warned already; the run did not diverge
+        response.success = False
+        response.message = ended
+    else:
+        _warn_non_finite(response, engine, method)
     return response
+
+
+def _fmu_termination(system, T) -> str | None:
+    """Which FMU block ended the run before its last time point, and when
+    (a Co-Simulation FMU that asked to terminate); None if none did."""
+    stack, ended = [system], []
+    while stack:
+        sys = stack.pop()
+        stack.extend(getattr(sys, "syslist", None) or ())
+        at = getattr(sys, "terminated_at", None)
+        if at is not None and at < T[-1] - 1e-9 * max(1.0, abs(T[-1])):
+            ended.append(f"{sys.name}: the FMU terminated the simulation at "
+                         f"t = {at:g}; the rows after that are NaN")
+    return "; ".join(ended) or None
