@@ -45,10 +45,15 @@ def stamp() -> dict:
                        f"Python {platform.python_version()}"}
 
 
-def record(name: str, command: str, figures: dict) -> Path:
+def record(name: str, figures: dict, argv=None) -> Path:
     """Write ``figures`` (a flat or nested dict of numbers and strings) as
     ``results/<name>.json`` with the stamp and the command that measured
-    them; returns the path."""
+    them, ``python benchmarks/<name>.py`` with ``argv`` (default: this
+    process's arguments); returns the path."""
+    import sys
+
+    arguments = sys.argv[1:] if argv is None else list(argv)
+    command = " ".join([f"python benchmarks/{name}.py", *arguments])
     FOLDER.mkdir(exist_ok=True)
     path = FOLDER / f"{name}.json"
     path.write_text(json.dumps({"benchmark": name, "command": command,

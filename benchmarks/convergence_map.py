@@ -195,13 +195,9 @@ def main(argv=None):
     if nlsys:
         summary["fig3 as plain ct.nlsys blocks"] = nlsys
     if args.record:
-        import sys
-
         from _results import record
 
-        print("wrote", record("convergence_map", "python benchmarks/"
-                              "convergence_map.py " + " ".join(sys.argv[1:]),
-                              summary))
+        print("wrote", record("convergence_map", summary))
     if args.json:
         with open(args.json, "w") as handle:
             json.dump(rows, handle, indent=1, default=float)

@@ -115,9 +115,7 @@ def main(argv=None) -> int:
                   f"({'met' if result['within_budget'] else 'missed'}), "
                   f"150 ms {'met' if result['within_150_ms'] else 'missed'}")
     if args.record:
-        command = "python benchmarks/explorer_speed.py " + " ".join(
-            argv if argv is not None else sys.argv[1:])
-        print(f"wrote {record('explorer_speed', command.strip(), figures)}")
+        print(f"wrote {record('explorer_speed', figures, argv)}")
     return 0
 
 

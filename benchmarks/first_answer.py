@@ -260,8 +260,7 @@ def main() -> None:
     if args.out:
         Path(args.out).write_text(json.dumps(result, indent=2))
     if args.record:
-        print("wrote", record("first_answer", "python benchmarks/"
-                              "first_answer.py " + " ".join(sys.argv[1:]),
+        print("wrote", record("first_answer",
                               {"repeats": args.repeats, **figures}))
 
 

@@ -76,9 +76,7 @@ def main(argv=None) -> int:
           f"{rate['sorted']:.0f} runs/s, given order {rate['given']:.0f} "
           f"runs/s: {figures['speedup']:.2f}x; tables equal: {same}")
     if args.record:
-        command = "python benchmarks/lane_order.py " + " ".join(
-            argv if argv is not None else sys.argv[1:])
-        print(f"wrote {record('lane_order', command.strip(), figures)}")
+        print(f"wrote {record('lane_order', figures, argv)}")
     return 0
 
 

@@ -176,9 +176,7 @@ def main(argv=None) -> None:
     if args.record:
         from _results import record
 
-        command = "python benchmarks/lane_speed.py " + " ".join(
-            argv if argv is not None else sys.argv[1:])
-        print("wrote", record("lane_speed", command.strip(), figures))
+        print("wrote", record("lane_speed", figures, argv))
 
 
 def _ratios(medians: dict) -> dict:
