@@ -22,13 +22,15 @@ import numpy as np
 
 from . import fixed_step_solvers
 from .checks import check_memory, check_positive, number_array
+from .contract import holds_instance
 
 __all__ = ["time_grid", "evaluation_times", "is_discrete", "discrete_times",
            "check_discrete_method",
            "check_inputs", "check_params", "check_initial_state",
            "default_initial_state", "check_tolerances",
            "check_step_budget", "either", "refuse_old_argument_order",
-           "warn_shared_defaults", "sized_inputs", "MIN_RTOL", "MAX_STEPS"]
+           "warn_shared_defaults", "sized_inputs", "leaf_blocks",
+           "MIN_RTOL", "MAX_STEPS"]
 
 
 def time_grid(horizon: float, dt: float, t0: float = 0.0) -> np.ndarray:
@@ -179,9 +181,15 @@ def _known_params(sys) -> set[str]:
     return names
 
 
-def _leaf_blocks(sys):
-    for sub in getattr(sys, "syslist", []):
-        yield from _leaf_blocks(sub) if hasattr(sub, "syslist") else [sub]
+def leaf_blocks(sys):
+    """The blocks of ``sys`` that are not interconnects (``sys`` itself if
+    it is one of them), in ``syslist`` order."""
+    subsystems = getattr(sys, "syslist", None)
+    if subsystems is None:
+        yield sys
+        return
+    for sub in subsystems:
+        yield from leaf_blocks(sub)
 
 
 def warn_shared_defaults(sys, given=()) -> None:
@@ -200,13 +208,12 @@ def warn_shared_defaults(sys, given=()) -> None:
         set, naming both blocks.
     """
     seen: dict[str, tuple[object, object]] = {}
-    for block in _leaf_blocks(sys):
+    for block in leaf_blocks(sys):
         for name, value in (getattr(block, "params", {}) or {}).items():
             if name in seen and name not in given and not np.array_equal(
                     np.asarray(seen[name][1]), np.asarray(value)):
                 first = seen[name][0]
-                if all(callable(getattr(b, "prepare_run", None))
-                       for b in (first, block)):
+                if holds_instance(first) and holds_instance(block):
                     raise ValueError(
                         f"parameter {name!r} is {seen[name][1]!r} in block "
                         f"{first.name!r} and {value!r} in block "

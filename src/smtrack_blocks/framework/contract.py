@@ -64,6 +64,7 @@ __all__ = [
     "state_output",
     "indexed_read",
     "rename_params",
+    "holds_instance",
 ]
 
 
@@ -435,3 +436,10 @@ def rename_params(block: BlockSystem, names: Mapping[str, str]) -> BlockSystem:
                              default=current.get(spec.name, spec.default))
                      for spec in definition.params))
     return BlockSystem(renamed, name=block.name, dt=block.dt)
+
+
+def holds_instance(system) -> bool:
+    """Whether ``system`` keeps state outside any kernel that each run must
+    prepare (an FMU block's instance: it has ``prepare_run``); no two
+    threads may share it, and its parameters are that instance's own."""
+    return callable(getattr(system, "prepare_run", None))

@@ -419,9 +419,7 @@ def _neighbour_order(PP: np.ndarray, X0: np.ndarray):
     between them (the first varying entry first); None if nothing varies
     or the rows are in that order already."""
     keys = np.concatenate([PP, X0], axis=1)
-    varying = [keys[:, j] for j in range(keys.shape[1])
-               if not np.all((keys[:, j] == keys[0, j])
-                             | (np.isnan(keys[:, j]) & np.isnan(keys[0, j])))]
+    varying = [keys[:, j] for j in np.flatnonzero(~_shared_entries(keys))]
     if not varying:
         return None
     order = np.lexsort(varying[::-1])

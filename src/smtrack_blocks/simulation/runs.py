@@ -40,9 +40,9 @@ from ..framework.arguments import (check_discrete_method, check_initial_state,
                                    check_inputs, check_params,
                                    check_step_budget, check_tolerances,
                                    discrete_times, either, evaluation_times,
-                                   is_discrete, refuse_old_argument_order,
-                                   sized_inputs, time_grid,
-                                   warn_shared_defaults)
+                                   is_discrete, leaf_blocks,
+                                   refuse_old_argument_order, sized_inputs,
+                                   time_grid, warn_shared_defaults)
 from ..framework.checks import check_memory
 from ..framework.run_setup import run_setup_of
 from ..framework.user_blocks import check_user_blocks
@@ -323,19 +323,14 @@ def _warn_non_finite(response, engine: str, method: str) -> None:
 
 
 @contextlib.contextmanager
-def _horizon_of(system, stop: float):
+def _blocks_told_of_the_run(system, stop: float):
     """Tell the blocks that can use it the run's last time point (sampled
     FMU blocks: no step past the horizon) and that this run gave their
     initial state (Model Exchange FMU blocks refuse python-control's
     zeros otherwise), for the duration of the run."""
-    blocks, given, stack = [], [], [system]
-    while stack:
-        sys = stack.pop()
-        stack.extend(getattr(sys, "syslist", None) or ())
-        if callable(getattr(sys, "set_horizon", None)):
-            blocks.append(sys)
-        if hasattr(sys, "initial_state_given"):
-            given.append(sys)
+    leaves = list(leaf_blocks(system))
+    blocks = [b for b in leaves if callable(getattr(b, "set_horizon", None))]
+    given = [b for b in leaves if hasattr(b, "initial_state_given")]
     for block in blocks:
         block.set_horizon(stop)
     for block in given:
@@ -366,7 +361,7 @@ def _run(system, T, x0, params, engine, inputs, max_step, deadline, method,
             system, T, x0, params, method=method.lower() if fixed else method,
             dt=dt, rtol=rtol, atol=atol, max_step=max_step, inputs=inputs)
     elif method == "discrete":
-        with _horizon_of(system, float(T[-1])):
+        with _blocks_told_of_the_run(system, float(T[-1])):
             response = ct.input_output_response(
                 _one_sweep(system), T, inputs, x0, params=params,
                 return_states=True)
@@ -380,7 +375,7 @@ def _run(system, T, x0, params, engine, inputs, max_step, deadline, method,
             ivp_kwargs = {k: v for k, v in (("rtol", rtol), ("atol", atol),
                                             ("max_step", max_step))
                           if v is not None}
-        with _horizon_of(system, float(T[-1])):
+        with _blocks_told_of_the_run(system, float(T[-1])):
             response = ct.input_output_response(
                 _one_sweep(system), T, inputs, x0, params=params,
                 return_states=True, solve_ivp_method=ivp_method,
@@ -402,12 +397,10 @@ def _run(system, T, x0, params, engine, inputs, max_step, deadline, method,
 def _fmu_termination(system, T) -> str | None:
     """Which FMU block ended the run before its last time point, and when
     (a Co-Simulation FMU that asked to terminate); None if none did."""
-    stack, ended = [system], []
-    while stack:
-        sys = stack.pop()
-        stack.extend(getattr(sys, "syslist", None) or ())
-        at = getattr(sys, "terminated_at", None)
+    ended = []
+    for block in leaf_blocks(system):
+        at = getattr(block, "terminated_at", None)
         if at is not None and at < T[-1] - 1e-9 * max(1.0, abs(T[-1])):
-            ended.append(f"{sys.name}: the FMU terminated the simulation at "
-                         f"t = {at:g}; the rows after that are NaN")
+            ended.append(f"{block.name}: the FMU terminated the simulation "
+                         f"at t = {at:g}; the rows after that are NaN")
     return "; ".join(ended) or None

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 import control as ct
 import numpy as np
 
+from ...framework.contract import holds_instance
 from ...framework.diagram import AlgebraicLoopError, dependency_order
 from ...errors import UnsupportedBlockError
 
@@ -71,7 +72,7 @@ class Leaf:
     def holds_instance(self) -> bool:
         """Whether the block has state outside the kernel (an FMU instance)
         that each run must prepare and that no two threads may share."""
-        return callable(getattr(self.system, "prepare_run", None))
+        return holds_instance(self.system)
 
     @property
     def definition(self):
