@@ -101,11 +101,14 @@ def _param_keys(names: list[str], param_names) -> dict[str, str]:
     return keys
 
 
+# what a sampled Model Exchange block's integrator= takes
+INTEGRATOR_KEYS = ("method", "rtol", "atol")
+
+
 def _reopen(spec: dict, name: str):
     """A new block of the same FMU and settings, with its own instance
     (what copies, ``ct.interconnect([b, b])`` and pickling give)."""
-    integrator = {k: spec[k] for k in ("method", "rtol", "atol")
-                  if k in spec}
+    integrator = {k: spec[k] for k in INTEGRATOR_KEYS if k in spec}
     return fmu_block(spec["path"], spec["interface"], dt=spec.get("dt"),
                      name=name, params=spec["params"], start=spec["start"],
                      start_time=spec["start_time"],
@@ -461,12 +464,17 @@ class FMUModelExchangeSystem(_FMUSystem):
             return np.zeros(0)
         with self._params_of_a_run(params):
             self._initialize()
-            v3 = self._inst.version == 3
-            get_x = self._inst.fn["fmi3GetContinuousStates" if v3
-                                  else "fmi2GetContinuousStates"]
-            self._inst.check(get_x(self._inst.component, self._x_p,
-                                   self._nx), "getContinuousStates")
+            states = self._read_states()
         self._ready = False        # the next run initializes again
+        return states
+
+    def _read_states(self) -> np.ndarray:
+        """The FMU's continuous states now (through the state buffer)."""
+        v3 = self._inst.version == 3
+        get_x = self._inst.fn["fmi3GetContinuousStates" if v3
+                              else "fmi2GetContinuousStates"]
+        self._inst.check(get_x(self._inst.component, self._x_p, self._nx),
+                         "getContinuousStates")
         return self._x[:self._nx].copy()
 
     # True while sb.simulate runs the block: it gave the initial state
@@ -489,12 +497,7 @@ class FMUModelExchangeSystem(_FMUSystem):
         a state nobody chose."""
         if not self._nx or np.any(np.asarray(x, dtype=float)):
             return
-        v3 = self._inst.version == 3
-        get_x = self._inst.fn["fmi3GetContinuousStates" if v3
-                              else "fmi2GetContinuousStates"]
-        self._inst.check(get_x(self._inst.component, self._x_p, self._nx),
-                         "getContinuousStates")
-        start = self._x[:self._nx].copy()
+        start = self._read_states()
         if np.any(start):
             raise ValueError(
                 f"{self.name}: the run starts from x = "
@@ -873,10 +876,6 @@ class FMUModelExchangeSampledSystem(FMUCoSimulationSystem):
             f"engine='python-control'", block=self.name,
             reason="integrates its Model Exchange FMU between communication "
                    "points with scipy, handling events")
-
-
-# what a sampled Model Exchange block's integrator= takes
-INTEGRATOR_KEYS = ("method", "rtol", "atol")
 
 
 def _communication_step(dt, what: str) -> float:
