@@ -273,3 +273,27 @@ def test_a_slider_on_an_fmu_plants_parameter(tmp_path):
                     engine="compiled"), window=5.0)
     assert _same(figures, expected)
     assert explorer.response.solver["engine"] == "compiled"
+
+
+@pytest.mark.parametrize("spec, kwargs, error, message", [
+    ({"switch": []}, {}, ValueError, r"\['switch'\] = \[\] needs at least "
+                                     r"one choice"),
+    ({"mu": ("a", 1.0)}, {}, TypeError, r"params\['mu'\] low.* = 'a' must "
+                                        r"be a real number"),
+    ({"mu": (0.1, float("inf"))}, {}, ValueError, "must be finite"),
+    ({"mu": (0.05, 2.0)}, {"outputs": ("speed",)}, ValueError,
+     r"'outputs' = \['speed'\]: the system has no output 'speed'"),
+])
+def test_more_bad_arguments_are_named_before_any_run(spec, kwargs, error,
+                                                     message):
+    with pytest.raises(error, match=message):
+        sb.explore(FIG3, spec, **kwargs)
+
+
+def test_a_system_needs_a_horizon_and_a_system_must_be_one():
+    with pytest.raises(TypeError, match="explore needs 'horizon' for a "
+                                        "system that is not a scenario"):
+        sb.explore(_first_order(name="lag"), {"k": (0.5, 10.0)})
+    with pytest.raises(TypeError, match=r"parameter 'system' = 3 must be a "
+                                        r"Scenario"):
+        sb.explore(3, {"k": (0.5, 10.0)})

@@ -289,3 +289,64 @@ def test_a_discrete_type_declared_continuous_loads_with_a_warning(fmus,
                             r"continuous variability for Real variables"):
         block = fmu_block(changed, "ME")
     assert block.nstates == 4
+
+
+def _plant_binary(fmus) -> bytes:
+    with zipfile.ZipFile(fmus[2]) as archive:
+        name, = [n for n in archive.namelist() if n.endswith(".so")]
+        return archive.read(name)
+
+
+@pytest.mark.parametrize("offset, value, message", [
+    (4, b"\x01", "it is a 32-bit library; this Python is 64-bit"),
+    (5, b"\x02", "its byte order is not this machine's"),
+    (16, b"\x02\x00", r"it is an ELF file of type 2, not a shared library"),
+    (18, b"\xb7\x00", r"it is built for ELF machine 183"),
+])
+def test_each_rule_of_the_binary_check_is_named(fmus, tmp_path, offset,
+                                                value, message):
+    import platform
+    import sys
+
+    from smtrack_blocks.fmu.binary_check import check_shared_library
+
+    if not sys.platform.startswith("linux") or \
+            platform.machine() != "x86_64":
+        pytest.skip("the cases are written for an x86_64 Linux binary")
+    data = bytearray(_plant_binary(fmus))
+    data[offset:offset + len(value)] = value
+    binary = tmp_path / "smtrack_plant.so"
+    binary.write_bytes(bytes(data))
+    with pytest.raises(FMUError, match=r"the FMU's binary 'smtrack_plant.so'"
+                                       r" cannot be loaded: " + message):
+        check_shared_library(binary)
+    binary.write_bytes(_plant_binary(fmus))
+    check_shared_library(binary)                  # the whole one passes
+
+
+@pytest.mark.parametrize("xml, message", [
+    ("<fmiModelDescription", "has a broken modelDescription.xml"),
+    ('<fmiModelDescription fmiVersion="4.0"/>',
+     r"fmiVersion = '4.0' in its modelDescription.xml; FMI 2.0 and 3.0 are "
+     r"supported"),
+])
+def test_a_broken_or_unknown_description_is_named(tmp_path, xml, message):
+    with pytest.raises(FMUError, match=message):
+        fmu_block(_zip_with(tmp_path, xml))
+
+
+def test_a_co_simulation_step_and_an_integrator_of_the_wrong_kind(fmus,
+                                                                  tmp_path):
+    # an FMU without a default step: dt must be given
+    def no_step(name, data):
+        if name == "modelDescription.xml":
+            data = data.replace(b'stepSize="', b'stepSizeGone="')
+        return name, data
+
+    stepless = _rewrite(fmus[2], tmp_path / "stepless.fmu", no_step)
+    with pytest.raises(ValueError, match="dt = None: give the communication "
+                                         "step of the Co-Simulation block"):
+        fmu_block(stepless, "CS")
+    with pytest.raises(TypeError, match=r"'integrator' = 'RK45' must be a "
+                                        r"dict with keys"):
+        fmu_block(fmus[2], "ME", dt=0.1, integrator="RK45")
