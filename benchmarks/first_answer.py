@@ -23,6 +23,10 @@ baselines run in the same loop, pair by pair.
   limited by ``sb.actuator_saturation``, 20 s) with their errors,
   ``sb.step_info``, against python-control's ``input_output_response``
   at its defaults and ``ct.step_info`` of it on the same 1 ms grid;
+* ``explore``: the explorer on Fig. 3 (``sb.explore`` of the scenario
+  with a μ slider: its first run with figures and plot, then one move,
+  ``set(mu=0.4)``), against the same two runs of python-control's
+  ``input_output_response`` at RK23, rtol 3e-5, as in ``fig3``;
 * ``sampled``: the composing guide's ``sampled_interconnect`` example, the
   first call (``sb.step_response`` of the digital loop), timed inside the
   process;
@@ -102,6 +106,28 @@ r = ct.input_output_response(sb.ordered(loop), T, 0.0, x0,
                              params=scenario.params, solve_ivp_method="RK23",
                              solve_ivp_kwargs={"rtol": 3e-5})
 tail = T >= T[-1] - 20.0 - 1e-12
+print(np.max(r.outputs[list(loop.output_labels).index("distance")][tail]))
+""",
+    "explore": """
+import smtrack_blocks as sb
+explorer = sb.explore(sb.scenarios.get("fig3"), {"mu": (0.05, 2.0)})
+figures = explorer.set(mu=0.4)
+print(figures["steady_state_max_distance"],
+      figures.error["steady_state_max_distance"])
+""",
+    "explore baseline": """
+import numpy as np, control as ct
+import smtrack_blocks as sb
+scenario = sb.scenarios.get("fig3")
+loop = scenario.system()
+x0 = scenario.initial_state(loop)
+T = np.linspace(0.0, scenario.horizon, int(round(scenario.horizon / 1e-3)) + 1)
+tail = T >= T[-1] - 20.0 - 1e-12
+for mu in (0.5, 0.4):
+    r = ct.input_output_response(sb.ordered(loop), T, 0.0, x0,
+                                 params={**scenario.params, "mu": mu},
+                                 solve_ivp_method="RK23",
+                                 solve_ivp_kwargs={"rtol": 3e-5})
 print(np.max(r.outputs[list(loop.output_labels).index("distance")][tail]))
 """,
     "nlsys": """
@@ -217,7 +243,7 @@ def main() -> None:
                              "too")
     parser.add_argument("--only", action="append", metavar="JOB",
                         help="run only this job (repeatable): ci, fig3, "
-                             "nlsys, step_info, import, sampled")
+                             "explore, nlsys, step_info, import, sampled")
     parser.add_argument("--out", help="write the figures to this JSON file")
     parser.add_argument("--record", action="store_true",
                         help="write the figures to benchmarks/results/"
@@ -228,9 +254,9 @@ def main() -> None:
 
     result = {**stamp(), "repeats": args.repeats, "figures": {}}
     figures = result["figures"]
-    wanted = set(args.only or ("ci", "fig3", "nlsys", "step_info", "import",
-                               "sampled"))
-    for name in ("ci", "fig3", "nlsys", "step_info", "import"):
+    wanted = set(args.only or ("ci", "fig3", "explore", "nlsys",
+                               "step_info", "import", "sampled"))
+    for name in ("ci", "fig3", "explore", "nlsys", "step_info", "import"):
         if name not in wanted:
             continue
         ours = _cold_and_warm(name, args.repeats)
