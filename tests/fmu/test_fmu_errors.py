@@ -286,9 +286,13 @@ def test_a_discrete_type_declared_continuous_loads_with_a_warning(fmus,
     with pytest.warns(FMUStandardWarning,
                       match=r"variable 'count' is of type Integer with "
                             r"variability='continuous'; FMI 2.0 allows "
-                            r"continuous variability for Real variables"):
+                            r"continuous variability for Real variables") \
+            as caught:
         block = fmu_block(changed, "ME")
     assert block.nstates == 4
+    # the description is read once: one warning
+    assert len([w for w in caught
+                if issubclass(w.category, FMUStandardWarning)]) == 1
 
 
 def _plant_binary(fmus) -> bytes:

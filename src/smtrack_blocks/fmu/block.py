@@ -987,7 +987,7 @@ def fmu_block(path, interface: str | None = None, *, dt: float | None = None,
                              "a sampled Model Exchange block: give it with "
                              "interface='ME' and dt=")
     name = name or _default_name(description)
-    inst = open_fmu(path, interface, name)
+    inst = open_fmu(path, interface, name, description)
     if interface == "ME" and dt is not None:
         return FMUModelExchangeSampledSystem(
             inst, name, float(dt), params, start, start_time, param_names,

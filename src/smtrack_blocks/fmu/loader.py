@@ -265,12 +265,16 @@ class FMUInstance:
             pass
 
 
-def open_fmu(path, interface: str | None, instance_name: str):
+def open_fmu(path, interface: str | None, instance_name: str,
+             description=None):
     """Read, check and instantiate ``path``; return :class:`FMUInstance`.
 
-    ``interface`` None picks Model Exchange when the FMU has it.
+    ``interface`` None picks Model Exchange when the FMU has it;
+    ``description``: what :func:`read_description` returned for ``path``,
+    if the caller has read it already.
     """
-    description = read_description(path)
+    if description is None:
+        description = read_description(path)
     have = [k for k, d in (("ME", description.modelExchange),
                            ("CS", description.coSimulation)) if d is not None]
     if interface is None:
