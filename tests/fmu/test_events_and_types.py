@@ -105,9 +105,6 @@ def test_a_discrete_input_is_set_in_event_mode(test_fmus, version):
     assert np.max(np.abs(np.asarray(r.outputs)[0] - x)) < 1e-12
     assert [(round(e.time, 9), e.kind) for e in counter.events] == [
         (0.0, "discrete input"), (0.5, "discrete input")]
-    # the continuous block cannot: no event mode
-    with pytest.raises(FMUError, match=r"\['k'\] are discrete.*Give dt="):
-        fmu_block(test_fmus["counter", version], "ME")
 
 
 # the kernel's loop is the same for both versions: FMI 2 there is enough
@@ -268,8 +265,6 @@ def test_typed_signals_run_in_the_kernel_and_events_fall_back(test_fmus,
         warnings.simplefilter("always")
         assert sb.choose_engine(ball) == "python-control"
     assert any(why in str(w.message) for w in caught)
-    with pytest.raises(FMUError, match="1 event indicator.*Give dt="):
-        fmu_block(test_fmus["bouncing_ball", version], "ME")
 
 
 def test_a_copy_of_a_sampled_me_block_owns_its_instance(test_fmus):

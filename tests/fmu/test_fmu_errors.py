@@ -8,6 +8,8 @@ import fmpy
 import numpy as np
 import pytest
 
+import smtrack_blocks as sb
+
 from smtrack_blocks.fmu import FMUError, FMUExportError, export_plant, fmu_block
 from smtrack_blocks.fmu import sources as fmu_sources
 
@@ -137,21 +139,28 @@ def test_wrong_token_is_refused_with_the_log(fmus, tmp_path):
         fmu_block(forged)
 
 
-def test_a_continuous_block_refuses_event_indicators_and_says_dt(fmus,
-                                                                 tmp_path):
+def test_python_control_refuses_event_indicators_and_names_both_ways(
+        fmus, tmp_path):
     events = _rewrite(fmus[2], tmp_path / "events.fmu", lambda n, d: (
         n, d.replace(b'numberOfEventIndicators="0"',
                      b'numberOfEventIndicators="1"')
         if n == "modelDescription.xml" else d))
-    with pytest.raises(FMUError, match=r"1 event indicator.*cannot carry "
-                                       r"the jumps.*Give dt="):
-        fmu_block(events, "ME")
+    block = fmu_block(events, "ME")
+    assert block.has_events
+    ways = r"engine='compiled'.*dt="
+    with pytest.raises(FMUError, match=r"1 event indicator\(s\); python-"
+                                       r"control's solvers cannot stop at its "
+                                       r"events.*" + ways):
+        ct.input_output_response(block, np.array([0, 0.01]), 0,
+                                 block.initial_state())
+    with pytest.raises(FMUError, match=ways):
+        sb.simulate(block, np.array([0, 0.01]), engine="python-control")
     # Co-Simulation handles its events inside the FMU: accepted
     assert fmu_block(events, "CS", dt=0.01).dt == 0.01
 
 
-def test_a_continuous_block_refuses_time_events_and_says_dt(fmus,
-                                                             monkeypatch):
+def test_python_control_refuses_time_events_and_names_both_ways(
+        fmus, monkeypatch):
     """An FMU that schedules a time event at initialization."""
     from fmpy.fmi2 import FMU2Model
 
@@ -164,8 +173,9 @@ def test_a_continuous_block_refuses_time_events_and_says_dt(fmus,
 
     monkeypatch.setattr(FMU2Model, "newDiscreteStates", with_time_event)
     block = fmu_block(fmus[2], "ME")
-    with pytest.raises(FMUError, match=r"time event at t = 1.5.*cannot stop "
-                                       r"at it. Give dt="):
+    with pytest.raises(FMUError, match=r"has time events; python-control's "
+                                       r"solvers cannot stop.*"
+                                       r"engine='compiled'.*dt="):
         ct.input_output_response(block, np.array([0, 0.1]), 0, np.zeros(4))
 
 

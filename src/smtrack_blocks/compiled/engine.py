@@ -20,7 +20,7 @@ from ..framework.translate.nlsys import raising_function
 from .integrators import c_library, fixed_step
 from .runtime.kernel_cache import (entry_cached, is_cached, load_kernel,
                                    quiet_first_class)
-from .graph.fused_source import generate
+from .graph.fused_source import event_leaves, generate
 from .graph.analysis import Graph, UnsupportedBlockError, analyse
 from .runtime.compile_notice import compile_notice
 
@@ -32,6 +32,8 @@ DEFAULT_DT = OUTPUT_DT            # one setting, numerics'
 DEFAULT_RTOL, DEFAULT_ATOL = 1e-3, 1e-6
 # Events kept per run in the switching record (all are counted).
 MAX_EVENTS = 100_000
+# the integrator library's status for a run an FMU ended (c_library.STATUS)
+TERMINATED = 7
 
 
 def resolve_method(method: str) -> str:
@@ -504,6 +506,8 @@ class CompiledSystem:
             method, rtol, atol = numerics.default_settings(
                 "compiled", method, rtol, atol)
             kind = resolve_method(method)
+            if kind not in c_library.METHODS and event_leaves(self.graph):
+                self._refuse_fixed_step(method)
         params = dict(params or {})
         x0 = check_initial_state(self.system, initial_state, params)
         if isinstance(timepts, _Validated):
@@ -539,8 +543,23 @@ class CompiledSystem:
                 f"compiled engine ({method}): {c_library.STATUS[int(status)]} "
                 f"at t = {T[max(int(info[4]) - 1, 0)]:.6g}; rows after that "
                 f"are NaN")
+            ended = None
+            if status == TERMINATED:
+                # the FMU's own end: the response ends there, as fmpy's does
+                ended = float(info[5:6].view(np.float64)[0])
+                reached = int(info[4])
+                T, Xo, Yo = T[:reached], Xo[:reached], Yo[:reached]
+                So, Lo, Ro = (a[:reached] if a.shape[0] else a
+                              for a in (So, Lo, Ro))
+                U = U[..., :reached]
+                ok, message = True, (
+                    f"{self._terminating_block()} ended the simulation at "
+                    f"t = {ended:.12g} (terminateSimulation); the response "
+                    f"ends at t = {T[-1]:.12g}")
             response = self._response(T, Xo, Yo, U, params, ok, message)
             response.switching = self._switch_log(T, So, Lo, Ro, EV, info)
+            response.fmu_events = int(info[6])
+            response.terminated_at = ended
         else:
             Xo = np.zeros((nT, self.nstates))
             Yo = np.zeros((nT, max(self.noutputs, 1)))
@@ -580,6 +599,22 @@ class CompiledSystem:
             response.message = message
             warnings.warn(message, RuntimeWarning, stacklevel=2)
         return response
+
+    def _refuse_fixed_step(self, method: str):
+        names = [self.graph.leaves[k].path for k in event_leaves(self.graph)]
+        raise ValueError(
+            f"parameter 'method' = {method!r} steps on a fixed grid, which "
+            f"cannot stop at the events of the FMU block(s) {names}; use an "
+            f"adaptive method ('RK45', the default, or 'RK23'), which "
+            f"locates them, or build the FMU with dt= (a sampled block "
+            f"that handles its events itself)")
+
+    def _terminating_block(self) -> str:
+        """The FMU blocks a run's termination came from (any of them)."""
+        names = [self.graph.leaves[k].path for k in event_leaves(self.graph)]
+        if len(names) == 1:
+            return f"FMU block {names[0]!r}"
+        return f"one of the FMU blocks {names}"
 
     @contextlib.contextmanager
     def naming_raising_block(self):
@@ -661,7 +696,11 @@ class CompiledSystem:
                 for i in outs:
                     out_sliding[i] |= sliding[k]
         kept = min(int(info[3]), EV.shape[0])
-        events = [(float(EV[j, 0]), sw.labels[int(EV[j, 1])],
+        def label(k: int) -> str:
+            return sw.labels[k] if k >= 0 else \
+                c_library.FMU_EVENT_CAUSES[-1 - k]
+
+        events = [(float(EV[j, 0]), label(int(EV[j, 1])),
                    c_library.EVENT_KINDS[int(EV[j, 2])]) for j in range(kept)]
         return SwitchLog(list(sw.labels), values, sliding, events,
                          int(info[3]), ripple, out_sliding, int(info[1]),
@@ -804,11 +843,15 @@ def _structure_key(graph: Graph) -> str:
                       f"{leaf.noutputs} {leaf.feedthrough}".encode())
         if leaf.kind == "block":
             d = leaf.definition
-            for func in (d.update, d.output, *(k for k, _ in d.surfaces)):
+            events = (d.events.indicators, d.events.handle) if d.events \
+                else ()
+            for func in (d.update, d.output, *(k for k, _ in d.surfaces),
+                         *events):
                 if func is not None:
                     digest.update(function_fingerprint(func).encode())
             digest.update(repr((d.config, d.switches, d.surface_labels, [
-                spec.size for spec in d.params])).encode())
+                spec.size for spec in d.params], d.events and (
+                    d.events.count, d.events.step_calls))).encode())
         else:
             for M in (leaf.A, leaf.B, leaf.C, leaf.D):
                 digest.update(np.ascontiguousarray(M).tobytes())
@@ -929,11 +972,15 @@ class KernelStatus:
     switches : int
         Located switches of the diagram (0: a smooth right-hand side as
         far as the engine knows).
+    events : int
+        Blocks with events (Model Exchange FMUs whose states jump), which
+        only the compiled engine's adaptive methods stop at.
     """
 
     state: str
     graph: Graph
     switches: int
+    events: int = 0
 
 
 def structure_key(system) -> str:
@@ -955,11 +1002,12 @@ def kernel_status(system) -> KernelStatus:
     key = _structure_key(graph)
     generated, _ = _generated(graph, key)
     nsw = len(generated.switches)
+    nev = len(event_leaves(graph))
     if (hit is not None and hit[0] is system) or key in _STRUCTURES:
-        return KernelStatus("loaded", graph, nsw)
+        return KernelStatus("loaded", graph, nsw, nev)
     state = "cached" if is_cached(generated.source,
                                   generated.functions) else "new"
-    return KernelStatus(state, graph, nsw)
+    return KernelStatus(state, graph, nsw, nev)
 
 
 def numba_reason(err: Exception) -> str:

@@ -351,23 +351,17 @@ class FMUModelExchangeSystem(_FMUSystem):
     def __init__(self, inst, name, params=None, start=None, start_time=0.0,
                  param_names=None):
         md = inst.description
-        count = event_indicator_count(md)
-        if count:
-            raise FMUError(
-                f"{inst.path!r} declares {count} event indicator(s); a "
-                f"continuous-time block cannot carry the jumps of its "
-                f"states at events. Give dt= (fmu_block(path, 'ME', "
-                f"dt=...)): the block then integrates the FMU between "
-                f"communication points itself, handling every event, as a "
-                f"sampled block")
         defaults = self._setup(inst, params, start, start_time, param_names)
-        discrete = [p.variable.name for p in self._in_ports.discrete]
-        if discrete:
-            raise FMUError(
-                f"{inst.path!r}: input(s) {discrete} are discrete, which an "
-                f"FMU takes in event mode only; a continuous-time block has "
-                f"no event mode. Give dt= (fmu_block(path, 'ME', dt=...)): "
-                f"the block then sets them at each communication point")
+        #: event indicators the FMU declares
+        self.event_indicators = event_indicator_count(md)
+        #: whether the FMU asks for completedIntegratorStep after each step
+        self.needs_step_calls = bool(getattr(
+            md.modelExchange, "needsCompletedIntegratorStep", True))
+        ndiscrete = int(self._in_ports.discrete_mask.sum())
+        # the compiled kernel's memory (.event_kernel): the next time event,
+        # then the discrete inputs last set in event mode
+        self.event_memory = np.full(1 + ndiscrete, np.nan)
+        self._time_events = False
         self._states = [d.variable.derivative for d in md.derivatives]
         arrays = [v.name for v in self._states if v.dimensions]
         if arrays:
@@ -426,26 +420,53 @@ class FMUModelExchangeSystem(_FMUSystem):
                                f"during initialization", inst.log)
             if not again:
                 break
-        if timed:
-            raise FMUError(
-                f"{inst.path!r} schedules a time event at t = {when}; a "
-                f"continuous-time block cannot stop at it. Give dt= "
-                f"(fmu_block(path, 'ME', dt=...)): the block then integrates "
-                f"the FMU between communication points itself, handling "
-                f"every event", inst.log)
+        self._time_events |= bool(timed)
+        self.event_memory[0] = float(when) if timed else np.inf
+        self.event_memory[1:] = np.nan        # set at the first event
         inst.call("enterContinuousTimeMode", fmu.enterContinuousTimeMode)
         self._ready = True
+
+    @property
+    def has_events(self) -> bool:
+        """Whether the FMU has events a continuous block must stop at:
+        event indicators, discrete inputs, or a time event it scheduled
+        at initialization."""
+        return bool(self.event_indicators or self._in_ports.discrete
+                    or self._time_events)
+
+    def _refuse_events(self) -> None:
+        """python-control's solvers cannot stop at events."""
+        what = []
+        if self.event_indicators:
+            what.append(f"{self.event_indicators} event indicator(s)")
+        if self._in_ports.discrete:
+            what.append(f"discrete input(s) "
+                        f"{[p.variable.name for p in self._in_ports.discrete]}"
+                        f" (set in event mode only)")
+        if self._time_events:
+            what.append("time events")
+        raise FMUError(
+            f"{self.name}: the FMU {self._inst.path!r} has "
+            f"{' and '.join(what)}; python-control's solvers cannot stop at "
+            f"its events, and its states jump there. Run it on the "
+            f"compiled engine (sb.simulate(..., engine='compiled'); "
+            f"'auto' picks it), which locates them, or build it with dt= "
+            f"(fmu_block(path, 'ME', dt=...)): a sampled block that "
+            f"integrates the FMU and handles its events itself")
 
     # -- the compiled engine's face (see .kernel) -------------------------
     def kernel_definition(self):
         """This block as the compiled engine fuses it: its FMI calls made
         from the kernel through the FMU's function pointers."""
+        from .event_kernel import me_events
         from .kernel import me_definition
 
         if getattr(self, "_definition", None) is None:
             if not self._ready:
                 self._initialize()      # the engine evaluates it to check
-            self._definition = me_definition(self)
+            events = self.has_events or self.needs_step_calls
+            self._definition = me_definition(
+                self, events=me_events if events else None)
         return self._definition
 
     def prepare_run(self, params, t0=None, x0=None) -> None:
@@ -453,6 +474,11 @@ class FMUModelExchangeSystem(_FMUSystem):
         the FMU's reset and initialization with them."""
         self._update_params(params)
         self._initialize()
+        if self._time_events and self.kernel_definition().events is None:
+            raise FMUError(
+                f"{self.name}: with these parameters the FMU schedules a "
+                f"time event, which it did not when the kernel was built; "
+                f"build the block again (fmu_block) to run it")
 
     def initial_state(self, params: Mapping | None = None) -> np.ndarray:
         """The continuous states after the FMU's initialization: its start
@@ -483,6 +509,8 @@ class FMUModelExchangeSystem(_FMUSystem):
     def _load(self, t, x, u):
         if not self._ready:
             self._initialize()
+            if self.has_events:
+                self._refuse_events()
             if not self.initial_state_given:
                 self._refuse_python_controls_zeros(x)
         self._x[:self._nx] = x
@@ -910,11 +938,13 @@ def fmu_block(path, interface: str | None = None, *, dt: float | None = None,
     dt : float, optional
         Communication step of the Co-Simulation block (default: the FMU's
         DefaultExperiment stepSize).  For Model Exchange: None (default)
-        gives a continuous-time block; a step gives a sampled block that
-        integrates the FMU between communication points itself and handles
-        its events (state, time and step events, event iteration,
-        discrete inputs, termination: :mod:`smtrack_blocks.fmu.events`),
-        which an FMU with events needs.
+        gives a continuous-time block, whose events (state, time and step
+        events, discrete inputs, termination) the compiled engine's
+        adaptive methods locate and handle like the diagram's switches;
+        python-control's solvers cannot, and refuse such a block.  A step
+        gives a sampled block that integrates the FMU between
+        communication points itself and handles its events
+        (:mod:`smtrack_blocks.fmu.events`) on either engine.
     name : str, optional
         System name (default: the model identifier).
     params : dict, optional
@@ -949,8 +979,8 @@ def fmu_block(path, interface: str | None = None, *, dt: float | None = None,
         If ``path`` does not exist.
     FMUError
         Not an FMU, a broken modelDescription.xml, no binary for this
-        machine, event indicators or time events (Model Exchange), or an
-        error reported by the FMU (its log messages are in the message).
+        machine, or an error reported by the FMU (its log messages are in
+        the message).
     ValueError, TypeError
         Bad arguments (named in the message).
     """

@@ -33,13 +33,14 @@ import ctypes
 
 import numpy as np
 
-__all__ = ["me_definition", "cs_definition", "feeds_through"]
+__all__ = ["me_definition", "cs_definition", "feeds_through",
+           "pointer_function", "typed_writer"]
 
 _VOID = ctypes.c_void_p
 _INT = ctypes.c_int
 
 
-def _pointer_function(function, *argtypes):
+def pointer_function(function, *argtypes):
     """``function`` (a ctypes function of the binary) with ``void*``
     arguments, which numba passes arrays' data to."""
     address = ctypes.cast(function, ctypes.c_void_p).value
@@ -50,16 +51,18 @@ def _no_call(values) -> int:
     return 0
 
 
-def _typed_chain(inst, component: int, ports, direction: str, make):
+def _typed_chain(inst, component: int, ports, direction: str, make,
+                 discrete: bool | None = None):
     """One closure per FMI function of ``ports`` (``direction`` 'Get' or
-    'Set'), each calling the one built before it: numba compiles the chain
-    into one function.  ``make(function, component, vrs, positions, dtype,
-    call, v3, previous)`` builds a link."""
+    'Set'; ``discrete`` as :meth:`Ports.groups_of`), each calling the one
+    built before it: numba compiles the chain into one function.
+    ``make(function, component, vrs, positions, dtype, call, v3,
+    previous)`` builds a link."""
     size = ctypes.c_size_t
     v3 = inst.version == 3
     chain = _no_call
-    for call, dtype, vrs, positions in ports.groups:
-        function = _pointer_function(
+    for call, dtype, vrs, positions in ports.groups_of(discrete):
+        function = pointer_function(
             inst.fn[f"fmi{inst.version}{direction}{call}"], _VOID, _VOID,
             size, _VOID, *((size,) if v3 else ()))
         chain = make(function, component, vrs, positions, dtype, call, v3,
@@ -67,12 +70,15 @@ def _typed_chain(inst, component: int, ports, direction: str, make):
     return chain
 
 
-def _typed_writer(inst, component: int, ports) -> object:
+def typed_writer(inst, component: int, ports,
+                 discrete: bool | None = None) -> object:
     """``write(u) -> status``: the signals ``u`` written through each FMI
     function of ``ports``, in its C type (rounded and range-checked for
     integers: a value the type cannot take is an Error, which stops the
-    run as non-finite)."""
-    return _typed_chain(inst, component, ports, "Set", _group_writer)
+    run as non-finite); only the discrete ports (``discrete=True``), only
+    the others (False), or all (None)."""
+    return _typed_chain(inst, component, ports, "Set", _group_writer,
+                        discrete)
 
 
 def _typed_reader(inst, component: int, ports) -> object:
@@ -144,31 +150,36 @@ def feeds_through(description, inputs) -> bool:
     return False
 
 
-def me_definition(block):
-    """The contract definition of ``block`` (an FMUModelExchangeSystem)."""
+def me_definition(block, events=None):
+    """The contract definition of ``block`` (an FMUModelExchangeSystem).
+
+    ``events(block, component, load)``, if given, makes the definition's
+    :class:`~smtrack_blocks.framework.contract.EventHandling` (see
+    :mod:`.event_kernel`) from the kernel's ``load(t, x, u)``; the discrete
+    inputs are then written by the events only."""
     from ..framework.contract import BlockDefinition
 
     inst = block._inst
     v3 = inst.version == 3
     fn = inst.fn
     size = ctypes.c_size_t
-    set_time = _pointer_function(fn["fmi3SetTime" if v3 else "fmi2SetTime"],
+    set_time = pointer_function(fn["fmi3SetTime" if v3 else "fmi2SetTime"],
                                  _VOID, ctypes.c_double)
-    set_x = _pointer_function(fn["fmi3SetContinuousStates" if v3
+    set_x = pointer_function(fn["fmi3SetContinuousStates" if v3
                                  else "fmi2SetContinuousStates"],
                               _VOID, _VOID, size)
-    get_dx = _pointer_function(fn["fmi3GetContinuousStateDerivatives" if v3
+    get_dx = pointer_function(fn["fmi3GetContinuousStateDerivatives" if v3
                                   else "fmi2GetDerivatives"],
                                _VOID, _VOID, size)
     if v3:   # (c, vr, nvr, values, nvalues)
-        set_u = _pointer_function(fn["fmi3SetFloat64"], _VOID, _VOID, size,
+        set_u = pointer_function(fn["fmi3SetFloat64"], _VOID, _VOID, size,
                                   _VOID, size)
-        get_y = _pointer_function(fn["fmi3GetFloat64"], _VOID, _VOID, size,
+        get_y = pointer_function(fn["fmi3GetFloat64"], _VOID, _VOID, size,
                                   _VOID, size)
     else:    # (c, vr, nvr, values)
-        set_u = _pointer_function(fn["fmi2SetReal"], _VOID, _VOID, size,
+        set_u = pointer_function(fn["fmi2SetReal"], _VOID, _VOID, size,
                                   _VOID)
-        get_y = _pointer_function(fn["fmi2GetReal"], _VOID, _VOID, size,
+        get_y = pointer_function(fn["fmi2GetReal"], _VOID, _VOID, size,
                                   _VOID)
     component = int(ctypes.cast(inst.component, ctypes.c_void_p).value
                     if not isinstance(inst.component, int)
@@ -181,8 +192,11 @@ def me_definition(block):
 
     # The FMI 2 and FMI 3 setters differ by one argument: two closures,
     # chosen here, so that the kernel has no branch on the version.
-    if not block.all_real:     # typed or array signals: one call per type
-        write_u = _typed_writer(inst, component, block._in_ports)
+    discrete = bool(block._in_ports.discrete)
+    if not block.all_real or discrete:   # typed or array signals, or some
+        # set in event mode only: one call per type
+        write_u = typed_writer(inst, component, block._in_ports,
+                               discrete=False if discrete else None)
         read_y = _typed_reader(inst, component, block._out_ports)
 
         def load(t, x, u):
@@ -233,7 +247,8 @@ def me_definition(block):
         output=fmu_output, inputs=tuple(block.input_labels),
         outputs=tuple(block.output_labels),
         states=tuple(block.state_labels),
-        feedthrough=feeds_through(inst.description, block._inputs))
+        feedthrough=feeds_through(inst.description, block._inputs),
+        events=events(block, component, load) if events else None)
 
 
 def cs_definition(block):
@@ -255,12 +270,12 @@ def cs_definition(block):
                       dtype=np.uint32)
     typed = not block.all_real     # typed or array signals: a call per type
     if v3:
-        set_u = _pointer_function(fn["fmi3SetFloat64"], _VOID, _VOID, size,
+        set_u = pointer_function(fn["fmi3SetFloat64"], _VOID, _VOID, size,
                                   _VOID, size)
-        get_y = _pointer_function(fn["fmi3GetFloat64"], _VOID, _VOID, size,
+        get_y = pointer_function(fn["fmi3GetFloat64"], _VOID, _VOID, size,
                                   _VOID, size)
         if typed:
-            write_u = _typed_writer(inst, component, block._in_ports)
+            write_u = typed_writer(inst, component, block._in_ports)
             read_y = _typed_reader(inst, component, block._out_ports)
         else:
             def write_u(u):
@@ -271,7 +286,7 @@ def cs_definition(block):
                 return get_y(component, vr_out.ctypes, no, y.ctypes, no)
         # (c, t, h, noSetFMUStatePriorToCurrentPoint, eventHandlingNeeded*,
         #  terminateSimulation*, earlyReturn*, lastSuccessfulTime*)
-        do_step = _pointer_function(fn["fmi3DoStep"], _VOID, ctypes.c_double,
+        do_step = pointer_function(fn["fmi3DoStep"], _VOID, ctypes.c_double,
                                     ctypes.c_double, ctypes.c_bool, _VOID,
                                     _VOID, _VOID, _VOID)
         def advance(t, u):
@@ -288,14 +303,14 @@ def cs_definition(block):
             return s
 
     else:
-        set_u = _pointer_function(fn["fmi2SetReal"], _VOID, _VOID, size,
+        set_u = pointer_function(fn["fmi2SetReal"], _VOID, _VOID, size,
                                   _VOID)
-        get_y = _pointer_function(fn["fmi2GetReal"], _VOID, _VOID, size,
+        get_y = pointer_function(fn["fmi2GetReal"], _VOID, _VOID, size,
                                   _VOID)
-        do_step = _pointer_function(fn["fmi2DoStep"], _VOID, ctypes.c_double,
+        do_step = pointer_function(fn["fmi2DoStep"], _VOID, ctypes.c_double,
                                     ctypes.c_double, ctypes.c_int)
         if typed:
-            write_u = _typed_writer(inst, component, block._in_ports)
+            write_u = typed_writer(inst, component, block._in_ports)
             read_y = _typed_reader(inst, component, block._out_ports)
         else:
             def write_u(u):

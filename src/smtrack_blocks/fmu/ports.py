@@ -239,9 +239,25 @@ class Ports:
         """``(call, dtype, value references, positions)`` per FMI function:
         the positions of its values in the signal vector (what the
         compiled kernel's typed calls need)."""
-        return [(g["call"], g["dtype"], np.array(g["vrs"], dtype=np.uint32),
-                 np.asarray(g["positions"], dtype=np.int64))
-                for g in self._groups]
+        return self.groups_of(None)
+
+    def groups_of(self, discrete: bool | None) -> list[tuple]:
+        """:attr:`groups` of the discrete ports only (``discrete=True``),
+        of the others (False) or of all (None); groups left empty are
+        dropped."""
+        out = []
+        for g in self._groups:
+            keep = [k for k, d in enumerate(g["discrete"])
+                    if discrete is None or d == discrete]
+            if not keep:
+                continue
+            positions = np.asarray(g["positions"], dtype=np.int64)
+            chosen = np.concatenate([positions[a:a + n] for k, (a, n)
+                                     in enumerate(g["offsets"]) if k in keep])
+            out.append((g["call"], g["dtype"],
+                        np.array([g["vrs"][k] for k in keep], dtype=np.uint32),
+                        chosen))
+        return out
 
     @property
     def all_real_scalars(self) -> bool:

@@ -57,6 +57,7 @@ from ..errors import ParameterError
 __all__ = [
     "ParamSpec",
     "BlockDefinition",
+    "EventHandling",
     "BlockSystem",
     "vector_labels",
     "mode_offset",
@@ -173,6 +174,41 @@ class ParamSpec:
 
 
 @dataclass(frozen=True)
+class EventHandling:
+    """The events of a block whose states jump (a Model Exchange FMU), as
+    the compiled engine's adaptive methods take them.
+
+    Parameters
+    ----------
+    indicators : callable
+        ``indicators(t, x, u, p, z)`` writes ``count`` event indicators
+        into ``z``; an event is due when one leaves its domain (``z > 0``
+        or ``z <= 0``, FMI's rule).  The engine locates that instant as it
+        locates a switch.
+    count : int
+        Number of indicators.
+    handle : callable
+        ``handle(what, t, x, u, p, out)``, called with the block's inputs
+        and states at ``t``: ``what`` 0 at the run's start, 1 after each
+        accepted step (the block may ask for an event: ``out[0] = 1``),
+        2 for an event (its handling, ``x`` rewritten where the states
+        jump, ``out[0] = 1``).  Every call sets ``out[3]`` to
+        ``min(out[3], next time event)``, ``out[1] = 1`` to end the run,
+        ``out[2] = 1`` on failure.
+    step_calls : bool
+        Whether ``handle`` needs the calls after each step (``what`` 1).
+    labels : tuple of str
+        One per indicator.
+    """
+
+    indicators: Callable
+    count: int
+    handle: Callable
+    step_calls: bool = True
+    labels: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
 class BlockDefinition:
     """Everything the two faces of a block are generated from.
 
@@ -222,6 +258,9 @@ class BlockDefinition:
     undeclared : tuple of str
         Discontinuities on signals the block's functions have but that are
         not declared (the engine integrates across them), with why.
+    events : EventHandling, optional
+        The block's events (an FMU's state, time and step events), which
+        only the compiled engine's adaptive methods can stop at.
     """
 
     kind: str
@@ -239,6 +278,7 @@ class BlockDefinition:
     surfaces: tuple = ()
     surface_labels: tuple[str, ...] = ()
     undeclared: tuple[str, ...] = ()
+    events: EventHandling | None = None
 
     def __post_init__(self):
         bad = [i for i in self.switches

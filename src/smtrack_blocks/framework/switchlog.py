@@ -37,8 +37,12 @@ class SwitchLog:
     sliding : ndarray of bool, shape (nswitches, ntimes)
     events : list of (float, str, str)
         ``(time, switch label, kind)``, kind ``'crossing'``, ``'sliding
-        starts'`` or ``'sliding ends'``; the first ``MAX_EVENTS`` of the
-        engine are kept (``nevents`` counts all).
+        starts'`` or ``'sliding ends'``; an FMU block's events are
+        ``(time, cause, kind)``, cause ``'FMU state event'``, ``'FMU time
+        event'``, ``'FMU step event'`` or ``'FMU discrete inputs at the
+        start'``, kind ``'FMU event'`` or ``'FMU event, states
+        re-initialised'``.  The first ``MAX_EVENTS`` of the engine are
+        kept (``nevents`` counts all).
     nevents : int
     output_ripple : ndarray, shape (noutputs, ntimes)
         Mean-square ripple an ideal relay adds to each output while

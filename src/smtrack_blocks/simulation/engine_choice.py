@@ -202,6 +202,10 @@ def plan(system, engine: str, method: str | None, T: np.ndarray,
                                f"predicted to take {seconds:.2g} s, less than "
                                f"the compile ({compile_seconds:.2g} s)")
         return Plan("compiled", None, choice="auto: compiled (kernel new)")
+    if status.events:
+        return Plan("compiled", None,
+                    choice="auto: compiled, to locate and handle its FMU "
+                           "events")
     if status.switches:
         return Plan("compiled", None,
                     choice=f"auto: compiled, to locate its "

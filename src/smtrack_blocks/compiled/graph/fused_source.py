@@ -131,11 +131,13 @@ def _sl(start: int, size: int) -> str:
 
 def evaluation_plan(graph: Graph, keep: set[int],
                     derivatives: bool = True,
-                    surfaced: frozenset = frozenset()) -> list[tuple]:
+                    surfaced: frozenset = frozenset(),
+                    indicated: frozenset = frozenset()) -> list[tuple]:
     """What one evaluation of ``graph`` does, in order: ``(step, leaf)``
     with step ``'outputs'``, ``'inputs'`` (assign a leaf's inputs),
     ``'surfaces'`` (the switching functions of a leaf in ``surfaced``,
-    after its inputs), ``'update'`` (its state derivative),
+    after its inputs), ``'indicators'`` (the event indicators of a leaf
+    in ``indicated``, after them), ``'update'`` (its state derivative),
     ``'external'`` (the diagram's inputs at t) or ``'comment'`` (leaf: the
     text).  Both the scalar kernel and the lane kernel (:mod:`.batch_kernel`)
     are rendered from it.
@@ -154,6 +156,8 @@ def evaluation_plan(graph: Graph, keep: set[int],
             plan.append(("inputs", k))
             if k in surfaced:
                 plan.append(("surfaces", k))
+            if k in indicated:
+                plan.append(("indicators", k))
             plan.append(("outputs", k))
     plan.append(("comment", "inputs of the blocks without feed-through"))
     for k in range(len(graph.leaves)):
@@ -161,6 +165,8 @@ def evaluation_plan(graph: Graph, keep: set[int],
             plan.append(("inputs", k))
             if k in surfaced:
                 plan.append(("surfaces", k))
+            if k in indicated:
+                plan.append(("indicators", k))
     plan.append(("comment", "state derivatives"))
     if derivatives:
         plan += [("update", k) for k, leaf in enumerate(graph.leaves)
@@ -189,6 +195,13 @@ def _rest_plan(graph: Graph, rest: set[int]) -> list[tuple]:
     return plan
 
 
+def event_leaves(graph: Graph) -> list[int]:
+    """The leaves with events (:class:`~smtrack_blocks.framework.contract.
+    EventHandling`): Model Exchange FMUs whose states jump."""
+    return [k for k, leaf in enumerate(graph.leaves)
+            if leaf.kind == "block" and leaf.definition.events is not None]
+
+
 def evaluation_plans(graph: Graph, found) -> tuple[list, list, list]:
     """Plans of ``_eval_dx``, ``_eval`` and ``_eval_outputs``.
 
@@ -202,9 +215,12 @@ def evaluation_plans(graph: Graph, found) -> tuple[list, list, list]:
     """
     everything = set(range(len(graph.leaves)))
     # the blocks with surfaces are among them (switch_signals.surface_layout)
-    needed = switch_signals.feeds_derivatives(graph, found.rows)
+    # and so are those with events, whose indicators are watched as well
+    indicated = frozenset(event_leaves(graph))
+    needed = switch_signals.feeds_derivatives(graph, found.rows, indicated)
     surfaced = frozenset(found.surface_rows)
-    return (evaluation_plan(graph, needed, surfaced=surfaced),
+    return (evaluation_plan(graph, needed, surfaced=surfaced,
+                            indicated=indicated),
             _rest_plan(graph, everything - needed),
             evaluation_plan(graph, everything, derivatives=False))
 
@@ -278,6 +294,26 @@ def generate(graph: Graph, param_sizes: list[int | None]) -> Generated:
                 f"U[{_sl(row, count)}])")
             row += count
 
+    # the event indicators, in U after the switching functions
+    indicator_rows, row = {}, nU + nsurfaces_all(graph, found)
+    for k in event_leaves(graph):
+        indicator_rows[k] = row
+        row += graph.leaves[k].definition.events.count
+    nindicators = row - nU - nsurfaces_all(graph, found)
+
+    def indicators(k: int, lines):
+        leaf = graph.leaves[k]
+        events = leaf.definition.events
+        if not events.count:
+            return
+        p0, p1 = slices[k]
+        first = indicator_rows[k]
+        lines.append(f"    # {leaf.path}: event indicators")
+        lines.append(
+            f"    {fname(events.indicators)}(t, x[{_sl(leaf.state_offset, leaf.nstates)}], "
+            f"U[{_sl(leaf.input_offset, leaf.ninputs)}], P[{p0}:{p1}], "
+            f"U[{_sl(first, events.count)}])")
+
     def render(plan) -> list[str]:
         lines = []
         for step, k in plan:
@@ -293,6 +329,8 @@ def generate(graph: Graph, param_sizes: list[int | None]) -> Generated:
                 outputs(k, lines)
             elif step == "surfaces":
                 surfaces(k, lines)
+            elif step == "indicators":
+                indicators(k, lines)
             else:
                 leaf = graph.leaves[k]
                 if leaf.kind == "lti":
@@ -307,8 +345,7 @@ def generate(graph: Graph, param_sizes: list[int | None]) -> Generated:
         return lines
 
     dx_plan, full_plan, end_plan = evaluation_plans(graph, found)
-    nsurfaces = sum(len(graph.leaves[k].definition.surface_labels)
-                    for k in found.surface_rows)
+    nsurfaces = nsurfaces_all(graph, found)
     dx_body = render(dx_plan)
     full_body = render(full_plan)
     end_body = render(end_plan) if graph.dt else ["    pass"]
@@ -338,7 +375,7 @@ def generate(graph: Graph, param_sizes: list[int | None]) -> Generated:
         "",
         f"NX = {graph.nstates}",
         f"NY = {max(nY + nin, 1)}",
-        f"NU = {max(nU + nsurfaces, 1)}",
+        f"NU = {max(nU + nsurfaces + nindicators, 1)}",
         f"NO = {max(graph.noutputs, 1)}",
         f"NIND = {len(found)}",
         f"NIN = {nin}",
@@ -403,6 +440,66 @@ def generate(graph: Graph, param_sizes: list[int | None]) -> Generated:
         *(out_lines or ["    pass"]),
         "",
     ]
+    header += _event_source(graph, slices, indicator_rows, fname,
+                            c_entries, packed)
     source = "\n".join(["\n".join(header), metric_accumulators.SOURCE,
                         fixed_step.SOURCE])
     return Generated(source, functions, slices, start, found)
+
+
+def nsurfaces_all(graph: Graph, found) -> int:
+    """Switching functions the diagram's surfaces write into ``U``."""
+    return sum(len(graph.leaves[k].definition.surface_labels)
+               for k in found.surface_rows)
+
+
+def _event_source(graph: Graph, slices, indicator_rows: dict, fname,
+                  c_entries: str, packed: str) -> list[str]:
+    """``_event`` and its C face ``event_c`` (:mod:`.c_library`'s
+    ``smt_event``) for the diagram's blocks with events, and ``ZROWS``,
+    the rows of their indicators in ``U``; nothing without such blocks."""
+    if not indicator_rows:
+        return []
+    rows = [first + j for k, first in indicator_rows.items()
+            for j in range(graph.leaves[k].definition.events.count)]
+    step_calls = any(graph.leaves[k].definition.events.step_calls
+                     for k in indicator_rows)
+    calls = []
+    for k in indicator_rows:
+        leaf = graph.leaves[k]
+        p0, p1 = slices[k]
+        calls.append(
+            f"    {fname(leaf.definition.events.handle)}(what, t, "
+            f"x[{_sl(leaf.state_offset, leaf.nstates)}], "
+            f"U[{_sl(leaf.input_offset, leaf.ninputs)}], P[{p0}:{p1}], out)")
+    return [
+        "",
+        "",
+        "# The events of the blocks whose states jump (FMUs), for the",
+        "# adaptive integrators: every block is loaded at (t, x) first.",
+        f"ZROWS = {tuple(rows)!r}",
+        f"STEP_CALLS = {step_calls}",
+        "",
+        "",
+        '@njit(cache=True, error_model="numpy")',
+        "def _event(what, t, x, P, Y, U, out):",
+        "    out[0] = 0.0",
+        "    out[1] = 0.0",
+        "    out[2] = 0.0",
+        "    out[3] = np.inf",
+        "    if what == 2 or (what == 1 and STEP_CALLS):",
+        "        _eval(t, x, P, Y, U, np.empty(max(NX, 1)))",
+        *calls,
+        "",
+        "",
+        "_CEVENT = types.void(types.int64, types.float64, _CP, _CP, _CP, _CP,",
+        "                     _CP)",
+        "",
+        "",
+        '@cfunc(_CEVENT, cache=True, error_model="numpy")',
+        "def event_c(what, t, x, p, Y, U, out):",
+        f"    P = {packed}",
+        f"    _event(what, t, carray(x, NX), ({c_entries}), carray(Y, NY),",
+        "           carray(U, NU), carray(out, 4))",
+        "",
+    ]

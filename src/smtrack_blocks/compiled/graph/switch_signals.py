@@ -64,12 +64,12 @@ class Switches:
         return int(self.rows.shape[0])
 
 
-def feeds_derivatives(graph: Graph, rows) -> set[int]:
-    """Leaves a state derivative or a switch's signal (rows of ``U``)
-    depends on, transitively."""
+def feeds_derivatives(graph: Graph, rows, leaves=()) -> set[int]:
+    """Leaves a state derivative, a switch's signal (rows of ``U``) or one
+    of ``leaves`` depends on, transitively."""
     needed = {k for k, leaf in enumerate(graph.leaves) if leaf.nstates
               or any(leaf.input_offset <= row < leaf.input_offset
-                     + leaf.ninputs for row in rows)}
+                     + leaf.ninputs for row in rows)} | set(leaves)
     frontier = list(needed)
     while frontier:
         for j in graph.sources(graph.leaves[frontier.pop()]):

@@ -32,7 +32,7 @@ import numpy as np
 from ...errors import IntegratorsMissing
 from ...framework.numerics import ADAPTIVE_SCHEMES
 
-__all__ = ["METHODS", "STATUS", "EVENT_KINDS", "Model", "integrate",
+__all__ = ["METHODS", "STATUS", "EVENT_KINDS", "FMU_EVENT_CAUSES", "Model", "integrate",
            "run_rows", "lane_functions", "library", "IntegratorsMissing",
            "interruptible", "stop_flag_array", "run_on_threads",
            "NFIGURES"]
@@ -50,14 +50,20 @@ STATUS = {
        "(singular system)",
     5: "the integrator could not allocate its scratch memory",
     6: "interrupted",
+    7: "an FMU ended the simulation (terminateSimulation)",
+    8: "an FMU's event handling returned an error",
 }
 
-EVENT_KINDS = {0: "crossing", 1: "sliding starts", 2: "sliding ends"}
+EVENT_KINDS = {0: "crossing", 1: "sliding starts", 2: "sliding ends",
+               3: "FMU event", 4: "FMU event, states re-initialised"}
+# an FMU event's cause, logged as switch number -1 - cause
+FMU_EVENT_CAUSES = ("FMU state event", "FMU time event", "FMU step event",
+                    "FMU discrete inputs at the start")
 
 # figures a batch row gets (metric_accumulators's METRIC_NAMES and SCALE_NAMES)
 NFIGURES = 10
 
-_ABI_VERSION = 2
+_ABI_VERSION = 3
 
 _P = ctypes.c_void_p
 _I = ctypes.c_int64
@@ -68,7 +74,8 @@ class _Model(ctypes.Structure):
     _fields_ = [("eval_dx", _P), ("eval_all", _P), ("outputs", _P),
                 ("nx", _I), ("ny", _I), ("nu", _I), ("no", _I),
                 ("nind", _I), ("rows", _P), ("slot_ptr", _P),
-                ("slot_idx", _P)]
+                ("slot_idx", _P), ("event", _P), ("nzi", _I),
+                ("zrows", _P)]
 
 
 class _Record(ctypes.Structure):
@@ -152,12 +159,17 @@ class Model:
     module : module
         The diagram's loaded kernel module (:mod:`.fused_source`'s source): its
         cfuncs ``eval_dx_c``, ``eval_all_c``, ``outputs_c`` and sizes
-        ``NX``, ``NY``, ``NU``, ``NO``.
+        ``NX``, ``NY``, ``NU``, ``NO``; with FMU events, ``event_c`` and
+        ``ZROWS``, the rows of ``U`` holding the event indicators.
     switches : Switches
         The diagram's switches (:mod:`.switches`).
     """
 
     def __init__(self, module, switches):
+        zrows = getattr(module, "ZROWS", ())
+        self.zrows = np.ascontiguousarray(zrows or [0], dtype=np.int64)
+        self.nzi = len(zrows)
+        event = getattr(module, "event_c", None)
         # the arrays are kept here: the struct holds their addresses only
         self.rows = np.ascontiguousarray(switches.rows, dtype=np.int64)
         self.slot_ptr = np.ascontiguousarray(switches.slot_ptr,
@@ -168,13 +180,17 @@ class Model:
             self.slot_idx = np.zeros(1, dtype=np.int64)
         self.nind = int(self.rows.shape[0])
         self.nx, self.no = int(module.NX), int(module.NO)
-        self._cfuncs = (module.eval_dx_c, module.eval_all_c, module.outputs_c)
+        self._cfuncs = (module.eval_dx_c, module.eval_all_c, module.outputs_c,
+                        event)
+        self.has_events = event is not None
         self.struct = _Model(
             module.eval_dx_c.address, module.eval_all_c.address,
             module.outputs_c.address, self.nx, int(module.NY),
             int(module.NU), self.no, self.nind,
             self.rows.ctypes.data if self.nind else None,
-            self.slot_ptr.ctypes.data, self.slot_idx.ctypes.data)
+            self.slot_ptr.ctypes.data, self.slot_idx.ctypes.data,
+            event.address if event is not None else None, self.nzi,
+            self.zrows.ctypes.data)
 
     @property
     def address(self) -> int:

@@ -21,7 +21,12 @@
 #define SLIDE_K0 (SLIDE_OMEGA * SLIDE_OMEGA)
 #define SLIDE_EXCURSION 10.0
 
-enum { EVENT_CROSSING = 0, EVENT_SLIDE_START = 1, EVENT_SLIDE_END = 2 };
+enum { EVENT_CROSSING = 0, EVENT_SLIDE_START = 1, EVENT_SLIDE_END = 2,
+       EVENT_FMU = 3, EVENT_FMU_JUMP = 4 };
+
+/* What brought an FMU event: an indicator, a time event, a step, the
+ * discrete inputs at the start. */
+enum { FMU_STATE = 0, FMU_TIME = 1, FMU_STEP = 2, FMU_START = 3 };
 
 /* Python's min and max of two floats (numba's): the first argument unless
  * the second compares below (above) it. */
@@ -41,7 +46,7 @@ static inline double np_sign(double x)
 typedef struct run {
     const smt_model *m;
     double *pk;                 /* the packed parameters, mode slots set */
-    int64_t nx, ni;             /* states; switches (at least 1) */
+    int64_t nx, ni;             /* states; switches and indicators (>= 1) */
     /* the switches */
     double *mode, *sig, *band, *gs;
     uint8_t *slide;
@@ -54,6 +59,10 @@ typedef struct run {
     double *r, *g0;             /* ni */
     int64_t *iw, *left;         /* ni */
     double *V;                  /* 6 x nx */
+    /* the FMU event indicators' domains (+1: z > 0, -1: z <= 0) and the
+     * next time event */
+    double *zdom;
+    double t_next;
     /* the event log */
     double *EV;
     int64_t ev_cap;
@@ -80,6 +89,7 @@ int rhs(run *R, double t, const double *x, int64_t nslide, double *dx);
 int sample(run *R, double t, const double *x, int64_t nslide, double *yo,
            double *ro, double *yb);
 double margin(const run *R, const double *g, double hyst);
+double indicator_margin(const run *R, const double *g);
 int64_t start_modes(run *R, double t, const double *x, int64_t *nev);
 int64_t apply_events(run *R, double t, const double *x, int64_t nslide,
                      int64_t *nev, double hyst, double excursion, int *ok);

@@ -85,6 +85,72 @@ static void record(const run *R, const smt_record *rec, int64_t ir, double t,
         smt_metric_add(rec->acc, ir, t, yo, ro, R->slide, rec->mi, rec->mf);
 }
 
+/* An FMU event in the run's log: its cause as a negative switch number
+ * (-1 - FMU_STATE, FMU_TIME, FMU_STEP or FMU_START), its kind
+ * EVENT_FMU or EVENT_FMU_JUMP (states re-initialised). */
+static int64_t log_fmu_event(run *R, int64_t n, double t, int64_t cause,
+                             int jumped)
+{
+    if (n < R->ev_cap) {
+        R->EV[n * 3 + 0] = t;
+        R->EV[n * 3 + 1] = (double)(-1 - cause);
+        R->EV[n * 3 + 2] = jumped ? EVENT_FMU_JUMP : EVENT_FMU;
+    }
+    return n + 1;
+}
+
+/* The FMU blocks' event call ``what`` at (t, x); the next time event is
+ * read again.  *handled as the call's first answer; returns the run's
+ * status. */
+static int64_t fmu_event(run *R, int64_t what, double t, double *x,
+                         int *handled)
+{
+    double out[4] = {0.0, 0.0, 0.0, INFINITY};
+    R->m->event(what, t, x, R->pk, R->Y, R->U, out);
+    *handled = out[0] != 0.0;
+    R->t_next = out[3];
+    if (out[2] != 0.0)
+        return SMT_EVENT_FAILED;
+    if (out[1] != 0.0)
+        return SMT_TERMINATED;
+    return SMT_FINISHED;
+}
+
+/* Each FMU event indicator's domain at (t, x). */
+static void read_domains(run *R, double t, const double *x)
+{
+    const smt_model *m = R->m;
+    m->eval_dx(t, x, R->pk, R->Y, R->U, R->V);
+    for (int64_t j = 0; j < m->nzi; j++)
+        R->zdom[j] = R->U[m->zrows[j]] > 0.0 ? 1.0 : -1.0;
+}
+
+/* An FMU event at (t, x): the FMUs' event iteration (x takes the states
+ * they re-initialise), the indicators' domains, and the switches decided
+ * again where the states jumped.  Returns the run's status. */
+static int64_t fmu_handle(run *R, double t, double *x, int64_t cause,
+                          int64_t *nslide, int64_t *nev, double hyst,
+                          double excursion, int64_t *nfmu)
+{
+    int handled;
+    double *before = R->W + 9 * R->nx;     /* a row slide_rhs leaves */
+    memcpy(before, x, (size_t)R->nx * sizeof(double));
+    int64_t status = fmu_event(R, SMT_EVENT_HANDLE, t, x, &handled);
+    int jumped = memcmp(before, x, (size_t)R->nx * sizeof(double)) != 0;
+    *nev = log_fmu_event(R, *nev, t, cause, jumped);
+    *nfmu += 1;
+    if (status != SMT_FINISHED)
+        return status;
+    read_domains(R, t, x);
+    if (R->m->nind > 0) {
+        int ok;
+        *nslide = apply_events(R, t, x, *nslide, nev, hyst, excursion, &ok);
+        if (!ok)
+            return SMT_SINGULAR;
+    }
+    return SMT_FINISHED;
+}
+
 /* The loop itself, on a run whose switches and scratch are allocated. */
 static int64_t integrate(run *R, int64_t method, const double *T, int64_t nT,
                          const double *x0, double rtol, double atol,
@@ -94,6 +160,7 @@ static int64_t integrate(run *R, int64_t method, const double *T, int64_t nT,
     const smt_model *m = R->m;
     const tableau tb = method_tableau(method);
     const int64_t nx = R->nx, nind = m->nind, ns = tb.ns, no = m->no;
+    const int watched = nind > 0 || m->nzi > 0;   /* crossings to locate */
     const double tend = T[nT - 1];
     double t = T[0];
     int64_t status = SMT_FINISHED;
@@ -117,9 +184,17 @@ static int64_t integrate(run *R, int64_t method, const double *T, int64_t nT,
         xscale = py_max(xscale, fabs(x[i]));
     const double hyst = 1e-9 * xscale;
     const double excursion = SLIDE_EXCURSION * (atol + rtol * xscale);
-    int64_t nev = 0, nsteps = 0, nrej = 0, nslide = 0;
+    int64_t nev = 0, nsteps = 0, nrej = 0, nslide = 0, nfmu = 0;
     if (nind > 0)
         nslide = start_modes(R, t, x, &nev);
+    if (m->event != NULL) {
+        int asked;              /* discrete inputs other than at the start */
+        status = fmu_event(R, SMT_EVENT_START, t, x, &asked);
+        read_domains(R, t, x);
+        if (status == SMT_FINISHED && asked)
+            status = fmu_handle(R, t, x, FMU_START, &nslide, &nev, hyst,
+                                excursion, &nfmu);
+    }
     if (!rhs(R, t, x, nslide, K))
         status = SMT_SINGULAR;
     sample(R, t, x, nslide, yo, ro, yb);
@@ -134,12 +209,27 @@ static int64_t integrate(run *R, int64_t method, const double *T, int64_t nT,
             status = SMT_INTERRUPTED;
             break;
         }
+        if (R->t_next <= t) {          /* a time event due now */
+            status = fmu_handle(R, t, x, FMU_TIME, &nslide, &nev, hyst,
+                                excursion, &nfmu);
+            if (t - last_t <= 1e-9 * py_max(1.0, fabs(t))) {
+                repeats += 1;
+                if (repeats > 50)
+                    status = SMT_ZENO;
+            } else {
+                repeats = 0;
+            }
+            last_t = t;
+            if (status == SMT_FINISHED && !rhs(R, t, x, nslide, K))
+                status = SMT_SINGULAR;
+            continue;
+        }
         double min_step = 10.0 * fabs(nextafter(t, INFINITY) - t);
         if (h_abs > max_step)
             h_abs = max_step;
         else if (h_abs < min_step)
             h_abs = min_step;
-        int accepted = 0, rejected = 0;
+        int accepted = 0, rejected = 0, timed = 0;
         double t_new = t, h = 0.0;
         while (!accepted) {
             if (h_abs < min_step) {
@@ -149,6 +239,11 @@ static int64_t integrate(run *R, int64_t method, const double *T, int64_t nT,
             t_new = t + h_abs;
             if (t_new - tend > 0)
                 t_new = tend;
+            /* a step ends at the next time event (one at the end is not
+             * one: the run stops there) */
+            timed = R->t_next < tend && t_new >= R->t_next;
+            if (timed)
+                t_new = R->t_next;
             h = t_new - t;
             h_abs = fabs(h);
             /* the last stage is the new point itself (FSAL) */
@@ -219,7 +314,8 @@ static int64_t integrate(run *R, int64_t method, const double *T, int64_t nT,
             sigend[k] = R->sig[k];
         double lo = 0.0, hi = -1.0;
         dense_prepare(method, x, xn, K, h, Q, nx);
-        while (ir < nT && T[ir] <= t_new) {
+        /* an output at a time event is the value after it */
+        while (ir < nT && (T[ir] < t_new || (T[ir] == t_new && !timed))) {
             double th = (T[ir] - t) / h;
             dense_at(x, Q, th, xd, nx);
             if (nslide == 0) {
@@ -236,7 +332,7 @@ static int64_t integrate(run *R, int64_t method, const double *T, int64_t nT,
                 status = SMT_SINGULAR;
                 break;
             }
-            if (nind > 0) {
+            if (watched) {
                 signals(R, R->U, R->gs);
                 if (margin(R, R->gs, hyst) < 0.0) {
                     hi = th;
@@ -249,7 +345,7 @@ static int64_t integrate(run *R, int64_t method, const double *T, int64_t nT,
         }
         if (status != SMT_FINISHED)
             break;
-        if (nind > 0 && hi < 0.0) {
+        if (watched && hi < 0.0) {
             for (int64_t k = 0; k < nind; k++)
                 R->sig[k] = sigend[k];
             if (margin(R, gend, hyst) < 0.0)
@@ -264,6 +360,20 @@ static int64_t integrate(run *R, int64_t method, const double *T, int64_t nT,
             int ok;
             nslide = apply_events(R, t, x, nslide, &nev, hyst, excursion,
                                   &ok);
+            if (ok && m->event != NULL) {
+                /* an FMU's indicator among them, or its time event */
+                int due = timed && t == t_new;
+                if (!due && m->nzi > 0) {
+                    m->eval_dx(t, x, R->pk, R->Y, R->U, R->V);
+                    signals(R, R->U, R->gs);
+                    due = indicator_margin(R, R->gs) < 0.0;
+                }
+                if (due)
+                    status = fmu_handle(R, t, x, m->nzi > 0 && !(timed
+                                        && t == t_new) ? FMU_STATE : FMU_TIME,
+                                        &nslide, &nev, hyst, excursion,
+                                        &nfmu);
+            }
             /* an instant where switches keep switching without sliding */
             if (t - last_t <= 1e-9 * py_max(1.0, fabs(t))) {
                 repeats += 1;
@@ -273,7 +383,7 @@ static int64_t integrate(run *R, int64_t method, const double *T, int64_t nT,
                 repeats = 0;
             }
             last_t = t;
-            if (!ok || !rhs(R, t, x, nslide, K))
+            if (status == SMT_FINISHED && (!ok || !rhs(R, t, x, nslide, K)))
                 status = SMT_SINGULAR;
         } else {
             for (int64_t k = 0; k < nind; k++)
@@ -282,6 +392,18 @@ static int64_t integrate(run *R, int64_t method, const double *T, int64_t nT,
             t = t_new;
             memcpy(x, xn, (size_t)nx * sizeof(double));
             memcpy(K, K + (ns - 1) * nx, (size_t)nx * sizeof(double));
+            if (m->event != NULL) {     /* a step event, a time event */
+                int asked;
+                status = fmu_event(R, SMT_EVENT_STEP, t, x, &asked);
+                if (status == SMT_FINISHED && (asked || timed)) {
+                    status = fmu_handle(R, t, x, asked ? FMU_STEP : FMU_TIME,
+                                        &nslide, &nev, hyst, excursion,
+                                        &nfmu);
+                    last_t = t;
+                    if (status == SMT_FINISHED && !rhs(R, t, x, nslide, K))
+                        status = SMT_SINGULAR;
+                }
+            }
         }
         for (int64_t i = 0; i < nx; i++)
             if (!isfinite(x[i]))
@@ -301,6 +423,9 @@ static int64_t integrate(run *R, int64_t method, const double *T, int64_t nT,
     info[2] = nrej;
     info[3] = nev;
     info[4] = ir;
+    if (status == SMT_TERMINATED)
+        memcpy(&info[5], &t, sizeof t);
+    info[6] = nfmu;
     return status;
 }
 
@@ -315,12 +440,14 @@ int64_t smt_integrate(const smt_model *m, int64_t method, const double *T,
     memset(&R, 0, sizeof R);
     R.m = m;
     R.nx = m->nx;
-    R.ni = imax(m->nind, 1);
+    R.ni = imax(m->nind + m->nzi, 1);
+    R.t_next = INFINITY;
     R.EV = rec->EV;
     R.ev_cap = rec->EV ? rec->ev_cap : 0;
     R.pk = malloc((size_t)imax(np, 1) * sizeof(double));
+    R.zdom = malloc((size_t)imax(m->nzi, 1) * sizeof(double));
     int64_t status = SMT_NO_MEMORY;
-    if (R.pk && run_alloc_switches(&R) && run_alloc_work(&R)) {
+    if (R.pk && R.zdom && run_alloc_switches(&R) && run_alloc_work(&R)) {
         if (np > 0)
             memcpy(R.pk, params, (size_t)np * sizeof(double));
         status = integrate(&R, method, T, nT, x0, rtol, atol, max_step,
@@ -330,6 +457,7 @@ int64_t smt_integrate(const smt_model *m, int64_t method, const double *T,
     }
     run_free_work(&R);
     run_free_switches(&R);
+    free(R.zdom);
     free(R.pk);
     return status;
 }

@@ -14,7 +14,7 @@
 
 #include <stdint.h>
 
-#define SMT_ABI_VERSION 2
+#define SMT_ABI_VERSION 3
 
 /* eval(t, x, p, Y, U, dx): every leaf output into Y, every leaf input into
  * U (the switches' signals among them) and the state derivative into dx. */
@@ -22,6 +22,17 @@ typedef void (*smt_eval)(double t, const double *x, const double *p,
                          double *Y, double *U, double *dx);
 /* outputs(Y, yo): the diagram's outputs from the leaf outputs. */
 typedef void (*smt_outputs)(const double *Y, double *yo);
+
+/* event(what, t, x, p, Y, U, out): the FMU blocks' events at (t, x), x
+ * written where an event re-initialises states.  what is one of
+ * SMT_EVENT_*; out gets {handled (START: nothing; STEP: event mode
+ * asked for; HANDLE: done), terminate, failed, next time event or
+ * INFINITY}. */
+typedef void (*smt_event)(int64_t what, double t, double *x,
+                          const double *p, double *Y, double *U,
+                          double *out);
+
+enum { SMT_EVENT_START = 0, SMT_EVENT_STEP = 1, SMT_EVENT_HANDLE = 2 };
 
 typedef struct smt_model {
     smt_eval eval_dx;          /* what a state derivative needs */
@@ -32,6 +43,9 @@ typedef struct smt_model {
     const int64_t *rows;       /* nind: each switch's signal in U */
     const int64_t *slot_ptr;   /* nind + 1: the mode slots of switch k are */
     const int64_t *slot_idx;   /* slot_idx[slot_ptr[k] .. slot_ptr[k + 1]] */
+    smt_event event;           /* NULL in a diagram without FMU events */
+    int64_t nzi;               /* event indicators (FMI's rule: z > 0 or not) */
+    const int64_t *zrows;      /* nzi: each indicator's row in U */
 } smt_model;
 
 /* Where a run writes what it records (any pointer may be NULL where its
@@ -62,7 +76,9 @@ enum {
     SMT_ZENO = 3,
     SMT_SINGULAR = 4,
     SMT_NO_MEMORY = 5,
-    SMT_INTERRUPTED = 6
+    SMT_INTERRUPTED = 6,
+    SMT_TERMINATED = 7,        /* an FMU ended the simulation */
+    SMT_EVENT_FAILED = 8       /* an FMU's event call returned an error */
 };
 
 /* Set to 1 (from Python, on Ctrl-C) to stop every run at its next step;
@@ -70,7 +86,8 @@ enum {
 extern volatile int32_t smt_stop;
 
 /* One run; info gets status, accepted and rejected steps, events and the
- * output times reached.  Returns the status. */
+ * output times reached, then (as the bits of a double) the time an FMU
+ * ended the run, and the FMU events handled.  Returns the status. */
 int64_t smt_integrate(const smt_model *m, int64_t method, const double *T,
                       int64_t nT, const double *x0, const double *params,
                       int64_t np, double rtol, double atol, double max_step,

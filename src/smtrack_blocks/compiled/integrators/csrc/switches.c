@@ -1,6 +1,7 @@
 /* The switches: locking, crossings, sliding (Filippov, Utkin's equivalent
  * value), and their location on a step's dense output.  The reasoning is
  * on the docs' internals page; the arithmetic is the lane group's. */
+#include <float.h>
 #include <math.h>
 #include <stdlib.h>
 
@@ -15,11 +16,28 @@ void set_mode(run *R, int64_t k, double value)
         R->pk[m->slot_idx[j]] = value;
 }
 
+/* The switches' signals into g, the FMU event indicators after them. */
 void signals(const run *R, const double *U, double *g)
 {
     const smt_model *m = R->m;
     for (int64_t k = 0; k < m->nind; k++)
         g[k] = U[m->rows[k]];
+    for (int64_t j = 0; j < m->nzi; j++)
+        g[m->nind + j] = U[m->zrows[j]];
+}
+
+/* How far the nearest FMU event indicator (after the switches in g) is
+ * from leaving its domain: FMI's domains are z > 0 and z <= 0, so an
+ * indicator of the first domain at zero has left it. */
+double indicator_margin(const run *R, const double *g)
+{
+    double v = INFINITY;
+    for (int64_t j = 0; j < R->m->nzi; j++) {
+        double z = g[R->m->nind + j];
+        double w = R->zdom[j] > 0.0 ? (z > 0.0 ? z : z - DBL_MIN) : -z;
+        v = py_min(v, w);
+    }
+    return v;
 }
 
 /* Solve B[:n, :n] s = r[:n] in place, partial pivoting; 0 if singular. */
@@ -240,6 +258,8 @@ double margin(const run *R, const double *g, double hyst)
         }
         v = py_min(v, w);
     }
+    if (R->m->nzi > 0)
+        v = py_min(v, indicator_margin(R, g));
     return v;
 }
 
