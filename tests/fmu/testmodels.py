@@ -91,7 +91,7 @@ SPECS = {
             Var("x", 5, "Float64", "output", initial="exact", start=0.0),
             Var("der(x)", 6, "Float64", derivative=5)]),
     "counter": dict(
-        interfaces=("ME", "CS"), stop=2.0, variables=[
+        interfaces=("ME", "CS"), stop=2.0, step_events=True, variables=[
             Var("k", 1, "Int32", "input", "discrete", start=1),
             Var("r", 2, "Float64", "input", start=0.0),
             Var("x", 3, "Float64", "output", initial="exact", start=0.0),
@@ -129,8 +129,11 @@ def description(model: str, version: int, token: str) -> bytes:
         root.set("numberOfEventIndicators", str(spec.get("nz", 0)))
     state = "canGetAndSetFMUstate" if version == 2 else "canGetAndSetFMUState"
     if "ME" in spec["interfaces"]:
-        ET.SubElement(root, "ModelExchange", {"modelIdentifier": model,
-                                              state: "true"})
+        me = ET.SubElement(root, "ModelExchange", {"modelIdentifier": model,
+                                                   state: "true"})
+        if version == 3 and spec.get("step_events"):
+            # FMI 3's default is false (FMI 2 calls it unless told not to)
+            me.set("needsCompletedIntegratorStep", "true")
     if "CS" in spec["interfaces"]:
         ET.SubElement(root, "CoSimulation", {
             "modelIdentifier": model, state: "true",

@@ -204,4 +204,4 @@ def me_events(block, component: int, load):
     labels = tuple(f"z[{j}]" for j in range(nz)) + tuple(
         f"{block.input_labels[int(i)]} changed" for i in dpos)
     return EventHandling(indicators=indicators, count=nz + nd, handle=handle,
-                         step_calls=step_calls, labels=labels)
+                         step_calls=step_calls, labels=labels, pending=nd)

@@ -199,6 +199,11 @@ class EventHandling:
         Whether ``handle`` needs the calls after each step (``what`` 1).
     labels : tuple of str
         One per indicator.
+    pending : int
+        The last ``pending`` indicators are negative while an input the
+        block takes in event mode only has changed since its last event:
+        after an event of any block, the engine handles the events again
+        at the same instant until none is pending.
     """
 
     indicators: Callable
@@ -206,6 +211,7 @@ class EventHandling:
     handle: Callable
     step_calls: bool = True
     labels: tuple[str, ...] = ()
+    pending: int = 0
 
 
 @dataclass(frozen=True)

@@ -453,6 +453,10 @@ def nsurfaces_all(graph: Graph, found) -> int:
                for k in found.surface_rows)
 
 
+# rounds of the diagram's event iteration before it is called endless
+MAX_DIAGRAM_ITERATIONS = 100
+
+
 def _event_source(graph: Graph, slices, indicator_rows: dict, fname,
                   c_entries: str, packed: str) -> list[str]:
     """``_event`` and its C face ``event_c`` (:mod:`.c_library`'s
@@ -464,6 +468,11 @@ def _event_source(graph: Graph, slices, indicator_rows: dict, fname,
             for j in range(graph.leaves[k].definition.events.count)]
     step_calls = any(graph.leaves[k].definition.events.step_calls
                      for k in indicator_rows)
+    pending = []
+    for k, first in indicator_rows.items():
+        events = graph.leaves[k].definition.events
+        pending += range(first + events.count - events.pending,
+                         first + events.count)
     calls = []
     for k in indicator_rows:
         leaf = graph.leaves[k]
@@ -479,6 +488,14 @@ def _event_source(graph: Graph, slices, indicator_rows: dict, fname,
         "# adaptive integrators: every block is loaded at (t, x) first.",
         f"ZROWS = {tuple(rows)!r}",
         f"STEP_CALLS = {step_calls}",
+        # inputs set in event mode only, changed by another block's event
+        f"PENDING = np.array({pending!r} or [0], dtype=np.int64)"
+        f"[:{len(pending)}]",
+        "",
+        "",
+        '@njit(cache=True, error_model="numpy")',
+        "def _handle_all(what, t, x, P, Y, U, out):",
+        *calls,
         "",
         "",
         '@njit(cache=True, error_model="numpy")',
@@ -487,9 +504,25 @@ def _event_source(graph: Graph, slices, indicator_rows: dict, fname,
         "    out[1] = 0.0",
         "    out[2] = 0.0",
         "    out[3] = np.inf",
+        "    dx = np.empty(max(NX, 1))",
         "    if what == 2 or (what == 1 and STEP_CALLS):",
-        "        _eval(t, x, P, Y, U, np.empty(max(NX, 1)))",
-        *calls,
+        "        _eval(t, x, P, Y, U, dx)",
+        "    _handle_all(what, t, x, P, Y, U, out)",
+        "    if what != 2:",
+        "        return",
+        "    # event iteration over the diagram: an event that changed an",
+        "    # input another block takes in event mode only is handled again",
+        f"    for _ in range({MAX_DIAGRAM_ITERATIONS}):",
+        "        _eval(t, x, P, Y, U, dx)",
+        "        again = False",
+        "        for row in PENDING:",
+        "            if U[row] < 0.0:",
+        "                again = True",
+        "        if not again or out[1] != 0.0 or out[2] != 0.0:",
+        "            return",
+        "        out[3] = np.inf",
+        "        _handle_all(what, t, x, P, Y, U, out)",
+        "    out[2] = 1.0         # endless",
         "",
         "",
         "_CEVENT = types.void(types.int64, types.float64, _CP, _CP, _CP, _CP,",

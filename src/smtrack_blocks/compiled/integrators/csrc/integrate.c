@@ -116,13 +116,40 @@ static int64_t fmu_event(run *R, int64_t what, double t, double *x,
     return SMT_FINISHED;
 }
 
-/* Each FMU event indicator's domain at (t, x). */
+/* Each FMU event indicator's domain at (t, x).  One an event left at
+ * zero (a ball on the floor) takes the side it heads for, from its
+ * derivative along the field: then an excursion that leaves and comes
+ * back within one step is still seen coming back. */
 static void read_domains(run *R, double t, const double *x)
 {
     const smt_model *m = R->m;
-    m->eval_dx(t, x, R->pk, R->Y, R->U, R->V);
+    const int64_t nx = R->nx;
+    double *f = R->V, *xs = R->V + nx;
+    m->eval_dx(t, x, R->pk, R->Y, R->U, f);
+    int zero = 0;
+    for (int64_t j = 0; j < m->nzi; j++) {
+        double z = R->U[m->zrows[j]];
+        R->zdom[j] = z > 0.0 ? 1.0 : -1.0;
+        zero |= z == 0.0;
+    }
+    if (!zero)
+        return;
+    double xm = 1.0, fm = 1.0;
+    for (int64_t i = 0; i < nx; i++) {
+        xm = py_max(xm, fabs(x[i]));
+        fm = py_max(fm, fabs(f[i]));
+    }
+    double e = 1e-7 * xm / fm;
+    e = (t + e) - t;
+    for (int64_t i = 0; i < nx; i++)
+        xs[i] = x[i] + e * f[i];
+    int64_t *at_zero = R->iw;
     for (int64_t j = 0; j < m->nzi; j++)
-        R->zdom[j] = R->U[m->zrows[j]] > 0.0 ? 1.0 : -1.0;
+        at_zero[j] = R->U[m->zrows[j]] == 0.0;
+    m->eval_dx(t + e, xs, R->pk, R->Y, R->U, R->V + 2 * nx);
+    for (int64_t j = 0; j < m->nzi; j++)
+        if (at_zero[j])
+            R->zdom[j] = R->U[m->zrows[j]] > 0.0 ? 1.0 : -1.0;
 }
 
 /* An FMU event at (t, x): the FMUs' event iteration (x takes the states

@@ -1,7 +1,6 @@
 /* The switches: locking, crossings, sliding (Filippov, Utkin's equivalent
  * value), and their location on a step's dense output.  The reasoning is
  * on the docs' internals page; the arithmetic is the lane group's. */
-#include <float.h>
 #include <math.h>
 #include <stdlib.h>
 
@@ -27,15 +26,16 @@ void signals(const run *R, const double *U, double *g)
 }
 
 /* How far the nearest FMU event indicator (after the switches in g) is
- * from leaving its domain: FMI's domains are z > 0 and z <= 0, so an
- * indicator of the first domain at zero has left it. */
+ * from leaving its domain, z > 0 (+1) or z < 0 (-1).  Zero belongs to
+ * both: an indicator an event left there heads for the side its domain
+ * says (read_domains), and one that reaches zero on its way is seen past
+ * it. */
 double indicator_margin(const run *R, const double *g)
 {
     double v = INFINITY;
     for (int64_t j = 0; j < R->m->nzi; j++) {
         double z = g[R->m->nind + j];
-        double w = R->zdom[j] > 0.0 ? (z > 0.0 ? z : z - DBL_MIN) : -z;
-        v = py_min(v, w);
+        v = py_min(v, R->zdom[j] > 0.0 ? z : -z);
     }
     return v;
 }
