@@ -175,7 +175,7 @@ def test_two_instances_run_with_their_own_parameters(test_fmus):
 
 
 @pytest.mark.parametrize("version", VERSIONS)
-def test_what_cannot_stop_at_events_refuses_and_names_the_ways(test_fmus,
+def test_python_control_refuses_and_names_the_ways(test_fmus,
                                                                version):
     ball = fmu_block(test_fmus["bouncing_ball", version], "ME")
     T = _grid(0.5, 0.01)
@@ -186,10 +186,6 @@ def test_what_cannot_stop_at_events_refuses_and_names_the_ways(test_fmus,
         ct.input_output_response(ball, T, 0, ball.initial_state())
     with pytest.raises(FMUError, match=ways):
         sb.simulate(ball, T, engine="python-control")
-    with pytest.raises(ValueError, match=r"parameter 'method' = 'rk4' steps "
-                                         r"on a fixed grid.*\['bouncing_ball'"
-                                         r"\].*adaptive method"):
-        sb.simulate(ball, T, method="rk4")
     # the sampled block still runs on python-control
     sampled = fmu_block(test_fmus["bouncing_ball", version], "ME", dt=0.01)
     with warnings.catch_warnings():
@@ -225,3 +221,36 @@ def test_the_pursuer_meets_an_end_stop_in_the_continuous_loop(tmp_path,
     assert len(impacts) >= 2
     before = T < impacts[0]
     assert np.max(np.abs(xp[before] - free[before])) < 1e-7
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_fixed_steps_are_cut_at_the_events(test_fmus, version):
+    """RK4 on its grid, each step an event falls in cut there: the impacts
+    located on the step's Hermite interpolant, the staircase's steps at
+    its time events, the counter's end after the step that reaches
+    x_stop."""
+    ball = fmu_block(test_fmus["bouncing_ball", version], "ME")
+    T = _grid(3.0, 0.01)
+    r = sb.simulate(ball, T, method="rk4", dt=1e-3)
+    assert r.solver["method"] == "rk4"
+    # between impacts the fall is a parabola, which RK4 follows exactly
+    assert np.max(np.abs(_fmu_events(r) - bounce_times())) < 1e-9
+    y = _outputs(ball, r)
+    assert y["bounces"][-1] == 7 and y["h"][-1] == 0.0
+    stairs = fmu_block(test_fmus["staircase", version], "ME",
+                       params={"period": 0.3})
+    T = _grid(2.0, 0.1)
+    r = sb.simulate(stairs, T, method="rk4", dt=0.01)
+    times = [t for t, cause, _ in r.switching.events
+             if cause == "FMU time event"]
+    np.testing.assert_allclose(times, 0.3 * np.arange(1, 7), rtol=1e-15)
+    k = np.floor(T / 0.3 + 1e-9)
+    x = 0.3 * k * (k - 1) / 2 + k * (T - 0.3 * k)
+    assert np.max(np.abs(_outputs(stairs, r)["x"] - x)) < 1e-12
+    counter = fmu_block(test_fmus["counter", version], "ME",
+                        params={"x_stop": 0.45})
+    T = _grid(1.0, 0.1)
+    r = sb.simulate(counter, T, method="rk4", dt=0.01,
+                    inputs=np.vstack([np.ones_like(T), 0 * T]))
+    assert r.success and r.terminated_at == pytest.approx(0.45, abs=1e-12)
+    np.testing.assert_allclose(r.time, T[:5])

@@ -399,6 +399,11 @@ class CompiledSystem:
                 func(0.0, DEFAULT_DT, DEFAULT_DT, 1, rec, x0, P, True,
                      np.zeros((2, nx)), np.zeros((2, max(ny, 1))), False, acc,
                      T, mi, mf, c_library.stop_flag_array())
+            elif name.startswith("_events_"):
+                func(0.0, DEFAULT_DT, DEFAULT_DT, 1, rec, x0, P, True,
+                     np.zeros((2, nx)), np.zeros((2, max(ny, 1))), False, acc,
+                     T, mi, mf, c_library.stop_flag_array(),
+                     np.zeros((1, 3)), np.zeros(3, dtype=np.int64))
             elif name == "_batch_lanes_adaptive":
                 func(0, self.model, T, x0[None, :], P[None, :], 1e-3, 1e-6,
                      np.inf, False, np.zeros((1, 0, 0)), np.zeros((1, 0, 0)),
@@ -506,8 +511,6 @@ class CompiledSystem:
             method, rtol, atol = numerics.default_settings(
                 "compiled", method, rtol, atol)
             kind = resolve_method(method)
-            if kind not in c_library.METHODS and event_leaves(self.graph):
-                self._refuse_fixed_step(method)
         params = dict(params or {})
         x0 = check_initial_state(self.system, initial_state, params)
         if isinstance(timepts, _Validated):
@@ -545,20 +548,13 @@ class CompiledSystem:
                 f"are NaN")
             ended = None
             if status == TERMINATED:
-                # the FMU's own end: the response ends there, as fmpy's does
                 ended = float(info[5:6].view(np.float64)[0])
                 reached = int(info[4])
-                T, Xo, Yo = T[:reached], Xo[:reached], Yo[:reached]
-                So, Lo, Ro = (a[:reached] if a.shape[0] else a
-                              for a in (So, Lo, Ro))
-                U = U[..., :reached]
-                ok, message = True, (
-                    f"{self._terminating_block()} ended the simulation at "
-                    f"t = {ended:.12g} (terminateSimulation); the response "
-                    f"ends at t = {T[-1]:.12g}")
+                T, U, Xo, Yo, So, Lo, Ro = _up_to(reached, T, U, Xo, Yo, So,
+                                                  Lo, Ro)
+                ok, message = True, self._termination_message(ended, T)
             response = self._response(T, Xo, Yo, U, params, ok, message)
             response.switching = self._switch_log(T, So, Lo, Ro, EV, info)
-            response.fmu_events = int(info[6])
             response.terminated_at = ended
         else:
             Xo = np.zeros((nT, self.nstates))
@@ -567,17 +563,22 @@ class CompiledSystem:
                 h, rec = float(T[1] - T[0]), np.arange(nT, dtype=np.int64)
             else:
                 h, rec = self._grid(T, dt)
-            integrate = self.kernel(f"_fixed_{kind}")
-            self._prepare(params, float(T[0]), x0)       # after any warm-up
-            with self.naming_raising_block():
-                ok = c_library.interruptible(
-                    integrate, T[0], h, T[-1], int(rec[-1]), rec, x0, P, True,
-                    Xo, Yo, False, acc, T, mi, mf,
-                    c_library.stop_flag_array(), steps=int(rec[-1]))
-            message = None if ok else (
-                "compiled engine: the state became non-finite; rows after "
-                "that are NaN")
-            response = self._response(T, Xo, Yo, U, params, ok, message)
+            if event_leaves(self.graph):
+                response = self._fixed_with_events(
+                    kind, T, h, rec, x0, P, Xo, Yo, U, params, acc, mi, mf)
+                ok, message = response.success, response.message
+            else:
+                integrate = self.kernel(f"_fixed_{kind}")
+                self._prepare(params, float(T[0]), x0)   # after any warm-up
+                with self.naming_raising_block():
+                    ok = c_library.interruptible(
+                        integrate, T[0], h, T[-1], int(rec[-1]), rec, x0, P,
+                        True, Xo, Yo, False, acc, T, mi, mf,
+                        c_library.stop_flag_array(), steps=int(rec[-1]))
+                message = None if ok else (
+                    "compiled engine: the state became non-finite; rows "
+                    "after that are NaN")
+                response = self._response(T, Xo, Yo, U, params, ok, message)
         # discontinuities of users' blocks the engine does not locate
         response.undeclared = list(self.switches.undeclared) \
             if self.switches is not None else []
@@ -600,21 +601,56 @@ class CompiledSystem:
             warnings.warn(message, RuntimeWarning, stacklevel=2)
         return response
 
-    def _refuse_fixed_step(self, method: str):
-        names = [self.graph.leaves[k].path for k in event_leaves(self.graph)]
-        raise ValueError(
-            f"parameter 'method' = {method!r} steps on a fixed grid, which "
-            f"cannot stop at the events of the FMU block(s) {names}; use an "
-            f"adaptive method ('RK45', the default, or 'RK23'), which "
-            f"locates them, or build the FMU with dt= (a sampled block "
-            f"that handles its events itself)")
+    def _fixed_with_events(self, kind, T, h, rec, x0, P, Xo, Yo, U, params,
+                           acc, mi, mf) -> ct.TimeResponseData:
+        """A fixed-step run of a diagram with FMU events: its steps cut at
+        the events (``templates/fixed_step_events.py``)."""
+        integrate = self.kernel(f"_events_{kind}")
+        self._prepare(params, float(T[0]), x0)           # after any warm-up
+        EV = np.zeros((MAX_EVENTS, 3))
+        info = np.zeros(3, dtype=np.int64)
+        with self.naming_raising_block():
+            ended = c_library.interruptible(
+                integrate, T[0], h, T[-1], int(rec[-1]), rec, x0, P, True,
+                Xo, Yo, False, acc, T, mi, mf, c_library.stop_flag_array(),
+                EV, info, steps=int(rec[-1]))
+        status, reached = int(info[0]), int(info[2])
+        ok = status == 0
+        message = None if ok else (
+            f"compiled engine ({kind}): {c_library.STATUS[status]} at "
+            f"t = {ended:.6g}; rows after that are NaN")
+        terminated = None
+        if status == TERMINATED:
+            terminated = float(ended)
+            T, U, Xo, Yo = _up_to(reached, T, U, Xo, Yo)
+            ok, message = True, self._termination_message(terminated, T)
+        response = self._response(T, Xo, Yo, U, params, ok, message)
+        response.switching = self._event_log(T, EV, int(info[1]))
+        response.terminated_at = terminated
+        return response
 
-    def _terminating_block(self) -> str:
-        """The FMU blocks a run's termination came from (any of them)."""
+    def _event_log(self, T, EV, nevents: int):
+        """A fixed-step run's log: its FMU events (its switches are not
+        locked, so they have no values or events)."""
+        from ..framework.switchlog import SwitchLog
+
+        nT, ny = T.shape[0], self.noutputs
+        kept = min(nevents, EV.shape[0])
+        events = [(float(EV[j, 0]), c_library.FMU_EVENT_CAUSES[
+            -1 - int(EV[j, 1])], c_library.EVENT_KINDS[int(EV[j, 2])])
+            for j in range(kept)]
+        return SwitchLog([], np.zeros((0, nT)), np.zeros((0, nT), bool),
+                         events, nevents, np.zeros((ny, nT)),
+                         np.zeros((ny, nT), bool), max(nT - 1, 0), 0)
+
+    def _termination_message(self, ended: float, T) -> str:
+        """What a run an FMU ended says: which block, when."""
         names = [self.graph.leaves[k].path for k in event_leaves(self.graph)]
-        if len(names) == 1:
-            return f"FMU block {names[0]!r}"
-        return f"one of the FMU blocks {names}"
+        who = f"FMU block {names[0]!r}" if len(names) == 1 else \
+            f"one of the FMU blocks {names}"
+        return (f"{who} ended the simulation at t = {ended:.12g} "
+                f"(terminateSimulation); the response ends at "
+                f"t = {T[-1]:.12g}")
 
     @contextlib.contextmanager
     def naming_raising_block(self):
@@ -728,6 +764,13 @@ class CompiledSystem:
             sysname=sys.name, title="Input/output response for " + sys.name,
             transpose=False, return_x=True, squeeze=None, success=bool(ok),
             message=message)
+
+
+def _up_to(reached: int, T, U, *rows):
+    """``T``, ``U`` and the record arrays ``rows`` up to the output times a
+    run reached (a record without rows stays as it is)."""
+    return (T[:reached], U[..., :reached],
+            *(a[:reached] if a.shape[0] else a for a in rows))
 
 
 def input_table(T: np.ndarray, U: np.ndarray) -> np.ndarray:

@@ -3,7 +3,10 @@
 * Model Exchange -> continuous-time :class:`control.NonlinearIOSystem`
   (:class:`FMUModelExchangeSystem`): the states are the FMU's continuous
   states; the update function sets time, states and inputs and returns the
-  derivatives; the output function returns the outputs.
+  derivatives; the output function returns the outputs.  An FMU with
+  events (indicators, time or step events, discrete inputs) runs so on the
+  compiled engine, which handles them (:mod:`.event_kernel`);
+  python-control's face refuses it.
 * Co-Simulation -> discrete-time system with ``dt`` = communication step
   (:class:`FMUCoSimulationSystem`): the state is the vector of the FMU's
   outputs at the communication point, the update function does one
@@ -13,7 +16,7 @@
 * Model Exchange with ``dt`` -> the same discrete-time face
   (:class:`FMUModelExchangeSampledSystem`), the block integrating the FMU
   between communication points and handling its events (:mod:`.events`):
-  what an FMU with events or discrete inputs needs.
+  an FMU with events on either engine.
 
 Signals and parameters of every numeric type cross as floats
 (:mod:`.ports`).  The FMI functions are bound once (raw ctypes functions
@@ -939,9 +942,9 @@ def fmu_block(path, interface: str | None = None, *, dt: float | None = None,
         Communication step of the Co-Simulation block (default: the FMU's
         DefaultExperiment stepSize).  For Model Exchange: None (default)
         gives a continuous-time block, whose events (state, time and step
-        events, discrete inputs, termination) the compiled engine's
-        adaptive methods locate and handle like the diagram's switches;
-        python-control's solvers cannot, and refuse such a block.  A step
+        events, discrete inputs, termination) the compiled engine locates
+        and handles like the diagram's switches; python-control's solvers
+        cannot, and refuse such a block.  A step
         gives a sampled block that integrates the FMU between
         communication points itself and handles its events
         (:mod:`smtrack_blocks.fmu.events`) on either engine.

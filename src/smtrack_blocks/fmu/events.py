@@ -1,13 +1,14 @@
 """Model Exchange with events: the FMU integrated between communication
 points by the block itself.
 
-A continuous-time python-control block cannot carry what an FMU's events
-do: its continuous states jump (a bounce re-initialises the velocity), and
-the integrator must stop at time events and at located state events.  So
-an ME FMU with events is a *sampled* block here (``fmu_block(path, 'ME',
-dt=h)``), like a Co-Simulation FMU: between two communication points
-:class:`EventStepper` integrates it with the inputs held, as FMI 3
-section 3.1 describes an importer's loop:
+python-control's solvers cannot stop at what an FMU's events do: its
+continuous states jump (a bounce re-initialises the velocity), and the
+integrator must stop at time events and at located state events.  The
+compiled engine can (:mod:`.event_kernel`); for python-control, an ME FMU
+with events is a *sampled* block (``fmu_block(path, 'ME', dt=h)``), like a
+Co-Simulation FMU: between two communication points :class:`EventStepper`
+integrates it with the inputs held, as FMI 3 section 3.1 describes an
+importer's loop:
 
 * **state events**: after every accepted step the event indicators are
   compared with their values at the step's start; an indicator that

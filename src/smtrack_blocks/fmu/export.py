@@ -89,8 +89,9 @@ def export_plant(path, fmi_version: int = 2, n: int = 2, mass=1.0,
         mass rebounds with ``wall_restitution`` times its impact speed and
         stays on the wall once that speed is below ``wall_rest_speed``
         while the force pushes it there.  Its two event indicators make the
-        FMU Model Exchange only; load it with ``fmu_block(path, 'ME',
-        dt=h)``, which handles the events.
+        FMU Model Exchange only: a continuous block on the compiled
+        engine, or ``fmu_block(path, 'ME', dt=h)``, a sampled block that
+        handles the events itself.
 
     Returns
     -------

@@ -176,15 +176,15 @@ class ParamSpec:
 @dataclass(frozen=True)
 class EventHandling:
     """The events of a block whose states jump (a Model Exchange FMU), as
-    the compiled engine's adaptive methods take them.
+    the compiled engine takes them.
 
     Parameters
     ----------
     indicators : callable
         ``indicators(t, x, u, p, z)`` writes ``count`` event indicators
         into ``z``; an event is due when one leaves its domain (``z > 0``
-        or ``z <= 0``, FMI's rule).  The engine locates that instant as it
-        locates a switch.
+        or ``z < 0``; zero belongs to both).  The engine locates that
+        instant as it locates a switch.
     count : int
         Number of indicators.
     handle : callable
@@ -266,7 +266,7 @@ class BlockDefinition:
         not declared (the engine integrates across them), with why.
     events : EventHandling, optional
         The block's events (an FMU's state, time and step events), which
-        only the compiled engine's adaptive methods can stop at.
+        only the compiled engine can stop at.
     """
 
     kind: str

@@ -442,8 +442,10 @@ def generate(graph: Graph, param_sizes: list[int | None]) -> Generated:
     ]
     header += _event_source(graph, slices, indicator_rows, fname,
                             c_entries, packed)
-    source = "\n".join(["\n".join(header), metric_accumulators.SOURCE,
-                        fixed_step.SOURCE])
+    parts = ["\n".join(header), metric_accumulators.SOURCE, fixed_step.SOURCE]
+    if indicator_rows:
+        parts.append(fixed_step.EVENTS_SOURCE)
+    source = "\n".join(parts)
     return Generated(source, functions, slices, start, found)
 
 

@@ -25,7 +25,7 @@ from __future__ import annotations
 from ...framework.numerics import ADAPTIVE_METHODS, FIXED_METHODS
 from .. import templates
 
-__all__ = ["SOURCE", "FIXED", "ADAPTIVE", "DISCRETE"]
+__all__ = ["SOURCE", "EVENTS_SOURCE", "FIXED", "ADAPTIVE", "DISCRETE"]
 
 FIXED = FIXED_METHODS
 # the map of a discrete-time diagram (not a method a user picks)
@@ -36,3 +36,11 @@ ADAPTIVE = ADAPTIVE_METHODS
 # _fixed_<method>, and _batch_<method>
 SOURCE = "\n".join("\n" + templates.method_text("fixed_step_loops", name)
                    for name in (*FIXED, DISCRETE))
+
+# for a diagram with FMU events: ``_events_<method>``, the same steps cut
+# at the events (templates/fixed_step_events.py), and what they share
+EVENTS_SOURCE = "\n".join(
+    ["\n" + templates.text("fixed_step_event_helpers")]
+    + ["\n" + templates.method_text("fixed_step_events", name,
+                                    stages="fixed_step_loops")
+       for name in FIXED])

@@ -59,17 +59,19 @@ def body(name: str, function: str) -> str:
     return textwrap.dedent("".join(lines[start:node.end_lineno]))
 
 
-def method_text(name: str, method: str) -> str:
+def method_text(name: str, method: str, stages: str | None = None) -> str:
     """The text of template ``name`` for ``method``: its line calling
-    ``_stage_NAME`` replaced by the body of its function
-    ``_stage_<method>`` (indented as that line), then every ``NAME`` (its
-    functions' names end in it) by ``method``."""
+    ``_stage_NAME`` replaced by the body of the function
+    ``_stage_<method>`` of template ``stages`` (default: ``name``),
+    indented as that line, then every ``NAME`` (its functions' names end
+    in it) by ``method``."""
     code = text(name)
     calls = re.findall(r"^( *)_stage_NAME\(.*\)\n", code, flags=re.M)
     if len(calls) != 1:
         raise ValueError(f"template {name!r} calls _stage_NAME "
                          f"{len(calls)} times, not once")
-    stages = textwrap.indent(body(name, f"_stage_{method}"), calls[0])
+    stages = textwrap.indent(body(stages or name, f"_stage_{method}"),
+                             calls[0])
     code = re.sub(r"^ *_stage_NAME\(.*\)\n", lambda _: stages, code,
                   flags=re.M)
     return code.replace("NAME", method)

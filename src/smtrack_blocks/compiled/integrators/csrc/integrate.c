@@ -450,9 +450,11 @@ static int64_t integrate(run *R, int64_t method, const double *T, int64_t nT,
     info[2] = nrej;
     info[3] = nev;
     info[4] = ir;
-    if (status == SMT_TERMINATED)
-        memcpy(&info[5], &t, sizeof t);
-    info[6] = nfmu;
+    if (m->event != NULL) {     /* (a batch's lanes keep theirs there) */
+        if (status == SMT_TERMINATED)
+            memcpy(&info[5], &t, sizeof t);
+        info[6] = nfmu;
+    }
     return status;
 }
 

@@ -44,7 +44,7 @@ typedef struct smt_model {
     const int64_t *slot_ptr;   /* nind + 1: the mode slots of switch k are */
     const int64_t *slot_idx;   /* slot_idx[slot_ptr[k] .. slot_ptr[k + 1]] */
     smt_event event;           /* NULL in a diagram without FMU events */
-    int64_t nzi;               /* event indicators (FMI's rule: z > 0 or not) */
+    int64_t nzi;               /* FMU event indicators */
     const int64_t *zrows;      /* nzi: each indicator's row in U */
 } smt_model;
 
@@ -86,8 +86,9 @@ enum {
 extern volatile int32_t smt_stop;
 
 /* One run; info gets status, accepted and rejected steps, events and the
- * output times reached, then (as the bits of a double) the time an FMU
- * ended the run, and the FMU events handled.  Returns the status. */
+ * output times reached; with FMU events, then (as the bits of a double)
+ * the time an FMU ended the run, and the FMU events handled.  Returns the
+ * status. */
 int64_t smt_integrate(const smt_model *m, int64_t method, const double *T,
                       int64_t nT, const double *x0, const double *params,
                       int64_t np, double rtol, double atol, double max_step,
