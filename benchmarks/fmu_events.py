@@ -53,16 +53,6 @@ def median_seconds(call, repeats: int) -> float:
     return statistics.median(times)
 
 
-def bounce_times(h0=1.0, g=9.81, e=0.7, v_min=0.5) -> np.ndarray:
-    t, speed = np.sqrt(2 * h0 / g), np.sqrt(2 * g * h0)
-    times = [t]
-    while e * speed >= v_min:
-        speed *= e
-        t += 2 * speed / g
-        times.append(t)
-    return np.array(times)
-
-
 def impacts_of(response) -> np.ndarray:
     return np.array([t for t, _, kind in response.switching.events
                      if kind == "FMU event, states re-initialised"])
@@ -77,7 +67,7 @@ def fmpy_impacts(result) -> np.ndarray:
 
 def ball(folder: Path, repeats: int) -> dict:
     import fmpy
-    from testmodels import build_fmu
+    from testmodels import bounce_times, build_fmu
 
     path = build_fmu("bouncing_ball", 2, folder)
     expected = bounce_times()

@@ -15,7 +15,10 @@ FOLDER = Path(templates.__file__).parent
 NAMES = sorted(p.stem for p in FOLDER.glob("*.py") if p.stem != "__init__")
 METHOD_TEMPLATES = {"fixed_step_loops": (*fixed_step.FIXED,
                                          fixed_step.DISCRETE),
-                    "fixed_lane_groups": LANE_METHODS}
+                    "fixed_lane_groups": LANE_METHODS,
+                    "fixed_step_events": fixed_step.FIXED}
+# where a method template's stages come from, if not from itself
+STAGES = {"fixed_step_events": "fixed_step_loops"}
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -23,8 +26,8 @@ def test_every_template_has_a_cut_and_its_text_is_python(name):
     source = (FOLDER / f"{name}.py").read_text()
     assert source.count(f"\n{templates.CUT}\n") == 1
     for method in METHOD_TEMPLATES.get(name, [None]):
-        code = (templates.method_text(name, method) if method
-                else templates.text(name))
+        code = (templates.method_text(name, method, STAGES.get(name))
+                if method else templates.text(name))
         ast.parse(code)
         assert templates.CUT not in code
         assert "NAME" not in code and not re.search(r"\b_stage_", code)

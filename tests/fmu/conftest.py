@@ -66,16 +66,4 @@ def test_fmus(tmp_path_factory):
             for model in SPECS for v in (2, 3)}
 
 
-BOUNCE = dict(h0=1.0, g=9.81, e=0.7, v_min=0.5)
-
-
-def bounce_times(h0=1.0, g=9.81, e=0.7, v_min=0.5):
-    """Impact times of the bouncing ball, and the time it comes to rest
-    (its rebound speed below v_min)."""
-    t, speed = np.sqrt(2 * h0 / g), np.sqrt(2 * g * h0)
-    times = [t]
-    while e * speed >= v_min:
-        speed *= e
-        t += 2 * speed / g
-        times.append(t)
-    return np.array(times)
+from testmodels import bounce_times  # noqa: E402,F401 (the tests' import)

@@ -16,6 +16,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 
+import numpy as np
+
 from smtrack_blocks.fmu import build as builder, export, sources
 
 MODELS = Path(__file__).parent / "models"
@@ -246,3 +248,14 @@ def validate(path: Path) -> list[str]:
     return validate_fmu(str(path))
 
 
+def bounce_times(h0=1.0, g=9.81, e=0.7, v_min=0.5) -> np.ndarray:
+    """Impact times of the ``bouncing_ball`` model dropped from ``h0``
+    (the last one brings it to rest: its rebound speed is below
+    ``v_min``)."""
+    t, speed = np.sqrt(2 * h0 / g), np.sqrt(2 * g * h0)
+    times = [t]
+    while e * speed >= v_min:
+        speed *= e
+        t += 2 * speed / g
+        times.append(t)
+    return np.array(times)

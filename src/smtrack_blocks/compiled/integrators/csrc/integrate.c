@@ -178,6 +178,19 @@ static int64_t fmu_handle(run *R, double t, double *x, int64_t cause,
     return SMT_FINISHED;
 }
 
+/* Whether events at t, after one at *last, have kept coming at one
+ * instant (Zeno: switches that keep switching without sliding, or an FMU
+ * that keeps scheduling events now). */
+static int repeated_instant(double t, double *last, int64_t *repeats)
+{
+    if (t - *last <= 1e-9 * py_max(1.0, fabs(t)))
+        *repeats += 1;
+    else
+        *repeats = 0;
+    *last = t;
+    return *repeats > 50;
+}
+
 /* The loop itself, on a run whose switches and scratch are allocated. */
 static int64_t integrate(run *R, int64_t method, const double *T, int64_t nT,
                          const double *x0, double rtol, double atol,
@@ -239,14 +252,8 @@ static int64_t integrate(run *R, int64_t method, const double *T, int64_t nT,
         if (R->t_next <= t) {          /* a time event due now */
             status = fmu_handle(R, t, x, FMU_TIME, &nslide, &nev, hyst,
                                 excursion, &nfmu);
-            if (t - last_t <= 1e-9 * py_max(1.0, fabs(t))) {
-                repeats += 1;
-                if (repeats > 50)
-                    status = SMT_ZENO;
-            } else {
-                repeats = 0;
-            }
-            last_t = t;
+            if (repeated_instant(t, &last_t, &repeats))
+                status = SMT_ZENO;
             if (status == SMT_FINISHED && !rhs(R, t, x, nslide, K))
                 status = SMT_SINGULAR;
             continue;
@@ -402,14 +409,8 @@ static int64_t integrate(run *R, int64_t method, const double *T, int64_t nT,
                                         &nfmu);
             }
             /* an instant where switches keep switching without sliding */
-            if (t - last_t <= 1e-9 * py_max(1.0, fabs(t))) {
-                repeats += 1;
-                if (repeats > 50)
-                    status = SMT_ZENO;
-            } else {
-                repeats = 0;
-            }
-            last_t = t;
+            if (repeated_instant(t, &last_t, &repeats))
+                status = SMT_ZENO;
             if (status == SMT_FINISHED && (!ok || !rhs(R, t, x, nslide, K)))
                 status = SMT_SINGULAR;
         } else {
