@@ -51,7 +51,8 @@ def ball(path):
     impacts = np.array([e.time for e in block.events
                         if e.kind == "state" and e.states_changed])
     ref = _on_grid(fmpy.simulate_fmu(
-        str(path), stop_time=3.0, output_interval=0.01,
+        str(path), fmi_type="ModelExchange", stop_time=3.0,
+        output_interval=0.01,
         relative_tolerance=1e-10), T)
     return (f"{len(impacts)} impacts, max |t - analytic| "
             f"{np.max(np.abs(impacts - bounce_times())):.1e} s; "
@@ -68,8 +69,8 @@ def staircase(path):
                       if e.kind == "time" and e.time <= 2.0])
     k = np.floor(T / 0.5 + 1e-9)
     exact = 0.25 * k * (k - 1) + k * (T - 0.5 * k)
-    ref = _on_grid(fmpy.simulate_fmu(str(path), stop_time=2.0,
-                                     output_interval=0.1), T)
+    ref = _on_grid(fmpy.simulate_fmu(str(path), fmi_type="ModelExchange",
+                                     stop_time=2.0, output_interval=0.1), T)
     return (f"time events max |t - k T| "
             f"{np.max(np.abs(times - 0.5 * np.arange(1, 5))):.1e} s; "
             f"max |x - exact| {np.max(np.abs(y['x'] - exact)):.1e}, "

@@ -80,8 +80,8 @@ def ball(folder: Path, repeats: int) -> dict:
     theirs = {}
     for rtol in (1e-10, 1e-11, 1e-12):
         run = lambda: fmpy.simulate_fmu(                     # noqa: E731
-            unzipped, stop_time=3.0, output_interval=0.01,
-            relative_tolerance=rtol)
+            unzipped, fmi_type="ModelExchange", stop_time=3.0,
+            output_interval=0.01, relative_tolerance=rtol)
         found = fmpy_impacts(run())
         err = float(np.max(np.abs(found - expected))) \
             if len(found) == len(expected) else float("inf")

@@ -61,7 +61,8 @@ def test_the_ball_agrees_with_fmpy(test_fmus, version):
     ball = fmu_block(path, "ME", dt=0.01)
     T = _grid(3.0, 0.01)
     y = _outputs(ball, sb.simulate(ball, T, initial_state=ball.initial_state()))
-    ref = fmpy.simulate_fmu(str(path), stop_time=3.0, output_interval=0.01,
+    ref = fmpy.simulate_fmu(str(path), fmi_type="ModelExchange",
+                            stop_time=3.0, output_interval=0.01,
                             relative_tolerance=1e-10)
     # fmpy records an event's time twice (before and after): keep the
     # samples on the grid, the last of each time
@@ -88,7 +89,8 @@ def test_the_staircase_steps_at_its_time_events(test_fmus, version):
     np.testing.assert_array_equal(y["count"], k)
     x = 0.3 * k * (k - 1) / 2 + k * (T - 0.3 * k)
     assert np.max(np.abs(y["x"] - x)) < 1e-12
-    ref = fmpy.simulate_fmu(str(path), stop_time=2.0, output_interval=0.1,
+    ref = fmpy.simulate_fmu(str(path), fmi_type="ModelExchange",
+                            stop_time=2.0, output_interval=0.1,
                             start_values={"period": 0.3})
     keep = np.r_[np.diff(ref["time"]) > 0, True]
     assert np.max(np.abs(ref["x"][keep] - y["x"])) < 1e-9

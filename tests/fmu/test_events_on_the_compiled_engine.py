@@ -77,7 +77,8 @@ def test_the_ball_agrees_with_fmpy(test_fmus, version):
     r = sb.simulate(ball, T, **TIGHT)
     # (CVode's impacts at its rtol 1e-10 are 1.5e-9 s off the analytic ones
     # by the seventh; at 1e-12, 2e-11)
-    ref = fmpy.simulate_fmu(str(path), stop_time=3.0, output_interval=0.01,
+    ref = fmpy.simulate_fmu(str(path), fmi_type="ModelExchange",
+                            stop_time=3.0, output_interval=0.01,
                             relative_tolerance=1e-12)
     # fmpy's event times: the times it records twice
     twice = ref["time"][:-1][np.diff(ref["time"]) == 0]
@@ -107,7 +108,8 @@ def test_the_staircase_steps_at_its_time_events(test_fmus, version):
     np.testing.assert_array_equal(y["count"], k)
     x = 0.3 * k * (k - 1) / 2 + k * (T - 0.3 * k)
     assert np.max(np.abs(y["x"] - x)) < 1e-12
-    ref = fmpy.simulate_fmu(str(path), stop_time=2.0, output_interval=0.1,
+    ref = fmpy.simulate_fmu(str(path), fmi_type="ModelExchange",
+                            stop_time=2.0, output_interval=0.1,
                             start_values={"period": 0.3})
     assert np.max(np.abs(_fmpy_on_grid(ref, T)["x"] - y["x"])) < 1e-8
 
@@ -254,3 +256,26 @@ def test_fixed_steps_are_cut_at_the_events(test_fmus, version):
                     inputs=np.vstack([np.ones_like(T), 0 * T]))
     assert r.success and r.terminated_at == pytest.approx(0.45, abs=1e-12)
     np.testing.assert_allclose(r.time, T[:5])
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+@pytest.mark.parametrize("model, params", [("bouncing_ball", {}),
+                                           ("staircase", {"period": 0.3})])
+def test_the_co_simulation_face_agrees_with_the_continuous_block(
+        test_fmus, version, model, params):
+    """The same events inside the FMU's doStep (an exact step): on the
+    communication grid, the CS block equals fmpy's CS run and the ME
+    block's located events."""
+    path = test_fmus[model, version]
+    cs = fmu_block(path, "CS", dt=0.01, params=params)
+    me = fmu_block(path, "ME", params=params)
+    T = _grid(2.0, 0.01)
+    ours = _outputs(cs, sb.simulate(cs, T, initial_state=cs.initial_state()))
+    continuous = _outputs(me, sb.simulate(me, T, **TIGHT))
+    ref = fmpy.simulate_fmu(str(path), fmi_type="CoSimulation", stop_time=2.0,
+                            output_interval=0.01, start_values=params)
+    for name in ("h", "v") if model == "bouncing_ball" else ("x", "y"):
+        assert np.max(np.abs(ours[name] - continuous[name])) < 1e-8, name
+        assert np.max(np.abs(ours[name] - ref[name])) < 1e-12, name
+    counter = "bounces" if model == "bouncing_ball" else "count"
+    np.testing.assert_array_equal(ours[counter], continuous[counter])

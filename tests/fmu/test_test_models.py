@@ -19,7 +19,7 @@ def test_every_test_fmu_passes_fmpys_validation(test_fmus, model, version):
 @pytest.mark.parametrize("version", [2, 3])
 def test_fmpy_bounces_the_ball_at_the_analytic_times(test_fmus, version):
     r = fmpy.simulate_fmu(str(test_fmus["bouncing_ball", version]),
-                          stop_time=3.0, output_interval=1e-4,
+                          fmi_type="ModelExchange", stop_time=3.0, output_interval=1e-4,
                           relative_tolerance=1e-10)
     t, bounces = r["time"], r["bounces"]
     seen = t[1:][np.diff(bounces) > 0]
@@ -34,7 +34,7 @@ def test_fmpy_bounces_the_ball_at_the_analytic_times(test_fmus, version):
 @pytest.mark.parametrize("version", [2, 3])
 def test_fmpy_climbs_the_staircase_by_time_events(test_fmus, version):
     r = fmpy.simulate_fmu(str(test_fmus["staircase", version]),
-                          stop_time=2.0, output_interval=0.01)
+                          fmi_type="ModelExchange", stop_time=2.0, output_interval=0.01)
     t = r["time"]
     inside = (np.abs(t / 0.5 - np.round(t / 0.5)) > 1e-9)
     np.testing.assert_array_equal(r["count"][inside],

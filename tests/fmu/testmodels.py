@@ -74,7 +74,7 @@ def _types_variables() -> list[Var]:
 
 SPECS = {
     "bouncing_ball": dict(
-        interfaces=("ME",), nz=1, indicators=[9], stop=3.0, variables=[
+        interfaces=("ME", "CS"), nz=1, indicators=[9], stop=3.0, variables=[
             Var("h", 1, "Float64", "output", initial="exact", start=1.0),
             Var("v", 2, "Float64", "output", initial="exact", start=0.0),
             Var("der(h)", 3, "Float64", derivative=1),
@@ -85,7 +85,7 @@ SPECS = {
             Var("bounces", 8, "Int32", "output", "discrete", "calculated"),
             Var("z", 9, "Float64", fmi2=False)]),
     "staircase": dict(
-        interfaces=("ME",), stop=2.0, variables=[
+        interfaces=("ME", "CS"), stop=2.0, variables=[
             Var("period", 1, "Float64", "parameter", "fixed", "exact", 0.5),
             Var("height", 2, "Float64", "parameter", "fixed", "exact", 1.0),
             Var("count", 3, "Int32", "output", "discrete", "calculated"),

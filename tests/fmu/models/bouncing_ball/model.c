@@ -1,7 +1,8 @@
 /*
  * model.c - a ball falling under gravity onto the floor h = 0, which it
  * leaves with e times its impact speed (a state event: the indicator is
- * h), and on which it rests once that speed is below v_min.
+ * h), and on which it rests once that speed is below v_min.  Model
+ * Exchange and Co-Simulation (an exact step).
  */
 #include <math.h>
 #include <stdio.h>
@@ -84,8 +85,29 @@ void model_event_update(double t, double *v, EventResult *result)
 
 int model_step_event(double t, const double *v) { (void)t; (void)v; return 0; }
 
+/* Co-Simulation: the flight is a parabola, so the step is exact, bounce
+ * by bounce. */
 int model_step(double t, double h, double *v)
 {
-    (void)t; (void)h; (void)v;   /* Model Exchange only */
+    double left = h;
+    (void)t;
+    while (left > 0.0 && v[VR_RESTING] == 0.0) {
+        const double g = v[VR_G], x = v[VR_H], u = v[VR_V];
+        const double fall = (u + sqrt(u * u + 2.0 * g * x)) / g;
+        if (fall > left) {
+            v[VR_H] = x + u * left - 0.5 * g * left * left;
+            v[VR_V] = u - g * left;
+            break;
+        }
+        v[VR_H] = 0.0;
+        v[VR_V] = -v[VR_E] * (u - g * fall);
+        v[VR_BOUNCES] += 1.0;
+        if (v[VR_V] < v[VR_V_MIN]) {
+            v[VR_V] = 0.0;
+            v[VR_RESTING] = 1.0;
+        }
+        left -= fall;
+    }
+    model_compute(t + h, v);
     return 0;
 }

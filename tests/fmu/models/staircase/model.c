@@ -70,8 +70,21 @@ void model_event_update(double t, double *v, EventResult *result)
 
 int model_step_event(double t, const double *v) { (void)t; (void)v; return 0; }
 
+/* Co-Simulation: x integrates the staircase exactly, stair by stair. */
 int model_step(double t, double h, double *v)
 {
-    (void)t; (void)h; (void)v;   /* Model Exchange only */
+    const double end = t + h;
+    double now = t;
+    for (;;) {
+        const double next = (v[VR_COUNT] + 1.0) * v[VR_PERIOD];
+        if (next > end + 1e-12 * (1.0 + fabs(end)))
+            break;
+        v[VR_X] += v[VR_Y] * (next - now);
+        v[VR_COUNT] += 1.0;
+        v[VR_Y] = v[VR_COUNT] * v[VR_HEIGHT];
+        now = next;
+    }
+    if (end > now)
+        v[VR_X] += v[VR_Y] * (end - now);
     return 0;
 }
