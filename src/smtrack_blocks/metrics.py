@@ -73,6 +73,11 @@ def _tail(t: np.ndarray, window: float) -> np.ndarray:
 def first_non_finite(response) -> tuple[float, str] | None:
     """``(time, signal)`` of the first NaN or infinite sample of a
     response's outputs or states, or None if all are finite."""
+    # the stored arrays first: one pass, no copies, for the usual answer
+    stored = [getattr(response, name, None) for name in ("y", "x")]
+    if all(isinstance(a, np.ndarray) for a in stored) and \
+            all(np.isfinite(a).all() for a in stored):
+        return None
     t = np.asarray(response.time)
     first = None
     for kind, labels in (("outputs", response.output_labels),
