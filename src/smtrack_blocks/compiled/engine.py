@@ -732,6 +732,7 @@ class CompiledSystem:
                 for i in outs:
                     out_sliding[i] |= sliding[k]
         kept = min(int(info[3]), EV.shape[0])
+
         def label(k: int) -> str:
             return sw.labels[k] if k >= 0 else \
                 c_library.FMU_EVENT_CAUSES[-1 - k]
@@ -894,7 +895,8 @@ def _structure_key(graph: Graph) -> str:
                     digest.update(function_fingerprint(func).encode())
             digest.update(repr((d.config, d.switches, d.surface_labels, [
                 spec.size for spec in d.params], d.events and (
-                    d.events.count, d.events.step_calls))).encode())
+                    d.events.count, d.events.step_calls, d.events.pending)
+            )).encode())
         else:
             for M in (leaf.A, leaf.B, leaf.C, leaf.D):
                 digest.update(np.ascontiguousarray(M).tobytes())
@@ -1017,7 +1019,7 @@ class KernelStatus:
         far as the engine knows).
     events : int
         Blocks with events (Model Exchange FMUs whose states jump), which
-        only the compiled engine's adaptive methods stop at.
+        only the compiled engine stops at.
     """
 
     state: str

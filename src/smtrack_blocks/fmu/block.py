@@ -944,10 +944,9 @@ def fmu_block(path, interface: str | None = None, *, dt: float | None = None,
         gives a continuous-time block, whose events (state, time and step
         events, discrete inputs, termination) the compiled engine locates
         and handles like the diagram's switches; python-control's solvers
-        cannot, and refuse such a block.  A step
-        gives a sampled block that integrates the FMU between
-        communication points itself and handles its events
-        (:mod:`smtrack_blocks.fmu.events`) on either engine.
+        cannot, and refuse such a block.  A step gives a sampled block that
+        integrates the FMU between communication points itself and handles
+        its events (:mod:`smtrack_blocks.fmu.events`) on either engine.
     name : str, optional
         System name (default: the model identifier).
     params : dict, optional

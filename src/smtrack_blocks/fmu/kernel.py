@@ -63,8 +63,8 @@ def _typed_chain(inst, component: int, ports, direction: str, make,
     chain = _no_call
     for call, dtype, vrs, positions in ports.groups_of(discrete):
         function = pointer_function(
-            inst.fn[f"fmi{inst.version}{direction}{call}"], _VOID, _VOID,
-            size, _VOID, *((size,) if v3 else ()))
+           inst.fn[f"fmi{inst.version}{direction}{call}"], _VOID, _VOID,
+           size, _VOID, *((size,) if v3 else ()))
         chain = make(function, component, vrs, positions, dtype, call, v3,
                      chain)
     return chain
@@ -164,23 +164,23 @@ def me_definition(block, events=None):
     fn = inst.fn
     size = ctypes.c_size_t
     set_time = pointer_function(fn["fmi3SetTime" if v3 else "fmi2SetTime"],
-                                 _VOID, ctypes.c_double)
+                                _VOID, ctypes.c_double)
     set_x = pointer_function(fn["fmi3SetContinuousStates" if v3
-                                 else "fmi2SetContinuousStates"],
-                              _VOID, _VOID, size)
+                                else "fmi2SetContinuousStates"],
+                             _VOID, _VOID, size)
     get_dx = pointer_function(fn["fmi3GetContinuousStateDerivatives" if v3
-                                  else "fmi2GetDerivatives"],
-                               _VOID, _VOID, size)
+                                 else "fmi2GetDerivatives"],
+                              _VOID, _VOID, size)
     if v3:   # (c, vr, nvr, values, nvalues)
         set_u = pointer_function(fn["fmi3SetFloat64"], _VOID, _VOID, size,
-                                  _VOID, size)
+                                 _VOID, size)
         get_y = pointer_function(fn["fmi3GetFloat64"], _VOID, _VOID, size,
-                                  _VOID, size)
+                                 _VOID, size)
     else:    # (c, vr, nvr, values)
         set_u = pointer_function(fn["fmi2SetReal"], _VOID, _VOID, size,
-                                  _VOID)
+                                 _VOID)
         get_y = pointer_function(fn["fmi2GetReal"], _VOID, _VOID, size,
-                                  _VOID)
+                                 _VOID)
     component = int(ctypes.cast(inst.component, ctypes.c_void_p).value
                     if not isinstance(inst.component, int)
                     else inst.component)
@@ -271,9 +271,9 @@ def cs_definition(block):
     typed = not block.all_real     # typed or array signals: a call per type
     if v3:
         set_u = pointer_function(fn["fmi3SetFloat64"], _VOID, _VOID, size,
-                                  _VOID, size)
+                                 _VOID, size)
         get_y = pointer_function(fn["fmi3GetFloat64"], _VOID, _VOID, size,
-                                  _VOID, size)
+                                 _VOID, size)
         if typed:
             write_u = typed_writer(inst, component, block._in_ports)
             read_y = _typed_reader(inst, component, block._out_ports)
@@ -287,8 +287,8 @@ def cs_definition(block):
         # (c, t, h, noSetFMUStatePriorToCurrentPoint, eventHandlingNeeded*,
         #  terminateSimulation*, earlyReturn*, lastSuccessfulTime*)
         do_step = pointer_function(fn["fmi3DoStep"], _VOID, ctypes.c_double,
-                                    ctypes.c_double, ctypes.c_bool, _VOID,
-                                    _VOID, _VOID, _VOID)
+                                   ctypes.c_double, ctypes.c_bool, _VOID,
+                                   _VOID, _VOID, _VOID)
         def advance(t, u):
             # the flags the FMU writes, in memory of this call (bool = 1
             # byte): eventHandlingNeeded, terminateSimulation, earlyReturn
@@ -304,11 +304,11 @@ def cs_definition(block):
 
     else:
         set_u = pointer_function(fn["fmi2SetReal"], _VOID, _VOID, size,
-                                  _VOID)
+                                 _VOID)
         get_y = pointer_function(fn["fmi2GetReal"], _VOID, _VOID, size,
-                                  _VOID)
+                                 _VOID)
         do_step = pointer_function(fn["fmi2DoStep"], _VOID, ctypes.c_double,
-                                    ctypes.c_double, ctypes.c_int)
+                                   ctypes.c_double, ctypes.c_int)
         if typed:
             write_u = typed_writer(inst, component, block._in_ports)
             read_y = _typed_reader(inst, component, block._out_ports)

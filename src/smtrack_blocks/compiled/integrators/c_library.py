@@ -32,10 +32,10 @@ import numpy as np
 from ...errors import IntegratorsMissing
 from ...framework.numerics import ADAPTIVE_SCHEMES
 
-__all__ = ["METHODS", "STATUS", "EVENT_KINDS", "FMU_EVENT_CAUSES", "Model", "integrate",
-           "run_rows", "lane_functions", "library", "IntegratorsMissing",
-           "interruptible", "stop_flag_array", "run_on_threads",
-           "NFIGURES"]
+__all__ = ["METHODS", "STATUS", "EVENT_KINDS", "FMU_EVENT_CAUSES", "Model",
+           "integrate", "run_rows", "lane_functions", "library",
+           "IntegratorsMissing", "interruptible", "stop_flag_array",
+           "run_on_threads", "NFIGURES"]
 
 # scheme -> method code of the library
 METHODS = {scheme: code for code, scheme in enumerate(ADAPTIVE_SCHEMES)}
@@ -182,7 +182,6 @@ class Model:
         self.nx, self.no = int(module.NX), int(module.NO)
         self._cfuncs = (module.eval_dx_c, module.eval_all_c, module.outputs_c,
                         event)
-        self.has_events = event is not None
         self.struct = _Model(
             module.eval_dx_c.address, module.eval_all_c.address,
             module.outputs_c.address, self.nx, int(module.NY),
