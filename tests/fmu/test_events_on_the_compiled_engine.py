@@ -226,11 +226,9 @@ def test_the_pursuer_meets_an_end_stop_in_the_continuous_loop(tmp_path,
 
 
 @pytest.mark.parametrize("version", VERSIONS)
-def test_fixed_steps_are_cut_at_the_events(test_fmus, version):
-    """RK4 on its grid, each step an event falls in cut there: the impacts
-    located on the step's Hermite interpolant, the staircase's steps at
-    its time events, the counter's end after the step that reaches
-    x_stop."""
+def test_fixed_steps_are_cut_at_the_ball_s_impacts(test_fmus, version):
+    """RK4 on its grid, each step an impact falls in cut there, the
+    impact located on the step's Hermite interpolant."""
     ball = fmu_block(test_fmus["bouncing_ball", version], "ME")
     T = _grid(3.0, 0.01)
     r = sb.simulate(ball, T, method="rk4", dt=1e-3)
@@ -239,23 +237,41 @@ def test_fixed_steps_are_cut_at_the_events(test_fmus, version):
     assert np.max(np.abs(_fmu_events(r) - bounce_times())) < 1e-9
     y = _outputs(ball, r)
     assert y["bounces"][-1] == 7 and y["h"][-1] == 0.0
-    stairs = fmu_block(test_fmus["staircase", version], "ME",
+
+
+def test_fixed_steps_end_at_time_events_and_at_the_end(test_fmus):
+    """RK4 with the staircase's time events ending steps, and the counter
+    it drives (x' = k + r) ending the run after the step that reaches
+    x_stop.  (One diagram, FMI 3: each FMU diagram's event loop compiles
+    anew, ~12 s; the loop is the same for both versions.)"""
+    stairs = fmu_block(test_fmus["staircase", 3], "ME", name="stairs",
                        params={"period": 0.3})
+    counter = fmu_block(test_fmus["counter", 3], "ME", name="counter",
+                        params={"x_stop": 1.01})
+    loop = ct.interconnect(
+        [stairs, counter], connections=[["counter.k", "stairs.count"]],
+        inplist=["counter.r"], inputs=["r"],
+        outlist=["stairs.x", "counter.x"], outputs=["xs", "xc"])
+    def analytic(t):
+        k = np.floor(t / 0.3 + 1e-9)
+        stairs_x = 0.3 * k * (k - 1) / 2 + k * (t - 0.3 * k)
+        return stairs_x, stairs_x + 0.5 * t
+
     T = _grid(2.0, 0.1)
-    r = sb.simulate(stairs, T, method="rk4", dt=0.01)
+    r = sb.simulate(loop, T, method="rk4", dt=0.01, inputs=0.5)
+    # the run ends at the end of the first step where the counter's x
+    # reaches x_stop (a step event); the outputs before it stay
+    steps = _grid(2.0, 0.01)
+    t_stop = steps[np.argmax(analytic(steps)[1] >= 1.01)]
+    assert r.success and r.terminated_at == pytest.approx(t_stop, abs=1e-12)
     times = [t for t, cause, _ in r.switching.events
              if cause == "FMU time event"]
-    np.testing.assert_allclose(times, 0.3 * np.arange(1, 7), rtol=1e-15)
-    k = np.floor(T / 0.3 + 1e-9)
-    x = 0.3 * k * (k - 1) / 2 + k * (T - 0.3 * k)
-    assert np.max(np.abs(_outputs(stairs, r)["x"] - x)) < 1e-12
-    counter = fmu_block(test_fmus["counter", version], "ME",
-                        params={"x_stop": 0.45})
-    T = _grid(1.0, 0.1)
-    r = sb.simulate(counter, T, method="rk4", dt=0.01,
-                    inputs=np.vstack([np.ones_like(T), 0 * T]))
-    assert r.success and r.terminated_at == pytest.approx(0.45, abs=1e-12)
-    np.testing.assert_allclose(r.time, T[:5])
+    np.testing.assert_allclose(times, 0.3 * np.arange(1, 3), rtol=1e-15)
+    kept = T < t_stop - 1e-12
+    np.testing.assert_allclose(r.time, T[kept])
+    y = np.asarray(r.outputs)
+    for row, expected in enumerate(analytic(T[kept])):
+        assert np.max(np.abs(y[row] - expected)) < 1e-12
 
 
 @pytest.mark.parametrize("version", VERSIONS)

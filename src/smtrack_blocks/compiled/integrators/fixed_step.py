@@ -38,9 +38,10 @@ SOURCE = "\n".join("\n" + templates.method_text("fixed_step_loops", name)
                    for name in (*FIXED, DISCRETE))
 
 # for a diagram with FMU events: ``_events_<method>``, the same steps cut
-# at the events (templates/fixed_step_events.py), and what they share
+# at the events (templates/fixed_step_events.py), and what they share; the
+# steps call the field through _fx_field, which inlines the diagram once
 EVENTS_SOURCE = "\n".join(
     ["\n" + templates.text("fixed_step_event_helpers")]
     + ["\n" + templates.method_text("fixed_step_events", name,
                                     stages="fixed_step_loops")
-       for name in FIXED])
+       .replace("_eval_dx(", "_fx_field(") for name in FIXED])

@@ -13,6 +13,10 @@ NX = 1
 ZROWS = ()
 
 
+def _eval(t, x, P, Y, U, dx):
+    """Every output Y, input U and the state derivative dx at (t, x)."""
+
+
 def _eval_dx(t, x, P, Y, U, dx):
     """dx at (t, x), with the blocks a derivative depends on only."""
 
@@ -25,12 +29,27 @@ def _event(what, t, x, P, Y, U, out):
 _ZR = np.array(ZROWS + (0,), dtype=np.int64)
 
 
+# The field, and every output with it, through functions that are not
+# inlined: the event loops, their steps (fixed_step.EVENTS_SOURCE renames
+# their calls) and these helpers evaluate the diagram at many places, and
+# inlining it at each made the first compile of an event loop take ~13 s
+# per FMU diagram.
+@njit(cache=True, nogil=True, error_model="numpy")
+def _fx_field(t, x, P, Y, U, f):
+    _eval_dx(t, x, P, Y, U, f)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _fx_all(t, x, P, Y, U, f):
+    _eval(t, x, P, Y, U, f)
+
+
 @njit(cache=True, nogil=True, error_model="numpy")
 def _fx_domains(t, x, P, Y, U, dom, f, xs):
     # z > 0 (+1) or z < 0 (-1); one at zero takes the side its derivative
     # along the field heads for
     nz = len(ZROWS)
-    _eval_dx(t, x, P, Y, U, f)
+    _fx_field(t, x, P, Y, U, f)
     zero = np.zeros(max(nz, 1), dtype=np.bool_)
     any_zero = False
     for j in range(nz):
@@ -48,7 +67,7 @@ def _fx_domains(t, x, P, Y, U, dom, f, xs):
     e = (t + e) - t
     for i in range(NX):
         xs[i] = x[i] + e * f[i]
-    _eval_dx(t + e, xs, P, Y, U, f)
+    _fx_field(t + e, xs, P, Y, U, f)
     for j in range(nz):
         if zero[j]:
             dom[j] = 1.0 if U[_ZR[j]] > 0.0 else -1.0
@@ -58,7 +77,7 @@ def _fx_domains(t, x, P, Y, U, dom, f, xs):
 def _fx_margin(t, x, P, Y, U, dom, f):
     # the nearest indicator's distance from leaving its domain (negative
     # once one has); f gets the field at (t, x)
-    _eval_dx(t, x, P, Y, U, f)
+    _fx_field(t, x, P, Y, U, f)
     v = np.inf
     for j in range(len(ZROWS)):
         z = U[_ZR[j]]

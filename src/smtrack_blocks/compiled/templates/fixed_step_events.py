@@ -55,6 +55,14 @@ def _stage_NAME(t, h, nx, x, xs, k1, k2, k3, k4, P, Y, U):
     """Stands for a method's ``_stage_<method>`` (fixed_step_loops)."""
 
 
+def _fx_field(t, x, P, Y, U, f):
+    """Stands for the helper of the generated text (below the cut)."""
+
+
+def _fx_all(t, x, P, Y, U, f):
+    """Stands for the helper of the generated text (below the cut)."""
+
+
 def _fx_domains(t, x, P, Y, U, dom, f, xs):
     """Stands for the helper of the generated text (below the cut)."""
 
@@ -111,7 +119,7 @@ def _events_NAME(T0, hnom, tend, nsteps, rec, x0, params, store, Xo, Yo,
     t = T0
     status = 0
     nev = 0
-    _eval(t, x, P, Y, U, k1)
+    _fx_all(t, x, P, Y, U, k1)
     _event(0, t, x, P, Y, U, out)
     t_next = out[3]
     if out[2] != 0.0:
@@ -124,7 +132,7 @@ def _events_NAME(T0, hnom, tend, nsteps, rec, x0, params, store, Xo, Yo,
     for k in range(nsteps + 1):
         if status != 0:
             break
-        _eval(t, x, P, Y, U, k1)
+        _fx_all(t, x, P, Y, U, k1)
         if ir < nrec and rec[ir] == k:
             _outputs(Y, yo)
             if store:
@@ -149,7 +157,7 @@ def _events_NAME(T0, hnom, tend, nsteps, rec, x0, params, store, Xo, Yo,
                 t_to = t_next
             h = t_to - t
             xa[:] = x
-            _eval_dx(t, xa, P, Y, U, fa)
+            _fx_field(t, xa, P, Y, U, fa)
             k1[:] = fa
             _advance_NAME(t, h, x, xs, k1, k2, k3, k4, P, Y, U)
             if len(ZROWS) > 0 and _fx_margin(t_to, x, P, Y, U, dom, fb) < 0.0:
