@@ -13,35 +13,49 @@ NX = 1
 ZROWS = ()
 
 
-def _eval(t, x, P, Y, U, dx):
-    """Every output Y, input U and the state derivative dx at (t, x)."""
+def eval_dx_c(t, x, p, Y, U, dx):
+    """The C face of the derivatives (a numba cfunc, ``.address``)."""
 
 
-def _eval_dx(t, x, P, Y, U, dx):
-    """dx at (t, x), with the blocks a derivative depends on only."""
+def eval_all_c(t, x, p, Y, U, dx):
+    """The C face of every output and the derivatives."""
 
 
-def _event(what, t, x, P, Y, U, out):
-    """The blocks' event call (see ``fused_source._event_source``)."""
+def event_c(what, t, x, p, Y, U, out):
+    """The C face of the blocks' events."""
 
 
 # ---- templates.text(): the generated module's text from here on ----
+import ctypes  # noqa: E402 (the generated module's)
+
 _ZR = np.array(ZROWS + (0,), dtype=np.int64)
 
+# The diagram through its C functions, compiled as the module loads (the
+# adaptive integrators' eval_dx_c, eval_all_c and event_c), called by
+# address: P here is the packed parameter array.  Inlining the diagram at
+# each place an event loop evaluates it made numba's first compile of the
+# loop take ~12 s per FMU diagram.
+_VP = ctypes.c_void_p
+_C_EVAL = ctypes.CFUNCTYPE(None, ctypes.c_double, _VP, _VP, _VP, _VP, _VP)
+_C_DX = _C_EVAL(eval_dx_c.address)
+_C_ALL = _C_EVAL(eval_all_c.address)
+_C_EVENT = ctypes.CFUNCTYPE(None, ctypes.c_int64, ctypes.c_double, _VP, _VP,
+                            _VP, _VP, _VP)(event_c.address)
 
-# The field, and every output with it, through functions that are not
-# inlined: the event loops, their steps (fixed_step.EVENTS_SOURCE renames
-# their calls) and these helpers evaluate the diagram at many places, and
-# inlining it at each made the first compile of an event loop take ~13 s
-# per FMU diagram.
+
 @njit(cache=True, nogil=True, error_model="numpy")
 def _fx_field(t, x, P, Y, U, f):
-    _eval_dx(t, x, P, Y, U, f)
+    _C_DX(t, x.ctypes, P.ctypes, Y.ctypes, U.ctypes, f.ctypes)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _fx_all(t, x, P, Y, U, f):
-    _eval(t, x, P, Y, U, f)
+    _C_ALL(t, x.ctypes, P.ctypes, Y.ctypes, U.ctypes, f.ctypes)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _fx_event(what, t, x, P, Y, U, out):
+    _C_EVENT(what, t, x.ctypes, P.ctypes, Y.ctypes, U.ctypes, out.ctypes)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -139,7 +153,7 @@ def _fx_handle(t, x, cause, P, Y, U, out, EV, nev, before):
     # switch number -1 - cause; kind 4 if the states jumped, else 3);
     # returns the run's status
     before[:] = x
-    _event(2, t, x, P, Y, U, out)
+    _fx_event(2, t, x, P, Y, U, out)
     jumped = False
     for i in range(NX):
         jumped = jumped or before[i] != x[i]

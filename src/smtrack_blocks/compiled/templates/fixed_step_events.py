@@ -26,29 +26,13 @@ from numba import njit
 from .metric_steps import _metric_add
 
 # Defined by the generated kernel module: sizes, the indicators' rows in U
-# (ZROWS), the evaluations and the events (graph.fused_source._event_source).
+# (ZROWS), the outputs' map; and by fixed_step_event_helpers.
 NX = NY = NU = NO = NIND = 1
 ZROWS = ()
 
 
-def _param_tuple(params):
-    """The packed parameters as the tuple P the evaluations read."""
-
-
-def _eval(t, x, P, Y, U, dx):
-    """Every output Y, input U and the state derivative dx at (t, x)."""
-
-
-def _eval_dx(t, x, P, Y, U, dx):
-    """dx at (t, x), with the blocks a derivative depends on only."""
-
-
 def _outputs(Y, yo):
     """The diagram's outputs yo from Y."""
-
-
-def _event(what, t, x, P, Y, U, out):
-    """The blocks' event call (see ``fused_source._event_source``)."""
 
 
 def _stage_NAME(t, h, nx, x, xs, k1, k2, k3, k4, P, Y, U):
@@ -60,6 +44,10 @@ def _fx_field(t, x, P, Y, U, f):
 
 
 def _fx_all(t, x, P, Y, U, f):
+    """Stands for the helper of the generated text (below the cut)."""
+
+
+def _fx_event(what, t, x, P, Y, U, out):
     """Stands for the helper of the generated text (below the cut)."""
 
 
@@ -93,7 +81,8 @@ def _events_NAME(T0, hnom, tend, nsteps, rec, x0, params, store, Xo, Yo,
     # info gets: status (0 finished, 1 not finite, 3 Zeno, 6 interrupted,
     # 7 terminated, 8 an event call failed), events logged, output times
     # reached; returns the time the run ended at
-    P = _param_tuple(params)
+    # the diagram is called through its C functions, with the packed array
+    P = params
     nx = NX
     x = np.empty(NX)
     x[:] = x0
@@ -120,7 +109,7 @@ def _events_NAME(T0, hnom, tend, nsteps, rec, x0, params, store, Xo, Yo,
     status = 0
     nev = 0
     _fx_all(t, x, P, Y, U, k1)
-    _event(0, t, x, P, Y, U, out)
+    _fx_event(0, t, x, P, Y, U, out)
     t_next = out[3]
     if out[2] != 0.0:
         status = 8
@@ -172,7 +161,7 @@ def _events_NAME(T0, hnom, tend, nsteps, rec, x0, params, store, Xo, Yo,
                 _fx_domains(t, x, P, Y, U, dom, fb, xs)
             else:
                 t = t_to
-                _event(1, t, x, P, Y, U, out)
+                _fx_event(1, t, x, P, Y, U, out)
                 t_next = out[3]
                 if out[2] != 0.0:
                     status = 8
