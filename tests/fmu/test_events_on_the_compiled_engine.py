@@ -295,3 +295,30 @@ def test_the_co_simulation_face_agrees_with_the_continuous_block(
         assert np.max(np.abs(ours[name] - ref[name])) < 1e-12, name
     counter = "bounces" if model == "bouncing_ball" else "count"
     np.testing.assert_array_equal(ours[counter], continuous[counter])
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_discrete_inputs_of_every_type_match_the_sampled_block(test_fmus,
+                                                               version):
+    """Integer, Enumeration and Boolean inputs (set in event mode only) on
+    the continuous block give the sampled block's outputs (the same FMU,
+    ``dt=``) wherever both have set them (after t = 0)."""
+    path = test_fmus["types", version]
+    continuous = fmu_block(path, "ME", params={"offset": 5, "gain": 3.0})
+    sampled = fmu_block(path, "ME", dt=0.1, params={"offset": 5, "gain": 3.0})
+    labels = list(continuous.input_labels)
+    # no value at a rounding tie: python-control's interpolation of U
+    # rounds a hair off it, and the rounded input then changes
+    values = {label: 2.2 + 0.27 * i for i, label in enumerate(labels)}
+    values.update({"b": 1.0, "mode": 3.0})
+    T = _grid(0.3, 0.1)
+    U = np.array([np.full_like(T, values[label]) for label in labels])
+    ours = sb.simulate(continuous, T, inputs=U)
+    assert [cause for _, cause, _ in ours.switching.events] == [
+        "FMU discrete inputs at the start"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", sb.EngineFallbackWarning)
+        theirs = sb.simulate(sampled, T, inputs=U,
+                             initial_state=sampled.initial_state())
+    np.testing.assert_array_equal(np.asarray(ours.outputs)[:, 1:],
+                                  np.asarray(theirs.outputs)[:, 1:])

@@ -40,20 +40,29 @@ def _memcpy():
     return ctypes.CFUNCTYPE(_VOID, _VOID, _VOID, _SIZE)(address)
 
 
+# how a discrete input's value reaches the FMU (kernel.typed_writer)
+AS_FLOAT, ROUNDED, NONZERO = 0, 1, 2
+
+
 def _discrete_levels(block) -> tuple[np.ndarray, np.ndarray]:
     """Positions of the discrete inputs in the block's input vector, and
-    whether each is an integer or Boolean (compared after rounding, as the
-    FMU receives it)."""
-    positions, integer = [], []
+    how each reaches the FMU: as a float, rounded (an integer or an
+    Enumeration) or as whether it is nonzero (a Boolean)."""
+    positions, kinds = [], []
     at = 0
     for port in block._in_ports.ports:
         for _ in port.labels:
             if port.discrete:
                 positions.append(at)
-                integer.append(port.dtype not in (np.float64, np.float32))
+                kinds.append(NONZERO if port.call == "Boolean" else
+                             AS_FLOAT if port.dtype in (np.float64,
+                                                        np.float32)
+                             else ROUNDED)
             at += 1
-    return (np.array(positions or [0], dtype=np.int64)[:len(positions)],
-            np.array(integer or [False], dtype=np.bool_)[:len(integer)])
+    # (never an empty array: a view of one entry, as numba takes constants)
+    n = len(positions)
+    return (np.array(positions or [0], dtype=np.int64)[:n],
+            np.array(kinds or [0], dtype=np.int64)[:n])
 
 
 def me_events(block, component: int, load):
@@ -97,7 +106,7 @@ def me_events(block, component: int, load):
     address = memory.ctypes.data
     nmem = memory.shape[0]
     nbytes = 8 * nmem
-    dpos, integer = _discrete_levels(block)
+    dpos, kinds = _discrete_levels(block)
     nd = dpos.shape[0]
     write_discrete = typed_writer(inst, component, block._in_ports,
                                   discrete=True) if nd else None
@@ -109,9 +118,11 @@ def me_events(block, component: int, load):
         return mem
 
     def level(value, k):
-        # the value the FMU receives (integers rounded, Booleans 0 or 1)
-        if integer[k]:
-            return np.rint(value) if value == value else value
+        # the value the FMU receives
+        if kinds[k] == NONZERO:
+            return 1.0 if value != 0.0 else 0.0
+        if kinds[k] == ROUNDED:
+            return np.rint(value)
         return value
 
     def indicators(t, x, u, p, z):
@@ -146,7 +157,8 @@ def me_events(block, component: int, load):
         mem = read_memory()
         s = 0
         if what == 0:
-            # discrete inputs differ from the start values: an event at t0
+            # the discrete inputs are not set yet (the memory holds NaN):
+            # an event at t0 sets them
             for k in range(nd):
                 if level(u[dpos[k]], k) != mem[1 + k]:
                     out[0] = 1.0
