@@ -295,11 +295,12 @@ def generate(graph: Graph, param_sizes: list[int | None]) -> Generated:
             row += count
 
     # the event indicators, in U after the switching functions
-    indicator_rows, row = {}, nU + nsurfaces_all(graph, found)
+    nsurfaces = nsurfaces_all(graph, found)
+    indicator_rows, row = {}, nU + nsurfaces
     for k in event_leaves(graph):
         indicator_rows[k] = row
         row += graph.leaves[k].definition.events.count
-    nindicators = row - nU - nsurfaces_all(graph, found)
+    nindicators = row - nU - nsurfaces
 
     def indicators(k: int, lines):
         leaf = graph.leaves[k]
@@ -345,7 +346,6 @@ def generate(graph: Graph, param_sizes: list[int | None]) -> Generated:
         return lines
 
     dx_plan, full_plan, end_plan = evaluation_plans(graph, found)
-    nsurfaces = nsurfaces_all(graph, found)
     dx_body = render(dx_plan)
     full_body = render(full_plan)
     end_body = render(end_plan) if graph.dt else ["    pass"]
@@ -458,6 +458,25 @@ def nsurfaces_all(graph: Graph, found) -> int:
 # rounds of the diagram's event iteration before it is called endless
 MAX_DIAGRAM_ITERATIONS = 100
 
+# the end of _event for a diagram with inputs taken in event mode only
+_DIAGRAM_ITERATION = [
+    "    if what != 2:",
+    "        return",
+    "    # event iteration over the diagram: an event that changed an",
+    "    # input another block takes in event mode only is handled again",
+    f"    for _ in range({MAX_DIAGRAM_ITERATIONS}):",
+    "        _eval(t, x, P, Y, U, dx)",
+    "        again = False",
+    "        for row in PENDING:",
+    "            if U[row] < 0.0:",
+    "                again = True",
+    "        if not again or out[1] != 0.0 or out[2] != 0.0:",
+    "            return",
+    "        out[3] = np.inf",
+    "        _handle_all(what, t, x, P, Y, U, out)",
+    "    out[2] = 1.0         # endless",
+]
+
 
 def _event_source(graph: Graph, slices, indicator_rows: dict, fname,
                   c_entries: str, packed: str) -> list[str]:
@@ -510,21 +529,7 @@ def _event_source(graph: Graph, slices, indicator_rows: dict, fname,
         "    if what != 1 or STEP_CALLS:",
         "        _eval(t, x, P, Y, U, dx)",
         "    _handle_all(what, t, x, P, Y, U, out)",
-        "    if what != 2:",
-        "        return",
-        "    # event iteration over the diagram: an event that changed an",
-        "    # input another block takes in event mode only is handled again",
-        f"    for _ in range({MAX_DIAGRAM_ITERATIONS}):",
-        "        _eval(t, x, P, Y, U, dx)",
-        "        again = False",
-        "        for row in PENDING:",
-        "            if U[row] < 0.0:",
-        "                again = True",
-        "        if not again or out[1] != 0.0 or out[2] != 0.0:",
-        "            return",
-        "        out[3] = np.inf",
-        "        _handle_all(what, t, x, P, Y, U, out)",
-        "    out[2] = 1.0         # endless",
+        *(_DIAGRAM_ITERATION if pending else []),
         "",
         "",
         "_CEVENT = types.void(types.int64, types.float64, _CP, _CP, _CP, _CP,",

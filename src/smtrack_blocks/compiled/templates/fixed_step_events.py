@@ -139,16 +139,21 @@ def _events_NAME(T0, hnom, tend, nsteps, rec, x0, params, store, Xo, Yo,
         if t_grid - tend > -1e-12 * hnom:
             t_grid = tend
         events_here = 0
+        # whether k1 is the field at (t, x): after the evaluation above, or
+        # from the indicators' check at the end of a step no event changed
+        fresh = True
         while t < t_grid and status == 0:
             t_to = t_grid
             timed = t_next < tend and t_next <= t_to
             if timed:
                 t_to = t_next
             h = t_to - t
+            if not fresh:
+                _fx_field(t, x, P, Y, U, k1)
             xa[:] = x
-            _fx_field(t, xa, P, Y, U, fa)
-            k1[:] = fa
+            fa[:] = k1
             _advance_NAME(t, h, x, xs, k1, k2, k3, k4, P, Y, U)
+            fresh = False
             if len(ZROWS) > 0 and _fx_margin(t_to, x, P, Y, U, dom, fb) < 0.0:
                 # an indicator left its domain inside: the event at the
                 # located instant, the state from the interpolant there
@@ -161,6 +166,9 @@ def _events_NAME(T0, hnom, tend, nsteps, rec, x0, params, store, Xo, Yo,
                 _fx_domains(t, x, P, Y, U, dom, fb, xs)
             else:
                 t = t_to
+                if len(ZROWS) > 0:
+                    k1[:] = fb              # _fx_margin's field at (t, x)
+                    fresh = True
                 _fx_event(1, t, x, P, Y, U, out)
                 t_next = out[3]
                 if out[2] != 0.0:
@@ -174,6 +182,7 @@ def _events_NAME(T0, hnom, tend, nsteps, rec, x0, params, store, Xo, Yo,
                     nev += 1
                     t_next = out[3]
                     _fx_domains(t, x, P, Y, U, dom, fb, xs)
+                    fresh = False
             events_here += 1
             if events_here > 1000 and status == 0:
                 status = 3                 # events without end: Zeno
