@@ -159,9 +159,9 @@ def test_python_control_refuses_event_indicators_and_names_both_ways(
     assert fmu_block(events, "CS", dt=0.01).dt == 0.01
 
 
-def test_python_control_refuses_time_events_and_names_both_ways(
-        fmus, monkeypatch):
-    """An FMU that schedules a time event at initialization."""
+def _schedule_a_time_event(monkeypatch):
+    """From here on, every FMI 2 FMU's event iteration (that of its
+    initialization too) schedules a time event at t = 1.5."""
     from fmpy.fmi2 import FMU2Model
 
     original = FMU2Model.newDiscreteStates
@@ -172,11 +172,31 @@ def test_python_control_refuses_time_events_and_names_both_ways(
         return tuple(flags)
 
     monkeypatch.setattr(FMU2Model, "newDiscreteStates", with_time_event)
+
+
+def test_python_control_refuses_time_events_and_names_both_ways(
+        fmus, monkeypatch):
+    """An FMU that schedules a time event at initialization."""
+    _schedule_a_time_event(monkeypatch)
     block = fmu_block(fmus[2], "ME")
     with pytest.raises(FMUError, match=r"has time events; python-control's "
                                        r"solvers cannot stop.*"
                                        r"engine='compiled'.*dt="):
         ct.input_output_response(block, np.array([0, 0.1]), 0, np.zeros(4))
+
+
+def test_a_time_event_the_kernel_was_built_without_is_refused(fmus,
+                                                             monkeypatch):
+    """The exported plant has no events, so its kernel has no event calls;
+    a run in which it schedules a time event cannot stop at it."""
+    block = fmu_block(fmus[2], "ME")
+    assert block.kernel_definition().events is None
+    _schedule_a_time_event(monkeypatch)
+    with pytest.raises(FMUError, match=r"schedules a time event, which it "
+                                       r"did not when the kernel was built; "
+                                       r"build the block again"):
+        sb.simulate(block, np.array([0, 0.1]), initial_state=np.zeros(4),
+                    engine="compiled")
 
 
 def test_bad_block_arguments(fmus):
